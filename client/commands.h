@@ -1,0 +1,23 @@
+// The motiondb subcommands. Each lives in its own file (analyze_command.cc, ...) and adds
+// itself to the app in RegisterAll (commands.cc). A command's callback stores its exit code in
+// GlobalOptions::exit_code: 0 success, 1 partial failure (e.g. some uploads failed), 2 bad input.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+namespace motiondb::cli {
+
+struct GlobalOptions {
+  std::string server;  // empty: $MOTIONDB_SERVER, else 127.0.0.1:50051
+  bool json = false;
+  int exit_code = 0;
+};
+
+void RegisterAll(CLI::App& app, GlobalOptions& global);
+
+// One line per command file; keep in the order they appear in --help.
+void RegisterAnalyzeCommand(CLI::App& app, GlobalOptions& global);
+void RegisterBlendCommand(CLI::App& app, GlobalOptions& global);
+
+}  // namespace motiondb::cli

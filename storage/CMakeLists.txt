@@ -1,0 +1,10 @@
+# The repository: an interface the server uses and its SQLite implementation.
+file(GLOB STORAGE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+if(NOT STORAGE_SOURCES)
+  return()
+endif()
+find_package(SQLite3 REQUIRED)
+find_package(OpenSSL REQUIRED)
+add_library(motiondb_storage STATIC ${STORAGE_SOURCES})
+target_include_directories(motiondb_storage PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(motiondb_storage PUBLIC motiondb_engine SQLite::SQLite3 OpenSSL::Crypto Threads::Threads)

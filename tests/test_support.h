@@ -1,0 +1,32 @@
+// Helpers shared by every test binary: where the corpus and fixtures are, and how to skip.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace motiondb::testing {
+
+// The shared corpus (../shared/corpus beside the project, or $MOTIONDB_CORPUS), or an empty
+// path when it is not there.
+std::filesystem::path CorpusDir();
+// tests/data in the source tree.
+std::filesystem::path TestDataDir();
+// build/bin, where motiondbd and motiondb are.
+std::filesystem::path BinDir();
+// Every *.bvh under the corpus, sorted; empty when the corpus is absent.
+std::vector<std::filesystem::path> CorpusFiles(const std::string& subdir = "");
+// The whole file as bytes.
+std::string ReadFile(const std::filesystem::path& path);
+
+}  // namespace motiondb::testing
+
+// Skip the current test, saying why, when the shared corpus is absent.
+#define MOTIONDB_REQUIRE_CORPUS()                                                        \
+  do {                                                                                   \
+    if (::motiondb::testing::CorpusDir().empty())                                        \
+      GTEST_SKIP() << "shared corpus not found (looked in ../shared/corpus and "         \
+                      "$MOTIONDB_CORPUS); this test needs the real BVH clips";           \
+  } while (0)
