@@ -1,0 +1,47 @@
+// Joint grouping (paper 3.2, METHOD.md §3): clusters of joint energies, cluster 0 = the major
+// group (highest mean energy), and per-joint edit limits (the paper's D_ij).
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "engine/status.h"
+
+namespace motiondb {
+
+struct GroupingOptions {
+  // Number of clusters. 0 = automatic (a documented deterministic rule, see grouping.cc).
+  // A fixed K is clamped to the number of distinct energy values.
+  int clusters = 0;
+};
+
+struct Cluster {
+  std::vector<int> joints;  // joint indices, ascending
+  double energy = 0.0;      // EC: mean of the members' energies
+  double stddev = 0.0;      // population standard deviation of the members' energies
+};
+
+// How far a joint's energy may move before it would cross into a neighbouring cluster: it
+// stays in its cluster while its energy is within [lower, upper], the midpoints to the
+// neighbouring clusters' means. Below the lowest cluster there is no bound: lower = 0 there,
+// so may_fall = energy. Above the highest cluster upper is +infinity.
+struct EditLimit {
+  double lower = 0.0;
+  double upper = 0.0;      // may be +infinity
+  double may_rise = 0.0;   // upper - energy
+  double may_fall = 0.0;   // energy - lower
+};
+
+struct JointGrouping {
+  std::vector<int> cluster_of_joint;  // per joint; 0 = major
+  std::vector<Cluster> clusters;      // by descending mean energy
+  std::vector<EditLimit> limits;      // per joint
+
+  const Cluster& major() const { return clusters.front(); }
+  bool is_major(int joint) const { return cluster_of_joint[joint] == 0; }
+};
+
+// Energies must be finite and non-negative; empty input is kInvalidArgument.
+Result<JointGrouping> GroupJoints(std::span<const double> energies, const GroupingOptions& options);
+
+}  // namespace motiondb

@@ -1,0 +1,36 @@
+// Similarity of two signatures (paper 4, METHOD.md §4).
+//
+// The paper's verdict: similar when the major groups hold the same joints (compared by name,
+// or by canonical name across rigs) and |EC_a0 - EC_b0| <= min(sigma_a0, sigma_b0). The option
+// kCardinality keeps the abstract's weaker reading (same number of major joints).
+//
+// The verdict alone is very strict, so queries return a ranked list: strictly similar first,
+// then by SignatureDistance ascending.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "engine/signature.h"
+
+namespace motiondb {
+
+enum class SimilarityRule { kJoints, kCardinality };
+const char* SimilarityRuleName(SimilarityRule r);  // "joints" | "cardinality"
+
+struct Comparison {
+  bool similar = false;      // the paper's verdict
+  double delta_energy = 0;   // |EC_a0 - EC_b0|
+  double distance = 0;       // SignatureDistance(a, b), >= 0, 0 for identical signatures
+  bool cross_rig = false;    // joints were matched by canonical name
+  std::string mapping;       // "name" or "canonical:<rigA>-><rigB>"
+  std::vector<std::string> unmatched_joints;  // joints of either clip left out of the match
+};
+
+Comparison Compare(const Signature& a, const Signature& b,
+                   SimilarityRule rule = SimilarityRule::kJoints);
+
+// Distance for ranking, computed from the signatures' feature vectors. Symmetric, >= 0.
+double SignatureDistance(const Signature& a, const Signature& b);
+
+}  // namespace motiondb
