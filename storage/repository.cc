@@ -1,0 +1,35 @@
+#include "storage/repository.h"
+
+namespace motiondb {
+
+namespace {
+// Spelled here rather than through EnergyModeName so that a persisted key never changes if the
+// engine's display names do.
+const char* ModeKey(EnergyMode m) {
+  switch (m) {
+    case EnergyMode::kRotvec:
+      return "rotvec";
+    case EnergyMode::kEuler:
+      return "euler";
+    case EnergyMode::kPaper:
+      return "paper";
+  }
+  return "?";
+}
+const char* NormalizationKey(EnergyNormalization n) {
+  switch (n) {
+    case EnergyNormalization::kPerSecond:
+      return "per-second";
+    case EnergyNormalization::kNone:
+      return "none";
+  }
+  return "?";
+}
+}  // namespace
+
+std::string SignatureSettings::Key() const {
+  return "v" + std::to_string(version) + ";" + ModeKey(mode) + ";" +
+         NormalizationKey(normalization) + ";k" + std::to_string(requested_clusters);
+}
+
+}  // namespace motiondb

@@ -1,0 +1,229 @@
+// The repository: where clips, their motion data, skeletons and signatures live.
+//
+// A small abstract interface in the LevelDB style: the server codes against Repository only;
+// the SQLite implementation (storage/sqlite_repository.h, SqliteRepository::Open) is one backend
+// and a second one can slot in behind the same interface.
+//
+// Conventions for every method:
+// - Errors are values. kInvalidArgument for bad input (names, tags, ids, page tokens),
+//   kNotFound for an id that is not stored, kAlreadyExists for a unique thing already present,
+//   kUnavailable for transient storage trouble (database busy, disk full, I/O error, read-only
+//   file) with a readable message, kInternal for corrupt stored data or a bug.
+// - Clip ids are the lowercase hex SHA-256 (64 characters) of the exact uploaded bytes
+//   (ContentId in storage/content_id.h). A malformed id is kInvalidArgument, a well-formed id
+//   that is not stored is kNotFound.
+// - Thread safety: every method of a Repository may be called concurrently from any number of
+//   threads. Writes are serialised; reads run concurrently with each other and with a write and
+//   see only committed data.
+// - Each write is one transaction: it either happens completely or leaves nothing behind.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/clip.h"
+#include "engine/joint_mapping.h"
+#include "engine/signature.h"
+#include "engine/status.h"
+
+namespace motiondb {
+
+// Limits on what PutClip accepts (kInvalidArgument beyond them).
+inline constexpr std::size_t kMaxClipNameBytes = 1024;  // name: 1..1024 bytes, any bytes but NUL
+inline constexpr std::size_t kMaxTagKeyBytes = 64;      // key: [A-Za-z0-9_.-]{1,64}
+inline constexpr std::size_t kMaxTagValueBytes = 256;   // value: 0..256 bytes, no NUL
+inline constexpr std::size_t kMaxTagsPerClip = 64;
+
+using Tags = std::map<std::string, std::string>;  // key -> value, sorted by key
+
+// Where a clip came from when it was made by the service (a blend), not uploaded.
+struct Provenance {
+  // Ids of the parent clips, in order (A then B for a blend). Kept as text: deleting a parent
+  // keeps the child and its record of the parent's id.
+  std::vector<std::string> parent_ids;
+  // The parameters that produced the clip, as a JSON object text (e.g. cut frames, window,
+  // alignment). Stored verbatim; storage does not interpret it.
+  std::string parameters_json;
+};
+
+// The analysis settings a signature was computed with, plus the engine's signature version.
+// Signatures are stored per (clip, settings): the same clip may have several.
+struct SignatureSettings {
+  EnergyMode mode = EnergyMode::kRotvec;
+  EnergyNormalization normalization = EnergyNormalization::kPerSecond;
+  int requested_clusters = 0;  // 0 = automatic
+  int version = kSignatureVersion;
+
+  static SignatureSettings Of(const Signature& s) {
+    return {s.mode, s.normalization, s.requested_clusters, s.version};
+  }
+  // Stable text key, e.g. "v1;rotvec;per-second;k0". Used as the settings column.
+  std::string Key() const;
+  bool operator==(const SignatureSettings&) const = default;
+};
+
+// Everything PutClip stores. `source` is the original file's bytes (the id is their hash and
+// DownloadClip returns them byte for byte); `clip` is the parsed clip (its motion is stored in
+// the compact binary codec, its hierarchy deduplicated in the skeletons table); `signature` is
+// the analysis of `clip` (normally with default settings).
+struct NewClip {
+  std::string name;
+  Tags tags;
+  std::string source;
+  Clip clip;
+  Signature signature;
+  std::optional<Provenance> provenance;
+};
+
+struct PutResult {
+  std::string id;
+  bool created = false;  // false: these exact bytes were already stored; nothing was changed
+};
+
+// A clip's metadata, without its motion data or source bytes.
+struct ClipInfo {
+  std::string id;
+  std::string name;
+  Tags tags;
+  int frames = 0;
+  double frame_time = 0.0;           // seconds per frame
+  int joints = 0;                    // ROOT + JOINT count
+  int channels = 0;                  // values per frame
+  std::string skeleton_id;           // lowercase hex SHA-256 of the encoded hierarchy
+  std::int64_t created_unix_ms = 0;  // when PutClip committed, milliseconds since 1970 UTC
+  std::int64_t byte_size = 0;        // size of the source bytes
+  std::optional<Provenance> provenance;
+};
+
+// GetClip's answer: metadata plus the signature stored by PutClip.
+struct StoredClip {
+  ClipInfo info;
+  Signature signature;
+};
+
+// ListClips filter. All conditions must hold (AND). Empty means no condition.
+struct ClipFilter {
+  Tags tags;                // every key=value pair must be a tag of the clip
+  std::string name_prefix;  // byte-wise prefix of the name
+};
+
+struct ListClipsRequest {
+  ClipFilter filter;
+  int page_size = 0;       // 0 = default (100); capped at 1000; negative is kInvalidArgument
+  std::string page_token;  // "" for the first page, else a next_page_token from a previous
+                           // call with the same filter; any other text is kInvalidArgument
+};
+
+struct ClipPage {
+  std::vector<ClipInfo> clips;  // ordered by name, then id (byte-wise)
+  std::string next_page_token;  // "" when this is the last page
+};
+
+// A candidate of the paper's similarity criterion (METHOD.md §4).
+struct PaperCandidate {
+  std::string id;
+  std::string name;
+  double delta_energy = 0.0;  // |EC_query0 - EC_candidate0|
+};
+
+// How major groups are matched by FindPaperSimilar.
+enum class MajorMatch {
+  kNames,      // the same joint names (byte for byte), as within one rig
+  kCanonical,  // the same canonical joint names (joint_mapping.h); only signatures whose major
+               // joints all have a canonical name take part
+};
+
+// One stored signature's ranking features, for a cheap scan.
+struct FeatureRow {
+  std::string clip_id;
+  std::span<const double> features;  // valid only during the callback
+};
+
+struct StoredSkeleton {
+  std::string id;
+  Skeleton skeleton;
+  JointMapping mapping;
+};
+
+struct RepositoryStats {
+  std::int64_t clips = 0;
+  std::int64_t total_frames = 0;
+  std::int64_t skeletons = 0;
+  std::int64_t database_bytes = 0;  // main file: page_count * page_size
+};
+
+class Repository {
+ public:
+  virtual ~Repository() = default;
+  Repository(const Repository&) = delete;
+  Repository& operator=(const Repository&) = delete;
+
+  // Stores a clip in one transaction. Validates name and tags (limits above), that the
+  // signature describes this clip (same joint count and frames) and that the provenance's
+  // parent ids are well-formed. If a clip with id ContentId(source) is stored already, returns
+  // {id, created=false} and changes nothing (not even name or tags).
+  virtual Result<PutResult> PutClip(const NewClip& clip) = 0;
+
+  // Metadata and the signature PutClip stored. kNotFound if absent.
+  virtual Result<StoredClip> GetClip(std::string_view id) = 0;
+
+  // The clip decoded from the compact motion blob and the stored hierarchy (never re-parsed
+  // BVH): values are bit-identical to those PutClip was given.
+  virtual Result<Clip> GetClipData(std::string_view id) = 0;
+
+  // The original uploaded bytes, byte for byte.
+  virtual Result<std::string> GetClipSource(std::string_view id) = 0;
+  // Up to max_bytes of the source starting at offset (fewer at the end, empty at or past the
+  // end). For streaming a large clip in chunks without a second full copy. Sizes come from
+  // ClipInfo::byte_size.
+  virtual Result<std::string> ReadClipSource(std::string_view id, std::int64_t offset,
+                                             std::int64_t max_bytes) = 0;
+
+  // One page of clips matching the filter, ordered by (name, id).
+  virtual Result<ClipPage> ListClips(const ListClipsRequest& request) = 0;
+
+  // Deletes the clip, its motion, source and signatures, and its skeleton if no other clip
+  // uses it. Children whose provenance names it are kept (the id stays recorded as text).
+  // kNotFound if absent.
+  virtual Status DeleteClip(std::string_view id) = 0;
+
+  // Stores (or replaces) a signature of a stored clip for the signature's own settings, e.g.
+  // one computed with non-default analysis options. kNotFound if the clip is absent.
+  virtual Status PutSignature(std::string_view id, const Signature& signature) = 0;
+  // The clip's signature for these settings; kNotFound if the clip or that signature is absent.
+  virtual Result<Signature> GetSignature(std::string_view id,
+                                         const SignatureSettings& settings) = 0;
+
+  // Clips whose signature for the query's settings (SignatureSettings::Of(query)) has the same
+  // major set as the query and |EC difference| <= min(sigma_query, sigma_candidate), the paper's
+  // criterion, answered from an index on (settings, major key, EC) without scanning all clips.
+  // Ordered by delta_energy, then id. The query's own clip, if stored, is included.
+  virtual Result<std::vector<PaperCandidate>> FindPaperSimilar(
+      const Signature& query, MajorMatch match = MajorMatch::kNames) = 0;
+
+  // Calls fn for every stored signature with these settings, ordered by clip id. Stops early
+  // and returns fn's status when fn returns a non-ok Status. Runs on one read snapshot.
+  // ForEachFeatures reads only the compact feature vectors (cheap); ForEachSignature decodes
+  // whole signatures.
+  virtual Status ForEachFeatures(const SignatureSettings& settings,
+                                 const std::function<Status(const FeatureRow&)>& fn) = 0;
+  virtual Status ForEachSignature(
+      const SignatureSettings& settings,
+      const std::function<Status(std::string_view clip_id, const Signature&)>& fn) = 0;
+
+  // A stored skeleton (hierarchy and canonical mapping) by id; kNotFound if absent.
+  virtual Result<StoredSkeleton> GetSkeleton(std::string_view skeleton_id) = 0;
+
+  virtual Result<RepositoryStats> GetStats() = 0;
+
+ protected:
+  Repository() = default;
+};
+
+}  // namespace motiondb
