@@ -1,0 +1,10 @@
+# Google Benchmark programs (-DMOTIONDB_BUILD_BENCHMARKS=ON; run all with scripts/bench.sh).
+find_package(benchmark REQUIRED)
+file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_benchmark.cc)
+foreach(src ${BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE motiondb_engine benchmark::benchmark)
+  target_compile_definitions(${name} PRIVATE MOTIONDB_DEFAULT_CORPUS_DIR="${MOTIONDB_CORPUS_DIR}")
+endforeach()
