@@ -1,0 +1,71 @@
+#include "engine/kinematics.h"
+
+#include <cstddef>
+
+namespace motiondb {
+
+void ComputeWorldPose(const Skeleton& skeleton, std::span<const double> frame_row, WorldPose& out) {
+  const std::size_t n = skeleton.joints.size();
+  // resize() keeps capacity, so a caller that reuses `out` across frames allocates only once.
+  out.joint_positions.resize(n);
+  out.joint_rotations.resize(n);
+  std::size_t end_sites = 0;
+  for (const Joint& j : skeleton.joints) end_sites += j.end_sites.size();
+  out.end_site_positions.resize(end_sites);
+
+  std::size_t e = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Joint& j = skeleton.joints[i];
+    Vec3 local = j.offset;
+    for (std::size_t k = 0; k < j.channels.size(); ++k) {
+      // Position channels replace the OFFSET on their axis, on any joint (METHOD.md §1).
+      if (IsPosition(j.channels[k])) local[AxisOf(j.channels[k])] = frame_row[j.first_channel + k];
+    }
+    const Quat rotation = JointRotation(skeleton, static_cast<int>(i), frame_row);
+    if (j.parent < 0) {
+      out.joint_positions[i] = local;
+      out.joint_rotations[i] = rotation;
+    } else {
+      const Vec3& p = out.joint_positions[j.parent];
+      const Quat& r = out.joint_rotations[j.parent];
+      const Vec3 d = Rotate(r, local);
+      out.joint_positions[i] = {p[0] + d[0], p[1] + d[1], p[2] + d[2]};
+      out.joint_rotations[i] = Multiply(r, rotation);
+    }
+    const Vec3& p = out.joint_positions[i];
+    for (const Vec3& site : j.end_sites) {
+      const Vec3 d = Rotate(out.joint_rotations[i], site);
+      out.end_site_positions[e++] = {p[0] + d[0], p[1] + d[1], p[2] + d[2]};
+    }
+  }
+}
+
+WorldPose ComputeWorldPose(const Clip& clip, int frame) {
+  WorldPose pose;
+  ComputeWorldPose(clip.skeleton, clip.motion.frame(frame), pose);
+  return pose;
+}
+
+int MovingRootJoint(const Clip& clip) {
+  const Skeleton& s = clip.skeleton;
+  const Motion& m = clip.motion;
+  int best = -1;
+  for (std::size_t i = 0; i < s.joints.size(); ++i) {
+    const Joint& j = s.joints[i];
+    if (best >= 0 && j.depth >= s.joints[best].depth) continue;
+    bool moves = false;
+    for (std::size_t k = 0; k < j.channels.size() && !moves; ++k) {
+      if (!IsPosition(j.channels[k])) continue;
+      const int column = j.first_channel + static_cast<int>(k);
+      for (int f = 1; f < m.frames && !moves; ++f) moves = m.at(f, column) != m.at(0, column);
+    }
+    if (moves) best = static_cast<int>(i);
+  }
+  if (best >= 0) return best;
+  for (std::size_t i = 0; i < s.joints.size(); ++i) {
+    if (s.joints[i].parent < 0) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+}  // namespace motiondb
