@@ -10,10 +10,19 @@
 namespace motiondb {
 
 struct GroupingOptions {
-  // Number of clusters. 0 = automatic (a documented deterministic rule, see grouping.cc).
-  // A fixed K is clamped to the number of distinct energy values.
+  // Number of clusters. 0 = automatic (AutomaticClusterCount below). A fixed K is clamped to
+  // the number of distinct energy values. Negative is kInvalidArgument.
   int clusters = 0;
 };
+
+// The automatic rule, deterministic: K = the smallest K in 2 .. min(kAutoMaxClusters,
+// distinct values) - 1 whose exact k-means within-cluster sum of squares is at most
+// kAutoWithinFraction of the total sum of squares, else min(kAutoMaxClusters, distinct).
+// One distinct value (or zero spread) gives K = 1.
+// AUTO_RULE_MEASUREMENT
+inline constexpr int kAutoMaxClusters = 6;
+inline constexpr double kAutoWithinFraction = 0.10;
+int AutomaticClusterCount(std::span<const double> energies);
 
 struct Cluster {
   std::vector<int> joints;  // joint indices, ascending
@@ -27,9 +36,9 @@ struct Cluster {
 // so may_fall = energy. Above the highest cluster upper is +infinity.
 struct EditLimit {
   double lower = 0.0;
-  double upper = 0.0;      // may be +infinity
-  double may_rise = 0.0;   // upper - energy
-  double may_fall = 0.0;   // energy - lower
+  double upper = 0.0;     // may be +infinity
+  double may_rise = 0.0;  // upper - energy
+  double may_fall = 0.0;  // energy - lower
 };
 
 struct JointGrouping {

@@ -37,13 +37,27 @@ struct Signature {
   std::vector<JointEnergy> joints;       // per joint
   JointGrouping grouping;
 
-  // A fixed-length vector of ranking features (see similarity.h), for distance and indexes.
+  // A fixed-length vector of ranking features, independent of the rig, for distance and
+  // indexes. Layout (kSignatureVersion 1): for each slot s of FeatureSlots() in order, three
+  // values log1p(per_axis[x]), log1p(per_axis[y]), log1p(per_axis[z]) of the joint whose
+  // canonical name is that slot; size 3 * FeatureSlots().size(). log1p keeps a few high-energy
+  // joints from swamping the distance. A slot the rig does not have is 0 and listed in
+  // missing_slots.
   std::vector<double> features;
+  std::vector<std::string> missing_slots;  // canonical slot names absent from this rig
 
   // Names of the major group's joints, in file order.
   std::vector<std::string> MajorJointNames() const;
 };
 
+// The canonical joint slots of Signature::features, in layout order: hips, spine, chest,
+// neck, head, then for left_ and right_: shoulder, upper_arm, lower_arm, hand, upper_leg,
+// lower_leg, foot, toe (21 slots, 63 features).
+const std::vector<std::string>& FeatureSlots();
+
+// Energies (options.energy), grouping (options.grouping), canonical mapping and features.
+// A clip with no joints, or a motion whose size does not match its skeleton, is
+// kInvalidArgument.
 Result<Signature> Analyze(const Clip& clip, const AnalysisOptions& options = {});
 
 }  // namespace motiondb

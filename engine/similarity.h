@@ -19,18 +19,26 @@ enum class SimilarityRule { kJoints, kCardinality };
 const char* SimilarityRuleName(SimilarityRule r);  // "joints" | "cardinality"
 
 struct Comparison {
-  bool similar = false;      // the paper's verdict
-  double delta_energy = 0;   // |EC_a0 - EC_b0|
-  double distance = 0;       // SignatureDistance(a, b), >= 0, 0 for identical signatures
-  bool cross_rig = false;    // joints were matched by canonical name
-  std::string mapping;       // "name" or "canonical:<rigA>-><rigB>"
-  std::vector<std::string> unmatched_joints;  // joints of either clip left out of the match
+  bool similar = false;     // the paper's verdict
+  double delta_energy = 0;  // |EC_a0 - EC_b0|
+  double distance = 0;      // SignatureDistance(a, b), >= 0, 0 for identical signatures
+  bool cross_rig = false;   // joints were matched by canonical name
+  std::string mapping;      // "name" or "canonical:<rigA>-><rigB>"
+  std::vector<std::string> unmatched_joints;  // joints of either clip left out of the match,
+                                              // as "a:NAME" / "b:NAME"
 };
+
+// Matching: when at least half of the smaller skeleton's joint names also occur in the other,
+// joints are matched by name; otherwise by canonical name (MapSkeleton), and joints without a
+// canonical name or without a counterpart are unmatched. Rule kJoints compares the major groups
+// restricted to matched joints (they must be equal and non-empty); kCardinality compares the
+// sizes of the full major groups. Both also need |EC_a0 - EC_b0| <= min(sigma_a0, sigma_b0).
 
 Comparison Compare(const Signature& a, const Signature& b,
                    SimilarityRule rule = SimilarityRule::kJoints);
 
-// Distance for ranking, computed from the signatures' feature vectors. Symmetric, >= 0.
+// Distance for ranking: the L1 distance of the signatures' feature vectors (a shorter vector
+// counts as padded with zeros). Symmetric, >= 0, 0 for identical features.
 double SignatureDistance(const Signature& a, const Signature& b);
 
 }  // namespace motiondb

@@ -1,0 +1,233 @@
+#include "engine/energy.h"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "engine/rotation.h"
+
+namespace motiondb {
+
+const char* EnergyModeName(EnergyMode m) {
+  switch (m) {
+    case EnergyMode::kRotvec:
+      return "rotvec";
+    case EnergyMode::kEuler:
+      return "euler";
+    case EnergyMode::kPaper:
+      return "paper";
+  }
+  return "?";
+}
+
+const char* NormalizationName(EnergyNormalization n) {
+  switch (n) {
+    case EnergyNormalization::kPerSecond:
+      return "per-second";
+    case EnergyNormalization::kNone:
+      return "none";
+  }
+  return "?";
+}
+
+Result<EnergyMode> ParseEnergyMode(std::string_view s) {
+  if (s == "rotvec") return EnergyMode::kRotvec;
+  if (s == "euler") return EnergyMode::kEuler;
+  if (s == "paper") return EnergyMode::kPaper;
+  return InvalidArgument("unknown energy mode '" + std::string(s) +
+                         "' (expected rotvec, euler or paper)");
+}
+
+Result<EnergyNormalization> ParseNormalization(std::string_view s) {
+  if (s == "per-second") return EnergyNormalization::kPerSecond;
+  if (s == "none") return EnergyNormalization::kNone;
+  return InvalidArgument("unknown normalisation '" + std::string(s) +
+                         "' (expected per-second or none)");
+}
+
+namespace {
+
+constexpr double kDefaultRange = 180.0;
+
+struct Token {
+  std::string_view text;
+  int column = 0;  // 1-based
+};
+
+// Splits one line into whitespace-separated tokens, stopping at '#'.
+std::vector<Token> Tokenize(std::string_view line) {
+  std::vector<Token> out;
+  std::size_t i = 0;
+  while (i < line.size()) {
+    const char c = line[i];
+    if (c == '#') break;
+    if (c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v') {
+      ++i;
+      continue;
+    }
+    const std::size_t start = i;
+    while (i < line.size() && line[i] != '#' && line[i] != ' ' && line[i] != '\t' &&
+           line[i] != '\r' && line[i] != '\f' && line[i] != '\v') {
+      ++i;
+    }
+    out.push_back({line.substr(start, i - start), static_cast<int>(start) + 1});
+  }
+  return out;
+}
+
+Status ErrorAt(int line, int column, std::string message) {
+  return Status(StatusCode::kInvalidArgument, SourceLocation{line, column}, std::move(message));
+}
+
+}  // namespace
+
+Result<RangeOfMotion> RangeOfMotion::Parse(std::string_view text) {
+  RangeOfMotion rom;
+  int line_no = 0;
+  std::size_t pos = 0;
+  while (pos <= text.size()) {
+    const std::size_t nl = text.find('\n', pos);
+    const std::size_t end = nl == std::string_view::npos ? text.size() : nl;
+    const std::string_view line = text.substr(pos, end - pos);
+    ++line_no;
+    const std::vector<Token> tokens = Tokenize(line);
+    if (!tokens.empty()) {
+      if (tokens.size() < 3) {
+        const int col = tokens.back().column + static_cast<int>(tokens.back().text.size());
+        return ErrorAt(line_no, col,
+                       tokens.size() == 1 ? "expected an axis (x, y, z or *) after the joint name"
+                                          : "expected DEGREES after the axis");
+      }
+      if (tokens.size() > 3) {
+        return ErrorAt(
+            line_no, tokens[3].column,
+            "expected end of line after DEGREES, found '" + std::string(tokens[3].text) + "'");
+      }
+      const std::string_view axis = tokens[1].text;
+      int axis_index = -2;
+      if (axis == "x" || axis == "X") axis_index = 0;
+      if (axis == "y" || axis == "Y") axis_index = 1;
+      if (axis == "z" || axis == "Z") axis_index = 2;
+      if (axis == "*") axis_index = -1;
+      if (axis_index == -2) {
+        return ErrorAt(line_no, tokens[1].column,
+                       "expected an axis x, y, z or *, found '" + std::string(axis) + "'");
+      }
+      const std::string_view num = tokens[2].text;
+      double degrees = 0;
+      const auto [ptr, ec] = std::from_chars(num.data(), num.data() + num.size(), degrees);
+      if (ec != std::errc() || ptr != num.data() + num.size()) {
+        return ErrorAt(line_no, tokens[2].column,
+                       "expected a number of degrees, found '" + std::string(num) + "'");
+      }
+      if (!std::isfinite(degrees) || degrees <= 0) {
+        return ErrorAt(line_no, tokens[2].column,
+                       "range of motion must be finite and > 0, found '" + std::string(num) + "'");
+      }
+      const std::string joint(tokens[0].text);
+      if (axis_index < 0) {
+        for (int k = 0; k < 3; ++k) rom.Set(joint, k, degrees);
+      } else {
+        rom.Set(joint, axis_index, degrees);
+      }
+    }
+    if (nl == std::string_view::npos) break;
+    pos = nl + 1;
+  }
+  return rom;
+}
+
+Result<RangeOfMotion> RangeOfMotion::ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return NotFound("cannot open range-of-motion file '" + path + "'");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) return InvalidArgument("cannot read range-of-motion file '" + path + "'");
+  return Parse(ss.str());
+}
+
+void RangeOfMotion::Set(const std::string& joint, int axis, double degrees) {
+  auto it = table_.find(joint);
+  if (it == table_.end()) {
+    it = table_.emplace(joint, Vec3{kDefaultRange, kDefaultRange, kDefaultRange}).first;
+  }
+  it->second[axis] = degrees;
+}
+
+double RangeOfMotion::Get(std::string_view joint, int axis) const {
+  const auto it = table_.find(joint);
+  return it == table_.end() ? kDefaultRange : it->second[axis];
+}
+
+namespace {
+
+// V_j^k for the three axes, in degrees, before weighting and normalisation.
+Vec3 AmountOfMotion(const Clip& clip, int joint, EnergyMode mode) {
+  const Skeleton& sk = clip.skeleton;
+  const Motion& m = clip.motion;
+  const Joint& j = sk.joints[joint];
+  Vec3 v{0, 0, 0};
+  if (m.frames < 2) return v;
+  if (mode == EnergyMode::kRotvec) {
+    Quat prev = JointRotation(sk, joint, m.frame(0));
+    for (int t = 0; t + 1 < m.frames; ++t) {
+      const Quat next = JointRotation(sk, joint, m.frame(t + 1));
+      const Vec3 r = RotationVectorDegrees(Multiply(Conjugate(prev), next));
+      for (int k = 0; k < 3; ++k) v[k] += std::abs(r[k]);
+      prev = next;
+    }
+    return v;
+  }
+  for (std::size_t c = 0; c < j.channels.size(); ++c) {
+    if (!IsRotation(j.channels[c])) continue;
+    const int col = j.first_channel + static_cast<int>(c);
+    const int axis = AxisOf(j.channels[c]);
+    if (mode == EnergyMode::kEuler) {
+      double sum = 0;
+      for (int t = 0; t + 1 < m.frames; ++t)
+        sum += std::abs(WrapDegrees(m.at(t + 1, col) - m.at(t, col)));
+      v[axis] += sum;
+    } else {
+      // The printed formula telescopes to the net displacement.
+      v[axis] += std::abs(m.at(m.frames - 1, col) - m.at(0, col));
+    }
+  }
+  return v;
+}
+
+bool HasRotation(const Joint& j) {
+  for (ChannelType c : j.channels) {
+    if (IsRotation(c)) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::vector<JointEnergy> ComputeJointEnergies(const Clip& clip, const EnergyOptions& options) {
+  const Skeleton& sk = clip.skeleton;
+  const int height = sk.Height();
+  const double duration = clip.motion.DurationSeconds();
+  const bool per_second = options.normalization == EnergyNormalization::kPerSecond;
+  std::vector<JointEnergy> out(sk.joints.size());
+  for (std::size_t i = 0; i < sk.joints.size(); ++i) {
+    const Joint& j = sk.joints[i];
+    JointEnergy& e = out[i];
+    e.depth = j.depth;
+    e.weight = height - j.depth;
+    if (!HasRotation(j) || clip.motion.frames < 2) continue;
+    if (per_second && !(duration > 0)) continue;  // no duration: nothing moved per second
+    const Vec3 v = AmountOfMotion(clip, static_cast<int>(i), options.mode);
+    for (int k = 0; k < 3; ++k) {
+      double term = e.weight * v[k] / options.range_of_motion.Get(j.name, k);
+      if (per_second) term /= duration;
+      e.per_axis[k] = term;
+    }
+    e.energy = e.per_axis[0] + e.per_axis[1] + e.per_axis[2];
+  }
+  return out;
+}
+
+}  // namespace motiondb
