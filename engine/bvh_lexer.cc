@@ -1,8 +1,11 @@
 #include "engine/bvh_lexer.h"
 
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <system_error>
+
+#include <fast_float/fast_float.h>
 
 namespace motiondb {
 
@@ -24,8 +27,9 @@ const char* ParseNumber(const char* begin, const char* end, double* out) {
   if (!plus && first < end && *first == '-') ++first;
   if (first >= end || !(IsDigit(*first) || *first == '.')) return nullptr;
   double value = 0;
-  const auto [ptr, ec] = std::from_chars(q, end, value, std::chars_format::general);
-  if (ec != std::errc()) return nullptr;
+  // fast_float: the same grammar as std::from_chars, several times faster than libstdc++ 12's.
+  const auto [ptr, ec] = fast_float::from_chars(q, end, value, fast_float::chars_format::general);
+  if (ec != std::errc() || !std::isfinite(value)) return nullptr;  // 1e999 overflows to inf
   if (ptr < end && !bvh_detail::IsWhitespace(*ptr)) return nullptr;
   *out = value;
   return ptr;

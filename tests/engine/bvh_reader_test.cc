@@ -17,6 +17,9 @@
 #include "engine/bvh_lexer.h"
 #include "tests/test_support.h"
 
+// GCC cannot see that the replaced operator new below pairs with the replaced operator delete.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 // The largest single allocation made since the last reset, to prove that a declared frame count
 // is never used to allocate. Replacing operator new applies to the whole test binary; it only
 // records a maximum and otherwise behaves as the default (malloc / free, also under ASan).
