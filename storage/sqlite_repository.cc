@@ -1,0 +1,907 @@
+#include "storage/sqlite_repository.h"
+
+#include <openssl/rand.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <mutex>
+
+#include "storage/byte_io.h"
+#include "storage/content_id.h"
+#include "storage/motion_codec.h"
+#include "storage/page_token.h"
+#include "storage/schema.h"
+#include "storage/signature_codec.h"
+#include "storage/sqlite_handle.h"
+
+#ifndef MOTIONDB_VERSION
+#define MOTIONDB_VERSION "unknown"
+#endif
+
+namespace motiondb {
+
+const char* SqliteSynchronousName(SqliteSynchronous s) {
+  switch (s) {
+    case SqliteSynchronous::kOff:
+      return "off";
+    case SqliteSynchronous::kNormal:
+      return "normal";
+    case SqliteSynchronous::kFull:
+      return "full";
+    case SqliteSynchronous::kExtra:
+      return "extra";
+  }
+  return "?";
+}
+
+Result<SqliteSynchronous> ParseSqliteSynchronous(std::string_view s) {
+  for (SqliteSynchronous v : {SqliteSynchronous::kOff, SqliteSynchronous::kNormal,
+                              SqliteSynchronous::kFull, SqliteSynchronous::kExtra}) {
+    if (s == SqliteSynchronousName(v)) return v;
+  }
+  return InvalidArgument("synchronous must be one of off, normal, full, extra; got \"" +
+                         std::string(s) + "\"");
+}
+
+namespace {
+
+constexpr int kDefaultPageSize = 100;
+constexpr int kMaxPageSize = 1000;
+constexpr std::int64_t kMaxSourceChunk = std::int64_t{64} << 20;
+constexpr const char* kSecretKey = "page_token_secret";
+
+// The clip columns every metadata read selects, in ReadInfo's order.
+constexpr const char* kInfoColumns =
+    "c.id, c.name, c.frames, c.frame_time, c.joint_count, c.channel_count, c.skeleton_id, "
+    "c.created_unix_ms, c.byte_size, c.parent_ids, c.parameters_json";
+
+ClipInfo ReadInfo(const Statement& st) {
+  ClipInfo info;
+  info.id = std::string(st.Text(0));
+  info.name = std::string(st.Text(1));
+  info.frames = static_cast<int>(st.Int(2));
+  info.frame_time = st.Double(3);
+  info.joints = static_cast<int>(st.Int(4));
+  info.channels = static_cast<int>(st.Int(5));
+  info.skeleton_id = std::string(st.Text(6));
+  info.created_unix_ms = st.Int(7);
+  info.byte_size = st.Int(8);
+  if (!st.IsNull(9)) {
+    Provenance p;
+    const std::string_view ids = st.Text(9);
+    std::size_t start = 0;
+    while (start < ids.size()) {
+      const std::size_t comma = std::min(ids.find(',', start), ids.size());
+      p.parent_ids.emplace_back(ids.substr(start, comma - start));
+      start = comma + 1;
+    }
+    p.parameters_json = std::string(st.Text(10));
+    info.provenance = std::move(p);
+  }
+  return info;
+}
+
+bool IsTagKeyChar(char c) {
+  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
+         c == '.' || c == '-';
+}
+
+Status ValidateTagKey(std::string_view key) {
+  if (key.empty() || key.size() > kMaxTagKeyBytes ||
+      !std::all_of(key.begin(), key.end(), IsTagKeyChar)) {
+    return InvalidArgument("tag key \"" + std::string(key.substr(0, 80)) +
+                           "\" must be 1-64 characters of A-Z a-z 0-9 _ . -");
+  }
+  return Status::Ok();
+}
+
+Status ValidateTags(const Tags& tags) {
+  if (tags.size() > kMaxTagsPerClip) {
+    return InvalidArgument("a clip may have at most " + std::to_string(kMaxTagsPerClip) +
+                           " tags, got " + std::to_string(tags.size()));
+  }
+  for (const auto& [k, v] : tags) {
+    MOTIONDB_RETURN_IF_ERROR(ValidateTagKey(k));
+    if (v.size() > kMaxTagValueBytes || v.find('\0') != std::string::npos) {
+      return InvalidArgument("tag \"" + k + "\": value must be at most " +
+                             std::to_string(kMaxTagValueBytes) + " bytes without NUL");
+    }
+  }
+  return Status::Ok();
+}
+
+Status ValidateId(std::string_view id) {
+  if (!IsWellFormedId(id)) {
+    return InvalidArgument("clip id must be 64 lowercase hex digits (SHA-256), got \"" +
+                           std::string(id.substr(0, 80)) + "\"");
+  }
+  return Status::Ok();
+}
+
+// A signature must describe the clip it is stored with and be internally consistent.
+Status ValidateSignature(const Signature& s, int joints, int frames) {
+  const auto n = static_cast<std::size_t>(joints);
+  if (s.joint_names.size() != n || s.joints.size() != n) {
+    return InvalidArgument("signature describes " + std::to_string(s.joint_names.size()) +
+                           " joints, the clip has " + std::to_string(joints));
+  }
+  if (s.frames != frames) {
+    return InvalidArgument("signature describes " + std::to_string(s.frames) +
+                           " frames, the clip has " + std::to_string(frames));
+  }
+  if (!s.mapping.canonical.empty() && s.mapping.canonical.size() != n) {
+    return InvalidArgument("signature's canonical mapping does not have one name per joint");
+  }
+  if (s.grouping.clusters.empty() || s.grouping.clusters.front().joints.empty()) {
+    return InvalidArgument("signature has no major group");
+  }
+  for (const Cluster& c : s.grouping.clusters) {
+    for (int j : c.joints) {
+      if (j < 0 || j >= joints)
+        return InvalidArgument("signature cluster names joint out of range");
+    }
+  }
+  return Status::Ok();
+}
+
+std::string EncodeNames(const std::vector<std::string>& names) {
+  ByteWriter w;
+  w.U32(static_cast<std::uint32_t>(names.size()));
+  for (const std::string& n : names) w.Str(n);
+  return w.Take();
+}
+
+Result<std::vector<std::string>> DecodeNames(std::string_view blob) {
+  ByteReader r(blob);
+  std::vector<std::string> names(r.Count(4));
+  for (std::string& n : names) n = r.Str();
+  if (!r.ok() || !r.AtEnd()) return Internal("corrupt canonical-name blob");
+  return names;
+}
+
+// The smallest string greater than every string with this prefix, byte-wise; "" if none.
+std::string PrefixUpperBound(std::string prefix) {
+  while (!prefix.empty() && static_cast<unsigned char>(prefix.back()) == 0xff) prefix.pop_back();
+  if (!prefix.empty())
+    prefix.back() = static_cast<char>(static_cast<unsigned char>(prefix.back()) + 1);
+  return prefix;
+}
+
+std::int64_t NowUnixMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+Result<std::int64_t> QueryInt(Database& db, const char* sql) {
+  Result<Statement> st = db.Prepare(sql);
+  if (!st.ok()) return st.status();
+  Result<bool> row = st->Step();
+  if (!row.ok()) return row.status();
+  if (!*row) return Internal(std::string("no row from ") + sql);
+  return st->Int(0);
+}
+
+// Everything derived from a signature that is written with it, encoded before the write lock.
+struct EncodedSignature {
+  std::string settings;
+  std::string data;
+  std::string features;
+  std::string major_key;
+  std::string canonical_key;  // "" = NULL
+  int major_count = 0;
+  double ec = 0;
+  double sigma = 0;
+};
+
+EncodedSignature EncodeForStorage(const Signature& s) {
+  EncodedSignature e;
+  e.settings = SignatureSettings::Of(s).Key();
+  e.data = EncodeSignature(s);
+  e.features = EncodeFeatures(s.features);
+  e.major_key = MajorNameKey(s);
+  e.canonical_key = MajorCanonicalKey(s);
+  const Cluster& major = s.grouping.clusters.front();
+  e.major_count = static_cast<int>(major.joints.size());
+  e.ec = major.energy;
+  e.sigma = major.stddev;
+  return e;
+}
+
+Status InsertSignature(Database& db, const std::string& clip_id, const EncodedSignature& e) {
+  {
+    Result<Statement> st = db.Prepare(
+        "INSERT INTO signatures(clip_id, settings, engine_version, data) VALUES(?1, ?2, ?3, ?4)");
+    if (!st.ok()) return st.status();
+    st->BindText(1, clip_id)
+        .BindText(2, e.settings)
+        .BindText(3, MOTIONDB_VERSION)
+        .BindBlob(4, e.data);
+    MOTIONDB_RETURN_IF_ERROR(st->Run());
+  }
+  {
+    Result<Statement> st = db.Prepare(
+        "INSERT INTO signature_features(settings, clip_id, features) VALUES(?1, ?2, ?3)");
+    if (!st.ok()) return st.status();
+    st->BindText(1, e.settings).BindText(2, clip_id).BindBlob(3, e.features);
+    MOTIONDB_RETURN_IF_ERROR(st->Run());
+  }
+  Result<Statement> st = db.Prepare(
+      "INSERT INTO clip_major(clip_id, settings, major_key, major_count, ec, sigma, "
+      "canonical_key) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7)");
+  if (!st.ok()) return st.status();
+  st->BindText(1, clip_id).BindText(2, e.settings).BindText(3, e.major_key);
+  st->BindInt(4, e.major_count).BindDouble(5, e.ec).BindDouble(6, e.sigma);
+  if (e.canonical_key.empty()) {
+    st->BindNull(7);
+  } else {
+    st->BindText(7, e.canonical_key);
+  }
+  return st->Run();
+}
+
+class SqliteRepositoryImpl final : public Repository {
+ public:
+  static Result<std::unique_ptr<Repository>> Open(const SqliteOptions& options);
+
+  Result<PutResult> PutClip(const NewClip& clip) override;
+  Result<StoredClip> GetClip(std::string_view id) override;
+  Result<Clip> GetClipData(std::string_view id) override;
+  Result<std::string> GetClipSource(std::string_view id) override;
+  Result<std::string> ReadClipSource(std::string_view id, std::int64_t offset,
+                                     std::int64_t max_bytes) override;
+  Result<ClipPage> ListClips(const ListClipsRequest& request) override;
+  Status DeleteClip(std::string_view id) override;
+  Status PutSignature(std::string_view id, const Signature& signature) override;
+  Result<Signature> GetSignature(std::string_view id, const SignatureSettings& settings) override;
+  Result<std::vector<PaperCandidate>> FindPaperSimilar(const Signature& query,
+                                                       MajorMatch match) override;
+  Status ForEachFeatures(const SignatureSettings& settings,
+                         const std::function<Status(const FeatureRow&)>& fn) override;
+  Status ForEachSignature(
+      const SignatureSettings& settings,
+      const std::function<Status(std::string_view, const Signature&)>& fn) override;
+  Result<StoredSkeleton> GetSkeleton(std::string_view skeleton_id) override;
+  Result<RepositoryStats> GetStats() override;
+
+ private:
+  // A reader connection borrowed from the pool for one call; returned on destruction.
+  class Lease {
+   public:
+    Lease(SqliteRepositoryImpl* repo, Database* db) : repo_(repo), db_(db) {}
+    Lease(const Lease&) = delete;
+    Lease& operator=(const Lease&) = delete;
+    ~Lease() { repo_->Release(db_); }
+    Database& db() { return *db_; }
+
+   private:
+    SqliteRepositoryImpl* repo_;
+    Database* db_;
+  };
+
+  SqliteRepositoryImpl(Database writer, std::vector<Database> readers, std::string secret)
+      : writer_(std::move(writer)), readers_(std::move(readers)), tokens_(std::move(secret)) {
+    for (Database& r : readers_) free_readers_.push_back(&r);
+  }
+
+  Lease Acquire() {
+    std::unique_lock lock(pool_mu_);
+    pool_cv_.wait(lock, [this] { return !free_readers_.empty(); });
+    Database* db = free_readers_.back();
+    free_readers_.pop_back();
+    return Lease(this, db);
+  }
+  void Release(Database* db) {
+    {
+      std::lock_guard lock(pool_mu_);
+      free_readers_.push_back(db);
+    }
+    pool_cv_.notify_one();
+  }
+
+  // Reads done on a leased reader inside one snapshot.
+  Result<ClipInfo> LoadInfo(Database& db, std::string_view id);
+  Status LoadTags(Database& db, ClipInfo& info);
+  Result<Signature> LoadSignature(Database& db, std::string_view id, const std::string& settings);
+  Result<std::string> ReadSource(std::string_view id, std::int64_t offset, std::int64_t max_bytes,
+                                 bool whole);
+
+  std::mutex write_mu_;
+  Database writer_;  // GUARDED_BY(write_mu_): the only connection that writes
+
+  std::mutex pool_mu_;
+  std::condition_variable pool_cv_;
+  std::vector<Database> readers_;        // fixed after construction
+  std::vector<Database*> free_readers_;  // GUARDED_BY(pool_mu_)
+
+  const PageTokenCodec tokens_;  // immutable, safe to share
+};
+
+Result<std::unique_ptr<Repository>> SqliteRepositoryImpl::Open(const SqliteOptions& options) {
+  if (options.path.empty() || options.path == ":memory:" || options.path.starts_with("file:")) {
+    return InvalidArgument("database path must name a file (readers share it), got \"" +
+                           options.path + "\"");
+  }
+  if (options.reader_connections < 1 || options.reader_connections > 64) {
+    return InvalidArgument("reader_connections must be 1..64");
+  }
+  if (options.busy_timeout_ms < 0) return InvalidArgument("busy_timeout_ms must be >= 0");
+
+  const int write_flags =
+      options.read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+  Result<Database> writer = Database::Open(options.path, write_flags, options.busy_timeout_ms);
+  if (!writer.ok()) return writer.status();
+  Database& w = *writer;
+  MOTIONDB_RETURN_IF_ERROR(w.Exec("PRAGMA foreign_keys = ON"));
+  if (!options.read_only) {
+    MOTIONDB_RETURN_IF_ERROR(w.Exec("PRAGMA journal_mode = WAL"));
+    const std::string sync =
+        std::string("PRAGMA synchronous = ") + SqliteSynchronousName(options.synchronous);
+    MOTIONDB_RETURN_IF_ERROR(w.Exec(sync.c_str()));
+    MOTIONDB_RETURN_IF_ERROR(Migrate(w));
+  } else {
+    Result<int> version = SchemaVersion(w);
+    if (!version.ok()) return version.status();
+    if (*version != kSchemaVersion) {
+      return FailedPrecondition("read-only database has schema version " +
+                                std::to_string(*version) + ", this build needs " +
+                                std::to_string(kSchemaVersion) + " (open it writable to migrate)");
+    }
+  }
+
+  // The page-token secret: made once per database, so tokens survive restarts.
+  std::string secret;
+  {
+    Result<Statement> st = w.Prepare("SELECT value FROM meta WHERE key = ?1");
+    if (!st.ok()) return st.status();
+    st->BindText(1, kSecretKey);
+    Result<bool> row = st->Step();
+    if (!row.ok()) return row.status();
+    if (*row) secret = std::string(st->Blob(0));
+  }
+  if (secret.empty()) {
+    if (options.read_only) return FailedPrecondition("read-only database was never initialised");
+    secret.resize(32);
+    if (RAND_bytes(reinterpret_cast<unsigned char*>(secret.data()), 32) != 1) {
+      return Internal("no random bytes for the page-token secret");
+    }
+    Result<Statement> st =
+        w.Prepare("INSERT INTO meta(key, value) VALUES(?1, ?2) ON CONFLICT(key) DO NOTHING");
+    if (!st.ok()) return st.status();
+    st->BindText(1, kSecretKey).BindBlob(2, secret);
+    MOTIONDB_RETURN_IF_ERROR(st->Run());
+  }
+
+  std::vector<Database> readers;
+  for (int i = 0; i < options.reader_connections; ++i) {
+    Result<Database> r =
+        Database::Open(options.path, SQLITE_OPEN_READONLY, options.busy_timeout_ms);
+    if (!r.ok()) return r.status();
+    readers.push_back(std::move(*r));
+  }
+  return std::unique_ptr<Repository>(
+      new SqliteRepositoryImpl(std::move(w), std::move(readers), std::move(secret)));
+}
+
+Result<PutResult> SqliteRepositoryImpl::PutClip(const NewClip& in) {
+  // Validate and encode everything before taking the write lock.
+  if (in.name.empty() || in.name.size() > kMaxClipNameBytes ||
+      in.name.find('\0') != std::string::npos) {
+    return InvalidArgument("clip name must be 1-" + std::to_string(kMaxClipNameBytes) +
+                           " bytes without NUL");
+  }
+  MOTIONDB_RETURN_IF_ERROR(ValidateTags(in.tags));
+  const Skeleton& skeleton = in.clip.skeleton;
+  const Motion& motion = in.clip.motion;
+  if (skeleton.joints.empty()) return InvalidArgument("clip has no joints");
+  if (motion.channels != skeleton.channel_count) {
+    return InvalidArgument("motion has " + std::to_string(motion.channels) +
+                           " channels, the skeleton " + std::to_string(skeleton.channel_count));
+  }
+  MOTIONDB_RETURN_IF_ERROR(
+      ValidateSignature(in.signature, static_cast<int>(skeleton.joints.size()), motion.frames));
+  std::string parent_ids;
+  if (in.provenance) {
+    for (const std::string& p : in.provenance->parent_ids) {
+      MOTIONDB_RETURN_IF_ERROR(ValidateId(p));
+      if (!parent_ids.empty()) parent_ids += ',';
+      parent_ids += p;
+    }
+  }
+  Result<std::string> motion_blob = EncodeMotion(motion);
+  if (!motion_blob.ok()) return motion_blob.status();
+  const std::string id = ContentId(in.source);
+  if (id.empty()) return Internal("SHA-256 failed");
+  const std::string hierarchy = EncodeHierarchy(skeleton);
+  const std::string skeleton_id = ContentId(hierarchy);
+  const std::string canonical = EncodeNames(in.signature.mapping.canonical);
+  const EncodedSignature sig = EncodeForStorage(in.signature);
+
+  std::lock_guard lock(write_mu_);
+  Result<Transaction> tx = Transaction::Begin(writer_, Transaction::Mode::kImmediate);
+  if (!tx.ok()) return tx.status();
+  {
+    Result<Statement> st = writer_.Prepare("SELECT 1 FROM clips WHERE id = ?1");
+    if (!st.ok()) return st.status();
+    st->BindText(1, id);
+    Result<bool> row = st->Step();
+    if (!row.ok()) return row.status();
+    if (*row) return PutResult{id, false};  // the transaction rolls back: nothing changed
+  }
+  {
+    Result<Statement> st = writer_.Prepare(
+        "INSERT INTO skeletons(id, hierarchy, joint_count, channel_count, rig, canonical) "
+        "VALUES(?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT(id) DO NOTHING");
+    if (!st.ok()) return st.status();
+    st->BindText(1, skeleton_id).BindBlob(2, hierarchy);
+    st->BindInt(3, static_cast<std::int64_t>(skeleton.joints.size()))
+        .BindInt(4, skeleton.channel_count);
+    st->BindText(5, in.signature.mapping.rig).BindBlob(6, canonical);
+    MOTIONDB_RETURN_IF_ERROR(st->Run());
+  }
+  {
+    Result<Statement> st = writer_.Prepare(
+        "INSERT INTO clips(id, name, skeleton_id, frames, frame_time, joint_count, "
+        "channel_count, byte_size, created_unix_ms, signature_settings, parent_ids, "
+        "parameters_json) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");
+    if (!st.ok()) return st.status();
+    st->BindText(1, id).BindText(2, in.name).BindText(3, skeleton_id);
+    st->BindInt(4, motion.frames).BindDouble(5, motion.frame_time);
+    st->BindInt(6, static_cast<std::int64_t>(skeleton.joints.size())).BindInt(7, motion.channels);
+    st->BindInt(8, static_cast<std::int64_t>(in.source.size())).BindInt(9, NowUnixMs());
+    st->BindText(10, sig.settings);
+    if (in.provenance) {
+      st->BindText(11, parent_ids).BindText(12, in.provenance->parameters_json);
+    } else {
+      st->BindNull(11).BindNull(12);
+    }
+    MOTIONDB_RETURN_IF_ERROR(st->Run());
+  }
+  if (!in.tags.empty()) {
+    Result<Statement> st =
+        writer_.Prepare("INSERT INTO clip_tags(clip_id, key, value) VALUES(?1, ?2, ?3)");
+    if (!st.ok()) return st.status();
+    for (const auto& [k, v] : in.tags) {
+      st->BindText(1, id).BindText(2, k).BindText(3, v);
+      MOTIONDB_RETURN_IF_ERROR(st->Run());
+      st->Reset();
+    }
+  }
+  {
+    Result<Statement> st =
+        writer_.Prepare("INSERT INTO clip_sources(clip_id, bytes) VALUES(?1, ?2)");
+    if (!st.ok()) return st.status();
+    st->BindText(1, id).BindBlob(2, in.source);
+    MOTIONDB_RETURN_IF_ERROR(st->Run());
+  }
+  {
+    Result<Statement> st = writer_.Prepare("INSERT INTO clip_motion(clip_id, data) VALUES(?1, ?2)");
+    if (!st.ok()) return st.status();
+    st->BindText(1, id).BindBlob(2, *motion_blob);
+    MOTIONDB_RETURN_IF_ERROR(st->Run());
+  }
+  MOTIONDB_RETURN_IF_ERROR(InsertSignature(writer_, id, sig));
+  MOTIONDB_RETURN_IF_ERROR(tx->Commit());
+  return PutResult{id, true};
+}
+
+Result<ClipInfo> SqliteRepositoryImpl::LoadInfo(Database& db, std::string_view id) {
+  Result<Statement> st =
+      db.Prepare(std::string("SELECT ") + kInfoColumns + " FROM clips c WHERE c.id = ?1");
+  if (!st.ok()) return st.status();
+  st->BindText(1, id);
+  Result<bool> row = st->Step();
+  if (!row.ok()) return row.status();
+  if (!*row) return NotFound("no clip with id " + std::string(id));
+  ClipInfo info = ReadInfo(*st);
+  MOTIONDB_RETURN_IF_ERROR(LoadTags(db, info));
+  return info;
+}
+
+Status SqliteRepositoryImpl::LoadTags(Database& db, ClipInfo& info) {
+  Result<Statement> st = db.Prepare("SELECT key, value FROM clip_tags WHERE clip_id = ?1");
+  if (!st.ok()) return st.status();
+  st->BindText(1, info.id);
+  for (;;) {
+    Result<bool> row = st->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return Status::Ok();
+    info.tags.emplace(std::string(st->Text(0)), std::string(st->Text(1)));
+  }
+}
+
+Result<Signature> SqliteRepositoryImpl::LoadSignature(Database& db, std::string_view id,
+                                                      const std::string& settings) {
+  Result<Statement> st =
+      db.Prepare("SELECT data FROM signatures WHERE clip_id = ?1 AND settings = ?2");
+  if (!st.ok()) return st.status();
+  st->BindText(1, id).BindText(2, settings);
+  Result<bool> row = st->Step();
+  if (!row.ok()) return row.status();
+  if (!*row) {
+    return NotFound("clip " + std::string(id) + " has no signature for settings " + settings);
+  }
+  return DecodeSignature(st->Blob(0));
+}
+
+Result<StoredClip> SqliteRepositoryImpl::GetClip(std::string_view id) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateId(id));
+  Lease lease = Acquire();
+  Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
+  if (!tx.ok()) return tx.status();
+  Result<ClipInfo> info = LoadInfo(lease.db(), id);
+  if (!info.ok()) return info.status();
+  std::string settings;
+  {
+    Result<Statement> st = lease.db().Prepare("SELECT signature_settings FROM clips WHERE id = ?1");
+    if (!st.ok()) return st.status();
+    st->BindText(1, id);
+    Result<bool> row = st->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return NotFound("no clip with id " + std::string(id));
+    settings = std::string(st->Text(0));
+  }
+  Result<Signature> sig = LoadSignature(lease.db(), id, settings);
+  if (!sig.ok()) return sig.status();
+  return StoredClip{std::move(*info), std::move(*sig)};
+}
+
+Result<Clip> SqliteRepositoryImpl::GetClipData(std::string_view id) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateId(id));
+  Lease lease = Acquire();
+  Result<Statement> st = lease.db().Prepare(
+      "SELECT m.data, s.hierarchy FROM clips c JOIN clip_motion m ON m.clip_id = c.id "
+      "JOIN skeletons s ON s.id = c.skeleton_id WHERE c.id = ?1");
+  if (!st.ok()) return st.status();
+  st->BindText(1, id);
+  Result<bool> row = st->Step();
+  if (!row.ok()) return row.status();
+  if (!*row) return NotFound("no clip with id " + std::string(id));
+  Result<Motion> motion = DecodeMotion(st->Blob(0));
+  if (!motion.ok()) return motion.status();
+  Result<Skeleton> skeleton = DecodeHierarchy(st->Blob(1));
+  if (!skeleton.ok()) return skeleton.status();
+  if (skeleton->channel_count != motion->channels) {
+    return Internal("stored motion of clip " + std::string(id) +
+                    " does not match its skeleton's channel count");
+  }
+  Clip clip;
+  clip.skeleton = std::move(*skeleton);
+  clip.motion = std::move(*motion);
+  return clip;
+}
+
+Result<std::string> SqliteRepositoryImpl::ReadSource(std::string_view id, std::int64_t offset,
+                                                     std::int64_t max_bytes, bool whole) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateId(id));
+  if (offset < 0 || max_bytes < 0) return InvalidArgument("offset and length must be >= 0");
+  Lease lease = Acquire();
+  Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
+  if (!tx.ok()) return tx.status();
+  Result<Statement> st = lease.db().Prepare("SELECT rowid FROM clip_sources WHERE clip_id = ?1");
+  if (!st.ok()) return st.status();
+  st->BindText(1, id);
+  Result<bool> row = st->Step();
+  if (!row.ok()) return row.status();
+  if (!*row) return NotFound("no clip with id " + std::string(id));
+  Result<Blob> blob = Blob::Open(lease.db(), "clip_sources", "bytes", st->Int(0));
+  if (!blob.ok()) return blob.status();
+  const std::int64_t size = blob->size();
+  if (whole) max_bytes = size;
+  const std::int64_t begin = std::min(offset, size);
+  const std::int64_t n = std::min(max_bytes, size - begin);
+  std::string out(static_cast<std::size_t>(n), '\0');
+  if (n > 0) MOTIONDB_RETURN_IF_ERROR(blob->Read(begin, out));
+  return out;
+}
+
+Result<std::string> SqliteRepositoryImpl::GetClipSource(std::string_view id) {
+  return ReadSource(id, 0, 0, /*whole=*/true);
+}
+
+Result<std::string> SqliteRepositoryImpl::ReadClipSource(std::string_view id, std::int64_t offset,
+                                                         std::int64_t max_bytes) {
+  return ReadSource(id, offset, std::min(max_bytes, kMaxSourceChunk), /*whole=*/false);
+}
+
+Result<ClipPage> SqliteRepositoryImpl::ListClips(const ListClipsRequest& request) {
+  if (request.page_size < 0) return InvalidArgument("page_size must be >= 0");
+  const int page_size =
+      request.page_size == 0 ? kDefaultPageSize : std::min(request.page_size, kMaxPageSize);
+  for (const auto& [k, v] : request.filter.tags) MOTIONDB_RETURN_IF_ERROR(ValidateTagKey(k));
+  std::optional<PagePosition> after;
+  if (!request.page_token.empty()) {
+    Result<PagePosition> pos = tokens_.Parse(request.page_token, request.filter);
+    if (!pos.ok()) return pos.status();
+    after = std::move(*pos);
+  }
+
+  // The SQL text depends only on which conditions are present; every value is bound.
+  const std::string& prefix = request.filter.name_prefix;
+  const std::string upper = PrefixUpperBound(prefix);
+  std::string sql = std::string("SELECT ") + kInfoColumns + " FROM clips c WHERE 1";
+  int next = 1;
+  const int prefix_at = next;
+  if (!prefix.empty()) {
+    sql += " AND c.name >= ?" + std::to_string(next++);
+    if (!upper.empty()) sql += " AND c.name < ?" + std::to_string(next++);
+  }
+  const int after_at = next;
+  if (after) {
+    sql +=
+        " AND (c.name, c.id) > (?" + std::to_string(next) + ", ?" + std::to_string(next + 1) + ")";
+    next += 2;
+  }
+  const int tags_at = next;
+  for (std::size_t i = 0; i < request.filter.tags.size(); ++i) {
+    sql += " AND EXISTS (SELECT 1 FROM clip_tags t WHERE t.clip_id = c.id AND t.key = ?" +
+           std::to_string(next) + " AND t.value = ?" + std::to_string(next + 1) + ")";
+    next += 2;
+  }
+  sql += " ORDER BY c.name, c.id LIMIT ?" + std::to_string(next);
+
+  Lease lease = Acquire();
+  Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
+  if (!tx.ok()) return tx.status();
+  Result<Statement> st = lease.db().Prepare(sql);
+  if (!st.ok()) return st.status();
+  if (!prefix.empty()) {
+    st->BindText(prefix_at, prefix);
+    if (!upper.empty()) st->BindText(prefix_at + 1, upper);
+  }
+  if (after) st->BindText(after_at, after->name).BindText(after_at + 1, after->id);
+  int at = tags_at;
+  for (const auto& [k, v] : request.filter.tags) {
+    st->BindText(at, k).BindText(at + 1, v);
+    at += 2;
+  }
+  st->BindInt(next, page_size + 1);  // one extra row tells whether another page exists
+
+  ClipPage page;
+  bool more = false;
+  for (;;) {
+    Result<bool> row = st->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) break;
+    if (static_cast<int>(page.clips.size()) == page_size) {
+      more = true;
+      break;
+    }
+    page.clips.push_back(ReadInfo(*st));
+  }
+  for (ClipInfo& info : page.clips) MOTIONDB_RETURN_IF_ERROR(LoadTags(lease.db(), info));
+  if (more) {
+    page.next_page_token =
+        tokens_.Issue({page.clips.back().name, page.clips.back().id}, request.filter);
+  }
+  return page;
+}
+
+Status SqliteRepositoryImpl::DeleteClip(std::string_view id) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateId(id));
+  std::lock_guard lock(write_mu_);
+  Result<Transaction> tx = Transaction::Begin(writer_, Transaction::Mode::kImmediate);
+  if (!tx.ok()) return tx.status();
+  std::string skeleton_id;
+  {
+    Result<Statement> st = writer_.Prepare("SELECT skeleton_id FROM clips WHERE id = ?1");
+    if (!st.ok()) return st.status();
+    st->BindText(1, id);
+    Result<bool> row = st->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return NotFound("no clip with id " + std::string(id));
+    skeleton_id = std::string(st->Text(0));
+  }
+  {
+    // Tags, source, motion and signatures go with it (ON DELETE CASCADE).
+    Result<Statement> st = writer_.Prepare("DELETE FROM clips WHERE id = ?1");
+    if (!st.ok()) return st.status();
+    st->BindText(1, id);
+    MOTIONDB_RETURN_IF_ERROR(st->Run());
+  }
+  {
+    Result<Statement> st = writer_.Prepare(
+        "DELETE FROM skeletons WHERE id = ?1 AND NOT EXISTS "
+        "(SELECT 1 FROM clips WHERE skeleton_id = ?1)");
+    if (!st.ok()) return st.status();
+    st->BindText(1, skeleton_id);
+    MOTIONDB_RETURN_IF_ERROR(st->Run());
+  }
+  return tx->Commit();
+}
+
+Status SqliteRepositoryImpl::PutSignature(std::string_view id, const Signature& signature) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateId(id));
+  std::lock_guard lock(write_mu_);
+  Result<Transaction> tx = Transaction::Begin(writer_, Transaction::Mode::kImmediate);
+  if (!tx.ok()) return tx.status();
+  const std::string clip_id(id);
+  {
+    Result<Statement> st = writer_.Prepare("SELECT joint_count, frames FROM clips WHERE id = ?1");
+    if (!st.ok()) return st.status();
+    st->BindText(1, clip_id);
+    Result<bool> row = st->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return NotFound("no clip with id " + clip_id);
+    MOTIONDB_RETURN_IF_ERROR(
+        ValidateSignature(signature, static_cast<int>(st->Int(0)), static_cast<int>(st->Int(1))));
+  }
+  const EncodedSignature sig = EncodeForStorage(signature);
+  {
+    Result<Statement> st =
+        writer_.Prepare("DELETE FROM signatures WHERE clip_id = ?1 AND settings = ?2");
+    if (!st.ok()) return st.status();
+    st->BindText(1, clip_id).BindText(2, sig.settings);
+    MOTIONDB_RETURN_IF_ERROR(st->Run());
+  }
+  MOTIONDB_RETURN_IF_ERROR(InsertSignature(writer_, clip_id, sig));
+  return tx->Commit();
+}
+
+Result<Signature> SqliteRepositoryImpl::GetSignature(std::string_view id,
+                                                     const SignatureSettings& settings) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateId(id));
+  Lease lease = Acquire();
+  Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
+  if (!tx.ok()) return tx.status();
+  Result<std::int64_t> exists = [&]() -> Result<std::int64_t> {
+    Result<Statement> st = lease.db().Prepare("SELECT count(*) FROM clips WHERE id = ?1");
+    if (!st.ok()) return st.status();
+    st->BindText(1, id);
+    Result<bool> row = st->Step();
+    if (!row.ok()) return row.status();
+    return st->Int(0);
+  }();
+  if (!exists.ok()) return exists.status();
+  if (*exists == 0) return NotFound("no clip with id " + std::string(id));
+  return LoadSignature(lease.db(), id, settings.Key());
+}
+
+Result<std::vector<PaperCandidate>> SqliteRepositoryImpl::FindPaperSimilar(const Signature& query,
+                                                                           MajorMatch match) {
+  if (query.grouping.clusters.empty() || query.grouping.clusters.front().joints.empty()) {
+    return InvalidArgument("query signature has no major group");
+  }
+  const Cluster& major = query.grouping.clusters.front();
+  const double ec = major.energy;
+  const double sigma = major.stddev;
+  if (!std::isfinite(ec) || !std::isfinite(sigma) || sigma < 0) {
+    return InvalidArgument("query signature's major group energy or spread is not finite");
+  }
+  const std::string key =
+      match == MajorMatch::kNames ? MajorNameKey(query) : MajorCanonicalKey(query);
+  std::vector<PaperCandidate> out;
+  if (key.empty()) return out;  // canonical match with an unmapped major joint: nothing matches
+
+  // The index (settings, key, ec) narrows to |ec diff| <= sigma_query; the exact criterion
+  // (<= min of both spreads) is applied to that small range below.
+  const char* sql =
+      match == MajorMatch::kNames
+          ? "SELECT m.clip_id, c.name, m.ec, m.sigma FROM clip_major m "
+            "JOIN clips c ON c.id = m.clip_id "
+            "WHERE m.settings = ?1 AND m.major_key = ?2 AND m.ec BETWEEN ?3 AND ?4"
+          : "SELECT m.clip_id, c.name, m.ec, m.sigma FROM clip_major m "
+            "JOIN clips c ON c.id = m.clip_id "
+            "WHERE m.settings = ?1 AND m.canonical_key = ?2 AND m.ec BETWEEN ?3 AND ?4";
+  const std::string settings = SignatureSettings::Of(query).Key();
+  Lease lease = Acquire();
+  Result<Statement> st = lease.db().Prepare(sql);
+  if (!st.ok()) return st.status();
+  st->BindText(1, settings).BindText(2, key).BindDouble(3, ec - sigma).BindDouble(4, ec + sigma);
+  for (;;) {
+    Result<bool> row = st->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) break;
+    const double delta = std::fabs(st->Double(2) - ec);
+    if (delta <= std::min(sigma, st->Double(3))) {
+      out.push_back({std::string(st->Text(0)), std::string(st->Text(1)), delta});
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const PaperCandidate& a, const PaperCandidate& b) {
+    return a.delta_energy != b.delta_energy ? a.delta_energy < b.delta_energy : a.id < b.id;
+  });
+  return out;
+}
+
+Status SqliteRepositoryImpl::ForEachFeatures(const SignatureSettings& settings,
+                                             const std::function<Status(const FeatureRow&)>& fn) {
+  const std::string key = settings.Key();
+  Lease lease = Acquire();
+  Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
+  if (!tx.ok()) return tx.status();
+  Result<Statement> st = lease.db().Prepare(
+      "SELECT clip_id, features FROM signature_features WHERE settings = ?1 ORDER BY clip_id");
+  if (!st.ok()) return st.status();
+  st->BindText(1, key);
+  FeatureRow row;
+  for (;;) {
+    Result<bool> has = st->Step();
+    if (!has.ok()) return has.status();
+    if (!*has) return Status::Ok();
+    Result<std::vector<double>> features = DecodeFeatures(st->Blob(1));
+    if (!features.ok()) return features.status();
+    row.clip_id = std::string(st->Text(0));
+    row.features = *features;
+    MOTIONDB_RETURN_IF_ERROR(fn(row));
+  }
+}
+
+Status SqliteRepositoryImpl::ForEachSignature(
+    const SignatureSettings& settings,
+    const std::function<Status(std::string_view, const Signature&)>& fn) {
+  const std::string key = settings.Key();
+  Lease lease = Acquire();
+  Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
+  if (!tx.ok()) return tx.status();
+  Result<Statement> st = lease.db().Prepare(
+      "SELECT s.clip_id, s.data FROM signature_features f JOIN signatures s "
+      "ON s.clip_id = f.clip_id AND s.settings = f.settings WHERE f.settings = ?1 "
+      "ORDER BY f.clip_id");
+  if (!st.ok()) return st.status();
+  st->BindText(1, key);
+  for (;;) {
+    Result<bool> has = st->Step();
+    if (!has.ok()) return has.status();
+    if (!*has) return Status::Ok();
+    Result<Signature> sig = DecodeSignature(st->Blob(1));
+    if (!sig.ok()) return sig.status();
+    const std::string clip_id(st->Text(0));
+    MOTIONDB_RETURN_IF_ERROR(fn(clip_id, *sig));
+  }
+}
+
+Result<StoredSkeleton> SqliteRepositoryImpl::GetSkeleton(std::string_view skeleton_id) {
+  if (!IsWellFormedId(skeleton_id)) {
+    return InvalidArgument("skeleton id must be 64 lowercase hex digits");
+  }
+  Lease lease = Acquire();
+  Result<Statement> st =
+      lease.db().Prepare("SELECT hierarchy, rig, canonical FROM skeletons WHERE id = ?1");
+  if (!st.ok()) return st.status();
+  st->BindText(1, skeleton_id);
+  Result<bool> row = st->Step();
+  if (!row.ok()) return row.status();
+  if (!*row) return NotFound("no skeleton with id " + std::string(skeleton_id));
+  Result<Skeleton> skeleton = DecodeHierarchy(st->Blob(0));
+  if (!skeleton.ok()) return skeleton.status();
+  Result<std::vector<std::string>> canonical = DecodeNames(st->Blob(2));
+  if (!canonical.ok()) return canonical.status();
+  StoredSkeleton out;
+  out.id = std::string(skeleton_id);
+  out.skeleton = std::move(*skeleton);
+  out.mapping.rig = std::string(st->Text(1));
+  out.mapping.canonical = std::move(*canonical);
+  return out;
+}
+
+Result<RepositoryStats> SqliteRepositoryImpl::GetStats() {
+  Lease lease = Acquire();
+  Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
+  if (!tx.ok()) return tx.status();
+  RepositoryStats stats;
+  Result<std::int64_t> v = QueryInt(lease.db(), "SELECT count(*) FROM clips");
+  if (!v.ok()) return v.status();
+  stats.clips = *v;
+  v = QueryInt(lease.db(), "SELECT coalesce(sum(frames), 0) FROM clips");
+  if (!v.ok()) return v.status();
+  stats.total_frames = *v;
+  v = QueryInt(lease.db(), "SELECT count(*) FROM skeletons");
+  if (!v.ok()) return v.status();
+  stats.skeletons = *v;
+  Result<std::int64_t> pages = QueryInt(lease.db(), "PRAGMA page_count");
+  if (!pages.ok()) return pages.status();
+  Result<std::int64_t> page_size = QueryInt(lease.db(), "PRAGMA page_size");
+  if (!page_size.ok()) return page_size.status();
+  stats.database_bytes = *pages * *page_size;
+  return stats;
+}
+
+}  // namespace
+
+Result<std::unique_ptr<Repository>> SqliteRepository::Open(const SqliteOptions& options) {
+  return SqliteRepositoryImpl::Open(options);
+}
+
+}  // namespace motiondb

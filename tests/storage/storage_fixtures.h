@@ -1,0 +1,176 @@
+// Hand-made clips and signatures for the storage tests, and a temporary directory that cleans
+// up after itself. Built in code so the storage tests do not depend on the BVH reader or the
+// analysis; the corpus tests use the real engine where it is available.
+#pragma once
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "engine/clip.h"
+#include "engine/signature.h"
+
+namespace motiondb::testing {
+
+class TempDir {
+ public:
+  TempDir() {
+    std::string tmpl =
+        (std::filesystem::temp_directory_path() / "motiondb-storage-XXXXXX").string();
+    path_ = mkdtemp(tmpl.data());
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::string File(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// A chain skeleton root -> j1 -> ... with `joints` joints named prefix+index, 6 channels on
+// the root and 3 rotations elsewhere, an End Site on the last joint, and pseudo-random motion.
+inline Clip MakeClip(int joints, int frames, unsigned seed, const std::string& prefix = "J") {
+  Clip clip;
+  int column = 0;
+  for (int i = 0; i < joints; ++i) {
+    Joint j;
+    j.name = prefix + std::to_string(i);
+    j.parent = i - 1;
+    j.depth = i;
+    j.offset = {0.5 * i, 10.0 + i, -0.25 * i};
+    if (i == 0) {
+      j.channels = {ChannelType::kXposition, ChannelType::kYposition, ChannelType::kZposition,
+                    ChannelType::kZrotation, ChannelType::kXrotation, ChannelType::kYrotation};
+    } else {
+      j.channels = {ChannelType::kZrotation, ChannelType::kYrotation, ChannelType::kXrotation};
+    }
+    j.first_channel = column;
+    column += static_cast<int>(j.channels.size());
+    if (i == joints - 1) j.end_sites.push_back({0, 3.5, 0});
+    clip.skeleton.joints.push_back(j);
+  }
+  clip.skeleton.channel_count = column;
+  clip.motion.frames = frames;
+  clip.motion.channels = column;
+  clip.motion.frame_time = 1.0 / 120.0;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> d(-180.0, 180.0);
+  clip.motion.values.resize(static_cast<std::size_t>(frames) * column);
+  for (double& v : clip.motion.values) v = d(rng);
+  return clip;
+}
+
+// A consistent signature for `clip`: cluster 0 holds `major` (joint indices), the rest one
+// minor cluster; EC and sigma as given; every other field filled with distinct values.
+inline Signature MakeSignature(const Clip& clip, const std::vector<int>& major, double ec,
+                               double sigma, unsigned seed = 1) {
+  Signature s;
+  const int n = static_cast<int>(clip.skeleton.joints.size());
+  s.frames = clip.motion.frames;
+  s.frame_time = clip.motion.frame_time;
+  s.height = clip.skeleton.Height();
+  s.mapping.rig = "generic";
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> d(0.0, 5.0);
+  Cluster major_cluster, minor_cluster;
+  major_cluster.energy = ec;
+  major_cluster.stddev = sigma;
+  minor_cluster.energy = ec / 10;
+  minor_cluster.stddev = sigma / 10;
+  s.grouping.cluster_of_joint.assign(n, 1);
+  for (int j : major) s.grouping.cluster_of_joint[j] = 0;
+  for (int j = 0; j < n; ++j) {
+    const Joint& joint = clip.skeleton.joints[j];
+    s.joint_names.push_back(joint.name);
+    s.mapping.canonical.push_back(j % 4 == 3 ? "" : "canon_" + joint.name);
+    JointEnergy e;
+    e.depth = joint.depth;
+    e.weight = s.height - joint.depth;
+    e.per_axis = {d(rng), d(rng), d(rng)};
+    e.energy = e.per_axis[0] + e.per_axis[1] + e.per_axis[2];
+    s.joints.push_back(e);
+    (s.grouping.cluster_of_joint[j] == 0 ? major_cluster : minor_cluster).joints.push_back(j);
+    EditLimit l;
+    l.lower = d(rng);
+    l.upper = j == 0 ? std::numeric_limits<double>::infinity() : l.lower + d(rng);
+    l.may_rise = l.upper - e.energy;
+    l.may_fall = e.energy - l.lower;
+    s.grouping.limits.push_back(l);
+  }
+  s.grouping.clusters.push_back(major_cluster);
+  if (!minor_cluster.joints.empty()) s.grouping.clusters.push_back(minor_cluster);
+  for (int i = 0; i < 63; ++i) s.features.push_back(d(rng));
+  return s;
+}
+
+inline void ExpectSameClip(const Clip& a, const Clip& b) {
+  ASSERT_EQ(a.skeleton.joints.size(), b.skeleton.joints.size());
+  EXPECT_EQ(a.skeleton.channel_count, b.skeleton.channel_count);
+  for (std::size_t i = 0; i < a.skeleton.joints.size(); ++i) {
+    const Joint& x = a.skeleton.joints[i];
+    const Joint& y = b.skeleton.joints[i];
+    EXPECT_EQ(x.name, y.name);
+    EXPECT_EQ(x.parent, y.parent);
+    EXPECT_EQ(x.depth, y.depth);
+    EXPECT_EQ(x.offset, y.offset);
+    EXPECT_EQ(x.channels, y.channels);
+    EXPECT_EQ(x.first_channel, y.first_channel);
+    EXPECT_EQ(x.end_sites, y.end_sites);
+  }
+  EXPECT_EQ(a.motion.frames, b.motion.frames);
+  EXPECT_EQ(a.motion.channels, b.motion.channels);
+  EXPECT_EQ(a.motion.frame_time, b.motion.frame_time);
+  ASSERT_EQ(a.motion.values.size(), b.motion.values.size());
+  // Bit-exact: memcmp, so -0 and NaN payloads count too.
+  EXPECT_EQ(0, std::memcmp(a.motion.values.data(), b.motion.values.data(),
+                           a.motion.values.size() * sizeof(double)));
+}
+
+inline void ExpectSameSignature(const Signature& a, const Signature& b) {
+  EXPECT_EQ(a.version, b.version);
+  EXPECT_EQ(a.mode, b.mode);
+  EXPECT_EQ(a.normalization, b.normalization);
+  EXPECT_EQ(a.requested_clusters, b.requested_clusters);
+  EXPECT_EQ(a.frames, b.frames);
+  EXPECT_EQ(a.frame_time, b.frame_time);
+  EXPECT_EQ(a.height, b.height);
+  EXPECT_EQ(a.joint_names, b.joint_names);
+  EXPECT_EQ(a.mapping.rig, b.mapping.rig);
+  EXPECT_EQ(a.mapping.canonical, b.mapping.canonical);
+  ASSERT_EQ(a.joints.size(), b.joints.size());
+  for (std::size_t i = 0; i < a.joints.size(); ++i) {
+    EXPECT_EQ(a.joints[i].depth, b.joints[i].depth);
+    EXPECT_EQ(a.joints[i].weight, b.joints[i].weight);
+    EXPECT_EQ(a.joints[i].energy, b.joints[i].energy);
+    EXPECT_EQ(a.joints[i].per_axis, b.joints[i].per_axis);
+  }
+  EXPECT_EQ(a.grouping.cluster_of_joint, b.grouping.cluster_of_joint);
+  ASSERT_EQ(a.grouping.clusters.size(), b.grouping.clusters.size());
+  for (std::size_t i = 0; i < a.grouping.clusters.size(); ++i) {
+    EXPECT_EQ(a.grouping.clusters[i].joints, b.grouping.clusters[i].joints);
+    EXPECT_EQ(a.grouping.clusters[i].energy, b.grouping.clusters[i].energy);
+    EXPECT_EQ(a.grouping.clusters[i].stddev, b.grouping.clusters[i].stddev);
+  }
+  ASSERT_EQ(a.grouping.limits.size(), b.grouping.limits.size());
+  for (std::size_t i = 0; i < a.grouping.limits.size(); ++i) {
+    EXPECT_EQ(a.grouping.limits[i].lower, b.grouping.limits[i].lower);
+    EXPECT_EQ(a.grouping.limits[i].upper, b.grouping.limits[i].upper);
+    EXPECT_EQ(a.grouping.limits[i].may_rise, b.grouping.limits[i].may_rise);
+    EXPECT_EQ(a.grouping.limits[i].may_fall, b.grouping.limits[i].may_fall);
+  }
+  EXPECT_EQ(a.features, b.features);
+}
+
+}  // namespace motiondb::testing
