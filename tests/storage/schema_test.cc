@@ -1,0 +1,142 @@
+#include "storage/schema.h"
+
+#include <gtest/gtest.h>
+
+#include "storage/content_id.h"
+#include "storage/sqlite_repository.h"
+#include "tests/storage/storage_fixtures.h"
+#include "tests/test_support.h"
+
+namespace motiondb {
+namespace {
+
+using testing::TempDir;
+
+// Builds a database from SQL text without the repository (as an old build would have left it).
+void ExecFile(const std::string& db_path, const std::string& sql) {
+  Result<Database> db = Database::Open(db_path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, 1000);
+  ASSERT_TRUE(db.ok()) << db.status().ToString();
+  Status s = db->Exec(sql.c_str());
+  ASSERT_TRUE(s.ok()) << s.ToString();
+}
+
+int VersionOf(const std::string& path) {
+  Result<Database> db = Database::Open(path, SQLITE_OPEN_READONLY, 1000);
+  EXPECT_TRUE(db.ok());
+  Result<int> v = SchemaVersion(*db);
+  EXPECT_TRUE(v.ok());
+  return v.ok() ? *v : -1;
+}
+
+TEST(SchemaTest, FreshDatabaseIsAtCurrentVersion) {
+  TempDir dir;
+  const std::string path = dir.File("fresh.sqlite");
+  SqliteOptions o;
+  o.path = path;
+  ASSERT_TRUE(SqliteRepository::Open(o).ok());
+  EXPECT_EQ(VersionOf(path), kSchemaVersion);
+  // Opening again applies nothing and keeps the version.
+  ASSERT_TRUE(SqliteRepository::Open(o).ok());
+  EXPECT_EQ(VersionOf(path), kSchemaVersion);
+}
+
+TEST(SchemaTest, MigratesPinnedVersion1Database) {
+  TempDir dir;
+  const std::string path = dir.File("v1.sqlite");
+  ExecFile(path, testing::ReadFile(testing::TestDataDir() / "storage" / "schema_v1.sql"));
+  ASSERT_EQ(VersionOf(path), 1);
+
+  SqliteOptions o;
+  o.path = path;
+  Result<std::unique_ptr<Repository>> opened = SqliteRepository::Open(o);
+  ASSERT_TRUE(opened.ok()) << opened.status().ToString();
+  Repository& repo = **opened;
+  EXPECT_EQ(VersionOf(path), kSchemaVersion);
+
+  // The three clips, as the fixture's comment says they were made.
+  const std::string ids[3] = {ContentId("v1 fixture source 0\n"),
+                              ContentId("v1 fixture source 1\n"),
+                              ContentId("v1 fixture source 2\n")};
+  EXPECT_EQ(ids[0], "5bb20492a0a3654cf91daa7d11e1b302215dac5b447708fa1a6e6285ea347384");
+  Result<ClipPage> page = repo.ListClips({});
+  ASSERT_TRUE(page.ok());
+  ASSERT_EQ(page->clips.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    Result<StoredClip> c = repo.GetClip(ids[i]);
+    ASSERT_TRUE(c.ok()) << c.status().ToString();
+    EXPECT_EQ(c->info.name, "v1_clip_" + std::to_string(i));
+    EXPECT_EQ(c->info.frames, 6 + i);
+    Clip expected = testing::MakeClip(5, 6 + i, 40 + i, i == 2 ? "Other" : "J");
+    Result<Clip> data = repo.GetClipData(ids[i]);
+    ASSERT_TRUE(data.ok()) << data.status().ToString();
+    testing::ExpectSameClip(expected, *data);
+    EXPECT_EQ(*repo.GetClipSource(ids[i]), "v1 fixture source " + std::to_string(i) + "\n");
+  }
+  Result<StoredClip> c1 = repo.GetClip(ids[1]);
+  EXPECT_EQ(c1->info.tags, (Tags{{"action", "walk"}}));
+  ASSERT_TRUE(c1->info.provenance.has_value());
+  EXPECT_EQ(c1->info.provenance->parent_ids, std::vector<std::string>{ids[0]});
+
+  // Migration 2 backfilled the canonical major keys from the stored signatures: clips 0 and 1
+  // share major {J0, J1} (canonical canon_J0, canon_J1), EC 2.0 and 2.1, sigma 0.5.
+  const Signature q = repo.GetClip(ids[0])->signature;
+  for (MajorMatch m : {MajorMatch::kNames, MajorMatch::kCanonical}) {
+    Result<std::vector<PaperCandidate>> found = repo.FindPaperSimilar(q, m);
+    ASSERT_TRUE(found.ok());
+    ASSERT_EQ(found->size(), 2u);
+    EXPECT_EQ((*found)[0].id, ids[0]);
+    EXPECT_EQ((*found)[1].id, ids[1]);
+    EXPECT_NEAR((*found)[1].delta_energy, 0.1, 1e-12);
+  }
+  // Clip 2's major joint has no canonical name: not findable by canonical key.
+  const Signature q2 = repo.GetClip(ids[2])->signature;
+  EXPECT_EQ(repo.FindPaperSimilar(q2, MajorMatch::kNames)->size(), 1u);
+  EXPECT_TRUE(repo.FindPaperSimilar(q2, MajorMatch::kCanonical)->empty());
+
+  // New writes work on the migrated file.
+  NewClip n;
+  n.name = "after_migration";
+  n.source = "new";
+  n.clip = testing::MakeClip(5, 3, 1);
+  n.signature = testing::MakeSignature(n.clip, {0, 1}, 2.05, 0.5);
+  ASSERT_TRUE(repo.PutClip(n).ok());
+  EXPECT_EQ(repo.FindPaperSimilar(q, MajorMatch::kCanonical)->size(), 3u);
+}
+
+TEST(SchemaTest, RefusesNewerSchema) {
+  TempDir dir;
+  const std::string path = dir.File("future.sqlite");
+  ExecFile(path, "CREATE TABLE t(x); PRAGMA user_version = 99;");
+  SqliteOptions o;
+  o.path = path;
+  Result<std::unique_ptr<Repository>> r = SqliteRepository::Open(o);
+  EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition) << r.status().ToString();
+  EXPECT_EQ(VersionOf(path), 99);
+}
+
+TEST(SchemaTest, FailedMigrationKeepsPreviousVersion) {
+  TempDir dir;
+  const std::string path = dir.File("broken.sqlite");
+  // A version-1 database whose clip_major table is missing: migration 2 must fail as a whole.
+  std::string sql = testing::ReadFile(testing::TestDataDir() / "storage" / "schema_v1.sql");
+  sql += "DROP INDEX clip_major_lookup; DROP INDEX clip_major_by_settings; DROP TABLE clip_major;";
+  ExecFile(path, sql);
+  SqliteOptions o;
+  o.path = path;
+  Result<std::unique_ptr<Repository>> r = SqliteRepository::Open(o);
+  EXPECT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("version 2"), std::string::npos) << r.status().ToString();
+  EXPECT_EQ(VersionOf(path), 1);
+}
+
+TEST(SchemaTest, MajorKeysAreSortedSets) {
+  Clip clip = testing::MakeClip(6, 2, 1);
+  Signature a = testing::MakeSignature(clip, {4, 1}, 1, 1);
+  EXPECT_EQ(MajorNameKey(a), "J1\nJ4");
+  EXPECT_EQ(MajorCanonicalKey(a), "canon_J1\ncanon_J4");
+  Signature b = testing::MakeSignature(clip, {1, 3}, 1, 1);  // J3 has no canonical name
+  EXPECT_EQ(MajorCanonicalKey(b), "");
+}
+
+}  // namespace
+}  // namespace motiondb
