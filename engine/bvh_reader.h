@@ -1,14 +1,27 @@
 // Reading BVH text into a Clip (METHOD.md §1).
 //
-// Accepts any whitespace between tokens, keywords in any case, joint names byte for byte, any
-// subset and order of the six channels on any joint, several ROOTs, End Sites, and numbers with
-// exponents, ".5" and "-0". Rejects nan/inf, a Frames: count that does not match the data rows,
-// rows with too few or too many values, and anything else malformed.
+// Accepts any whitespace between tokens (CR, LF and CRLF each end one line), keywords in any
+// case, joint names byte for byte, any subset and order of the six channels on any joint
+// (CHANNELS 0 too), several ROOTs, End Sites (kept on their parent), a leading UTF-8 byte order
+// mark, trailing whitespace, and numbers with a sign ('+' or '-'), exponents, ".5" and "-0".
+//
+// Rejects: nan/inf/hex and any other non-number where a number belongs; a Frames: count that
+// does not match the data rows; a row with too few or too many values (a row is one line: a row
+// split across lines or two rows on one line is an error); Frames: 0; a Frame Time that is not
+// > 0; a hierarchy with no channel at all; duplicate channels in one joint; duplicate joint
+// names; names that are not printable UTF-8 (NUL, control bytes, invalid sequences).
 //
 // Every rejection is a Status with code kInvalidArgument (malformed) or kResourceExhausted (a
-// cap in BvhLimits exceeded) and a SourceLocation (1-based line and column of the offending
-// token) whose message says what was expected and what was found. Declared counts are never
-// trusted for allocation before the data proves them.
+// cap in BvhLimits exceeded) and a SourceLocation: the 1-based line and column (in bytes, a tab
+// is one column) of the offending token, or of the line end where a row stopped short. The
+// message says what was expected and what was found ("expected '{' after joint name, found
+// 'OFFSET'", "frame 12 has 95 values, expected 96"); frames in messages are numbered from 0.
+//
+// Declared counts are never trusted for allocation: the values array grows with the data (at
+// most what the remaining bytes could hold is reserved). A Frames: count above max_frames, or
+// frames x channels above max_values, is rejected at once without reading the rows.
+//
+// Speed: one pass, no per-token allocation, numbers by fast_float.
 #pragma once
 
 #include <cstddef>
@@ -20,6 +33,8 @@
 
 namespace motiondb {
 
+// Caps on what one input may demand. Defaults suit trusted local files; a server should set
+// smaller ones.
 struct BvhLimits {
   std::size_t max_bytes = std::size_t{1} << 30;  // whole input
   int max_depth = 256;                           // nesting of JOINT / End Site blocks
@@ -30,10 +45,14 @@ struct BvhLimits {
   long long max_values = 2'000'000'000;          // frames * channels
 };
 
+// Parses a whole BVH text. On success the Skeleton is in file pre-order (parents before
+// children) with depth, parent, first_channel filled in, and Motion holds frames x channels
+// values row-major.
 Result<Clip> ReadBvh(std::string_view text, const BvhLimits& limits = {});
 
-// Reads the file and parses it. File-system errors are kNotFound / kInvalidArgument without a
-// location; parse errors as ReadBvh.
+// Reads the file and parses it. The size is checked against max_bytes before reading.
+// File-system errors are kNotFound / kInvalidArgument without a location (a file over
+// max_bytes is kResourceExhausted without a location); parse errors as ReadBvh.
 Result<Clip> ReadBvhFile(const std::filesystem::path& path, const BvhLimits& limits = {});
 
 }  // namespace motiondb
