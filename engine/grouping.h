@@ -19,7 +19,10 @@ struct GroupingOptions {
 // distinct values) - 1 whose exact k-means within-cluster sum of squares is at most
 // kAutoWithinFraction of the total sum of squares, else min(kAutoMaxClusters, distinct).
 // One distinct value (or zero spread) gives K = 1.
-// AUTO_RULE_MEASUREMENT
+// Measured on the 90 clips of labelled/bandai-namco-1 (22 joints, rotvec, per-second): K = 2
+// in 7 clips, 3 in 68, 4 in 15; the major group holds 1 to 9 joints (median 4). Fractions
+// 0.05 / 0.20 give K mostly 4 / 2 and major groups up to 8 / 9 joints; 0.10 keeps a small
+// major group with a real middle cluster (pinned by grouping_test's BandaiAutomaticK).
 inline constexpr int kAutoMaxClusters = 6;
 inline constexpr double kAutoWithinFraction = 0.10;
 int AutomaticClusterCount(std::span<const double> energies);

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "engine/bvh_reader.h"
 #include "tests/test_support.h"
 
 namespace motiondb {
@@ -185,6 +186,24 @@ TEST(EnergyTest, RangeOfMotionRejectionsNameLineAndColumn) {
   auto ok = RangeOfMotion::Parse("# only a comment\n\n  Arm X 1e2 # trailing comment\n");
   ASSERT_TRUE(ok.ok()) << ok.status().ToString();
   EXPECT_DOUBLE_EQ(ok->Get("Arm", 0), 100);
+}
+
+// The fixture file holds the same clip: reading it gives the same energies in every mode.
+TEST(EnergyTest, FixtureFileMatchesClipBuiltInCode) {
+  auto file = ReadBvhFile(testing::TestDataDir() / "energy/two_joint.bvh");
+  ASSERT_TRUE(file.ok()) << file.status().ToString();
+  const Clip built = TwoJointClip();
+  for (EnergyMode m : {EnergyMode::kRotvec, EnergyMode::kEuler, EnergyMode::kPaper}) {
+    for (EnergyNormalization n : {EnergyNormalization::kPerSecond, EnergyNormalization::kNone}) {
+      const auto a = ComputeJointEnergies(*file, Options(m, n));
+      const auto b = ComputeJointEnergies(built, Options(m, n));
+      ASSERT_EQ(a.size(), b.size());
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        EXPECT_EQ(a[i].weight, b[i].weight);
+        EXPECT_NEAR(a[i].energy, b[i].energy, kTol);
+      }
+    }
+  }
 }
 
 TEST(EnergyTest, OneFrameClipHasZeroEnergy) {

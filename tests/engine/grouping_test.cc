@@ -6,6 +6,11 @@
 
 #include <cmath>
 #include <limits>
+#include <map>
+
+#include "engine/bvh_reader.h"
+#include "engine/energy.h"
+#include "tests/test_support.h"
 
 namespace motiondb {
 namespace {
@@ -94,6 +99,33 @@ TEST(GroupingTest, RejectsBadInput) {
   GroupingOptions o;
   o.clusters = -1;
   EXPECT_FALSE(GroupJoints(std::vector<double>{1, 2}, o).ok());
+}
+
+// Pins the measurement quoted in grouping.h: how the automatic rule splits the Bandai clips.
+TEST(GroupingTest, BandaiAutomaticK) {
+  MOTIONDB_REQUIRE_CORPUS();
+  const auto files = testing::CorpusFiles("labelled/bandai-namco-1");
+  ASSERT_EQ(files.size(), 90u);
+  std::map<int, int> k_count, major_count;
+  for (const auto& f : files) {
+    auto clip = ReadBvhFile(f);
+    ASSERT_TRUE(clip.ok()) << f << ": " << clip.status().ToString();
+    std::vector<double> e;
+    for (const JointEnergy& j : ComputeJointEnergies(*clip, {})) e.push_back(j.energy);
+    auto g = GroupJoints(e, {});
+    ASSERT_TRUE(g.ok());
+    ++k_count[static_cast<int>(g->clusters.size())];
+    ++major_count[static_cast<int>(g->major().joints.size())];
+  }
+  EXPECT_EQ(k_count, (std::map<int, int>{{2, 7}, {3, 68}, {4, 15}}));
+  EXPECT_EQ(major_count.begin()->first, 1);
+  EXPECT_EQ(major_count.rbegin()->first, 9);
+  int seen = 0, median = 0;
+  for (const auto& [size, n] : major_count) {
+    seen += n;
+    if (median == 0 && seen >= 45) median = size;
+  }
+  EXPECT_EQ(median, 4);
 }
 
 }  // namespace
