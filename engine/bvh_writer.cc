@@ -114,6 +114,8 @@ std::string WriteBvh(const Clip& clip, const BvhWriteOptions& options) {
   }
 
   const Motion& m = clip.motion;
+  // A value takes at most digits + 7 bytes ("-d.ddde-308" plus a separator).
+  out.reserve(out.size() + 64 + m.values.size() * static_cast<std::size_t>(digits + 7));
   out += "MOTION\nFrames: ";
   out += std::to_string(m.frames);
   out += "\nFrame Time: ";
