@@ -23,6 +23,17 @@ namespace motiondb {
 
 inline constexpr int kSchemaVersion = 2;
 
+// The paper-criterion candidate queries the clip_major indexes exist for (parameters: settings
+// key, major key, ec - sigma, ec + sigma). schema_test.cc checks their plans use the indexes.
+inline constexpr const char* kPaperByNameSql =
+    "SELECT m.clip_id, c.name, m.ec, m.sigma FROM clip_major m "
+    "JOIN clips c ON c.id = m.clip_id "
+    "WHERE m.settings = ?1 AND m.major_key = ?2 AND m.ec BETWEEN ?3 AND ?4";
+inline constexpr const char* kPaperByCanonicalSql =
+    "SELECT m.clip_id, c.name, m.ec, m.sigma FROM clip_major m "
+    "JOIN clips c ON c.id = m.clip_id "
+    "WHERE m.settings = ?1 AND m.canonical_key = ?2 AND m.ec BETWEEN ?3 AND ?4";
+
 // Reads PRAGMA user_version.
 Result<int> SchemaVersion(Database& db);
 

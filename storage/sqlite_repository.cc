@@ -777,14 +777,7 @@ Result<std::vector<PaperCandidate>> SqliteRepositoryImpl::FindPaperSimilar(const
 
   // The index (settings, key, ec) narrows to |ec diff| <= sigma_query; the exact criterion
   // (<= min of both spreads) is applied to that small range below.
-  const char* sql =
-      match == MajorMatch::kNames
-          ? "SELECT m.clip_id, c.name, m.ec, m.sigma FROM clip_major m "
-            "JOIN clips c ON c.id = m.clip_id "
-            "WHERE m.settings = ?1 AND m.major_key = ?2 AND m.ec BETWEEN ?3 AND ?4"
-          : "SELECT m.clip_id, c.name, m.ec, m.sigma FROM clip_major m "
-            "JOIN clips c ON c.id = m.clip_id "
-            "WHERE m.settings = ?1 AND m.canonical_key = ?2 AND m.ec BETWEEN ?3 AND ?4";
+  const char* sql = match == MajorMatch::kNames ? kPaperByNameSql : kPaperByCanonicalSql;
   const std::string settings = SignatureSettings::Of(query).Key();
   Lease lease = Acquire();
   Result<Statement> st = lease.db().Prepare(sql);

@@ -140,3 +140,37 @@ TEST(SchemaTest, MajorKeysAreSortedSets) {
 
 }  // namespace
 }  // namespace motiondb
+
+namespace motiondb {
+namespace {
+
+// The paper criterion is answered by an index range, never a scan of clip_major.
+TEST(SchemaTest, PaperQueriesUseTheIndex) {
+  testing::TempDir dir;
+  const std::string path = dir.File("plan.sqlite");
+  SqliteOptions o;
+  o.path = path;
+  ASSERT_TRUE(SqliteRepository::Open(o).ok());
+  Result<Database> db = Database::Open(path, SQLITE_OPEN_READONLY, 1000);
+  ASSERT_TRUE(db.ok());
+  const std::pair<const char*, const char*> cases[] = {
+      {kPaperByNameSql, "clip_major_lookup"}, {kPaperByCanonicalSql, "clip_major_canonical"}};
+  for (const auto& [sql, index] : cases) {
+    Result<Statement> st = db->Prepare(std::string("EXPLAIN QUERY PLAN ") + sql);
+    ASSERT_TRUE(st.ok()) << st.status().ToString();
+    std::string plan;
+    for (;;) {
+      Result<bool> row = st->Step();
+      ASSERT_TRUE(row.ok());
+      if (!*row) break;
+      plan += std::string(st->Text(3)) + "\n";
+    }
+    EXPECT_NE(plan.find(std::string("USING INDEX ") + index + " (settings=? AND "),
+              std::string::npos)
+        << plan;
+    EXPECT_EQ(plan.find("SCAN m"), std::string::npos) << plan;
+  }
+}
+
+}  // namespace
+}  // namespace motiondb

@@ -1,0 +1,79 @@
+// An acknowledged PutClip survives a SIGKILL of the process (WAL + synchronous=NORMAL).
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "storage/content_id.h"
+#include "storage/sqlite_repository.h"
+#include "tests/storage/storage_fixtures.h"
+
+namespace motiondb {
+namespace {
+
+NewClip Numbered(int i) {
+  NewClip c;
+  c.name = "kill_" + std::to_string(i);
+  c.source = "durability source " + std::to_string(i);
+  c.clip = testing::MakeClip(4, 50, i);
+  c.signature = testing::MakeSignature(c.clip, {0}, 1.0 + i, 0.5, i);
+  return c;
+}
+
+TEST(DurabilityTest, AcknowledgedPutsSurviveSigkill) {
+  testing::TempDir dir;
+  const std::string path = dir.File("kill.sqlite");
+  int pipe_fd[2];
+  ASSERT_EQ(pipe(pipe_fd), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    // Child: write clips forever, acknowledging each committed one with its index.
+    close(pipe_fd[0]);
+    SqliteOptions o;
+    o.path = path;
+    Result<std::unique_ptr<Repository>> repo = SqliteRepository::Open(o);
+    if (!repo.ok()) _exit(2);
+    for (int i = 0;; ++i) {
+      if (!(*repo)->PutClip(Numbered(i)).ok()) _exit(3);
+      if (write(pipe_fd[1], &i, sizeof i) != sizeof i) _exit(4);
+    }
+  }
+  close(pipe_fd[1]);
+  int last = -1;
+  while (last < 20) {
+    int i = 0;
+    ASSERT_EQ(read(pipe_fd[0], &i, sizeof i), static_cast<ssize_t>(sizeof i));
+    last = i;
+  }
+  kill(child, SIGKILL);
+  int status = 0;
+  waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "child exited with " << WEXITSTATUS(status);
+  // Drain acknowledgements that were in flight before the kill.
+  for (int i = 0; read(pipe_fd[0], &i, sizeof i) == static_cast<ssize_t>(sizeof i);) last = i;
+  close(pipe_fd[0]);
+
+  SqliteOptions o;
+  o.path = path;
+  Result<std::unique_ptr<Repository>> repo = SqliteRepository::Open(o);
+  ASSERT_TRUE(repo.ok()) << repo.status().ToString();
+  for (int i = 0; i <= last; ++i) {
+    const NewClip c = Numbered(i);
+    Result<Clip> data = (*repo)->GetClipData(ContentId(c.source));
+    ASSERT_TRUE(data.ok()) << "acknowledged clip " << i << ": " << data.status().ToString();
+    EXPECT_EQ(data->motion.values, c.clip.motion.values);
+  }
+  Result<RepositoryStats> stats = (*repo)->GetStats();
+  ASSERT_TRUE(stats.ok());
+  // At most one more (committed but not yet acknowledged) than acknowledged.
+  EXPECT_GE(stats->clips, last + 1);
+  EXPECT_LE(stats->clips, last + 2);
+}
+
+}  // namespace
+}  // namespace motiondb
