@@ -56,6 +56,8 @@ std::string EncodeSignature(const Signature& s) {
   }
   w.U32(static_cast<std::uint32_t>(s.features.size()));
   w.F64s(s.features);
+  w.U32(static_cast<std::uint32_t>(s.missing_slots.size()));
+  for (const std::string& n : s.missing_slots) w.Str(n);
   return w.Take();
 }
 
@@ -63,9 +65,9 @@ Result<Signature> DecodeSignature(std::string_view blob) {
   ByteReader r(blob);
   const int codec = r.U8();
   if (!r.ok()) return Corrupt();
-  if (codec != kSignatureCodecVersion) {
+  if (codec < 1 || codec > kSignatureCodecVersion) {
     return FailedPrecondition("signature blob has codec version " + std::to_string(codec) +
-                              ", this build reads version " +
+                              ", this build reads versions 1 to " +
                               std::to_string(kSignatureCodecVersion));
   }
   Signature s;
@@ -110,6 +112,10 @@ Result<Signature> DecodeSignature(std::string_view blob) {
   }
   const std::uint32_t features = r.Count(8);
   r.F64s(features, s.features);
+  if (codec >= 2) {
+    s.missing_slots.resize(r.Count(4));
+    for (std::string& n : s.missing_slots) n = r.Str();
+  }
   if (!r.ok() || !r.AtEnd()) return Corrupt();
   return s;
 }

@@ -3,7 +3,8 @@
 // included).
 //
 // Layout, little-endian, strings as u32 length + bytes, lists as u32 count + items:
-//   u8 codec version (kSignatureCodecVersion = 1)
+//   u8 codec version (kSignatureCodecVersion = 2; version 1 blobs, which lack missing_slots,
+//      are still read, with missing_slots empty)
 //   i32 signature version, u8 mode (EnergyMode), u8 normalization, i32 requested_clusters
 //   i32 frames, f64 frame_time, i32 height
 //   list<str> joint_names
@@ -13,6 +14,7 @@
 //   list<cluster: list<i32> joints, f64 energy, f64 stddev>
 //   list<limit: f64 lower, f64 upper, f64 may_rise, f64 may_fall>
 //   list<f64> features
+//   list<str> missing_slots                      (version 2 on)
 // Decoding checks lengths and enum ranges (kInternal "corrupt signature blob"); a newer codec
 // version is kFailedPrecondition. Features are also stored alone (EncodeFeatures) for cheap scans.
 #pragma once
@@ -27,7 +29,7 @@
 
 namespace motiondb {
 
-inline constexpr int kSignatureCodecVersion = 1;
+inline constexpr int kSignatureCodecVersion = 2;
 
 std::string EncodeSignature(const Signature& signature);
 Result<Signature> DecodeSignature(std::string_view blob);

@@ -72,6 +72,13 @@ TEST(SchemaTest, MigratesPinnedVersion1Database) {
     testing::ExpectSameClip(expected, *data);
     EXPECT_EQ(*repo.GetClipSource(ids[i]), "v1 fixture source " + std::to_string(i) + "\n");
   }
+  // Its signature blobs are codec version 1 (before missing_slots): still read exactly.
+  {
+    Clip clip = testing::MakeClip(5, 6, 40);
+    Signature expected = testing::MakeSignature(clip, {0, 1}, 2.0, 0.5, 40);
+    expected.missing_slots.clear();
+    testing::ExpectSameSignature(expected, repo.GetClip(ids[0])->signature);
+  }
   Result<StoredClip> c1 = repo.GetClip(ids[1]);
   EXPECT_EQ(c1->info.tags, (Tags{{"action", "walk"}}));
   ASSERT_TRUE(c1->info.provenance.has_value());

@@ -23,6 +23,25 @@ TEST(SignatureCodecTest, RoundTripsEveryField) {
   EXPECT_TRUE(std::isinf(back->grouping.limits[0].upper));
 }
 
+TEST(SignatureCodecTest, ReadsVersion1BlobsWithoutMissingSlots) {
+  Clip clip = testing::MakeClip(4, 5, 4);
+  Signature s = testing::MakeSignature(clip, {0, 2}, 1, 0.1);
+  s.missing_slots = {"toe"};
+  // Version 1 is version 2 without the trailing missing_slots list (u32 1, u32 3, "toe").
+  std::string v1 = EncodeSignature(s);
+  v1.resize(v1.size() - (4 + 4 + 3));
+  v1[0] = 1;
+  Result<Signature> back = DecodeSignature(v1);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_TRUE(back->missing_slots.empty());
+  back->missing_slots = s.missing_slots;
+  testing::ExpectSameSignature(s, *back);
+  // A version-2 blob cut at the same place is corrupt, not silently accepted.
+  std::string cut = EncodeSignature(s);
+  cut.resize(cut.size() - (4 + 4 + 3));
+  EXPECT_FALSE(DecodeSignature(cut).ok());
+}
+
 TEST(SignatureCodecTest, EmptySignatureRoundTrips) {
   Signature s;
   Result<Signature> back = DecodeSignature(EncodeSignature(s));
@@ -42,6 +61,8 @@ TEST(SignatureCodecTest, RejectsCorruption) {
   EXPECT_EQ(DecodeSignature(bad_mode).status().code(), StatusCode::kInternal);
   std::string newer = blob;
   newer[0] = kSignatureCodecVersion + 1;
+  EXPECT_EQ(DecodeSignature(newer).status().code(), StatusCode::kFailedPrecondition);
+  newer[0] = 0;
   EXPECT_EQ(DecodeSignature(newer).status().code(), StatusCode::kFailedPrecondition);
 }
 

@@ -112,6 +112,7 @@ inline Signature MakeSignature(const Clip& clip, const std::vector<int>& major, 
   s.grouping.clusters.push_back(major_cluster);
   if (!minor_cluster.joints.empty()) s.grouping.clusters.push_back(minor_cluster);
   for (int i = 0; i < 63; ++i) s.features.push_back(d(rng));
+  s.missing_slots = {"left_toe", "right_toe"};
   return s;
 }
 
@@ -171,6 +172,7 @@ inline void ExpectSameSignature(const Signature& a, const Signature& b) {
     EXPECT_EQ(a.grouping.limits[i].may_fall, b.grouping.limits[i].may_fall);
   }
   EXPECT_EQ(a.features, b.features);
+  EXPECT_EQ(a.missing_slots, b.missing_slots);
 }
 
 }  // namespace motiondb::testing
