@@ -1,18 +1,21 @@
-#!/usr/bin/env python3
-"""Writes the malformed BVH catalogue in this folder and EXPECTED.tsv.
+#!/ usr / bin / env python3
+""
+    "Writes the malformed BVH catalogue in this folder and EXPECTED.tsv.
 
-Each case is a small edit of one valid 2-joint file (BASE, 9 channels, 2 frames). The expected
-code, location (LINE:COL, 1-based, columns in bytes) and message substring were worked out by
-hand from the edit; tests/engine/bvh_reader_test.cc checks every row exactly. Run it from any
+    Each case is a small edit of one valid 2 -
+    joint file(BASE, 9 channels, 2 frames).The expected code,
+    location(LINE
+             : COL, 1 - based, columns in bytes) and
+        message substring were worked out by hand from the edit; tests/engine/bvh_reader_test.cc checks every row exactly. Run it from any
 directory: python3 tests/data/bad/make_fixtures.py
 """
 import os
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
-# Line numbers:  1 HIERARCHY, 2 ROOT Hips, 3 {, 4 OFFSET, 5 CHANNELS 6, 6 JOINT Chest, 7 {,
+#Line numbers : 1 HIERARCHY, 2 ROOT Hips, 3 {, 4 OFFSET, 5 CHANNELS 6, 6 JOINT Chest, 7 {,
 # 8 OFFSET, 9 CHANNELS 3, 10 End Site, 11 {, 12 OFFSET, 13 }, 14 }, 15 }, 16 MOTION,
-# 17 Frames: 2, 18 Frame Time: 0.0333333, 19 row 0, 20 row 1.
+# 17 Frames : 2, 18 Frame Time : 0.0333333, 19 row 0, 20 row 1.
 BASE = (
     "HIERARCHY\n"
     "ROOT Hips\n"
@@ -53,7 +56,7 @@ def nested(depth):
 
 
 CASES = [
-    # name, bytes or str, code, "LINE:COL", message substring
+#name, bytes or str, code, "LINE:COL", message substring
     ("empty", "", "invalid", "1:1", "expected 'HIERARCHY', found end of input"),
     ("whitespace_only", "  \n\n\t ", "invalid", "3:3", "expected 'HIERARCHY', found end of input"),
     ("binary_garbage", b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR\xff\xfe", "invalid", "1:1",
@@ -215,6 +218,16 @@ CASES = [
      "invalid", "6:13", "joint name is not valid UTF-8 (byte '\\xED')"),
     ("truncated_utf8_name", sub("JOINT Chest", "JOINT Chest\xe2\x82").encode("latin-1"),
      "invalid", "6:13", "joint name is not valid UTF-8 (byte '\\xE2')"),
+    ("channels_huge", sub("CHANNELS 3 Zrotation", "CHANNELS 99999999999 Zrotation"), "invalid",
+     "9:12", "expected a channel count from 0 to 6, found '99999999999'"),
+    ("joint_inside_end_site", sub("\t\t\tOFFSET 0 5 0\n", "\t\t\tOFFSET 0 5 0\n\t\t\tJOINT Tip\n"),
+     "invalid", "13:4", "expected '}' closing the End Site of joint 'Chest', found 'JOINT'"),
+    ("offset_overflow", sub("\t\tOFFSET 0 5 0", "\t\tOFFSET 0 5e400 0"), "invalid", "8:12",
+     "expected a number for the OFFSET's y, found '5e400'"),
+    ("frame_time_hex_float", sub("0.0333333", "0x1p-5"), "invalid", "18:13",
+     "expected a frame time in seconds after 'Frame Time:', found '0x1p-5'"),
+    ("utf16_file", BASE.encode("utf-16-le").join([b"\xff\xfe", b""]), "invalid", "1:4",
+     "expected 'HIERARCHY', found a NUL byte"),
     ("huge_declared_frames", sub("Frames: 2", "Frames: 1000000000"), "exhausted", "17:9",
      "Frames: 1000000000 exceeds the limit of 10000000 frames"),
     ("frames_count_overflow", sub("Frames: 2", "Frames: 99999999999999999999999999"), "exhausted",
