@@ -1,21 +1,18 @@
-#!/ usr / bin / env python3
-""
-    "Writes the malformed BVH catalogue in this folder and EXPECTED.tsv.
+#!/usr/bin/env python3
+"""Writes the malformed BVH catalogue in this folder and EXPECTED.tsv.
 
-    Each case is a small edit of one valid 2 -
-    joint file(BASE, 9 channels, 2 frames).The expected code,
-    location(LINE
-             : COL, 1 - based, columns in bytes) and
-        message substring were worked out by hand from the edit; tests/engine/bvh_reader_test.cc checks every row exactly. Run it from any
+Each case is a small edit of one valid 2-joint file (BASE, 9 channels, 2 frames). The expected
+code, location (LINE:COL, 1-based, columns in bytes) and message substring were worked out by
+hand from the edit; tests/engine/bvh_reader_test.cc checks every row exactly. Run it from any
 directory: python3 tests/data/bad/make_fixtures.py
 """
 import os
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
-#Line numbers : 1 HIERARCHY, 2 ROOT Hips, 3 {, 4 OFFSET, 5 CHANNELS 6, 6 JOINT Chest, 7 {,
+# Line numbers:  1 HIERARCHY, 2 ROOT Hips, 3 {, 4 OFFSET, 5 CHANNELS 6, 6 JOINT Chest, 7 {,
 # 8 OFFSET, 9 CHANNELS 3, 10 End Site, 11 {, 12 OFFSET, 13 }, 14 }, 15 }, 16 MOTION,
-# 17 Frames : 2, 18 Frame Time : 0.0333333, 19 row 0, 20 row 1.
+# 17 Frames: 2, 18 Frame Time: 0.0333333, 19 row 0, 20 row 1.
 BASE = (
     "HIERARCHY\n"
     "ROOT Hips\n"
@@ -56,7 +53,7 @@ def nested(depth):
 
 
 CASES = [
-#name, bytes or str, code, "LINE:COL", message substring
+    # name, bytes or str, code, "LINE:COL", message substring
     ("empty", "", "invalid", "1:1", "expected 'HIERARCHY', found end of input"),
     ("whitespace_only", "  \n\n\t ", "invalid", "3:3", "expected 'HIERARCHY', found end of input"),
     ("binary_garbage", b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR\xff\xfe", "invalid", "1:1",
