@@ -1,5 +1,7 @@
-# Generated C++ for the gRPC API (package motiondb.v1).
-file(GLOB PROTO_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/motiondb/v1/*.proto)
+# Generated C++ for the gRPC API (package motiondb.v1) and the standard health protocol
+# (grpc.health.v1, for our clients). Every .proto under this folder is compiled; import paths
+# are relative to it (motiondb/v1/motiondb.proto).
+file(GLOB_RECURSE PROTO_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.proto)
 if(NOT PROTO_FILES)
   return()
 endif()
@@ -11,22 +13,51 @@ set(GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${GEN_DIR})
 set(GEN_SOURCES)
 foreach(proto ${PROTO_FILES})
-  get_filename_component(base ${proto} NAME_WE)
-  set(out_pb_cc ${GEN_DIR}/motiondb/v1/${base}.pb.cc)
-  set(out_grpc_cc ${GEN_DIR}/motiondb/v1/${base}.grpc.pb.cc)
+  file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${proto})
+  string(REGEX REPLACE "\\.proto$" "" stem ${rel})
+  set(outs ${GEN_DIR}/${stem}.pb.cc ${GEN_DIR}/${stem}.pb.h
+           ${GEN_DIR}/${stem}.grpc.pb.cc ${GEN_DIR}/${stem}.grpc.pb.h)
   add_custom_command(
-    OUTPUT ${out_pb_cc} ${GEN_DIR}/motiondb/v1/${base}.pb.h ${out_grpc_cc} ${GEN_DIR}/motiondb/v1/${base}.grpc.pb.h
+    OUTPUT ${outs}
     COMMAND ${Protobuf_PROTOC_EXECUTABLE}
       --proto_path=${CMAKE_CURRENT_SOURCE_DIR}
       --cpp_out=${GEN_DIR} --grpc_out=${GEN_DIR}
       --plugin=protoc-gen-grpc=${GRPC_CPP_PLUGIN}
       ${proto}
     DEPENDS ${proto}
-    COMMENT "protoc ${base}.proto")
-  list(APPEND GEN_SOURCES ${out_pb_cc} ${out_grpc_cc})
+    COMMENT "protoc ${rel}")
+  list(APPEND GEN_SOURCES ${GEN_DIR}/${stem}.pb.cc ${GEN_DIR}/${stem}.grpc.pb.cc)
 endforeach()
 
 add_library(motiondb_proto STATIC ${GEN_SOURCES})
 target_include_directories(motiondb_proto PUBLIC ${GEN_DIR})
 target_link_libraries(motiondb_proto PUBLIC gRPC::grpc++ protobuf::libprotobuf)
 target_compile_options(motiondb_proto PRIVATE -w)
+
+# Python stubs (for tests/integration/python_client_test.py), generated into the build tree
+# with protoc's Python generator and Debian's grpc_python_plugin (protobuf-compiler-grpc).
+# python3-grpc-tools in bookworm is 1.14, whose bundled protoc is too old for the python3-protobuf
+# 4.21 runtime, so protoc itself is used.
+find_program(GRPC_PYTHON_PLUGIN grpc_python_plugin)
+if(GRPC_PYTHON_PLUGIN)
+  set(PY_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/python)
+  file(MAKE_DIRECTORY ${PY_GEN_DIR})
+  set(PY_OUTS)
+  foreach(proto ${PROTO_FILES})
+    file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${proto})
+    string(REGEX REPLACE "\\.proto$" "" stem ${rel})
+    set(outs ${PY_GEN_DIR}/${stem}_pb2.py ${PY_GEN_DIR}/${stem}_pb2_grpc.py)
+    add_custom_command(
+      OUTPUT ${outs}
+      COMMAND ${Protobuf_PROTOC_EXECUTABLE}
+        --proto_path=${CMAKE_CURRENT_SOURCE_DIR}
+        --python_out=${PY_GEN_DIR} --grpc_out=${PY_GEN_DIR}
+        --plugin=protoc-gen-grpc=${GRPC_PYTHON_PLUGIN}
+        ${proto}
+      DEPENDS ${proto}
+      COMMENT "protoc (python) ${rel}")
+    list(APPEND PY_OUTS ${outs})
+  endforeach()
+  add_custom_target(motiondb_proto_python ALL DEPENDS ${PY_OUTS})
+  set(MOTIONDB_PYTHON_STUBS_DIR ${PY_GEN_DIR} CACHE INTERNAL "generated Python stubs")
+endif()

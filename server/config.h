@@ -1,0 +1,61 @@
+// motiondbd's configuration: defaults < config file < MOTIONDB_* environment < flags.
+//
+// The config file is a JSON object whose keys are the names below (every key optional, unknown
+// keys rejected so typos are caught), e.g.
+//   { "listen": "127.0.0.1:50051", "db": "/var/lib/motiondb/motiondb.sqlite",
+//     "log_format": "json", "max_clip_bytes": 104857600 }
+// Each key K has the environment variable MOTIONDB_<K upper-cased> and the flag --<K with '_'
+// replaced by '-'> (e.g. max_clip_bytes: MOTIONDB_MAX_CLIP_BYTES, --max-clip-bytes).
+// MOTIONDB_CONFIG names the config file when --config is not given.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/status.h"
+
+namespace motiondb::server {
+
+struct ServerConfig {
+  std::string listen = "127.0.0.1:50051";       // host:port; loopback unless told otherwise
+  std::string db = "./motiondb.sqlite";         // SQLite database file (created if absent)
+  std::string log_format = "text";              // "text" | "json" (one JSON object per line)
+  std::string log_level = "info";               // trace debug info warn error critical off
+  std::int64_t max_message_bytes = 64ll << 20;  // largest gRPC message received or sent, bytes
+  std::int64_t max_clip_bytes = 512ll << 20;    // largest BVH upload (all chunks), bytes
+  std::int64_t max_frames = 1'000'000;          // largest frame count of a clip
+  int shutdown_grace_seconds = 10;            // in-flight calls get this long to finish on SIGTERM
+  std::string sqlite_synchronous = "normal";  // off | normal | full | extra
+  int reader_connections = 4;                 // SQLite reader pool size, >= 1
+};
+
+// The keys, in documentation order.
+const std::vector<std::string>& ConfigKeys();
+
+// Where settings come from, lowest precedence first. Each map is key -> text value (flags and
+// environment are text; the file's JSON values are converted to text by LoadConfigFile).
+struct ConfigSources {
+  std::map<std::string, std::string> file;
+  std::map<std::string, std::string> env;
+  std::map<std::string, std::string> flags;
+};
+
+// Parses a JSON config file's text into key -> text. kInvalidArgument (naming the key) for an
+// unknown key, a value that is not a string, number or boolean, or text that is not a JSON
+// object (with the parser's message).
+Result<std::map<std::string, std::string>> ParseConfigFile(const std::string& text);
+Result<std::map<std::string, std::string>> LoadConfigFile(const std::string& path);
+
+// MOTIONDB_<KEY> variables that are set, read through `getenv` (std::getenv by default).
+std::map<std::string, std::string> ConfigFromEnvironment(
+    const std::function<const char*(const char*)>& getenv);
+
+// Merges the sources and validates every value (kInvalidArgument naming the key and its
+// source: "flag --max-frames", "MOTIONDB_MAX_FRAMES", "config file").
+Result<ServerConfig> ResolveConfig(const ConfigSources& sources);
+
+}  // namespace motiondb::server

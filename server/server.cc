@@ -1,0 +1,66 @@
+#include "server/server.h"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/health_check_service_interface.h>
+
+#include "storage/sqlite_repository.h"
+
+namespace motiondb::server {
+
+namespace {
+constexpr const char* kServiceName = "motiondb.v1.MotionDb";
+}
+
+Result<std::unique_ptr<Daemon>> Daemon::Start(const ServerConfig& config, Log& log) {
+  auto sync = ParseSqliteSynchronous(config.sqlite_synchronous);
+  if (!sync.ok()) return sync.status();
+  SqliteOptions db;
+  db.path = config.db;
+  db.synchronous = *sync;
+  db.reader_connections = config.reader_connections;
+  auto repo = SqliteRepository::Open(db);
+  if (!repo.ok()) {
+    return Status(repo.status().code(), "database " + config.db + ": " + repo.status().message());
+  }
+
+  std::unique_ptr<Daemon> d(new Daemon());
+  d->repo_ = std::move(repo).value();
+  ServiceLimits limits;
+  limits.max_message_bytes = config.max_message_bytes;
+  limits.max_clip_bytes = config.max_clip_bytes;
+  limits.max_frames = config.max_frames;
+  d->service_ = std::make_unique<MotionDbService>(*d->repo_, log, limits);
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  // Insecure credentials: the daemon listens on loopback by default; put it behind a TLS
+  // terminating proxy before exposing it.
+  builder.AddListeningPort(config.listen, grpc::InsecureServerCredentials(), &d->port_);
+  builder.SetMaxReceiveMessageSize(static_cast<int>(config.max_message_bytes));
+  builder.SetMaxSendMessageSize(static_cast<int>(config.max_message_bytes));
+  builder.RegisterService(d->service_.get());
+  d->server_ = builder.BuildAndStart();
+  if (!d->server_ || d->port_ == 0) {
+    return Unavailable("cannot listen on " + config.listen);
+  }
+  if (auto* health = d->server_->GetHealthCheckService()) {
+    health->SetServingStatus(kServiceName, true);
+  }
+  return d;
+}
+
+void Daemon::Shutdown(std::chrono::system_clock::time_point deadline) {
+  if (server_) {
+    if (auto* health = server_->GetHealthCheckService()) health->SetServingStatus(false);
+    server_->Shutdown(deadline);
+    server_->Wait();
+    server_.reset();
+  }
+  service_.reset();
+  repo_.reset();  // closes the database after the last call has finished
+}
+
+Daemon::~Daemon() { Shutdown(std::chrono::system_clock::now()); }
+
+}  // namespace motiondb::server

@@ -1,0 +1,43 @@
+// Assembling motiondbd: the database, the MotionDb service, the standard health service and
+// server reflection, listening on one address. Used by main.cc and by the server tests.
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include "server/config.h"
+#include "server/logging.h"
+#include "server/service_impl.h"
+#include "storage/repository.h"
+
+namespace motiondb::server {
+
+// A running server. Destroying it shuts the server down (with no grace) and then closes the
+// database, in that order.
+class Daemon {
+ public:
+  // Opens the database at config.db and starts listening on config.listen (port 0 picks a free
+  // port; see port()). kUnavailable when the address cannot be bound or the database opened.
+  static Result<std::unique_ptr<Daemon>> Start(const ServerConfig& config, Log& log);
+  ~Daemon();
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+
+  int port() const { return port_; }
+  // Marks the health service NOT_SERVING, lets in-flight calls finish until the deadline
+  // (cancelling those still running then), waits for the server to stop and closes the
+  // database. Idempotent.
+  void Shutdown(std::chrono::system_clock::time_point deadline);
+
+ private:
+  Daemon() = default;
+  std::unique_ptr<Repository> repo_;
+  std::unique_ptr<MotionDbService> service_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+};
+
+}  // namespace motiondb::server

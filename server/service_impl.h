@@ -1,0 +1,64 @@
+// The MotionDb service: thin adapters that decode a request, call the engine and the
+// repository, and map the result's Status once (status_mapping.h). Every call is logged as one
+// line (request id, method, status code, latency). Thread-safe: the repository is, and the
+// service itself holds only immutable settings and an atomic request counter.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+
+#include "engine/bvh_reader.h"
+#include "motiondb/v1/motiondb.grpc.pb.h"
+#include "server/logging.h"
+#include "storage/repository.h"
+
+namespace motiondb::server {
+
+struct ServiceLimits {
+  std::int64_t max_message_bytes = 64ll << 20;  // also bounds every chunk and BVH reply
+  std::int64_t max_clip_bytes = 512ll << 20;    // whole upload
+  std::int64_t max_frames = 1'000'000;
+};
+
+class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
+ public:
+  // repo and log must outlive the service.
+  MotionDbService(Repository& repo, Log& log, ServiceLimits limits);
+
+  using Ctx = grpc::ServerContext;
+  grpc::Status UploadClip(Ctx* ctx, grpc::ServerReader<v1::UploadClipRequest>* reader,
+                          v1::UploadClipResponse* response) override;
+  grpc::Status GetClip(Ctx* ctx, const v1::GetClipRequest* request,
+                       v1::GetClipResponse* response) override;
+  grpc::Status ListClips(Ctx* ctx, const v1::ListClipsRequest* request,
+                         v1::ListClipsResponse* response) override;
+  grpc::Status DeleteClip(Ctx* ctx, const v1::DeleteClipRequest* request,
+                          v1::DeleteClipResponse* response) override;
+  grpc::Status DownloadClip(Ctx* ctx, const v1::DownloadClipRequest* request,
+                            grpc::ServerWriter<v1::DownloadClipResponse>* writer) override;
+  grpc::Status Analyze(Ctx* ctx, grpc::ServerReader<v1::AnalyzeRequest>* reader,
+                       v1::AnalyzeResponse* response) override;
+  grpc::Status RecommendEdits(Ctx* ctx, const v1::RecommendEditsRequest* request,
+                              v1::RecommendEditsResponse* response) override;
+  grpc::Status FindSimilar(Ctx* ctx, const v1::FindSimilarRequest* request,
+                           v1::FindSimilarResponse* response) override;
+  grpc::Status Blend(Ctx* ctx, const v1::BlendRequest* request,
+                     v1::BlendResponse* response) override;
+  grpc::Status GetStats(Ctx* ctx, const v1::GetStatsRequest* request,
+                        v1::GetStatsResponse* response) override;
+
+ private:
+  // Runs body, logs one line for the call, turns an escaped exception into INTERNAL.
+  template <typename Body>
+  grpc::Status Call(const char* method, Ctx* ctx, Body&& body);
+  BvhLimits ReaderLimits() const;
+
+  Repository& repo_;
+  Log& log_;
+  const ServiceLimits limits_;
+  const std::chrono::steady_clock::time_point started_;
+  std::atomic<std::uint64_t> next_request_id_{1};
+};
+
+}  // namespace motiondb::server

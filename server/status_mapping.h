@@ -1,0 +1,33 @@
+// The one place where an engine/storage Status becomes a gRPC status (and where long messages
+// are cut). Handlers call ToGrpcStatus exactly once per failed call.
+#pragma once
+
+#include <grpcpp/support/status.h>
+
+#include <cstddef>
+#include <string>
+#include <string_view>
+
+#include "engine/status.h"
+
+namespace motiondb::server {
+
+// Longest message sent to a client, in bytes; longer ones are cut at a UTF-8 boundary and end
+// in " ... (N bytes truncated)".
+inline constexpr std::size_t kMaxStatusMessageBytes = 1024;
+
+grpc::StatusCode ToGrpcCode(StatusCode code);
+
+// Maps the code; the message is Status::ToString() ("LINE:COL: ..." when a location is known),
+// prefixed with `context` + ": " when context is non-empty, then truncated.
+grpc::Status ToGrpcStatus(const Status& status, std::string_view context = {});
+
+// A gRPC status built here (for errors found in the server layer itself), truncated alike.
+grpc::Status GrpcError(grpc::StatusCode code, std::string message);
+
+std::string TruncateMessage(std::string message, std::size_t max_bytes = kMaxStatusMessageBytes);
+
+// The canonical upper-case name ("INVALID_ARGUMENT"), for logs and the CLI.
+const char* GrpcCodeName(grpc::StatusCode code);
+
+}  // namespace motiondb::server
