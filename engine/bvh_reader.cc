@@ -1,6 +1,7 @@
 #include "engine/bvh_reader.h"
 
 #include <algorithm>
+#include <climits>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -331,10 +332,12 @@ class Parser {
     if (frames == 0) {
       return Invalid(count_token.where, "expected at least one frame, found 'Frames: 0'");
     }
-    if (frames > limits_.max_frames) {
+    // Motion::frames is an int, whatever the configured cap.
+    const long long frame_cap = std::min<long long>(limits_.max_frames, INT_MAX);
+    if (frames > frame_cap) {
       return Exhausted(count_token.where, "Frames: " + std::to_string(frames) +
-                                              " exceeds the limit of " +
-                                              std::to_string(limits_.max_frames) + " frames");
+                                              " exceeds the limit of " + std::to_string(frame_cap) +
+                                              " frames");
     }
     const long long channels = clip_.skeleton.channel_count;
     if (frames * channels > limits_.max_values) {

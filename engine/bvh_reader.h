@@ -3,7 +3,8 @@
 // Accepts any whitespace between tokens (CR, LF and CRLF each end one line), keywords in any
 // case, joint names byte for byte, any subset and order of the six channels on any joint
 // (CHANNELS 0 too), several ROOTs, End Sites (kept on their parent), a leading UTF-8 byte order
-// mark, trailing whitespace, and numbers with a sign ('+' or '-'), exponents, ".5" and "-0".
+// mark, blank lines (also between data rows), trailing whitespace, and numbers with a sign ('+' or
+// '-'), exponents, ".5" and "-0".
 //
 // Rejects: nan/inf/hex and any other non-number where a number belongs; a Frames: count that
 // does not match the data rows; a row with too few or too many values (a row is one line: a row

@@ -176,3 +176,41 @@ TEST(BvhCorpusTest, BandaiSpineOffsetAndPositionChannels) {
 
 }  // namespace
 }  // namespace motiondb
+
+namespace motiondb {
+namespace {
+
+// The smallest real file, cut at every byte and with bytes flipped: never a crash, always ok or a
+// located kInvalidArgument / kResourceExhausted.
+TEST(BvhCorpusTest, SmallestFileTruncatedAndFlippedIsAlwaysACleanOutcome) {
+  MOTIONDB_REQUIRE_CORPUS();
+  const std::string text =
+      testing::ReadFile(testing::CorpusDir() / "variety/bvhio_example_tiny.bvh");
+  ASSERT_FALSE(text.empty());
+  auto check = [](const Result<Clip>& r) {
+    if (r.ok()) return;
+    EXPECT_TRUE(r.status().code() == StatusCode::kInvalidArgument ||
+                r.status().code() == StatusCode::kResourceExhausted);
+    EXPECT_TRUE(r.status().has_location()) << r.status().ToString();
+  };
+  int accepted = 0;
+  for (std::size_t n = 0; n < text.size(); ++n) {
+    const auto r = ReadBvh(std::string_view(text).substr(0, n));
+    check(r);
+    accepted += r.ok();
+  }
+  // Only cuts inside the trailing line break or the last number can leave a valid file.
+  EXPECT_LE(accepted, 12);
+  std::uint32_t state = 12345;  // a fixed linear congruential sequence
+  for (int i = 0; i < 5000; ++i) {
+    std::string t = text;
+    for (int k = 0; k < 3; ++k) {
+      state = state * 1664525u + 1013904223u;
+      t[(state >> 8) % t.size()] = static_cast<char>(state >> 24);
+    }
+    check(ReadBvh(t));
+  }
+}
+
+}  // namespace
+}  // namespace motiondb
