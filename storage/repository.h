@@ -79,6 +79,10 @@ struct NewClip {
   Clip clip;
   Signature signature;
   std::optional<Provenance> provenance;
+  // Further signatures of the same clip with other analysis settings (each must differ in
+  // SignatureSettings from `signature` and from each other), stored in the same transaction,
+  // so an upload with non-default settings is still all or nothing.
+  std::vector<Signature> extra_signatures;
 };
 
 struct PutResult {

@@ -418,6 +418,21 @@ Result<PutResult> SqliteRepositoryImpl::PutClip(const NewClip& in) {
   const std::string skeleton_id = ContentId(hierarchy);
   const std::string canonical = EncodeNames(in.signature.mapping.canonical);
   const EncodedSignature sig = EncodeForStorage(in.signature);
+  std::vector<EncodedSignature> extras;
+  for (const Signature& extra : in.extra_signatures) {
+    MOTIONDB_RETURN_IF_ERROR(
+        ValidateSignature(extra, static_cast<int>(skeleton.joints.size()), motion.frames));
+    extras.push_back(EncodeForStorage(extra));
+    for (std::size_t k = 0; k + 1 < extras.size(); ++k) {
+      if (extras[k].settings == extras.back().settings) {
+        return InvalidArgument("two extra signatures with settings " + extras.back().settings);
+      }
+    }
+    if (extras.back().settings == sig.settings) {
+      return InvalidArgument("an extra signature repeats the main signature's settings " +
+                             sig.settings);
+    }
+  }
 
   std::lock_guard lock(write_mu_);
   Result<Transaction> tx = Transaction::Begin(writer_, Transaction::Mode::kImmediate);
@@ -483,6 +498,8 @@ Result<PutResult> SqliteRepositoryImpl::PutClip(const NewClip& in) {
     MOTIONDB_RETURN_IF_ERROR(st->Run());
   }
   MOTIONDB_RETURN_IF_ERROR(InsertSignature(writer_, id, sig));
+  for (const EncodedSignature& e : extras)
+    MOTIONDB_RETURN_IF_ERROR(InsertSignature(writer_, id, e));
   MOTIONDB_RETURN_IF_ERROR(tx->Commit());
   return PutResult{id, true};
 }

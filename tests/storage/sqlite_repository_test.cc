@@ -486,6 +486,32 @@ TEST_F(SqliteRepositoryTest, SignaturesPerSettings) {
   EXPECT_EQ(repo_->PutSignature(std::string(64, 'b'), euler).code(), StatusCode::kNotFound);
 }
 
+TEST_F(SqliteRepositoryTest, ExtraSignaturesAreStoredWithTheClip) {
+  NewClip in = MakeNewClip("extras", 1);
+  Signature euler = MakeSignature(in.clip, {3}, 4.0, 1.0, 5);
+  euler.mode = EnergyMode::kEuler;
+  Signature k2 = MakeSignature(in.clip, {2}, 6.0, 1.0, 6);
+  k2.requested_clusters = 2;
+  in.extra_signatures = {euler, k2};
+  const std::string id = repo_->PutClip(in)->id;
+  testing::ExpectSameSignature(euler, *repo_->GetSignature(id, SignatureSettings::Of(euler)));
+  testing::ExpectSameSignature(k2, *repo_->GetSignature(id, SignatureSettings::Of(k2)));
+  testing::ExpectSameSignature(in.signature, repo_->GetClip(id)->signature);
+  EXPECT_EQ(CountRows(path_, "signatures"), 3);
+
+  // A bad extra signature fails the whole put; duplicate settings are refused.
+  NewClip bad = MakeNewClip("bad_extras", 2);
+  Signature broken = MakeSignature(bad.clip, {1}, 1.0, 0.5, 7);
+  broken.mode = EnergyMode::kPaper;
+  broken.grouping.clusters[0].stddev = -2;  // violates clip_major's CHECK
+  bad.extra_signatures = {broken};
+  EXPECT_EQ(repo_->PutClip(bad).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(repo_->GetClip(ContentId(bad.source)).status().code(), StatusCode::kNotFound);
+  bad.extra_signatures = {bad.signature};
+  EXPECT_EQ(repo_->PutClip(bad).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(CountRows(path_, "clips"), 1);
+}
+
 // The paper's criterion straight from its definition, over every stored signature.
 std::vector<std::string> BruteForcePaper(Repository& repo, const Signature& q, MajorMatch match) {
   auto key = [match](const Signature& s) {
