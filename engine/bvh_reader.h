@@ -34,6 +34,11 @@
 
 namespace motiondb {
 
+// Version of the language ReadBvh accepts and of the Clip it builds. Bump it when either changes
+// (a file accepted or rejected differently, a field filled differently), so that stored clips
+// can record which reader produced them and be re-read when it changes.
+inline constexpr int kBvhReaderVersion = 1;
+
 // Caps on what one input may demand. Defaults suit trusted local files; a server should set
 // smaller ones.
 struct BvhLimits {
