@@ -4,6 +4,7 @@
 #include <climits>
 #include <cstdio>
 #include <memory>
+#include <new>
 #include <string>
 #include <system_error>
 #include <unordered_map>
@@ -395,10 +396,12 @@ class Parser {
   Status ParseRows(long long frames) {
     const int channels = clip_.skeleton.channel_count;
     std::vector<double>& values = clip_.motion.values;
-    // Reserve what the remaining bytes can hold at most (a value and a separator take at least
-    // two bytes), never what the header merely claims.
+    // Reserve no more than the remaining bytes can hold (a value and a separator take at least
+    // two bytes), never what the header merely claims, and at most 8 MB up front; beyond that
+    // the vector grows geometrically as rows arrive.
     const std::size_t declared = static_cast<std::size_t>(frames) * channels;
-    values.reserve(std::min(declared, lex_.remaining() / 2 + channels));
+    constexpr std::size_t kMaxUpFront = std::size_t{1} << 20;  // values
+    values.reserve(std::min({declared, lex_.remaining() / 2 + channels, kMaxUpFront}));
     for (long long r = 0; r < frames; ++r) {
       const bool newline = lex_.SkipWhitespace();
       if (lex_.AtEnd()) {
@@ -464,8 +467,14 @@ Result<Clip> ReadBvh(std::string_view text, const BvhLimits& limits) {
   }
   // A UTF-8 byte order mark is not part of the text (some Windows exporters write one).
   if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);
-  Parser parser(text, limits);
-  return parser.Run();
+  // Memory is the one limit the caps cannot promise; running out is reported, not thrown.
+  try {
+    Parser parser(text, limits);
+    return parser.Run();
+  } catch (const std::bad_alloc&) {
+    return ResourceExhausted("out of memory while reading BVH (" + std::to_string(text.size()) +
+                             " bytes of input)");
+  }
 }
 
 Result<Clip> ReadBvhFile(const std::filesystem::path& path, const BvhLimits& limits) {
