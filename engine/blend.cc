@@ -190,6 +190,12 @@ double PeakAngularAcceleration(const Clip& clip, int first, int last) {
 }
 
 Result<BlendResult> Blend(const Clip& a, const Clip& b, const BlendOptions& options) {
+  BlendResult r;
+  MOTIONDB_RETURN_IF_ERROR(BlendInto(a, b, options, r));
+  return r;
+}
+
+Status BlendInto(const Clip& a, const Clip& b, const BlendOptions& options, BlendResult& r) {
   MOTIONDB_RETURN_IF_ERROR(ValidateWindow(a, b, options));
   MOTIONDB_RETURN_IF_ERROR(CheckBlendCompatible(a, b, options.offset_tolerance));
 
@@ -203,7 +209,9 @@ Result<BlendResult> Blend(const Clip& a, const Clip& b, const BlendOptions& opti
   const int tail_first_b = cut_b + nb + 1;  // first frame of B after the window
   const int tail_frames = mb.frames - tail_first_b;
 
-  BlendResult r;
+  r.quality = BlendQuality{};
+  r.root_joint = -1;
+  r.root_offset = {0, 0, 0};
   r.t0 = t0;
   r.t1 = t1;
   r.t2 = t2;
@@ -212,6 +220,7 @@ Result<BlendResult> Blend(const Clip& a, const Clip& b, const BlendOptions& opti
   out.frames = frames;
   out.channels = channels;
   out.frame_time = ma.frame_time;
+  // Every value is written below, so a reused array needs no clearing.
   out.values.resize(static_cast<std::size_t>(frames) * channels);
   const std::size_t row_bytes = sizeof(double) * static_cast<std::size_t>(channels);
   if (t1 > 0) std::memcpy(out.frame(0).data(), ma.frame(0).data(), row_bytes * t1);
@@ -302,7 +311,7 @@ Result<BlendResult> Blend(const Clip& a, const Clip& b, const BlendOptions& opti
     r.quality.source_a_peak = PeakAngularAcceleration(a, 0, ma.frames - 1);
     r.quality.source_b_peak = PeakAngularAcceleration(b, 0, mb.frames - 1);
   }
-  return r;
+  return Status::Ok();
 }
 
 }  // namespace motiondb

@@ -72,6 +72,10 @@ struct BlendResult {
 // channel layouts or frame times differ.
 Result<BlendResult> Blend(const Clip& a, const Clip& b, const BlendOptions& options);
 
+// As Blend, into `out`, reusing its motion array's memory: on long clips the first touch of a
+// fresh output array costs more than the blend itself. On error `out` is unchanged.
+Status BlendInto(const Clip& a, const Clip& b, const BlendOptions& options, BlendResult& out);
+
 // The first difference that makes A and B unblendable (joint count, names, parents, channel
 // layouts, OFFSETs, End Sites, frame time) as kFailedPrecondition, or ok.
 Status CheckBlendCompatible(const Clip& a, const Clip& b, double offset_tolerance = 1e-5);

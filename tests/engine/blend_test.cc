@@ -190,6 +190,30 @@ TEST(BlendTest, OutputFrameCountAndWindow) {
   EXPECT_EQ(r->clip.skeleton.joints.size(), 3u);
 }
 
+TEST(BlendTest, BlendIntoReusesTheOutputAndMatchesBlend) {
+  const Skeleton s = ThreeJointSkeleton();
+  const Clip a = MakeClip(s, 60, CurveA);
+  const Clip b = MakeClip(s, 50, CurveB);
+  const Clip b2 = MakeClip(s, 50, [](int f, int ch) { return CurveB(f + 3, ch) + 1; });
+  const BlendOptions o = Options(30, 10, 10, 10, true);
+  BlendResult out;
+  ASSERT_TRUE(BlendInto(a, b2, o, out).ok());
+  const double* data = out.clip.motion.values.data();
+  ASSERT_TRUE(BlendInto(a, b, o, out).ok());
+  EXPECT_EQ(out.clip.motion.values.data(), data);  // same size: the memory is reused
+  auto fresh = Blend(a, b, o);
+  ASSERT_TRUE(fresh.ok());
+  EXPECT_EQ(out.clip.motion.values, fresh->clip.motion.values);  // no value of b2 is left
+  EXPECT_EQ(out.quality.blend_peak, fresh->quality.blend_peak);
+  EXPECT_EQ(out.quality.cut_peak, fresh->quality.cut_peak);
+  EXPECT_EQ(out.root_offset, fresh->root_offset);
+  // A refused blend leaves the output as it was.
+  const std::vector<double> before = out.clip.motion.values;
+  EXPECT_FALSE(BlendInto(a, b, Options(30, 45, 10, 10, true), out).ok());
+  EXPECT_EQ(out.clip.motion.values, before);
+  EXPECT_EQ(out.t0, 30);
+}
+
 // --- Unwrapping ------------------------------------------------------------------------------
 
 TEST(BlendTest, RotationCrossingPlusMinus180DoesNotJump) {
