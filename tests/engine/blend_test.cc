@@ -512,6 +512,36 @@ TEST(BlendTest, BlendIsSmootherThanAPlainCut) {
   EXPECT_EQ(without->quality.blend_peak, with->quality.blend_peak);
 }
 
+// --- Hand-made BVH fixtures (tests/data/blend) ------------------------------------------------
+
+TEST(BlendFixtureTest, HandComputedFilesWithAWrappedRotation) {
+  // hand_a: Xposition 7 7 0 2 4, Zrotation 176 178 180 -178 -176 (a line through 180).
+  // hand_b: Xposition 99 8 9 10 11 12, Zrotation 0 -170 -168 -166 -164 -162.
+  auto a = ReadBvhFile(testing::TestDataDir() / "blend/hand_a.bvh");
+  auto b = ReadBvhFile(testing::TestDataDir() / "blend/hand_b.bvh");
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  ASSERT_TRUE(b.ok()) << b.status().ToString();
+  auto r = Blend(*a, *b, Options(4, 1, 2, 2, /*align=*/false));
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_EQ(r->clip.motion.frames, 9);
+  // Xposition as in HandComputedWindowOneChannel.
+  const std::vector<double> x = {7, 7, 0, 2.53125, 6, 8.53125, 10, 11, 12};
+  // Zrotation: C1 = 180 182 184 from t1; C2 = -170 -168 -166 shifted by +360 = 190 192 194
+  // (P2 within 180 of P1 = 184). HA(1/2) = 90 + 2/8 - 2/8 + 95 = 185, out(3) = 185/4 + 3 182/4;
+  // out(4) = (184 + 190) / 2; HB(1/2) = 92 + 97 = 189, out(5) = 189/4 + 3 192/4; out(6) = 194;
+  // the tail continues B by the same turn: -164 + 360, -162 + 360.
+  const std::vector<double> z = {176, 178, 180, 182.75, 187, 191.25, 194, 196, 198};
+  for (int f = 0; f < 9; ++f) {
+    EXPECT_NEAR(r->clip.motion.at(f, 0), x[f], 1e-9) << f;
+    EXPECT_NEAR(r->clip.motion.at(f, 1), z[f], 1e-9) << f;
+  }
+  auto other_rate = ReadBvhFile(testing::TestDataDir() / "blend/hand_b_60fps.bvh");
+  ASSERT_TRUE(other_rate.ok()) << other_rate.status().ToString();
+  auto refused = Blend(*a, *other_rate, Options(4, 1, 2, 2, false));
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status().message(), "clips differ: frame time 0.0333333 vs 0.0166667");
+}
+
 // --- Real corpus -----------------------------------------------------------------------------
 
 std::filesystem::path Bandai(const std::string& name) {
