@@ -4,7 +4,7 @@ namespace motiondb::cli {
 
 void RegisterAll(CLI::App& app, GlobalOptions& global) {
   // Local commands (no server needed).
-  // RegisterAnalyzeCommand(app, global);
+  RegisterAnalyzeCommand(app, global);
   RegisterBlendCommand(app, global);
 }
 

@@ -1,0 +1,181 @@
+// motiondb analyze: joint energies, grouping and edit limits of one BVH file, computed here
+// (no server).
+//
+//   motiondb analyze FILE [--energy rotvec|euler|paper] [--normalize per-second|none]
+//                         [--clusters K|auto] [--limits FILE] [--json]
+//
+// --json prints one object: frames, frame_time, height, rig, joints (file order) [{name, depth,
+// weight, energy, energy_x, energy_y, energy_z, cluster, canonical, may_rise, may_fall}],
+// clusters [{index, joints (names), energy, stddev}] with index 0 = major, major (names),
+// settings {energy, normalize, clusters ("auto" or K as asked), k (clusters used), limits}.
+// may_rise is null when unbounded (the major group). Without --json: a table, major group
+// first. Exit codes: 0 success, 2 bad input ("error: FILE:LINE:COL: message", or
+// "error: FILE: message" when there is no location, on stderr).
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "client/commands.h"
+#include "engine/bvh_reader.h"
+#include "engine/signature.h"
+
+namespace motiondb::cli {
+namespace {
+
+struct AnalyzeArgs {
+  std::string file;
+  std::string energy = "rotvec";
+  std::string normalize = "per-second";
+  std::string clusters = "auto";
+  std::string limits;
+};
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "error: %s\n", message.c_str());
+  return 2;
+}
+
+// "FILE:LINE:COL: message" when the status has a location, else "FILE: message" (or the
+// message alone when it already names the file, as file-system errors do).
+int FailIn(const std::string& path, const Status& status) {
+  if (status.has_location()) return Fail(path + ":" + status.ToString());
+  if (status.message().find(path) != std::string::npos) return Fail(status.message());
+  return Fail(path + ": " + status.message());
+}
+
+// "auto" -> 0, a positive integer -> itself, anything else -> -1.
+int ParseClusters(const std::string& s) {
+  if (s == "auto") return 0;
+  int k = 0;
+  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), k);
+  if (ec != std::errc() || ptr != s.data() + s.size() || k < 1) return -1;
+  return k;
+}
+
+nlohmann::ordered_json LimitJson(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+}
+
+int RunAnalyze(const AnalyzeArgs& args, const GlobalOptions& global) {
+  AnalysisOptions options;
+  auto mode = ParseEnergyMode(args.energy);
+  if (!mode.ok()) return Fail("--energy: " + mode.status().message());
+  options.energy.mode = *mode;
+  auto norm = ParseNormalization(args.normalize);
+  if (!norm.ok()) return Fail("--normalize: " + norm.status().message());
+  options.energy.normalization = *norm;
+  const int k = ParseClusters(args.clusters);
+  if (k < 0) {
+    return Fail("--clusters: expected a positive integer or auto, found '" + args.clusters + "'");
+  }
+  options.grouping.clusters = k;
+  if (!args.limits.empty()) {
+    auto rom = RangeOfMotion::ReadFile(args.limits);
+    if (!rom.ok()) return FailIn(args.limits, rom.status());
+    options.energy.range_of_motion = std::move(rom).value();
+  }
+
+  auto clip = ReadBvhFile(args.file);
+  if (!clip.ok()) return FailIn(args.file, clip.status());
+  auto analyzed = Analyze(*clip, options);
+  if (!analyzed.ok()) return FailIn(args.file, analyzed.status());
+  const Signature& s = *analyzed;
+  const JointGrouping& g = s.grouping;
+
+  if (global.json) {
+    nlohmann::ordered_json joints = nlohmann::ordered_json::array();
+    for (std::size_t i = 0; i < s.joints.size(); ++i) {
+      const JointEnergy& e = s.joints[i];
+      joints.push_back({{"name", s.joint_names[i]},
+                        {"depth", e.depth},
+                        {"weight", e.weight},
+                        {"energy", e.energy},
+                        {"energy_x", e.per_axis[0]},
+                        {"energy_y", e.per_axis[1]},
+                        {"energy_z", e.per_axis[2]},
+                        {"cluster", g.cluster_of_joint[i]},
+                        {"canonical", s.mapping.canonical[i]},
+                        {"may_rise", LimitJson(g.limits[i].may_rise)},
+                        {"may_fall", g.limits[i].may_fall}});
+    }
+    nlohmann::ordered_json clusters = nlohmann::ordered_json::array();
+    for (std::size_t c = 0; c < g.clusters.size(); ++c) {
+      nlohmann::ordered_json names = nlohmann::ordered_json::array();
+      for (int j : g.clusters[c].joints) names.push_back(s.joint_names[j]);
+      clusters.push_back({{"index", c},
+                          {"joints", names},
+                          {"energy", g.clusters[c].energy},
+                          {"stddev", g.clusters[c].stddev}});
+    }
+    const nlohmann::ordered_json out = {
+        {"file", args.file},
+        {"frames", s.frames},
+        {"frame_time", s.frame_time},
+        {"height", s.height},
+        {"rig", s.mapping.rig},
+        {"joints", joints},
+        {"clusters", clusters},
+        {"major", s.MajorJointNames()},
+        {"settings",
+         {{"energy", EnergyModeName(s.mode)},
+          {"normalize", NormalizationName(s.normalization)},
+          {"clusters", k == 0 ? nlohmann::ordered_json("auto") : nlohmann::ordered_json(k)},
+          {"k", g.clusters.size()},
+          {"limits", args.limits.empty() ? nlohmann::ordered_json(nullptr)
+                                         : nlohmann::ordered_json(args.limits)},
+          {"signature_version", s.version}}},
+    };
+    std::printf("%s\n", out.dump().c_str());
+    return 0;
+  }
+
+  std::printf("%s: %d frames at %g s, height %d, rig %s\n", args.file.c_str(), s.frames,
+              s.frame_time, s.height, s.mapping.rig.c_str());
+  std::printf("energy %s, normalise %s, %zu clusters (%s)\n", EnergyModeName(s.mode),
+              NormalizationName(s.normalization), g.clusters.size(),
+              k == 0 ? "auto" : ("asked " + std::to_string(k)).c_str());
+  for (std::size_t c = 0; c < g.clusters.size(); ++c) {
+    std::printf("\ncluster %zu%s: %zu joints, EC %.6g, sigma %.6g\n", c, c == 0 ? " (major)" : "",
+                g.clusters[c].joints.size(), g.clusters[c].energy, g.clusters[c].stddev);
+    std::printf("  %-28s %-18s %3s %3s %12s %10s %10s %10s %10s %10s\n", "joint", "canonical", "d",
+                "w", "energy", "x", "y", "z", "may_rise", "may_fall");
+    for (int j : g.clusters[c].joints) {
+      const JointEnergy& e = s.joints[j];
+      const EditLimit& l = g.limits[j];
+      char rise[32];
+      if (std::isfinite(l.may_rise)) {
+        std::snprintf(rise, sizeof rise, "%.4g", l.may_rise);
+      } else {
+        std::snprintf(rise, sizeof rise, "unbounded");
+      }
+      const std::string& canon = s.mapping.canonical[j];
+      std::printf("  %-28s %-18s %3d %3d %12.6g %10.4g %10.4g %10.4g %10s %10.4g\n",
+                  s.joint_names[j].c_str(), canon.empty() ? "-" : canon.c_str(), e.depth, e.weight,
+                  e.energy, e.per_axis[0], e.per_axis[1], e.per_axis[2], rise, l.may_fall);
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+void RegisterAnalyzeCommand(CLI::App& app, GlobalOptions& global) {
+  auto args = std::make_shared<AnalyzeArgs>();
+  auto* cmd = app.add_subcommand(
+      "analyze", "Joint energies, major/minor groups and edit limits of a BVH file (local)");
+  cmd->add_option("file", args->file, "The BVH file")->required();
+  cmd->add_option("--energy", args->energy, "Energy mode: rotvec, euler or paper")
+      ->capture_default_str();
+  cmd->add_option("--normalize", args->normalize, "Normalisation: per-second or none")
+      ->capture_default_str();
+  cmd->add_option("--clusters", args->clusters, "Number of clusters K, or auto")
+      ->capture_default_str();
+  cmd->add_option("--limits", args->limits,
+                  "Range-of-motion table: lines of 'JOINT AXIS DEGREES' (AXIS x, y, z or *)");
+  cmd->callback([args, &global] { global.exit_code = RunAnalyze(*args, global); });
+}
+
+}  // namespace motiondb::cli
