@@ -1,7 +1,6 @@
 #include "storage/sqlite_repository.h"
 
 #include <gtest/gtest.h>
-#include <sqlite3.h>
 
 #include <atomic>
 #include <fstream>
@@ -9,6 +8,7 @@
 #include <thread>
 
 #include "storage/content_id.h"
+#include "storage/sqlite_handle.h"
 #include "tests/storage/storage_fixtures.h"
 
 namespace motiondb {
@@ -34,18 +34,15 @@ std::unique_ptr<Repository> OpenOrDie(const std::string& path, SqliteOptions opt
   return r.ok() ? std::move(*r) : nullptr;
 }
 
-// Counts rows straight from the file, independent of the repository's own queries.
+// Counts rows straight from the file on its own connection, not through the repository.
 std::int64_t CountRows(const std::string& path, const std::string& table) {
-  sqlite3* db = nullptr;
-  sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr);
-  sqlite3_stmt* st = nullptr;
-  const std::string sql = "SELECT count(*) FROM " + table;
-  sqlite3_prepare_v2(db, sql.c_str(), -1, &st, nullptr);
-  std::int64_t n = -1;
-  if (st && sqlite3_step(st) == SQLITE_ROW) n = sqlite3_column_int64(st, 0);
-  sqlite3_finalize(st);
-  sqlite3_close(db);
-  return n;
+  Result<Database> db = Database::Open(path, SQLITE_OPEN_READONLY, 1000);
+  if (!db.ok()) return -1;
+  // Table names come from this file's constant list, never from input.
+  Result<Statement> st = db->Prepare("SELECT count(*) FROM " + table);
+  if (!st.ok()) return -1;
+  Result<bool> row = st->Step();
+  return row.ok() && *row ? st->Int(0) : -1;
 }
 
 const char* kAllTables[] = {"clips",       "skeletons",  "clip_tags",          "clip_sources",
@@ -653,6 +650,26 @@ TEST_F(SqliteRepositoryTest, ConcurrentReadersAndOneWriter) {
   EXPECT_EQ(failures.load(), 0);
   EXPECT_GT(reads.load(), 0);
   EXPECT_EQ(repo_->GetStats()->clips, kSeed + 40);
+}
+
+TEST_F(SqliteRepositoryTest, ConcurrentWritersOfTheSameBytesCreateOneClip) {
+  std::atomic<int> created{0}, failed{0};
+  std::vector<std::thread> writers;
+  for (int t = 0; t < 4; ++t) {
+    writers.emplace_back([&] {
+      for (int i = 0; i < 10; ++i) {
+        Result<PutResult> r = repo_->PutClip(MakeNewClip("same" + std::to_string(i), i));
+        if (!r.ok())
+          ++failed;
+        else if (r->created)
+          ++created;
+      }
+    });
+  }
+  for (std::thread& w : writers) w.join();
+  EXPECT_EQ(failed.load(), 0);
+  EXPECT_EQ(created.load(), 10);
+  EXPECT_EQ(CountRows(path_, "clips"), 10);
 }
 
 TEST(SqliteRepositoryOpenTest, BadOptions) {
