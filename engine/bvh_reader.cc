@@ -212,9 +212,19 @@ class Parser {
       return Exhausted(kw.where,
                        "more than " + std::to_string(limits_.max_joints) + " joints (the limit)");
     }
-    const BvhToken name = lex_.Next();
+    BvhToken name = lex_.Next();
     if (name.at_end() || name.text == "{" || name.text == "}") {
       return Expected(name, "a joint name after " + std::string(kw.text));
+    }
+    // A name runs to the end of its line (3ds Max writes "Bip01 L Thigh"), except for a
+    // trailing '{'; inner whitespace is kept byte for byte.
+    for (;;) {
+      lex_.SkipBlanks();
+      if (lex_.AtLineEnd() || lex_.PeekTokenText() == "{") break;
+      const BvhToken more = lex_.Next();
+      name.text = std::string_view(
+          name.text.data(),
+          static_cast<std::size_t>(more.text.data() + more.text.size() - name.text.data()));
     }
     MOTIONDB_RETURN_IF_ERROR(CheckName(name));
     if (const auto it = names_.find(name.text); it != names_.end()) {

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "engine/bvh_lexer.h"
+#include "engine/bvh_writer.h"
 #include "tests/test_support.h"
 
 // GCC cannot see that the replaced operator new below pairs with the replaced operator delete.
@@ -411,6 +412,23 @@ TEST(BvhReaderTest, OneFrameBomAndTrailingBlankLines) {
   ASSERT_TRUE(bom.ok()) << bom.status().ToString();
   EXPECT_EQ(bom->motion.values, std::vector<double>{45});
   EXPECT_EQ(bom->motion.frame_time, 1.0);
+}
+
+// 3ds Max Biped names contain spaces ("Bip01 L Thigh"): a name runs to the end of its line
+// (a trailing '{' excepted) and keeps its inner whitespace byte for byte; it writes back as is.
+TEST(BvhReaderTest, JointNamesWithSpacesRunToTheEndOfTheLine) {
+  auto r = ReadBvhFile(GoodDir() / "names_with_spaces.bvh");
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_EQ(r->skeleton.joints.size(), 3u);
+  EXPECT_EQ(r->skeleton.joints[0].name, "Bip01");
+  EXPECT_EQ(r->skeleton.joints[1].name, "Bip01 L Thigh");
+  EXPECT_EQ(r->skeleton.joints[2].name, "Bip01  R   Thigh");
+  EXPECT_EQ(r->skeleton.joints[2].offset, (Vec3{0, -5, 0}));
+  auto back = ReadBvh(WriteBvh(*r));
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->skeleton.joints[1].name, "Bip01 L Thigh");
+  EXPECT_EQ(back->skeleton.joints[2].name, "Bip01  R   Thigh");
+  EXPECT_EQ(back->motion.values, r->motion.values);
 }
 
 // A status from a hostile input must be a clean rejection: one of the two codes, a location
