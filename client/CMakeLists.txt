@@ -1,11 +1,10 @@
-# motiondb: the command-line client.
+# motiondb: the command-line client. Local commands use the engine; remote ones (rpc_*.cc and
+# the *_command.cc files that talk to motiondbd) use the generated gRPC stubs.
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 file(GLOB CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 add_executable(motiondb ${CLIENT_SOURCES})
 target_include_directories(motiondb PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(motiondb PRIVATE motiondb_engine CLI11::CLI11 nlohmann_json::nlohmann_json)
-if(TARGET motiondb_proto)
-  target_link_libraries(motiondb PRIVATE motiondb_proto)
-  target_compile_definitions(motiondb PRIVATE MOTIONDB_HAVE_RPC=1)
-endif()
+target_link_libraries(motiondb PRIVATE motiondb_engine motiondb_proto CLI11::CLI11
+  nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(motiondb PRIVATE MOTIONDB_HAVE_RPC=1)

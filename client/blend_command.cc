@@ -15,6 +15,7 @@
 #include <string>
 
 #include "client/commands.h"
+#include "client/rpc_blend.h"
 #include "engine/blend.h"
 #include "engine/bvh_reader.h"
 #include "engine/bvh_writer.h"
@@ -32,6 +33,7 @@ struct BlendArgs {
   int after = BlendOptions{}.after;
   bool no_align = false;
   std::string output;  // -o
+  std::string store;   // --store NAME (remote only): keep the result on the server
 };
 
 int Fail(const std::string& message) {
@@ -107,9 +109,19 @@ int RunLocalBlend(const BlendArgs& args, const GlobalOptions& global) {
   return 0;
 }
 
-// The server-side blend (ids instead of files) belongs to the remote client.
-int RunRemoteBlendPlaceholder(const BlendArgs&, const GlobalOptions&) {
-  return Fail("remote blend needs the server (use --local)");
+// The server-side blend: A and B are stored clip ids (client/rpc_blend.h).
+int RunRemote(const BlendArgs& args, const GlobalOptions& global) {
+  RemoteBlendArgs remote;
+  remote.clip_a = args.a;
+  remote.clip_b = args.b;
+  remote.cut_a = args.cut_a;
+  remote.cut_b = args.cut_b;
+  remote.before = args.before;
+  remote.after = args.after;
+  remote.align = !args.no_align;
+  remote.output = args.output;
+  remote.store_name = args.store;
+  return RunRemoteBlend(remote, global);
 }
 
 }  // namespace
@@ -131,9 +143,9 @@ void RegisterBlendCommand(CLI::App& app, GlobalOptions& global) {
   cmd->add_flag("--no-align", args->no_align,
                 "Do not move B's horizontal root translation onto A's at the cut");
   cmd->add_option("-o,--output", args->output, "Where to write the blended BVH");
+  cmd->add_option("--store", args->store, "Remote only: store the result on the server as NAME");
   cmd->callback([args, &global] {
-    global.exit_code =
-        args->local ? RunLocalBlend(*args, global) : RunRemoteBlendPlaceholder(*args, global);
+    global.exit_code = args->local ? RunLocalBlend(*args, global) : RunRemote(*args, global);
   });
 }
 

@@ -6,6 +6,15 @@ void RegisterAll(CLI::App& app, GlobalOptions& global) {
   // Local commands (no server needed).
   RegisterAnalyzeCommand(app, global);
   RegisterBlendCommand(app, global);
+  // Remote commands (talk to motiondbd).
+  RegisterUploadCommand(app, global);
+  RegisterListCommand(app, global);
+  RegisterShowCommand(app, global);
+  RegisterDeleteCommand(app, global);
+  RegisterDownloadCommand(app, global);
+  RegisterStatsCommand(app, global);
+  RegisterSimilarCommand(app, global);
+  RegisterRecommendCommand(app, global);
 }
 
 }  // namespace motiondb::cli

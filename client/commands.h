@@ -19,5 +19,14 @@ void RegisterAll(CLI::App& app, GlobalOptions& global);
 // One line per command file; keep in the order they appear in --help.
 void RegisterAnalyzeCommand(CLI::App& app, GlobalOptions& global);
 void RegisterBlendCommand(CLI::App& app, GlobalOptions& global);
+// Remote commands (talk to motiondbd; client/rpc_client.h).
+void RegisterUploadCommand(CLI::App& app, GlobalOptions& global);
+void RegisterListCommand(CLI::App& app, GlobalOptions& global);
+void RegisterShowCommand(CLI::App& app, GlobalOptions& global);
+void RegisterDeleteCommand(CLI::App& app, GlobalOptions& global);
+void RegisterDownloadCommand(CLI::App& app, GlobalOptions& global);
+void RegisterStatsCommand(CLI::App& app, GlobalOptions& global);
+void RegisterSimilarCommand(CLI::App& app, GlobalOptions& global);
+void RegisterRecommendCommand(CLI::App& app, GlobalOptions& global);
 
 }  // namespace motiondb::cli

@@ -150,14 +150,14 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
     clip.signature = std::move(signature).value();
     clip.name = header.name();
     for (const auto& [k, v] : header.tags()) clip.tags[k] = v;
-    auto put = repo_.PutClip(clip);
-    if (!put.ok()) return ToGrpcStatus(put.status());
     if (!IsDefault(*options)) {
+      // Stored in the same transaction as the clip, so the upload stays all or nothing.
       auto extra = motiondb::Analyze(clip.clip, *options);
       if (!extra.ok()) return ToGrpcStatus(extra.status());
-      Status s = repo_.PutSignature(put->id, *extra);
-      if (!s.ok()) return ToGrpcStatus(s);
+      clip.extra_signatures.push_back(std::move(extra).value());
     }
+    auto put = repo_.PutClip(clip);
+    if (!put.ok()) return ToGrpcStatus(put.status());
     auto stored = repo_.GetClip(put->id);
     if (!stored.ok()) return ToGrpcStatus(stored.status());
     response->set_id(put->id);

@@ -1,0 +1,221 @@
+#include "client/rpc_client.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <iomanip>
+#include <sstream>
+
+namespace motiondb::cli {
+
+std::string ServerAddress(const GlobalOptions& global) {
+  if (!global.server.empty()) return global.server;
+  if (const char* env = std::getenv("MOTIONDB_SERVER"); env && *env) return env;
+  return "127.0.0.1:50051";
+}
+
+std::unique_ptr<v1::MotionDb::Stub> MakeStub(const GlobalOptions& global) {
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(-1);  // the server's caps are the ones that matter
+  args.SetMaxSendMessageSize(-1);
+  auto channel =
+      grpc::CreateCustomChannel(ServerAddress(global), grpc::InsecureChannelCredentials(), args);
+  return v1::MotionDb::NewStub(channel);
+}
+
+std::unique_ptr<grpc::ClientContext> MakeContext(std::chrono::seconds timeout) {
+  auto ctx = std::make_unique<grpc::ClientContext>();
+  ctx->set_deadline(std::chrono::system_clock::now() + timeout);
+  return ctx;
+}
+
+int ExitCodeFor(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK:
+      return 0;
+    case grpc::StatusCode::INVALID_ARGUMENT:
+    case grpc::StatusCode::OUT_OF_RANGE:
+    case grpc::StatusCode::NOT_FOUND:
+    case grpc::StatusCode::ALREADY_EXISTS:
+    case grpc::StatusCode::FAILED_PRECONDITION:
+      return 2;
+    default:
+      return 1;
+  }
+}
+
+const char* CodeName(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK:
+      return "OK";
+    case grpc::StatusCode::CANCELLED:
+      return "CANCELLED";
+    case grpc::StatusCode::INVALID_ARGUMENT:
+      return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND:
+      return "NOT_FOUND";
+    case grpc::StatusCode::ALREADY_EXISTS:
+      return "ALREADY_EXISTS";
+    case grpc::StatusCode::PERMISSION_DENIED:
+      return "PERMISSION_DENIED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION:
+      return "FAILED_PRECONDITION";
+    case grpc::StatusCode::ABORTED:
+      return "ABORTED";
+    case grpc::StatusCode::OUT_OF_RANGE:
+      return "OUT_OF_RANGE";
+    case grpc::StatusCode::UNIMPLEMENTED:
+      return "UNIMPLEMENTED";
+    case grpc::StatusCode::INTERNAL:
+      return "INTERNAL";
+    case grpc::StatusCode::UNAVAILABLE:
+      return "UNAVAILABLE";
+    case grpc::StatusCode::DATA_LOSS:
+      return "DATA_LOSS";
+    case grpc::StatusCode::UNAUTHENTICATED:
+      return "UNAUTHENTICATED";
+    default:
+      return "UNKNOWN";
+  }
+}
+
+std::string DescribeRpcError(const grpc::Status& status, const GlobalOptions& global) {
+  std::string out = std::string(CodeName(status.error_code())) + ": " + status.error_message();
+  if (status.error_code() == grpc::StatusCode::UNAVAILABLE) {
+    out += " (server " + ServerAddress(global) + ")";
+  }
+  return out;
+}
+
+int ReportRpcError(const grpc::Status& status, const GlobalOptions& global) {
+  std::fprintf(stderr, "error: %s\n", DescribeRpcError(status, global).c_str());
+  return ExitCodeFor(status.error_code());
+}
+
+int ReportUsageError(const std::string& message) {
+  std::fprintf(stderr, "error: %s\n", message.c_str());
+  return 2;
+}
+
+bool ParseTags(const std::vector<std::string>& items, std::map<std::string, std::string>* tags,
+               std::string* bad) {
+  for (const auto& item : items) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      *bad = item;
+      return false;
+    }
+    (*tags)[item.substr(0, eq)] = item.substr(eq + 1);
+  }
+  return true;
+}
+
+grpc::Status UploadClip(v1::MotionDb::Stub& stub, const v1::UploadHeader& header,
+                        std::string_view bytes, v1::UploadClipResponse* response) {
+  auto ctx = MakeContext();
+  auto writer = stub.UploadClip(ctx.get(), response);
+  v1::UploadClipRequest msg;
+  *msg.mutable_header() = header;
+  bool open = writer->Write(msg);
+  for (std::size_t off = 0; open && off < bytes.size(); off += kChunkBytes) {
+    msg.set_chunk(std::string(bytes.substr(off, kChunkBytes)));
+    open = writer->Write(msg);
+  }
+  // When a write fails the server has already answered (e.g. RESOURCE_EXHAUSTED): Finish
+  // returns that answer.
+  writer->WritesDone();
+  return writer->Finish();
+}
+
+grpc::Status DownloadClip(v1::MotionDb::Stub& stub, const std::string& id, std::string* bytes,
+                          v1::ClipInfo* info) {
+  auto ctx = MakeContext();
+  v1::DownloadClipRequest req;
+  req.set_id(id);
+  auto reader = stub.DownloadClip(ctx.get(), req);
+  v1::DownloadClipResponse msg;
+  bool first = true;
+  while (reader->Read(&msg)) {
+    if (first && info != nullptr) *info = msg.clip();
+    first = false;
+    bytes->append(msg.chunk());
+  }
+  return reader->Finish();
+}
+
+nlohmann::json Num(double v) {
+  if (!std::isfinite(v)) return nullptr;
+  return v;
+}
+
+nlohmann::json ClipJson(const v1::ClipInfo& c) {
+  nlohmann::json tags = nlohmann::json::object();
+  for (const auto& [k, v] : c.tags()) tags[k] = v;
+  nlohmann::json j = {{"id", c.id()},
+                      {"name", c.name()},
+                      {"frames", c.frames()},
+                      {"frame_time", c.frame_time()},
+                      {"duration_seconds", c.duration_seconds()},
+                      {"joints", c.joints()},
+                      {"channels", c.channels()},
+                      {"skeleton_id", c.skeleton_id()},
+                      {"size_bytes", c.size_bytes()},
+                      {"created_unix_ms", c.created_unix_ms()},
+                      {"tags", tags}};
+  if (c.has_provenance()) {
+    nlohmann::json params = nlohmann::json::object();
+    for (const auto& [k, v] : c.provenance().parameters()) params[k] = v;
+    j["provenance"] = {{"operation", c.provenance().operation()},
+                       {"parent_ids", std::vector<std::string>(c.provenance().parent_ids().begin(),
+                                                               c.provenance().parent_ids().end())},
+                       {"parameters", params}};
+  }
+  return j;
+}
+
+std::string FormatTable(const std::vector<std::string>& header,
+                        const std::vector<std::vector<std::string>>& rows) {
+  std::vector<std::size_t> width(header.size(), 0);
+  auto widen = [&](const std::vector<std::string>& row) {
+    for (std::size_t i = 0; i < row.size() && i < width.size(); ++i) {
+      width[i] = std::max(width[i], row[i].size());
+    }
+  };
+  widen(header);
+  for (const auto& r : rows) widen(r);
+  std::string out;
+  auto emit = [&](const std::vector<std::string>& row) {
+    std::string line;
+    for (std::size_t i = 0; i < row.size() && i < width.size(); ++i) {
+      line += row[i];
+      if (i + 1 < row.size()) line += std::string(width[i] - row[i].size() + 2, ' ');
+    }
+    out += line + "\n";
+  };
+  emit(header);
+  for (const auto& r : rows) emit(r);
+  return out;
+}
+
+std::string FormatTags(const google::protobuf::Map<std::string, std::string>& tags) {
+  std::map<std::string, std::string> sorted(tags.begin(), tags.end());
+  std::string out;
+  for (const auto& [k, v] : sorted) {
+    if (!out.empty()) out += ",";
+    out += k + "=" + v;
+  }
+  return out;
+}
+
+std::string FormatDouble(double v, int precision) {
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  std::ostringstream s;
+  s << std::setprecision(precision) << std::fixed << v;
+  return s.str();
+}
+
+}  // namespace motiondb::cli

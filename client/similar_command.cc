@@ -1,0 +1,90 @@
+// motiondb similar ID | --file FILE [--limit N] [--rule joints|cardinality]
+// Clips ranked by the server: strictly similar (the paper's verdict) first, then by distance.
+// --json: {query, results: [{id, name, similar, delta_energy, distance, mapping}]}, best first;
+// query is the clip id, or the file path with --file.
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "client/commands.h"
+#include "client/rpc_client.h"
+
+namespace motiondb::cli {
+namespace {
+
+struct SimilarArgs {
+  std::string id;
+  std::string file;
+  int limit = 10;
+  std::string rule = "joints";
+};
+
+int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
+  if (args.id.empty() == args.file.empty()) {
+    return ReportUsageError("give either a clip ID or --file FILE");
+  }
+  if (args.limit < 1 || args.limit > 1000) return ReportUsageError("--limit must be 1..1000");
+  v1::FindSimilarRequest req;
+  req.set_limit(args.limit);
+  if (args.rule == "joints") {
+    req.set_rule(v1::SIMILARITY_RULE_JOINTS);
+  } else if (args.rule == "cardinality") {
+    req.set_rule(v1::SIMILARITY_RULE_CARDINALITY);
+  } else {
+    return ReportUsageError("--rule must be joints or cardinality");
+  }
+  std::string query = args.id;
+  if (!args.file.empty()) {
+    std::ifstream in(args.file, std::ios::binary);
+    if (!in) return ReportUsageError("cannot open " + args.file);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    req.set_bvh(ss.str());
+    query = args.file;
+  } else {
+    req.set_clip_id(args.id);
+  }
+  auto stub = MakeStub(global);
+  v1::FindSimilarResponse resp;
+  auto ctx = MakeContext();
+  grpc::Status st = stub->FindSimilar(ctx.get(), req, &resp);
+  if (!st.ok()) return ReportRpcError(st, global);
+  if (global.json) {
+    nlohmann::json results = nlohmann::json::array();
+    for (const auto& r : resp.results()) {
+      results.push_back({{"id", r.clip().id()},
+                         {"name", r.clip().name()},
+                         {"similar", r.similar()},
+                         {"delta_energy", Num(r.delta_energy())},
+                         {"distance", Num(r.distance())},
+                         {"mapping", r.mapping()}});
+    }
+    std::printf("%s\n", nlohmann::json{{"query", query}, {"results", results}}.dump(2).c_str());
+    return 0;
+  }
+  std::vector<std::vector<std::string>> rows;
+  int rank = 0;
+  for (const auto& r : resp.results()) {
+    rows.push_back({std::to_string(++rank), r.similar() ? "yes" : "no",
+                    FormatDouble(r.delta_energy()), FormatDouble(r.distance()), r.clip().name(),
+                    r.clip().id()});
+  }
+  std::printf("query: %s\n", query.c_str());
+  std::fputs(FormatTable({"#", "SIMILAR", "DELTA_E", "DISTANCE", "NAME", "ID"}, rows).c_str(),
+             stdout);
+  return 0;
+}
+
+}  // namespace
+
+void RegisterSimilarCommand(CLI::App& app, GlobalOptions& global) {
+  auto args = std::make_shared<SimilarArgs>();
+  auto* cmd = app.add_subcommand("similar", "Find stored clips similar to a clip or a file");
+  cmd->add_option("id", args->id, "Stored clip id");
+  cmd->add_option("--file", args->file, "A BVH file to compare instead (not stored)");
+  cmd->add_option("--limit", args->limit, "Number of results (default 10)");
+  cmd->add_option("--rule", args->rule, "joints (the paper) or cardinality");
+  cmd->callback([args, &global] { global.exit_code = RunSimilar(*args, global); });
+}
+
+}  // namespace motiondb::cli

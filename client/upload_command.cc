@@ -1,0 +1,178 @@
+// motiondb upload PATH... [--recursive] [--tag K=V]... [--jobs N]
+//
+// Uploads BVH files (a folder contributes its *.bvh files; with --recursive also those of its
+// subfolders) in parallel. A bad file is reported and the rest continue. Human output: one line
+// per failure on stderr and a summary on stdout, with a progress line on stderr only when it is a
+// terminal. --json: one JSON object per file and line, in input order:
+// {path, id, name, status: created|exists|error, error}. Exit 1 if any file failed.
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "client/commands.h"
+#include "client/rpc_client.h"
+
+namespace motiondb::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct UploadArgs {
+  std::vector<std::string> paths;
+  bool recursive = false;
+  std::vector<std::string> tags;
+  int jobs = 4;
+};
+
+struct Outcome {
+  std::string path;
+  std::string id;
+  std::string name;
+  std::string status;  // created | exists | error
+  std::string error;
+};
+
+bool IsBvh(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".bvh";
+}
+
+// Expands folders; a path that is neither a file nor a folder is kept so it is reported.
+std::vector<fs::path> CollectFiles(const UploadArgs& args) {
+  std::vector<fs::path> out;
+  for (const auto& p : args.paths) {
+    std::error_code ec;
+    if (fs::is_directory(p, ec)) {
+      std::vector<fs::path> found;
+      if (args.recursive) {
+        for (const auto& e : fs::recursive_directory_iterator(p, ec)) {
+          if (e.is_regular_file() && IsBvh(e.path())) found.push_back(e.path());
+        }
+      } else {
+        for (const auto& e : fs::directory_iterator(p, ec)) {
+          if (e.is_regular_file() && IsBvh(e.path())) found.push_back(e.path());
+        }
+      }
+      std::sort(found.begin(), found.end());
+      out.insert(out.end(), found.begin(), found.end());
+    } else {
+      out.emplace_back(p);
+    }
+  }
+  return out;
+}
+
+Outcome UploadOne(v1::MotionDb::Stub& stub, const fs::path& path,
+                  const std::map<std::string, std::string>& tags, const GlobalOptions& global) {
+  Outcome o;
+  o.path = path.string();
+  o.name = path.filename().string();
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    o.status = "error";
+    o.error = "cannot open file";
+    return o;
+  }
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  v1::UploadHeader header;
+  header.set_name(o.name);
+  for (const auto& [k, v] : tags) (*header.mutable_tags())[k] = v;
+  v1::UploadClipResponse response;
+  grpc::Status st = UploadClip(stub, header, ss.str(), &response);
+  if (!st.ok()) {
+    o.status = "error";
+    o.error = DescribeRpcError(st, global);
+    return o;
+  }
+  o.id = response.id();
+  o.name = response.clip().name();
+  o.status = response.created() ? "created" : "exists";
+  return o;
+}
+
+int RunUpload(const UploadArgs& args, const GlobalOptions& global) {
+  std::map<std::string, std::string> tags;
+  std::string bad;
+  if (!ParseTags(args.tags, &tags, &bad)) {
+    return ReportUsageError("--tag expects K=V, got \"" + bad + "\"");
+  }
+  if (args.jobs < 1 || args.jobs > 64) return ReportUsageError("--jobs must be 1..64");
+  const std::vector<fs::path> files = CollectFiles(args);
+  if (files.empty()) return ReportUsageError("no .bvh files found");
+
+  auto stub = MakeStub(global);
+  std::vector<Outcome> outcomes(files.size());
+  std::atomic<std::size_t> next{0};
+  std::atomic<std::size_t> done{0};
+  std::mutex print_mu;
+  const bool progress = !global.json && isatty(STDERR_FILENO);
+  auto worker = [&] {
+    for (std::size_t i = next++; i < files.size(); i = next++) {
+      outcomes[i] = UploadOne(*stub, files[i], tags, global);
+      const std::size_t n = ++done;
+      std::lock_guard<std::mutex> lock(print_mu);
+      if (!global.json && outcomes[i].status == "error") {
+        if (progress) std::fprintf(stderr, "\r\033[K");
+        std::fprintf(stderr, "%s: error: %s\n", outcomes[i].path.c_str(),
+                     outcomes[i].error.c_str());
+      }
+      if (progress) {
+        const int width = 30;
+        const int filled = static_cast<int>(width * n / files.size());
+        std::fprintf(stderr, "\r[%s%s] %zu/%zu", std::string(filled, '#').c_str(),
+                     std::string(width - filled, '.').c_str(), n, files.size());
+        std::fflush(stderr);
+      }
+    }
+  };
+  const int threads = std::min<int>(args.jobs, static_cast<int>(files.size()));
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  if (progress) std::fprintf(stderr, "\r\033[K");
+
+  int created = 0, exists = 0, failed = 0;
+  for (const Outcome& o : outcomes) {
+    if (o.status == "created") ++created;
+    if (o.status == "exists") ++exists;
+    if (o.status == "error") ++failed;
+    if (global.json) {
+      nlohmann::json j = {{"path", o.path},
+                          {"id", o.id},
+                          {"name", o.name},
+                          {"status", o.status},
+                          {"error", o.error}};
+      std::printf("%s\n", j.dump().c_str());
+    }
+  }
+  if (!global.json) {
+    std::printf("%zu files: %d created, %d already stored, %d failed\n", files.size(), created,
+                exists, failed);
+  }
+  return failed > 0 ? 1 : 0;
+}
+
+}  // namespace
+
+void RegisterUploadCommand(CLI::App& app, GlobalOptions& global) {
+  auto args = std::make_shared<UploadArgs>();
+  auto* cmd = app.add_subcommand("upload", "Upload BVH files or folders to the server");
+  cmd->add_option("paths", args->paths, "BVH files or folders")->required();
+  cmd->add_flag("-r,--recursive", args->recursive, "Descend into subfolders");
+  cmd->add_option("--tag", args->tags, "Tag K=V for every uploaded clip (repeatable)");
+  cmd->add_option("-j,--jobs", args->jobs, "Parallel uploads (default 4)");
+  cmd->callback([args, &global] { global.exit_code = RunUpload(*args, global); });
+}
+
+}  // namespace motiondb::cli

@@ -1,0 +1,519 @@
+// The MotionDb service in process: a real Daemon (SQLite in a temp dir, loopback port 0) driven
+// through a generated stub. Covers every RPC and a validity matrix of bad requests.
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+
+#include <filesystem>
+#include <regex>
+#include <sstream>
+
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "server/server.h"
+#include "server/service_impl.h"
+#include "tests/test_support.h"
+
+namespace motiondb::server {
+namespace {
+
+namespace fs = std::filesystem;
+using ::motiondb::testing::ReadFile;
+using ::motiondb::testing::TestDataDir;
+
+std::string Fixture(const std::string& name) { return ReadFile(TestDataDir() / "server" / name); }
+
+class ServiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override { StartDaemon(ServerConfig{}); }
+  void TearDown() override {
+    daemon_.reset();
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+
+  void StartDaemon(ServerConfig config) {
+    daemon_.reset();
+    if (dir_.empty()) {
+      dir_ = fs::temp_directory_path() /
+             ("motiondb_service_test_" + std::to_string(::getpid()) + "_" +
+              ::testing::UnitTest::GetInstance()->current_test_info()->name());
+      fs::remove_all(dir_);
+      fs::create_directories(dir_);
+    }
+    config.listen = "127.0.0.1:0";
+    config.db = (dir_ / "db.sqlite").string();
+    auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(log_lines_);
+    log_ = std::make_unique<Log>(std::make_shared<spdlog::logger>("test", sink), false);
+    auto d = Daemon::Start(config, *log_);
+    ASSERT_TRUE(d.ok()) << d.status().ToString();
+    daemon_ = std::move(d).value();
+    grpc::ChannelArguments args;
+    args.SetMaxReceiveMessageSize(-1);
+    args.SetMaxSendMessageSize(-1);
+    channel_ = grpc::CreateCustomChannel("127.0.0.1:" + std::to_string(daemon_->port()),
+                                         grpc::InsecureChannelCredentials(), args);
+    stub_ = v1::MotionDb::NewStub(channel_);
+  }
+
+  // Streams header + bytes (in chunk-sized pieces) and returns the final status.
+  grpc::Status Upload(const std::string& name, const std::string& bytes,
+                      v1::UploadClipResponse* resp, std::size_t chunk = 1 << 20) {
+    grpc::ClientContext ctx;
+    auto w = stub_->UploadClip(&ctx, resp);
+    v1::UploadClipRequest m;
+    m.mutable_header()->set_name(name);
+    (*m.mutable_header()->mutable_tags())["set"] = "fixtures";
+    w->Write(m);
+    for (std::size_t off = 0; off < bytes.size(); off += chunk) {
+      m.set_chunk(bytes.substr(off, chunk));
+      if (!w->Write(m)) break;
+    }
+    w->WritesDone();
+    return w->Finish();
+  }
+
+  std::string MustUpload(const std::string& fixture) {
+    v1::UploadClipResponse resp;
+    grpc::Status st = Upload(fixture, Fixture(fixture), &resp);
+    EXPECT_TRUE(st.ok()) << st.error_message();
+    return resp.id();
+  }
+
+  std::int64_t ClipCount() {
+    grpc::ClientContext ctx;
+    v1::GetStatsResponse resp;
+    EXPECT_TRUE(stub_->GetStats(&ctx, {}, &resp).ok());
+    return resp.clips();
+  }
+
+  fs::path dir_;
+  std::ostringstream log_lines_;
+  std::unique_ptr<Log> log_;
+  std::unique_ptr<Daemon> daemon_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::MotionDb::Stub> stub_;
+};
+
+TEST_F(ServiceTest, UploadIsContentAddressedAndDownloadReturnsTheSameBytes) {
+  const std::string bytes = Fixture("chain_walk.bvh");
+  v1::UploadClipResponse first, second;
+  // 100-byte chunks: many messages for one clip.
+  ASSERT_TRUE(Upload("walk", bytes, &first, 100).ok());
+  EXPECT_TRUE(first.created());
+  EXPECT_TRUE(std::regex_match(first.id(), std::regex("[0-9a-f]{64}"))) << first.id();
+  EXPECT_EQ(first.clip().frames(), 12);
+  EXPECT_EQ(first.clip().joints(), 4);
+  EXPECT_EQ(first.clip().channels(), 15);
+  EXPECT_EQ(first.clip().size_bytes(), static_cast<std::int64_t>(bytes.size()));
+  EXPECT_EQ(first.clip().tags().at("set"), "fixtures");
+  ASSERT_TRUE(Upload("walk again", bytes, &second).ok());
+  EXPECT_FALSE(second.created());
+  EXPECT_EQ(second.id(), first.id());
+  EXPECT_EQ(second.clip().name(), "walk");  // the first upload's metadata is kept
+  EXPECT_EQ(ClipCount(), 1);
+
+  grpc::ClientContext ctx;
+  v1::DownloadClipRequest req;
+  req.set_id(first.id());
+  req.set_chunk_bytes(64);
+  auto reader = stub_->DownloadClip(&ctx, req);
+  v1::DownloadClipResponse msg;
+  std::string got;
+  int messages = 0;
+  while (reader->Read(&msg)) {
+    if (messages++ == 0) EXPECT_EQ(msg.clip().id(), first.id());
+    got += msg.chunk();
+  }
+  ASSERT_TRUE(reader->Finish().ok());
+  EXPECT_EQ(got, bytes);
+  EXPECT_EQ(messages, static_cast<int>((bytes.size() + 63) / 64));
+}
+
+TEST_F(ServiceTest, EveryCallIsLoggedWithIdMethodCodeAndLatency) {
+  MustUpload("chain_walk.bvh");
+  grpc::ClientContext ctx;
+  v1::GetClipResponse resp;
+  v1::GetClipRequest req;
+  req.set_id(std::string(64, '0'));
+  EXPECT_EQ(stub_->GetClip(&ctx, req, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
+  const std::string lines = log_lines_.str();
+  EXPECT_TRUE(std::regex_search(
+      lines, std::regex("call id=\\d+ method=UploadClip code=OK latency_ms=[0-9.]+")))
+      << lines;
+  EXPECT_TRUE(std::regex_search(lines, std::regex("method=GetClip code=NOT_FOUND .*error=")))
+      << lines;
+}
+
+TEST_F(ServiceTest, UploadValidityMatrix) {
+  const std::string good = Fixture("chain_walk.bvh");
+  struct Case {
+    const char* what;
+    std::vector<v1::UploadClipRequest> messages;
+    grpc::StatusCode code;
+  };
+  v1::UploadClipRequest header, chunk, bad_chunk, empty_name;
+  header.mutable_header()->set_name("x");
+  chunk.set_chunk(good);
+  bad_chunk.set_chunk(Fixture("bad_channel.bvh"));
+  empty_name.mutable_header()->set_name("");
+  v1::UploadClipRequest bad_settings = header;
+  bad_settings.mutable_header()->mutable_settings()->set_clusters(-1);
+  const Case cases[] = {
+      {"empty stream", {}, grpc::StatusCode::INVALID_ARGUMENT},
+      {"chunk before header", {chunk}, grpc::StatusCode::INVALID_ARGUMENT},
+      {"two headers", {header, header, chunk}, grpc::StatusCode::INVALID_ARGUMENT},
+      {"header only", {header}, grpc::StatusCode::INVALID_ARGUMENT},
+      {"malformed BVH", {header, bad_chunk}, grpc::StatusCode::INVALID_ARGUMENT},
+      {"empty name", {empty_name, chunk}, grpc::StatusCode::INVALID_ARGUMENT},
+      {"negative clusters", {bad_settings, chunk}, grpc::StatusCode::INVALID_ARGUMENT},
+  };
+  for (const Case& c : cases) {
+    grpc::ClientContext ctx;
+    v1::UploadClipResponse resp;
+    auto w = stub_->UploadClip(&ctx, &resp);
+    for (const auto& m : c.messages) w->Write(m);
+    w->WritesDone();
+    grpc::Status st = w->Finish();
+    EXPECT_EQ(st.error_code(), c.code) << c.what << ": " << st.error_message();
+    EXPECT_FALSE(st.error_message().empty()) << c.what;
+  }
+  EXPECT_EQ(ClipCount(), 0);  // a failed upload leaves nothing behind
+}
+
+TEST_F(ServiceTest, MalformedBvhNamesLineAndColumn) {
+  v1::UploadClipResponse resp;
+  grpc::Status st = Upload("bad", Fixture("bad_channel.bvh"), &resp);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  // The bad channel name is on line 9.
+  EXPECT_TRUE(std::regex_search(st.error_message(), std::regex("^9:\\d+: "))) << st.error_message();
+}
+
+TEST_F(ServiceTest, ClipLargerThanTheCapIsResourceExhausted) {
+  ServerConfig config;
+  config.max_clip_bytes = 200;
+  StartDaemon(config);
+  v1::UploadClipResponse resp;
+  grpc::Status st = Upload("big", Fixture("chain_walk.bvh"), &resp, 64);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << st.error_message();
+  EXPECT_NE(st.error_message().find("200"), std::string::npos) << st.error_message();
+  EXPECT_EQ(ClipCount(), 0);
+}
+
+TEST_F(ServiceTest, TooManyFramesIsResourceExhausted) {
+  ServerConfig config;
+  config.max_frames = 5;
+  StartDaemon(config);
+  v1::UploadClipResponse resp;
+  grpc::Status st = Upload("long", Fixture("chain_walk.bvh"), &resp);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << st.error_message();
+  EXPECT_EQ(ClipCount(), 0);
+}
+
+TEST_F(ServiceTest, IdValidityMatrix) {
+  const std::string unknown(64, 'a');
+  const std::pair<std::string, grpc::StatusCode> ids[] = {
+      {"", grpc::StatusCode::INVALID_ARGUMENT},
+      {"xyz", grpc::StatusCode::INVALID_ARGUMENT},
+      {std::string(64, 'A'), grpc::StatusCode::INVALID_ARGUMENT},
+      {unknown, grpc::StatusCode::NOT_FOUND},
+  };
+  for (const auto& [id, code] : ids) {
+    {
+      grpc::ClientContext ctx;
+      v1::GetClipRequest req;
+      req.set_id(id);
+      v1::GetClipResponse resp;
+      EXPECT_EQ(stub_->GetClip(&ctx, req, &resp).error_code(), code) << "GetClip " << id;
+    }
+    {
+      grpc::ClientContext ctx;
+      v1::DeleteClipRequest req;
+      req.set_id(id);
+      v1::DeleteClipResponse resp;
+      EXPECT_EQ(stub_->DeleteClip(&ctx, req, &resp).error_code(), code) << "DeleteClip " << id;
+    }
+    {
+      grpc::ClientContext ctx;
+      v1::DownloadClipRequest req;
+      req.set_id(id);
+      auto r = stub_->DownloadClip(&ctx, req);
+      v1::DownloadClipResponse m;
+      while (r->Read(&m)) {
+      }
+      EXPECT_EQ(r->Finish().error_code(), code) << "DownloadClip " << id;
+    }
+    {
+      grpc::ClientContext ctx;
+      v1::RecommendEditsRequest req;
+      req.set_id(id);
+      v1::RecommendEditsResponse resp;
+      EXPECT_EQ(stub_->RecommendEdits(&ctx, req, &resp).error_code(), code) << id;
+    }
+    {
+      grpc::ClientContext ctx;
+      v1::FindSimilarRequest req;
+      req.set_clip_id(id);
+      v1::FindSimilarResponse resp;
+      EXPECT_EQ(stub_->FindSimilar(&ctx, req, &resp).error_code(), code) << id;
+    }
+  }
+}
+
+TEST_F(ServiceTest, ListFiltersAndPages) {
+  MustUpload("chain_walk.bvh");
+  MustUpload("chain_sway.bvh");
+  MustUpload("two_joint_other.bvh");
+  std::vector<std::string> names;
+  v1::ListClipsRequest req;
+  req.set_page_size(2);
+  int pages = 0;
+  while (true) {
+    grpc::ClientContext ctx;
+    v1::ListClipsResponse resp;
+    ASSERT_TRUE(stub_->ListClips(&ctx, req, &resp).ok());
+    ++pages;
+    for (const auto& c : resp.clips()) names.push_back(c.name());
+    if (resp.next_page_token().empty()) break;
+    req.set_page_token(resp.next_page_token());
+  }
+  EXPECT_EQ(pages, 2);
+  EXPECT_EQ(names,
+            (std::vector<std::string>{"chain_sway.bvh", "chain_walk.bvh", "two_joint_other.bvh"}));
+
+  grpc::ClientContext ctx;
+  v1::ListClipsRequest prefix;
+  prefix.set_name_prefix("chain_");
+  (*prefix.mutable_tags())["set"] = "fixtures";
+  v1::ListClipsResponse resp;
+  ASSERT_TRUE(stub_->ListClips(&ctx, prefix, &resp).ok());
+  EXPECT_EQ(resp.clips_size(), 2);
+
+  grpc::ClientContext ctx2;
+  v1::ListClipsRequest bad;
+  bad.set_page_token("not a token");
+  EXPECT_EQ(stub_->ListClips(&ctx2, bad, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+}
+
+TEST_F(ServiceTest, GetClipAndRecommendDescribeTheSignature) {
+  const std::string id = MustUpload("chain_walk.bvh");
+  grpc::ClientContext ctx;
+  v1::GetClipRequest req;
+  req.set_id(id);
+  req.set_include_signature(true);
+  v1::GetClipResponse resp;
+  ASSERT_TRUE(stub_->GetClip(&ctx, req, &resp).ok());
+  const auto& sig = resp.signature();
+  ASSERT_EQ(sig.joints_size(), 4);
+  EXPECT_EQ(sig.joints(0).name(), "Hips");
+  EXPECT_EQ(sig.settings().energy_mode(), v1::ENERGY_MODE_ROTVEC);
+  EXPECT_EQ(sig.settings().normalization(), v1::NORMALIZATION_PER_SECOND);
+  EXPECT_GE(sig.clusters_size(), 1);
+  EXPECT_GE(sig.major_joints_size(), 1);
+
+  grpc::ClientContext ctx2;
+  v1::RecommendEditsRequest rreq;
+  rreq.set_id(id);
+  v1::RecommendEditsResponse rec;
+  ASSERT_TRUE(stub_->RecommendEdits(&ctx2, rreq, &rec).ok());
+  EXPECT_EQ(rec.major_joints_size() + rec.minor_joints_size(), 4);
+  EXPECT_EQ(rec.major_joints_size(), sig.major_joints_size());
+  for (const auto& m : rec.minor_joints()) {
+    EXPECT_GE(m.cluster(), 1);
+    EXPECT_GE(m.limit().may_fall(), 0.0);
+  }
+  EXPECT_NE(rec.recommendation().find("DIFFERENT"), std::string::npos);
+}
+
+TEST_F(ServiceTest, AnalyzeStoresNothing) {
+  grpc::ClientContext ctx;
+  v1::AnalyzeResponse resp;
+  auto w = stub_->Analyze(&ctx, &resp);
+  v1::AnalyzeRequest m;
+  m.mutable_header()->set_name("walk");
+  m.mutable_header()->mutable_settings()->set_energy_mode(v1::ENERGY_MODE_EULER);
+  w->Write(m);
+  m.set_chunk(Fixture("chain_walk.bvh"));
+  w->Write(m);
+  w->WritesDone();
+  ASSERT_TRUE(w->Finish().ok());
+  EXPECT_EQ(resp.joints(), 4);
+  EXPECT_EQ(resp.signature().settings().energy_mode(), v1::ENERGY_MODE_EULER);
+  EXPECT_EQ(ClipCount(), 0);
+}
+
+TEST_F(ServiceTest, FindSimilarRanksAndExcludesTheQuery) {
+  const std::string walk = MustUpload("chain_walk.bvh");
+  MustUpload("chain_sway.bvh");
+  MustUpload("two_joint_other.bvh");
+  {
+    grpc::ClientContext ctx;
+    v1::FindSimilarRequest req;
+    req.set_clip_id(walk);
+    v1::FindSimilarResponse resp;
+    ASSERT_TRUE(stub_->FindSimilar(&ctx, req, &resp).ok());
+    EXPECT_EQ(resp.query(), walk);
+    ASSERT_EQ(resp.results_size(), 2);
+    for (int i = 0; i < resp.results_size(); ++i) {
+      EXPECT_NE(resp.results(i).clip().id(), walk);
+      if (i > 0) {
+        const auto& p = resp.results(i - 1);
+        const auto& r = resp.results(i);
+        EXPECT_TRUE(p.similar() >= r.similar());
+        if (p.similar() == r.similar()) {
+          EXPECT_LE(p.distance(), r.distance());
+        }
+      }
+    }
+  }
+  {
+    // By bytes: the same file finds its stored twin at distance 0, and it is similar.
+    grpc::ClientContext ctx;
+    v1::FindSimilarRequest req;
+    req.set_bvh(Fixture("chain_walk.bvh"));
+    req.set_limit(1);
+    v1::FindSimilarResponse resp;
+    ASSERT_TRUE(stub_->FindSimilar(&ctx, req, &resp).ok());
+    ASSERT_EQ(resp.results_size(), 1);
+    EXPECT_EQ(resp.results(0).clip().id(), walk);
+    EXPECT_TRUE(resp.results(0).similar());
+    EXPECT_DOUBLE_EQ(resp.results(0).distance(), 0.0);
+    EXPECT_DOUBLE_EQ(resp.results(0).delta_energy(), 0.0);
+  }
+  const std::pair<const char*, v1::FindSimilarRequest> bad[] = {
+      {"no query", v1::FindSimilarRequest()},
+      {"negative limit",
+       [&] {
+         v1::FindSimilarRequest r;
+         r.set_clip_id(walk);
+         r.set_limit(-1);
+         return r;
+       }()},
+      {"huge limit",
+       [&] {
+         v1::FindSimilarRequest r;
+         r.set_clip_id(walk);
+         r.set_limit(5000);
+         return r;
+       }()},
+      {"bad rule",
+       [&] {
+         v1::FindSimilarRequest r;
+         r.set_clip_id(walk);
+         r.set_rule(static_cast<v1::SimilarityRule>(9));
+         return r;
+       }()},
+      {"bad bvh",
+       [&] {
+         v1::FindSimilarRequest r;
+         r.set_bvh("HIERARCHY\nnonsense");
+         return r;
+       }()},
+  };
+  for (const auto& [what, req] : bad) {
+    grpc::ClientContext ctx;
+    v1::FindSimilarResponse resp;
+    EXPECT_EQ(stub_->FindSimilar(&ctx, req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT)
+        << what;
+  }
+}
+
+TEST_F(ServiceTest, BlendReturnsStoresAndRecordsProvenance) {
+  const std::string a = MustUpload("chain_walk.bvh");
+  const std::string b = MustUpload("chain_sway.bvh");
+  v1::BlendRequest req;
+  req.set_clip_a_id(a);
+  req.set_clip_b_id(b);
+  req.set_cut_a(6);
+  req.set_cut_b(4);
+  req.set_before(2);
+  req.set_after(3);
+  req.set_store(true);
+  req.set_store_name("walk+sway");
+  grpc::ClientContext ctx;
+  v1::BlendResponse resp;
+  grpc::Status st = stub_->Blend(&ctx, req, &resp);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(resp.frames(), 6 + (12 - 4));
+  EXPECT_EQ(resp.t0(), 6);
+  EXPECT_EQ(resp.t1(), 4);
+  EXPECT_EQ(resp.t2(), 9);
+  EXPECT_FALSE(resp.bvh().empty());
+  ASSERT_FALSE(resp.stored_clip_id().empty());
+  EXPECT_TRUE(resp.created());
+
+  grpc::ClientContext ctx2;
+  v1::GetClipRequest g;
+  g.set_id(resp.stored_clip_id());
+  v1::GetClipResponse stored;
+  ASSERT_TRUE(stub_->GetClip(&ctx2, g, &stored).ok());
+  EXPECT_EQ(stored.clip().name(), "walk+sway");
+  EXPECT_EQ(stored.clip().frames(), resp.frames());
+  ASSERT_EQ(stored.clip().provenance().parent_ids_size(), 2);
+  EXPECT_EQ(stored.clip().provenance().parent_ids(0), a);
+  EXPECT_EQ(stored.clip().provenance().parent_ids(1), b);
+  EXPECT_EQ(stored.clip().provenance().operation(), "blend");
+  EXPECT_EQ(stored.clip().provenance().parameters().at("cut_a"), "6");
+  EXPECT_EQ(stored.clip().size_bytes(), static_cast<std::int64_t>(resp.bvh().size()));
+}
+
+TEST_F(ServiceTest, BlendValidityMatrix) {
+  const std::string a = MustUpload("chain_walk.bvh");
+  const std::string other = MustUpload("two_joint_other.bvh");
+  auto blend = [&](const std::string& x, const std::string& y, int cut_a, int cut_b) {
+    v1::BlendRequest req;
+    req.set_clip_a_id(x);
+    req.set_clip_b_id(y);
+    req.set_cut_a(cut_a);
+    req.set_cut_b(cut_b);
+    req.set_before(2);
+    req.set_after(2);
+    grpc::ClientContext ctx;
+    v1::BlendResponse resp;
+    return stub_->Blend(&ctx, req, &resp);
+  };
+  EXPECT_EQ(blend(a, other, 2, 1).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(blend(a, a, 1, 4).error_code(), grpc::StatusCode::INVALID_ARGUMENT);   // t1 < 0
+  EXPECT_EQ(blend(a, a, 6, 11).error_code(), grpc::StatusCode::INVALID_ARGUMENT);  // past B
+  EXPECT_EQ(blend(a, std::string(64, 'b'), 6, 4).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(blend("short", a, 6, 4).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(ClipCount(), 2);
+}
+
+TEST_F(ServiceTest, DeleteRemovesTheClip) {
+  const std::string id = MustUpload("chain_walk.bvh");
+  grpc::ClientContext ctx;
+  v1::DeleteClipRequest req;
+  req.set_id(id);
+  v1::DeleteClipResponse resp;
+  ASSERT_TRUE(stub_->DeleteClip(&ctx, req, &resp).ok());
+  EXPECT_EQ(ClipCount(), 0);
+  grpc::ClientContext ctx2;
+  EXPECT_EQ(stub_->DeleteClip(&ctx2, req, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+TEST_F(ServiceTest, StatsAndHealth) {
+  MustUpload("chain_walk.bvh");
+  MustUpload("two_joint_other.bvh");
+  grpc::ClientContext ctx;
+  v1::GetStatsResponse stats;
+  ASSERT_TRUE(stub_->GetStats(&ctx, {}, &stats).ok());
+  EXPECT_EQ(stats.clips(), 2);
+  EXPECT_EQ(stats.frames(), 12 + 4);
+  EXPECT_EQ(stats.skeletons(), 2);
+  EXPECT_GT(stats.database_bytes(), 0);
+  EXPECT_GE(stats.uptime_seconds(), 0.0);
+  EXPECT_EQ(stats.version(), MOTIONDB_VERSION);
+
+  auto health = grpc::health::v1::Health::NewStub(channel_);
+  for (const char* service : {"", "motiondb.v1.MotionDb"}) {
+    grpc::ClientContext hctx;
+    grpc::health::v1::HealthCheckRequest hreq;
+    hreq.set_service(service);
+    grpc::health::v1::HealthCheckResponse hresp;
+    ASSERT_TRUE(health->Check(&hctx, hreq, &hresp).ok()) << service;
+    EXPECT_EQ(hresp.status(), grpc::health::v1::HealthCheckResponse::SERVING) << service;
+  }
+}
+
+}  // namespace
+}  // namespace motiondb::server
