@@ -31,6 +31,25 @@ endif()
 # Integration tests run the real binaries (motiondbd, motiondb) as child processes.
 file(GLOB INTEGRATION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cc)
 if(INTEGRATION_SOURCES AND TARGET motiondbd)
-  motiondb_test_suite(integration_tests integration motiondb_engine)
+  find_package(nlohmann_json CONFIG REQUIRED)
+  motiondb_test_suite(integration_tests integration motiondb_engine motiondb_proto
+    nlohmann_json::nlohmann_json)
   add_dependencies(integration_tests motiondbd motiondb)
+  # The Python client (tests/integration/python_client_test.py) against the same daemon, with
+  # stubs generated at build time (proto/CMakeLists.txt). Debian's python3 is used because
+  # python3-grpcio installs there (a pyenv python3 on PATH may not have it).
+  find_program(MOTIONDB_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(NOT MOTIONDB_SYSTEM_PYTHON)
+    find_program(MOTIONDB_SYSTEM_PYTHON python3)
+  endif()
+  if(MOTIONDB_SYSTEM_PYTHON AND TARGET motiondb_proto_python)
+    add_dependencies(integration_tests motiondb_proto_python)
+    add_test(NAME python_client
+      COMMAND ${MOTIONDB_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/integration/python_client_test.py
+        --bin-dir ${PROJECT_BINARY_DIR}/bin --stubs ${MOTIONDB_PYTHON_STUBS_DIR}
+        --corpus ${MOTIONDB_CORPUS_DIR} --fixtures ${CMAKE_CURRENT_SOURCE_DIR}/data/server)
+    # Exit code 77 means "skipped" (python3-grpcio missing).
+    set_tests_properties(python_client PROPERTIES LABELS integration SKIP_RETURN_CODE 77
+      TIMEOUT 300)
+  endif()
 endif()

@@ -1,0 +1,174 @@
+// Test harness for the integration tests: a real motiondbd child process on a free loopback
+// port (it listens on port 0 and the harness reads the chosen port from its log) with a fresh
+// SQLite file, and the real motiondb CLI run through popen.
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <regex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "tests/test_support.h"
+
+namespace motiondb::testing {
+
+namespace fs = std::filesystem;
+
+// A fresh temporary folder, removed on destruction.
+class TempDir {
+ public:
+  explicit TempDir(const std::string& tag) {
+    path_ = fs::temp_directory_path() /
+            ("motiondb_it_" + tag + "_" + std::to_string(::getpid()) + "_" +
+             std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+inline std::string ShellQuote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'') {
+      out += "'\\''";
+    } else {
+      out += c;
+    }
+  }
+  return out + "'";
+}
+
+struct CliResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+// Runs `motiondb --server ADDRESS ARGS...` and captures stdout, stderr and the exit code.
+inline CliResult RunCli(const std::string& address, const std::vector<std::string>& args,
+                        const fs::path& scratch) {
+  static int counter = 0;
+  const fs::path err_file = scratch / ("cli_stderr_" + std::to_string(++counter) + ".txt");
+  std::string cmd = ShellQuote((BinDir() / "motiondb").string());
+  if (!address.empty()) cmd += " --server " + ShellQuote(address);
+  for (const auto& a : args) cmd += " " + ShellQuote(a);
+  cmd += " 2>" + ShellQuote(err_file.string()) + " </dev/null";
+  CliResult r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (p == nullptr) return r;
+  char buf[65536];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int status = ::pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = ReadFile(err_file);
+  std::error_code ec;
+  fs::remove(err_file, ec);
+  return r;
+}
+
+// motiondbd as a child process. Start() returns once its health service answers SERVING.
+class Daemon {
+ public:
+  Daemon(fs::path db, fs::path log) : db_(std::move(db)), log_(std::move(log)) {}
+  ~Daemon() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+
+  // extra: more motiondbd flags. Fails the current test (and returns false) on timeout.
+  bool Start(const std::vector<std::string>& extra = {}) {
+    const std::string bin = (BinDir() / "motiondbd").string();
+    std::vector<std::string> args = {bin, "--listen", "127.0.0.1:0", "--db", db_.string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const std::size_t log_start = fs::exists(log_) ? fs::file_size(log_) : 0;
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      FILE* f = std::fopen(log_.c_str(), "a");
+      if (f) ::dup2(::fileno(f), STDERR_FILENO);
+      std::vector<char*> argv;
+      for (auto& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      ::execv(bin.c_str(), argv.data());
+      ::_exit(127);
+    }
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    const std::regex port_re("port=(\\d+)|\"port\":(\\d+)");
+    while (std::chrono::steady_clock::now() < deadline) {
+      int status = 0;
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        ADD_FAILURE() << "motiondbd exited during start; log:\n" << LogText();
+        return false;
+      }
+      const std::string text = LogText().substr(log_start);
+      std::smatch m;
+      if (port_ == 0 && std::regex_search(text, m, port_re)) {
+        port_ = std::stoi(m[1].matched ? m[1].str() : m[2].str());
+      }
+      if (port_ != 0 && Serving()) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    ADD_FAILURE() << "motiondbd did not become SERVING; log:\n" << LogText();
+    return false;
+  }
+
+  bool Serving() const {
+    auto channel = grpc::CreateChannel(address(), grpc::InsecureChannelCredentials());
+    auto stub = grpc::health::v1::Health::NewStub(channel);
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(500));
+    grpc::health::v1::HealthCheckRequest req;
+    grpc::health::v1::HealthCheckResponse resp;
+    return stub->Check(&ctx, req, &resp).ok() &&
+           resp.status() == grpc::health::v1::HealthCheckResponse::SERVING;
+  }
+
+  // Sends sig and waits (up to 30 s) for the process; returns its exit code, or -1 if it was
+  // killed by a signal or did not exit in time.
+  int Stop(int sig = SIGTERM) {
+    if (pid_ <= 0) return -1;
+    ::kill(pid_, sig);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    int status = 0;
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        port_ = 0;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return -1;
+  }
+
+  std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
+  std::string LogText() const { return ReadFile(log_); }
+
+ private:
+  fs::path db_;
+  fs::path log_;
+  pid_t pid_ = -1;
+  int port_ = 0;
+};
+
+}  // namespace motiondb::testing
