@@ -27,6 +27,7 @@
 #include <string_view>
 #include <vector>
 
+#include "engine/bvh_reader.h"
 #include "engine/clip.h"
 #include "engine/joint_mapping.h"
 #include "engine/signature.h"
@@ -83,6 +84,9 @@ struct NewClip {
   // SignatureSettings from `signature` and from each other), stored in the same transaction,
   // so an upload with non-default settings is still all or nothing.
   std::vector<Signature> extra_signatures;
+  // kBvhReaderVersion of the reader that built `clip` from `source`, so stored clips can be
+  // re-read when the reader changes.
+  int reader_version = kBvhReaderVersion;
 };
 
 struct PutResult {
@@ -103,6 +107,8 @@ struct ClipInfo {
   std::int64_t created_unix_ms = 0;  // when PutClip committed, milliseconds since 1970 UTC
   std::int64_t byte_size = 0;        // size of the source bytes
   std::optional<Provenance> provenance;
+  int reader_version = 0;  // kBvhReaderVersion that parsed it; 0 = unknown (stored before
+                           // schema version 3)
 };
 
 // GetClip's answer: metadata plus the signature stored by PutClip.

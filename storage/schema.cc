@@ -126,6 +126,10 @@ Status MigrateToV2(Database& db) {
   return Status::Ok();
 }
 
+Status MigrateToV3(Database& db) {
+  return db.Exec("ALTER TABLE clips ADD COLUMN reader_version INTEGER");
+}
+
 struct Migration {
   int version;  // the version the database has after this migration
   Status (*apply)(Database&);
@@ -134,6 +138,7 @@ struct Migration {
 constexpr Migration kMigrations[] = {
     {1, MigrateToV1},
     {2, MigrateToV2},
+    {3, MigrateToV3},
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion);
 

@@ -11,6 +11,7 @@
 //   2  clip_major.canonical_key (the major set by canonical joint names, NULL when a major
 //      joint has none) + index (settings, canonical_key, ec), backfilled from stored
 //      signatures, for cross-rig paper queries.
+//   3  clips.reader_version (kBvhReaderVersion that parsed the clip; NULL for older rows).
 #pragma once
 
 #include <string>
@@ -21,7 +22,7 @@
 
 namespace motiondb {
 
-inline constexpr int kSchemaVersion = 2;
+inline constexpr int kSchemaVersion = 3;
 
 // The paper-criterion candidate queries the clip_major indexes exist for (parameters: settings
 // key, major key, ec - sigma, ec + sigma). schema_test.cc checks their plans use the indexes.

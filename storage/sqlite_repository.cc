@@ -55,7 +55,7 @@ constexpr const char* kSecretKey = "page_token_secret";
 // The clip columns every metadata read selects, in ReadInfo's order.
 constexpr const char* kInfoColumns =
     "c.id, c.name, c.frames, c.frame_time, c.joint_count, c.channel_count, c.skeleton_id, "
-    "c.created_unix_ms, c.byte_size, c.parent_ids, c.parameters_json";
+    "c.created_unix_ms, c.byte_size, c.parent_ids, c.parameters_json, c.reader_version";
 
 ClipInfo ReadInfo(const Statement& st) {
   ClipInfo info;
@@ -80,6 +80,7 @@ ClipInfo ReadInfo(const Statement& st) {
     p.parameters_json = std::string(st.Text(10));
     info.provenance = std::move(p);
   }
+  info.reader_version = st.IsNull(11) ? 0 : static_cast<int>(st.Int(11));
   return info;
 }
 
@@ -460,7 +461,8 @@ Result<PutResult> SqliteRepositoryImpl::PutClip(const NewClip& in) {
     Result<Statement> st = writer_.Prepare(
         "INSERT INTO clips(id, name, skeleton_id, frames, frame_time, joint_count, "
         "channel_count, byte_size, created_unix_ms, signature_settings, parent_ids, "
-        "parameters_json) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");
+        "parameters_json, reader_version) "
+        "VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)");
     if (!st.ok()) return st.status();
     st->BindText(1, id).BindText(2, in.name).BindText(3, skeleton_id);
     st->BindInt(4, motion.frames).BindDouble(5, motion.frame_time);
@@ -472,6 +474,7 @@ Result<PutResult> SqliteRepositoryImpl::PutClip(const NewClip& in) {
     } else {
       st->BindNull(11).BindNull(12);
     }
+    st->BindInt(13, in.reader_version);
     MOTIONDB_RETURN_IF_ERROR(st->Run());
   }
   if (!in.tags.empty()) {

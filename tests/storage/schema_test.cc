@@ -66,6 +66,7 @@ TEST(SchemaTest, MigratesPinnedVersion1Database) {
     ASSERT_TRUE(c.ok()) << c.status().ToString();
     EXPECT_EQ(c->info.name, "v1_clip_" + std::to_string(i));
     EXPECT_EQ(c->info.frames, 6 + i);
+    EXPECT_EQ(c->info.reader_version, 0) << "unknown for rows stored before version 3";
     Clip expected = testing::MakeClip(5, 6 + i, 40 + i, i == 2 ? "Other" : "J");
     Result<Clip> data = repo.GetClipData(ids[i]);
     ASSERT_TRUE(data.ok()) << data.status().ToString();
@@ -106,7 +107,9 @@ TEST(SchemaTest, MigratesPinnedVersion1Database) {
   n.source = "new";
   n.clip = testing::MakeClip(5, 3, 1);
   n.signature = testing::MakeSignature(n.clip, {0, 1}, 2.05, 0.5);
-  ASSERT_TRUE(repo.PutClip(n).ok());
+  Result<PutResult> put = repo.PutClip(n);
+  ASSERT_TRUE(put.ok());
+  EXPECT_EQ(repo.GetClip(put->id)->info.reader_version, kBvhReaderVersion);
   EXPECT_EQ(repo.FindPaperSimilar(q, MajorMatch::kCanonical)->size(), 3u);
 }
 
