@@ -40,9 +40,10 @@ Status ValidateWindow(const Clip& a, const Clip& b, const BlendOptions& o) {
   if (o.before < 1) return InvalidArgument("before must be >= 1, got " + std::to_string(o.before));
   if (o.after < 1) return InvalidArgument("after must be >= 1, got " + std::to_string(o.after));
   if (fa < 1) return InvalidArgument("clip A has no frames");
-  if (fb < 2)
+  if (fb < 2) {
     return InvalidArgument("clip B needs at least 2 frames (cut_b + after), has " +
                            std::to_string(fb));
+  }
   if (o.cut_a < 0 || o.cut_a >= fa) {
     return InvalidArgument("cut_a must be in [0, " + std::to_string(fa - 1) + "] (A has " +
                            std::to_string(fa) + " frames), got " + std::to_string(o.cut_a));
@@ -55,11 +56,16 @@ Status ValidateWindow(const Clip& a, const Clip& b, const BlendOptions& o) {
     return InvalidArgument("cut_b must be in [0, " + std::to_string(fb - 1) + "] (B has " +
                            std::to_string(fb) + " frames), got " + std::to_string(o.cut_b));
   }
-  if (o.cut_b + o.after >= fb) {
-    return InvalidArgument("cut_b + after must be a frame of B: cut_b " + std::to_string(o.cut_b) +
-                           " + after " + std::to_string(o.after) + " > " + std::to_string(fb - 1) +
-                           " (with this after, cut_b must be in [0, " +
-                           std::to_string(fb - 1 - o.after) + "])");
+  if (o.after > fb - 1 - o.cut_b) {  // cut_b + after >= fb, without overflowing
+    std::string m = "cut_b + after must be a frame of B: cut_b " + std::to_string(o.cut_b) +
+                    " + after " + std::to_string(o.after) + " > " + std::to_string(fb - 1);
+    if (o.after <= fb - 1) {
+      m += " (with this after, cut_b must be in [0, " + std::to_string(fb - 1 - o.after) + "])";
+    } else {
+      m += " (after must be in [1, " + std::to_string(fb - 1) + "] for B's " + std::to_string(fb) +
+           " frames)";
+    }
+    return InvalidArgument(m);
   }
   if (o.up_axis < 0 || o.up_axis > 2) {
     return InvalidArgument("up_axis must be 0 (x), 1 (y) or 2 (z), got " +

@@ -363,7 +363,10 @@ TEST(BlendTest, InvalidParametersAreRefusedNamingTheParameterAndRange) {
       {"cut_b + after beyond B", opt(20, 25, 5, 5),
        "cut_b + after must be a frame of B: cut_b 25 + after 5 > 29 (with this after, cut_b "
        "must be in [0, 24])"},
-      {"window larger than B", opt(20, 0, 5, 30), "cut_b + after must be a frame of B"},
+      {"window larger than B", opt(20, 0, 5, 30),
+       "cut_b + after must be a frame of B: cut_b 0 + after 30 > 29 (after must be in [1, 29]"},
+      {"after near INT_MAX", opt(20, 5, 5, 2147483647), "cut_b + after must be a frame of B"},
+      {"before near INT_MAX", opt(20, 5, 2147483647, 5), "before must be in [1, cut_a = 20]"},
       {"up axis", bad_up, "up_axis must be 0 (x), 1 (y) or 2 (z), got 3"},
       {"offset tolerance", bad_tolerance, "offset_tolerance"},
   };
