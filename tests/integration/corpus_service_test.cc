@@ -148,9 +148,9 @@ TEST(CorpusService, EndToEnd) {
       }
     }
     std::printf(
-        "[ measured ] similar --limit 5 over %zu labelled clips: %d of %d results share "
+        "[ measured ] similar --limit 5 for %zu labelled queries: %d of %d results share "
         "the query's action (%.2f)\n",
-        labelled.size(), same, total, total ? double(same) / total : 0.0);
+        (labelled.size() + 2) / 3, same, total, total ? double(same) / total : 0.0);
     EXPECT_GT(total, 0);
   }
 

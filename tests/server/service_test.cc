@@ -121,7 +121,9 @@ TEST_F(ServiceTest, UploadIsContentAddressedAndDownloadReturnsTheSameBytes) {
   std::string got;
   int messages = 0;
   while (reader->Read(&msg)) {
-    if (messages++ == 0) EXPECT_EQ(msg.clip().id(), first.id());
+    if (messages++ == 0) {
+      EXPECT_EQ(msg.clip().id(), first.id());
+    }
     got += msg.chunk();
   }
   ASSERT_TRUE(reader->Finish().ok());
@@ -415,6 +417,44 @@ TEST_F(ServiceTest, FindSimilarRanksAndExcludesTheQuery) {
     EXPECT_EQ(stub_->FindSimilar(&ctx, req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT)
         << what;
   }
+}
+
+// Uploads with non-default analysis settings store that signature too (in the same
+// transaction), so similarity under those settings sees them.
+TEST_F(ServiceTest, NonDefaultSettingsAreStoredAndSearchable) {
+  std::vector<std::string> ids;
+  for (const char* name : {"chain_walk.bvh", "chain_sway.bvh"}) {
+    grpc::ClientContext ctx;
+    v1::UploadClipResponse resp;
+    auto w = stub_->UploadClip(&ctx, &resp);
+    v1::UploadClipRequest m;
+    m.mutable_header()->set_name(name);
+    m.mutable_header()->mutable_settings()->set_energy_mode(v1::ENERGY_MODE_EULER);
+    m.mutable_header()->mutable_settings()->set_normalization(v1::NORMALIZATION_NONE);
+    w->Write(m);
+    m.set_chunk(Fixture(name));
+    w->Write(m);
+    w->WritesDone();
+    ASSERT_TRUE(w->Finish().ok());
+    ids.push_back(resp.id());
+  }
+  MustUpload("two_joint_other.bvh");  // default settings only
+  auto find = [&](v1::EnergyMode mode, v1::Normalization norm) {
+    grpc::ClientContext ctx;
+    v1::FindSimilarRequest req;
+    req.set_clip_id(ids[0]);
+    req.mutable_settings()->set_energy_mode(mode);
+    req.mutable_settings()->set_normalization(norm);
+    v1::FindSimilarResponse resp;
+    EXPECT_TRUE(stub_->FindSimilar(&ctx, req, &resp).ok());
+    return resp;
+  };
+  auto euler = find(v1::ENERGY_MODE_EULER, v1::NORMALIZATION_NONE);
+  ASSERT_EQ(euler.results_size(), 1);
+  EXPECT_EQ(euler.results(0).clip().id(), ids[1]);
+  EXPECT_EQ(find(v1::ENERGY_MODE_UNSPECIFIED, v1::NORMALIZATION_UNSPECIFIED).results_size(), 2);
+  // Settings no clip was analysed with: the query is computed, but there is nothing to match.
+  EXPECT_EQ(find(v1::ENERGY_MODE_PAPER, v1::NORMALIZATION_NONE).results_size(), 0);
 }
 
 TEST_F(ServiceTest, BlendReturnsStoresAndRecordsProvenance) {
