@@ -120,6 +120,15 @@ def main():
                 resp = call(health_pb2.HealthCheckRequest(service=service), timeout=10)
                 assert resp.status == health_pb2.HealthCheckResponse.SERVING, resp
 
+        def reflection():
+            # grpc_reflection is not packaged for Debian: speak the v1alpha protocol by hand.
+            # ServerReflectionRequest{list_services: ""} is field 7 (length-delimited), empty.
+            call = channel.stream_stream(
+                "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo",
+                request_serializer=lambda b: b, response_deserializer=lambda b: b)
+            replies = list(call(iter([b"\x3a\x00"]), timeout=10))
+            assert replies and b"motiondb.v1.MotionDb" in replies[0], replies
+
         def upload_fixtures():
             for name in ("chain_walk.bvh", "chain_sway.bvh", "two_joint_other.bvh"):
                 resp = upload(stub, name, fixture(name), {"source": "python"})
@@ -191,6 +200,7 @@ def main():
 
         try:
             check("health", health)
+            check("reflection", reflection)
             check("upload", upload_fixtures)
             check("similar", similar)
             check("blend", blend)
