@@ -1,6 +1,7 @@
 # One GoogleTest binary per layer; tests mirror the source tree (tests/engine/x_test.cc tests
 # engine/x.cc). Tests that need the shared corpus skip with a message when it is absent.
 find_package(GTest REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
 include(GoogleTest)
 
 add_library(motiondb_test_support STATIC ${CMAKE_CURRENT_SOURCE_DIR}/test_support.cc)
@@ -21,7 +22,7 @@ function(motiondb_test_suite name dir)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${dir})
 endfunction()
 
-motiondb_test_suite(engine_tests engine motiondb_engine)
+motiondb_test_suite(engine_tests engine motiondb_engine nlohmann_json::nlohmann_json)
 if(TARGET motiondb_storage)
   motiondb_test_suite(storage_tests storage motiondb_storage)
 endif()
@@ -31,7 +32,6 @@ endif()
 # Integration tests run the real binaries (motiondbd, motiondb) as child processes.
 file(GLOB INTEGRATION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cc)
 if(INTEGRATION_SOURCES AND TARGET motiondbd)
-  find_package(nlohmann_json CONFIG REQUIRED)
   motiondb_test_suite(integration_tests integration motiondb_engine motiondb_proto
     nlohmann_json::nlohmann_json)
   add_dependencies(integration_tests motiondbd motiondb)
