@@ -6,6 +6,7 @@ void RegisterAll(CLI::App& app, GlobalOptions& global) {
   // Local commands (no server needed).
   RegisterAnalyzeCommand(app, global);
   RegisterBlendCommand(app, global);
+  RegisterEvalRetrievalCommand(app, global);
   // Remote commands (talk to motiondbd).
   RegisterUploadCommand(app, global);
   RegisterListCommand(app, global);

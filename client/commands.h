@@ -19,6 +19,7 @@ void RegisterAll(CLI::App& app, GlobalOptions& global);
 // One line per command file; keep in the order they appear in --help.
 void RegisterAnalyzeCommand(CLI::App& app, GlobalOptions& global);
 void RegisterBlendCommand(CLI::App& app, GlobalOptions& global);
+void RegisterEvalRetrievalCommand(CLI::App& app, GlobalOptions& global);
 // Remote commands (talk to motiondbd; client/rpc_client.h).
 void RegisterUploadCommand(CLI::App& app, GlobalOptions& global);
 void RegisterListCommand(CLI::App& app, GlobalOptions& global);

@@ -1,0 +1,175 @@
+// motiondb eval-retrieval: how good the similarity ranking is on a labelled folder, computed
+// here (no server, nothing uploaded).
+//
+//   motiondb eval-retrieval DIR [--label-pattern REGEX] [--energy rotvec|euler|paper]
+//                               [--order distance|verdict-first] [--rerank-k K] [--json]
+//
+// Every *.bvh directly in DIR is analysed (Analyze, default settings but the energy mode) and
+// ranked against all the others with the same engine call FindSimilar uses (RankSimilar over a
+// RankingIndex of the folder, the query left out of its own answer). Labels come from the file
+// names: by default the {action} of dataset-N_{action}_{style}_{take}.bvh, else the first
+// capture group of REGEX. Files whose name does not match are left out (counted, named on
+// stderr). Printed per energy mode (all three unless --energy is given): P@5, mAP, top-1, and
+// the paper verdict's precision and recall over unordered pairs.
+//
+// --json prints {dir, clips, unlabelled, labels {LABEL: count}, order, rerank_k, modes: [{mode,
+// precision_at_5, mean_average_precision, top1, verdict_precision, verdict_recall,
+// verdict_pairs, verdict_same_label, same_label_pairs}]}. Exit codes: 0 success, 2 bad input
+// (an unreadable folder or BVH file, a bad pattern, fewer than 2 labelled clips).
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include "client/commands.h"
+#include "engine/bvh_reader.h"
+#include "engine/ranking.h"
+#include "engine/retrieval_eval.h"
+#include "engine/signature.h"
+
+namespace motiondb::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct EvalArgs {
+  std::string dir;
+  std::string label_pattern;
+  std::string energy;  // empty: all three modes
+  std::string order = "distance";
+  int rerank_k = RankingOptions{}.rerank_k;
+};
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "error: %s\n", message.c_str());
+  return 2;
+}
+
+int RunEval(const EvalArgs& args, const GlobalOptions& global) {
+  if (args.order != "distance" && args.order != "verdict-first") {
+    return Fail("--order: expected distance or verdict-first, found '" + args.order + "'");
+  }
+  if (args.rerank_k < 0) return Fail("--rerank-k: must be >= 0");
+  std::vector<EnergyMode> modes = {EnergyMode::kRotvec, EnergyMode::kEuler, EnergyMode::kPaper};
+  if (!args.energy.empty()) {
+    auto m = ParseEnergyMode(args.energy);
+    if (!m.ok()) return Fail("--energy: " + m.status().message());
+    modes = {*m};
+  }
+
+  if (Status st = ValidateLabelPattern(args.label_pattern); !st.ok()) {
+    return Fail("--label-pattern: " + st.message());
+  }
+  std::error_code ec;
+  std::vector<fs::path> files;
+  for (fs::directory_iterator it(args.dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (it->is_regular_file() && it->path().extension() == ".bvh") files.push_back(it->path());
+  }
+  if (ec) return Fail(args.dir + ": " + ec.message());
+  std::sort(files.begin(), files.end());
+
+  std::vector<std::string> labels;
+  std::vector<fs::path> labelled;
+  int unlabelled = 0;
+  for (const fs::path& f : files) {
+    auto label = LabelFromFileName(f, args.label_pattern);
+    if (!label.ok()) {
+      std::fprintf(stderr, "note: %s: no label, left out\n", f.filename().string().c_str());
+      ++unlabelled;
+      continue;
+    }
+    labels.push_back(*label);
+    labelled.push_back(f);
+  }
+  if (labelled.size() < 2) return Fail(args.dir + ": fewer than 2 labelled BVH files");
+
+  std::vector<Clip> clips;
+  clips.reserve(labelled.size());
+  for (const fs::path& f : labelled) {
+    auto clip = ReadBvhFile(f);
+    if (!clip.ok()) return Fail(f.string() + ":" + clip.status().ToString());
+    clips.push_back(std::move(clip).value());
+  }
+
+  RankingOptions ranking;
+  ranking.rerank_k = args.rerank_k;
+  const ResultOrder order =
+      args.order == "distance" ? ResultOrder::kDistance : ResultOrder::kVerdictFirst;
+  nlohmann::ordered_json modes_json = nlohmann::ordered_json::array();
+  std::map<std::string, int> counts;
+  for (const std::string& l : labels) ++counts[l];
+  if (!global.json) {
+    std::printf(
+        "%zu clips, %zu labels (%d files without a label left out); order %s, "
+        "rerank k %d\n",
+        labelled.size(), counts.size(), unlabelled, args.order.c_str(), args.rerank_k);
+    std::printf("%-7s %6s %6s %6s  %-28s\n", "mode", "P@5", "mAP", "top-1",
+                "paper verdict prec / recall");
+  }
+  for (EnergyMode mode : modes) {
+    AnalysisOptions options;
+    options.energy.mode = mode;
+    std::vector<Signature> sigs;
+    sigs.reserve(clips.size());
+    for (std::size_t i = 0; i < clips.size(); ++i) {
+      auto s = Analyze(clips[i], options);
+      if (!s.ok()) return Fail(labelled[i].string() + ": " + s.status().message());
+      sigs.push_back(std::move(s).value());
+    }
+    auto m = EvaluateRetrieval(sigs, labels, ranking, SimilarityRule::kJoints, order);
+    if (!m.ok()) return Fail(m.status().message());
+    if (global.json) {
+      modes_json.push_back({{"mode", EnergyModeName(mode)},
+                            {"precision_at_5", m->precision_at_5},
+                            {"mean_average_precision", m->mean_average_precision},
+                            {"top1", m->top1},
+                            {"verdict_precision", m->verdict_precision},
+                            {"verdict_recall", m->verdict_recall},
+                            {"verdict_pairs", m->verdict_pairs},
+                            {"verdict_same_label", m->verdict_same_label},
+                            {"same_label_pairs", m->same_label_pairs}});
+    } else {
+      std::printf("%-7s %6.3f %6.3f %6.3f  %.3f / %.4f (%d of %d pairs, %d same label)\n",
+                  EnergyModeName(mode), m->precision_at_5, m->mean_average_precision, m->top1,
+                  m->verdict_precision, m->verdict_recall, m->verdict_same_label, m->verdict_pairs,
+                  m->same_label_pairs);
+    }
+  }
+  if (global.json) {
+    nlohmann::ordered_json label_json = nlohmann::ordered_json::object();
+    for (const auto& [l, n] : counts) label_json[l] = n;
+    const nlohmann::ordered_json out = {
+        {"dir", args.dir},      {"clips", labelled.size()}, {"unlabelled", unlabelled},
+        {"labels", label_json}, {"order", args.order},      {"rerank_k", args.rerank_k},
+        {"modes", modes_json},
+    };
+    std::printf("%s\n", out.dump(2).c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+void RegisterEvalRetrievalCommand(CLI::App& app, GlobalOptions& global) {
+  auto args = std::make_shared<EvalArgs>();
+  auto* cmd = app.add_subcommand(
+      "eval-retrieval",
+      "Ranking quality on a labelled folder: P@5, mAP, top-1, paper verdict (local)");
+  cmd->add_option("dir", args->dir, "Folder of labelled BVH files")->required();
+  cmd->add_option("--label-pattern", args->label_pattern,
+                  "Regex whose first capture group is the label (default: the action of "
+                  "dataset-N_{action}_{style}_{take}.bvh)");
+  cmd->add_option("--energy", args->energy, "Only this energy mode: rotvec, euler or paper");
+  cmd->add_option("--order", args->order, "Result order: distance or verdict-first")
+      ->capture_default_str();
+  cmd->add_option("--rerank-k", args->rerank_k, "k of the k-reciprocal re-ranking (0 = off)")
+      ->capture_default_str();
+  cmd->callback([args, &global] { global.exit_code = RunEval(*args, global); });
+}
+
+}  // namespace motiondb::cli

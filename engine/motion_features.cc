@@ -1,0 +1,315 @@
+#include "engine/motion_features.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "engine/kinematics.h"
+#include "engine/rotation.h"
+#include "engine/signature.h"
+
+namespace motiondb {
+
+const char* FeatureGroupName(FeatureGroup g) {
+  switch (g) {
+    case FeatureGroup::kEnergy:
+      return "energy";
+    case FeatureGroup::kDistribution:
+      return "distribution";
+    case FeatureGroup::kTravel:
+      return "travel";
+    case FeatureGroup::kPose:
+      return "pose";
+    case FeatureGroup::kTimeProfile:
+      return "time_profile";
+  }
+  return "?";
+}
+
+int GroupOffset(FeatureGroup g) {
+  int offset = 0;
+  for (int i = 0; i < static_cast<int>(g); ++i) offset += kGroupSizes[i];
+  return offset;
+}
+
+int FlatFeatureSize() {
+  return GroupOffset(FeatureGroup::kTimeProfile) + kGroupSizes[kFeatureGroupCount - 1];
+}
+
+namespace {
+
+// Joint index of each canonical name the features use, -1 when the rig has none.
+int Find(const JointMapping& m, const std::string& canonical) {
+  for (std::size_t i = 0; i < m.canonical.size(); ++i) {
+    if (m.canonical[i] == canonical) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+double Distance(const Vec3& a, const Vec3& b) {
+  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                   (a[2] - b[2]) * (a[2] - b[2]));
+}
+
+// Sum of joint-to-parent distances from `joint` up to `ancestor`, or -1 when `ancestor` is not
+// above `joint`.
+double PathLength(const Skeleton& sk, const WorldPose& pose, int joint, int ancestor) {
+  double length = 0;
+  while (joint >= 0 && joint != ancestor) {
+    const int parent = sk.joints[joint].parent;
+    if (parent < 0) return -1;
+    length += Distance(pose.joint_positions[joint], pose.joint_positions[parent]);
+    joint = parent;
+  }
+  return joint == ancestor ? length : -1;
+}
+
+double BodyHeight(const Clip& clip, const JointMapping& m, const WorldPose& first) {
+  const int hips = Find(m, "hips");
+  const int head = Find(m, "head");
+  const int lf = Find(m, "left_foot");
+  const int rf = Find(m, "right_foot");
+  if (hips >= 0 && head >= 0 && (lf >= 0 || rf >= 0)) {
+    const double up = PathLength(clip.skeleton, first, head, hips);
+    const double down = std::max(lf >= 0 ? PathLength(clip.skeleton, first, lf, hips) : -1,
+                                 rf >= 0 ? PathLength(clip.skeleton, first, rf, hips) : -1);
+    if (up > 0 && down > 0) return up + down;
+  }
+  double lo = 0, hi = 0;
+  bool any = false;
+  auto extend = [&](const Vec3& p) {
+    lo = any ? std::min(lo, p[1]) : p[1];
+    hi = any ? std::max(hi, p[1]) : p[1];
+    any = true;
+  };
+  for (const Vec3& p : first.joint_positions) extend(p);
+  for (const Vec3& p : first.end_site_positions) extend(p);
+  return hi - lo > 0 ? hi - lo : 1.0;
+}
+
+struct Stats {
+  double sum = 0, sum_sq = 0, max = -1e300, min = 1e300;
+  int n = 0;
+  void Add(double x) {
+    sum += x;
+    sum_sq += x * x;
+    max = std::max(max, x);
+    min = std::min(min, x);
+    ++n;
+  }
+  double Mean() const { return n ? sum / n : 0; }
+  double Std() const {
+    if (!n) return 0;
+    const double m = Mean();
+    return std::sqrt(std::max(0.0, sum_sq / n - m * m));
+  }
+};
+
+// The five body parts of the time profile, as canonical names.
+const std::array<std::vector<std::string>, 5>& BodyParts() {
+  static const std::array<std::vector<std::string>, 5> kParts = {{
+      {"hips", "spine", "chest", "neck", "head"},
+      {"left_shoulder", "left_upper_arm", "left_lower_arm", "left_hand"},
+      {"right_shoulder", "right_upper_arm", "right_lower_arm", "right_hand"},
+      {"left_upper_leg", "left_lower_leg", "left_foot", "left_toe"},
+      {"right_upper_leg", "right_lower_leg", "right_foot", "right_toe"},
+  }};
+  return kParts;
+}
+
+void EnergyGroups(const std::vector<JointEnergy>& energies, const JointMapping& m,
+                  MotionFeatures& out) {
+  const auto& slots = FeatureSlots();
+  std::vector<double>& e = out.groups[static_cast<int>(FeatureGroup::kEnergy)];
+  std::vector<double>& d = out.groups[static_cast<int>(FeatureGroup::kDistribution)];
+  double total = 0;
+  std::vector<double> raw(3 * slots.size(), 0.0);
+  for (std::size_t s = 0; s < slots.size(); ++s) {
+    const int j = Find(m, slots[s]);
+    if (j < 0 || j >= static_cast<int>(energies.size())) continue;
+    for (int a = 0; a < 3; ++a) {
+      raw[3 * s + a] = energies[j].per_axis[a];
+      total += raw[3 * s + a];
+    }
+  }
+  for (std::size_t i = 0; i < raw.size(); ++i) {
+    e[i] = std::log1p(raw[i]);
+    d[i] = total > 0 ? std::sqrt(raw[i] / total) : 0.0;
+  }
+}
+
+// Orders two rows of a per-effector / per-part table so the one with the larger key comes first.
+void OrderPair(std::vector<double>& v, int row_a, int row_b, int width, double key_a,
+               double key_b) {
+  if (key_a >= key_b) return;
+  for (int k = 0; k < width; ++k) std::swap(v[row_a * width + k], v[row_b * width + k]);
+}
+
+}  // namespace
+
+Clip SmoothForFeatures(const Clip& clip, double half_window_seconds) {
+  Clip out = clip.Copy();
+  const Motion& m = clip.motion;
+  const int h = m.frame_time > 0 ? static_cast<int>(half_window_seconds / m.frame_time + 1e-9) : 0;
+  if (h < 1 || m.frames < 3) return out;
+  std::vector<double> column(m.frames), prefix(m.frames + 1);
+  for (const Joint& j : clip.skeleton.joints) {
+    for (std::size_t k = 0; k < j.channels.size(); ++k) {
+      const int c = j.first_channel + static_cast<int>(k);
+      column[0] = m.at(0, c);
+      for (int f = 1; f < m.frames; ++f) {
+        // Rotation channels are unwrapped first: averaging across a +-180 jump would be garbage.
+        const double step = m.at(f, c) - m.at(f - 1, c);
+        column[f] = column[f - 1] + (IsRotation(j.channels[k]) ? WrapDegrees(step) : step);
+      }
+      prefix[0] = 0;
+      for (int f = 0; f < m.frames; ++f) prefix[f + 1] = prefix[f] + column[f];
+      for (int f = 0; f < m.frames; ++f) {
+        // The window shrinks symmetrically at the ends so the first and last frames stay put.
+        const int r = std::min({h, f, m.frames - 1 - f});
+        out.motion.at(f, c) = (prefix[f + r + 1] - prefix[f - r]) / (2 * r + 1);
+      }
+    }
+  }
+  return out;
+}
+
+MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& energy,
+                                     const JointMapping& mapping) {
+  MotionFeatures out;
+  for (int g = 0; g < kFeatureGroupCount; ++g) out.groups[g].assign(kGroupSizes[g], 0.0);
+  const Clip clip = SmoothForFeatures(original, kFeatureSmoothingSeconds);
+  EnergyGroups(ComputeJointEnergies(clip, energy), mapping, out);
+
+  const Skeleton& sk = clip.skeleton;
+  const Motion& m = clip.motion;
+  const int frames = m.frames;
+  WorldPose pose;
+  ComputeWorldPose(sk, m.frame(0), pose);
+  const double height = BodyHeight(clip, mapping, pose);
+  out.body_height = height;
+
+  const int hips = Find(mapping, "hips");
+  const std::array<int, 5> effectors = {Find(mapping, "head"), Find(mapping, "left_hand"),
+                                        Find(mapping, "right_hand"), Find(mapping, "left_foot"),
+                                        Find(mapping, "right_foot")};
+  const bool pose_ok =
+      hips >= 0 && std::all_of(effectors.begin(), effectors.end(), [](int j) { return j >= 0; });
+  const int root = MovingRootJoint(clip);
+
+  // Per-part weighted angular speed per frame step, for the time profile.
+  const auto& parts = BodyParts();
+  std::array<std::vector<int>, 5> part_joints;
+  for (int p = 0; p < 5; ++p) {
+    for (const std::string& name : parts[p]) {
+      const int j = Find(mapping, name);
+      if (j >= 0) part_joints[p].push_back(j);
+    }
+  }
+  const int height_weight = sk.Height();
+  const int bins = kTimeProfileBins;
+  std::array<std::array<double, kTimeProfileBins>, 5> profile{};
+  std::array<int, kTimeProfileBins> bin_steps{};
+
+  std::array<Stats, 5> up_stats, radial_stats;
+  Stats travel;
+  std::vector<Quat> previous(sk.joints.size()), current(sk.joints.size());
+  for (std::size_t j = 0; j < sk.joints.size(); ++j) {
+    previous[j] = JointRotation(sk, static_cast<int>(j), m.frame(0));
+  }
+  Vec3 root_prev = root >= 0 ? pose.joint_positions[root] : Vec3{0, 0, 0};
+  const Vec3 root_first = root_prev;
+  for (int f = 0; f < frames; ++f) {
+    if (f > 0) ComputeWorldPose(sk, m.frame(f), pose);
+    if (pose_ok) {
+      const Vec3& h = pose.joint_positions[hips];
+      for (int e = 0; e < 5; ++e) {
+        const Vec3& p = pose.joint_positions[effectors[e]];
+        up_stats[e].Add((p[1] - h[1]) / height);
+        radial_stats[e].Add(std::hypot(p[0] - h[0], p[2] - h[2]) / height);
+      }
+    }
+    if (f == 0) continue;
+    // Step f-1 -> f falls in the bin of its midpoint in normalised time.
+    const double t = (f - 0.5) / std::max(1, frames - 1);
+    const int bin = std::min(bins - 1, static_cast<int>(t * bins));
+    ++bin_steps[bin];
+    if (root >= 0) {
+      const Vec3& r = pose.joint_positions[root];
+      const double speed =
+          std::hypot(r[0] - root_prev[0], r[2] - root_prev[2]) / m.frame_time / height;
+      travel.Add(speed);
+      root_prev = r;
+    }
+    for (std::size_t j = 0; j < sk.joints.size(); ++j) {
+      current[j] = JointRotation(sk, static_cast<int>(j), m.frame(f));
+    }
+    for (int p = 0; p < 5; ++p) {
+      for (int j : part_joints[p]) {
+        const Vec3 r = RotationVectorDegrees(Multiply(Conjugate(previous[j]), current[j]));
+        const double angle = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+        profile[p][bin] += (height_weight - sk.joints[j].depth) * angle;
+      }
+    }
+    std::swap(previous, current);
+  }
+
+  std::vector<double>& tr = out.groups[static_cast<int>(FeatureGroup::kTravel)];
+  if (root >= 0 && frames > 1) {
+    tr[0] = travel.Mean();
+    tr[1] = std::hypot(root_prev[0] - root_first[0], root_prev[2] - root_first[2]) / height /
+            m.DurationSeconds();
+  } else {
+    out.unavailable.push_back(FeatureGroup::kTravel);
+  }
+
+  std::vector<double>& po = out.groups[static_cast<int>(FeatureGroup::kPose)];
+  if (pose_ok) {
+    for (int e = 0; e < 5; ++e) {
+      const double row[7] = {up_stats[e].Mean(), up_stats[e].Std(),      up_stats[e].max,
+                             up_stats[e].min,    radial_stats[e].Mean(), radial_stats[e].Std(),
+                             radial_stats[e].max};
+      for (int k = 0; k < 7; ++k) po[7 * e + k] = row[k];
+    }
+    OrderPair(po, 1, 2, 7, up_stats[1].max, up_stats[2].max);
+    OrderPair(po, 3, 4, 7, up_stats[3].Mean(), up_stats[4].Mean());
+  } else {
+    out.unavailable.push_back(FeatureGroup::kPose);
+  }
+
+  std::vector<double>& tp = out.groups[static_cast<int>(FeatureGroup::kTimeProfile)];
+  double total = 0;
+  std::array<double, 5> part_total{};
+  for (int p = 0; p < 5; ++p) {
+    for (int b = 0; b < bins; ++b) {
+      // Mean per step inside the bin, so bins with fewer steps are not penalised.
+      const double v = bin_steps[b] ? profile[p][b] / bin_steps[b] : 0.0;
+      tp[p * bins + b] = v;
+      part_total[p] += v;
+      total += v;
+    }
+  }
+  if (total > 0) {
+    OrderPair(tp, 1, 2, bins, part_total[1], part_total[2]);
+    OrderPair(tp, 3, 4, bins, part_total[3], part_total[4]);
+    for (double& v : tp) v = std::sqrt(v / total);
+  } else {
+    out.unavailable.push_back(FeatureGroup::kTimeProfile);
+  }
+  return out;
+}
+
+std::vector<double> FlattenFeatures(const MotionFeatures& f) {
+  std::vector<double> flat;
+  flat.reserve(FlatFeatureSize());
+  for (const auto& g : f.groups) flat.insert(flat.end(), g.begin(), g.end());
+  return flat;
+}
+
+std::span<const double> GroupSpan(std::span<const double> flat, FeatureGroup g) {
+  const int offset = GroupOffset(g);
+  const int size = kGroupSizes[static_cast<int>(g)];
+  if (static_cast<int>(flat.size()) < offset + size) return {};
+  return flat.subspan(offset, size);
+}
+
+}  // namespace motiondb
