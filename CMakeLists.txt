@@ -39,3 +39,9 @@ endif()
 if(MOTIONDB_BUILD_BENCHMARKS AND EXISTS ${PROJECT_SOURCE_DIR}/benchmarks/CMakeLists.txt)
   add_subdirectory(benchmarks)
 endif()
+
+# libFuzzer targets (fuzz/README.md, scripts/fuzz.sh); needs clang.
+option(MOTIONDB_FUZZ "Build the libFuzzer targets in fuzz/" OFF)
+if(MOTIONDB_FUZZ)
+  add_subdirectory(fuzz)
+endif()
