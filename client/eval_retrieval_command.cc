@@ -2,7 +2,8 @@
 // here (no server, nothing uploaded).
 //
 //   motiondb eval-retrieval DIR [--label-pattern REGEX] [--energy rotvec|euler|paper]
-//                               [--order distance|verdict-first] [--rerank-k K] [--json]
+//                               [--order distance|verdict-first] [--rerank-k K]
+//                               [--groups G1,G2,...] [--json]
 //
 // Every *.bvh directly in DIR is analysed (Analyze, default settings but the energy mode) and
 // ranked against all the others with the same engine call FindSimilar uses (RankSimilar over a
@@ -12,8 +13,9 @@
 // stderr). Printed per energy mode (all three unless --energy is given): P@5, mAP, top-1, and
 // the paper verdict's precision and recall over unordered pairs.
 //
-// --json prints {dir, clips, unlabelled, labels {LABEL: count}, order, rerank_k, modes: [{mode,
-// precision_at_5, mean_average_precision, top1, verdict_precision, verdict_recall,
+// --groups keeps only the named feature groups (motion_features.h), for ablations.
+// --json prints {dir, clips, unlabelled, labels {LABEL: count}, order, rerank_k, groups, modes:
+// [{mode, precision_at_5, mean_average_precision, top1, verdict_precision, verdict_recall,
 // verdict_pairs, verdict_same_label, same_label_pairs}]}. Exit codes: 0 success, 2 bad input
 // (an unreadable folder or BVH file, a bad pattern, fewer than 2 labelled clips).
 #include <algorithm>
@@ -43,6 +45,7 @@ struct EvalArgs {
   std::string energy;  // empty: all three modes
   std::string order = "distance";
   int rerank_k = RankingOptions{}.rerank_k;
+  std::string groups;  // comma-separated FeatureGroupName()s; empty: all (for ablations)
 };
 
 int Fail(const std::string& message) {
@@ -98,6 +101,23 @@ int RunEval(const EvalArgs& args, const GlobalOptions& global) {
 
   RankingOptions ranking;
   ranking.rerank_k = args.rerank_k;
+  if (!args.groups.empty()) {
+    ranking.weights.fill(0);
+    std::size_t pos = 0;
+    while (pos <= args.groups.size()) {
+      const std::size_t comma = std::min(args.groups.find(',', pos), args.groups.size());
+      const std::string name = args.groups.substr(pos, comma - pos);
+      bool known = false;
+      for (int g = 0; g < kFeatureGroupCount; ++g) {
+        if (name == FeatureGroupName(static_cast<FeatureGroup>(g))) {
+          ranking.weights[g] = 1;
+          known = true;
+        }
+      }
+      if (!known) return Fail("--groups: unknown feature group '" + name + "'");
+      pos = comma + 1;
+    }
+  }
   const ResultOrder order =
       args.order == "distance" ? ResultOrder::kDistance : ResultOrder::kVerdictFirst;
   nlohmann::ordered_json modes_json = nlohmann::ordered_json::array();
@@ -169,6 +189,9 @@ void RegisterEvalRetrievalCommand(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--rerank-k", args->rerank_k, "k of the k-reciprocal re-ranking (0 = off)")
       ->capture_default_str();
+  cmd->add_option("--groups", args->groups,
+                  "Only these feature groups, comma-separated (energy, distribution, travel, "
+                  "pose, time_profile): for ablations");
   cmd->callback([args, &global] { global.exit_code = RunEval(*args, global); });
 }
 

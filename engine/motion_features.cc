@@ -132,7 +132,7 @@ void EnergyGroups(const std::vector<JointEnergy>& energies, const JointMapping& 
     }
   }
   for (std::size_t i = 0; i < raw.size(); ++i) {
-    e[i] = std::log1p(raw[i]);
+    e[i] = raw[i];
     d[i] = total > 0 ? std::sqrt(raw[i] / total) : 0.0;
   }
 }

@@ -23,7 +23,8 @@ namespace motiondb {
 // The feature groups, in flat-layout order. Sizes are fixed (kGroupSizes).
 enum class FeatureGroup : int {
   // Per-axis energy (paper eq. 1, the energy mode asked for) of each canonical slot of
-  // FeatureSlots() (signature.h): 21 slots x 3 axes, log1p(E_axis). A missing slot is 0.
+  // FeatureSlots() (signature.h): 21 slots x 3 axes, E_axis as it is (log1p(E_axis), as the
+  // version-1 signature stored, ranks worse: README "Similarity ranking"). A missing slot is 0.
   kEnergy = 0,
   // The same 63 energies as a distribution: sqrt(E_axis / sum of all E_axis) (unit L2 norm;
   // the L2 distance of two such vectors is the Hellinger distance). Says which joints and axes

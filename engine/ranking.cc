@@ -8,8 +8,9 @@
 namespace motiondb {
 
 RankingScales DefaultRankingScales() {
+  // Measured (ranking_test LibraryScalesOfBandaiMatchDefaults prints and pins them).
   RankingScales s;
-  s.group = {1, 1, 1, 1, 1};
+  s.group = {37.7127, 0.460731, 1.29779, 0.564596, 0.454415};
   return s;
 }
 

@@ -37,7 +37,7 @@ struct RankingScales {
 // per-second), measured by ranking_test (LibraryScalesOfBandaiMatchDefaults pins them).
 RankingScales DefaultRankingScales();
 
-// The distance of one group: L1 for kEnergy (log1p energies, robust to a few large joints),
+// The distance of one group: L1 for kEnergy (the paper-style distance of energy signatures),
 // Euclidean for the others (kDistribution: Hellinger). A group absent from either vector (an
 // older, shorter layout) counts 0.
 double GroupDistance(std::span<const double> a, std::span<const double> b, FeatureGroup g);
@@ -107,7 +107,7 @@ struct SimilarMatch {
 enum class ResultOrder {
   // Default: by RankingIndex::Rank's distance alone; the paper's verdict is reported on each
   // result but does not reorder. (Putting strictly similar clips first, as METHOD.md §4 reads,
-  // costs top-1 on the Bandai set, 0.811 -> 0.767, and breaks near duplicates: a resampled or
+  // costs top-1 on the Bandai set, 0.833 -> 0.800, and breaks near duplicates: a resampled or
   // noisy copy often fails the verdict against its original while another clip passes it.)
   kDistance,
   // METHOD.md §4 literally: strictly similar first, then the rest, each part by distance.

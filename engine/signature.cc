@@ -1,6 +1,9 @@
 #include "engine/signature.h"
 
+#include <algorithm>
 #include <cmath>
+
+#include "engine/motion_features.h"
 
 namespace motiondb {
 
@@ -53,22 +56,13 @@ Result<Signature> Analyze(const Clip& clip, const AnalysisOptions& options) {
   if (!g.ok()) return g.status();
   s.grouping = std::move(g).value();
 
-  const auto& slots = FeatureSlots();
-  s.features.assign(3 * slots.size(), 0.0);
-  for (std::size_t k = 0; k < slots.size(); ++k) {
-    int joint = -1;
-    for (std::size_t i = 0; i < s.mapping.canonical.size(); ++i) {
-      if (s.mapping.canonical[i] == slots[k]) {
-        joint = static_cast<int>(i);
-        break;
-      }
+  for (const std::string& slot : FeatureSlots()) {
+    if (std::find(s.mapping.canonical.begin(), s.mapping.canonical.end(), slot) ==
+        s.mapping.canonical.end()) {
+      s.missing_slots.push_back(slot);
     }
-    if (joint < 0) {
-      s.missing_slots.push_back(slots[k]);
-      continue;
-    }
-    for (int a = 0; a < 3; ++a) s.features[3 * k + a] = std::log1p(s.joints[joint].per_axis[a]);
   }
+  s.features = FlattenFeatures(ComputeMotionFeatures(clip, options.energy, s.mapping));
   return s;
 }
 

@@ -15,7 +15,8 @@
 namespace motiondb {
 
 // Bumped whenever a change alters any number in a Signature for the same input and options.
-inline constexpr int kSignatureVersion = 1;
+// 2: features became the ranking feature groups of motion_features.h (203 values).
+inline constexpr int kSignatureVersion = 2;
 
 struct AnalysisOptions {
   EnergyOptions energy;
@@ -38,11 +39,11 @@ struct Signature {
   JointGrouping grouping;
 
   // A fixed-length vector of ranking features, independent of the rig, for distance and
-  // indexes. Layout (kSignatureVersion 1): for each slot s of FeatureSlots() in order, three
-  // values log1p(per_axis[x]), log1p(per_axis[y]), log1p(per_axis[z]) of the joint whose
-  // canonical name is that slot; size 3 * FeatureSlots().size(). log1p keeps a few high-energy
-  // joints from swamping the distance. A slot the rig does not have is 0 and listed in
-  // missing_slots.
+  // indexes: FlattenFeatures(ComputeMotionFeatures(clip, energy options, mapping)), the groups
+  // of motion_features.h in order (kSignatureVersion 2: FlatFeatureSize() = 203 values; the
+  // first 63 are the per-axis energy of each FeatureSlots() slot, of the clip smoothed by
+  // SmoothForFeatures; version 1 stored log1p of the unsmoothed energies). A slot the rig does not
+  // have is 0 and listed in missing_slots.
   std::vector<double> features;
   std::vector<std::string> missing_slots;  // canonical slot names absent from this rig
 
@@ -55,7 +56,8 @@ struct Signature {
 // lower_leg, foot, toe (21 slots, 63 features).
 const std::vector<std::string>& FeatureSlots();
 
-// Energies (options.energy), grouping (options.grouping), canonical mapping and features.
+// Energies (options.energy), grouping (options.grouping), canonical mapping and features
+// (motion_features.h).
 // A clip with no joints, or a motion whose size does not match its skeleton, is
 // kInvalidArgument.
 Result<Signature> Analyze(const Clip& clip, const AnalysisOptions& options = {});

@@ -5,6 +5,8 @@
 #include <set>
 #include <string>
 
+#include "engine/ranking.h"
+
 namespace motiondb {
 
 const char* SimilarityRuleName(SimilarityRule r) {
@@ -80,16 +82,7 @@ Comparison Compare(const Signature& a, const Signature& b, SimilarityRule rule) 
 }
 
 double SignatureDistance(const Signature& a, const Signature& b) {
-  const std::vector<double>& fa = a.features;
-  const std::vector<double>& fb = b.features;
-  const std::size_t n = std::max(fa.size(), fb.size());
-  double d = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double x = i < fa.size() ? fa[i] : 0.0;
-    const double y = i < fb.size() ? fb[i] : 0.0;
-    d += std::abs(x - y);
-  }
-  return d;
+  return FusedDistance(a.features, b.features, DefaultRankingScales());
 }
 
 }  // namespace motiondb

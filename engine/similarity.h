@@ -21,7 +21,7 @@ const char* SimilarityRuleName(SimilarityRule r);  // "joints" | "cardinality"
 struct Comparison {
   bool similar = false;     // the paper's verdict
   double delta_energy = 0;  // |EC_a0 - EC_b0|
-  double distance = 0;      // SignatureDistance(a, b), >= 0, 0 for identical signatures
+  double distance = 0;      // SignatureDistance(a, b) (RankSimilar: the ranking distance)
   bool cross_rig = false;   // joints were matched by canonical name
   std::string mapping;      // "name" or "canonical:<rigA>-><rigB>"
   std::vector<std::string> unmatched_joints;  // joints of either clip left out of the match,
@@ -37,8 +37,10 @@ struct Comparison {
 Comparison Compare(const Signature& a, const Signature& b,
                    SimilarityRule rule = SimilarityRule::kJoints);
 
-// Distance for ranking: the L1 distance of the signatures' feature vectors (a shorter vector
-// counts as padded with zeros). Symmetric, >= 0, 0 for identical features.
+// Distance for ranking, pairwise: FusedDistance (ranking.h) of the signatures' feature vectors
+// with DefaultRankingScales() (a group missing from a shorter, older vector counts 0).
+// Symmetric, >= 0, 0 for identical features. A query over a library should use RankingIndex /
+// RankSimilar (ranking.h), which scale by the library's own statistics and re-rank.
 double SignatureDistance(const Signature& a, const Signature& b);
 
 }  // namespace motiondb

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "engine/bvh_reader.h"
+#include "engine/motion_features.h"
 #include "tests/test_support.h"
 
 namespace motiondb {
@@ -37,11 +38,12 @@ TEST(SignatureTest, TwoJointFixtureFeaturesAndMissingSlots) {
   ASSERT_TRUE(s.ok()) << s.status().ToString();
   EXPECT_EQ(s->frames, 4);
   EXPECT_EQ(s->height, 2);
-  EXPECT_EQ(s->features.size(), 63u);
-  // Only "Hips" is a canonical slot here; the other 20 slots are missing and 0.
+  EXPECT_EQ(s->features.size(), static_cast<std::size_t>(FlatFeatureSize()));
+  // Only "Hips" is a canonical slot here; the other 20 slots are missing and their energies 0.
+  // (Frame time 0.25 s: no smoothing, SmoothForFeatures needs h >= 1, so the energy is E's.)
   EXPECT_EQ(s->missing_slots.size(), 20u);
-  EXPECT_NEAR(s->features[0], std::log1p(2.0 * 60 / 180 / 0.75), 1e-12);
-  for (std::size_t i = 3; i < s->features.size(); ++i) EXPECT_EQ(s->features[i], 0.0);
+  EXPECT_NEAR(s->features[0], 2.0 * 60 / 180 / 0.75, 1e-12);
+  for (std::size_t i = 3; i < 63; ++i) EXPECT_EQ(s->features[i], 0.0);
   EXPECT_EQ(s->MajorJointNames(), (std::vector<std::string>{"Hips"}));
 }
 
@@ -70,8 +72,10 @@ TEST(SignatureTest, EveryCorpusFileAnalyzes) {
       ASSERT_EQ(s->joints.size(), clip->skeleton.joints.size());
       ASSERT_FALSE(s->grouping.clusters.empty());
       EXPECT_FALSE(s->grouping.major().joints.empty()) << f;
-      EXPECT_EQ(s->features.size(), 3 * FeatureSlots().size());
-      for (double x : s->features) EXPECT_TRUE(std::isfinite(x) && x >= 0) << f;
+      EXPECT_EQ(s->features.size(), static_cast<std::size_t>(FlatFeatureSize()));
+      for (double x : s->features) EXPECT_TRUE(std::isfinite(x)) << f;
+      // Energies and their distribution are >= 0 (pose heights may be negative: feet).
+      for (int i = 0; i < GroupOffset(FeatureGroup::kTravel); ++i) EXPECT_GE(s->features[i], 0);
       for (const JointEnergy& e : s->joints) EXPECT_TRUE(std::isfinite(e.energy) && e.energy >= 0);
     }
   }

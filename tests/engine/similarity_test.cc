@@ -9,6 +9,7 @@
 #include <set>
 
 #include "engine/bvh_reader.h"
+#include "engine/ranking.h"
 #include "tests/test_support.h"
 
 namespace motiondb {
@@ -71,14 +72,23 @@ TEST(SimilarityTest, PaperVerdictBothRules) {
   EXPECT_STREQ(SimilarityRuleName(SimilarityRule::kCardinality), "cardinality");
 }
 
-TEST(SimilarityTest, DistanceIsL1OverFeatures) {
+// SignatureDistance is the pairwise fused distance with the default scales: for vectors that
+// differ only in their energy group, that group's L1 distance over its default scale.
+TEST(SimilarityTest, DistanceIsFusedWithDefaultScales) {
   const std::vector<std::string> n = {"A", "B", "C", "D"};
-  const Signature a = Handmade(n, {10, 12, 1, 2}, {0, 1});
-  const Signature d = Handmade(n, {13, 15, 1, 2.5}, {0, 1});
-  EXPECT_DOUBLE_EQ(SignatureDistance(a, d), 3 + 3 + 0 + 0.5);
+  Signature a = Handmade(n, {10, 12, 1, 2}, {0, 1});
+  Signature d = Handmade(n, {13, 15, 1, 2.5}, {0, 1});
+  a.features.resize(FlatFeatureSize(), 0.0);
+  d.features.resize(FlatFeatureSize(), 0.0);
+  const double energy_scale = DefaultRankingScales().group[0];
+  EXPECT_NEAR(SignatureDistance(a, d), (3 + 3 + 0 + 0.5) / energy_scale, 1e-12);
   EXPECT_DOUBLE_EQ(SignatureDistance(d, a), SignatureDistance(a, d));
   EXPECT_DOUBLE_EQ(SignatureDistance(a, a), 0);
-  EXPECT_DOUBLE_EQ(Compare(a, d).distance, 6.5);
+  EXPECT_DOUBLE_EQ(Compare(a, d).distance, SignatureDistance(a, d));
+  // A travel difference adds its own scaled distance.
+  d.features[GroupOffset(FeatureGroup::kTravel)] = 0.5;
+  EXPECT_NEAR(SignatureDistance(a, d), 6.5 / energy_scale + 0.5 / DefaultRankingScales().group[2],
+              1e-12);
 }
 
 // Different names for the same body parts: matched by canonical name; joints without a
@@ -142,9 +152,10 @@ TEST(SimilarityTest, RealClipsSameRigAndCrossRig) {
   EXPECT_EQ(std::count(x.unmatched_joints.begin(), x.unmatched_joints.end(), "a:Hips"), 0);
 }
 
-// Ranking quality of SignatureDistance on the labelled set: for each clip, the share of its 5
-// nearest other clips with the same action (chance = 14/89 = 0.16). Measured, not assumed;
-// the floor only guards against a regression to chance.
+// Ranking quality of the pairwise SignatureDistance (default scales, no re-ranking) on the
+// labelled set: for each clip, the share of its 5 nearest other clips with the same action
+// (chance = 14/89 = 0.16). The library ranking (RankSimilar) is pinned in retrieval_eval_test;
+// this floor guards the pairwise distance on its own.
 TEST(SimilarityTest, BandaiPrecisionAtFive) {
   MOTIONDB_REQUIRE_CORPUS();
   const auto files = testing::CorpusFiles("labelled/bandai-namco-1");
@@ -177,7 +188,7 @@ TEST(SimilarityTest, BandaiPrecisionAtFive) {
       "Bandai precision@5 of SignatureDistance: %.3f; paper verdict: %d similar pairs, "
       "%d of them same action\n",
       p5, strictly_similar, strictly_similar_same);
-  EXPECT_GT(p5, 0.4);
+  EXPECT_GT(p5, 0.75);
 }
 
 }  // namespace

@@ -78,6 +78,7 @@ TEST(SchemaTest, MigratesPinnedVersion1Database) {
     Clip clip = testing::MakeClip(5, 6, 40);
     Signature expected = testing::MakeSignature(clip, {0, 1}, 2.0, 0.5, 40);
     expected.missing_slots.clear();
+    expected.version = 1;  // the fixture's rows were written with kSignatureVersion 1
     testing::ExpectSameSignature(expected, repo.GetClip(ids[0])->signature);
   }
   Result<StoredClip> c1 = repo.GetClip(ids[1]);
@@ -107,6 +108,8 @@ TEST(SchemaTest, MigratesPinnedVersion1Database) {
   n.source = "new";
   n.clip = testing::MakeClip(5, 3, 1);
   n.signature = testing::MakeSignature(n.clip, {0, 1}, 2.05, 0.5);
+  // Same settings as the fixture's rows (signature version 1), so the paper query below sees it.
+  n.signature.version = q.version;
   Result<PutResult> put = repo.PutClip(n);
   ASSERT_TRUE(put.ok());
   EXPECT_EQ(repo.GetClip(put->id)->info.reader_version, kBvhReaderVersion);
