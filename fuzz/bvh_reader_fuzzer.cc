@@ -5,8 +5,9 @@
 //     line and column;
 //   - WriteBvh at 17 significant digits reads back to the same hierarchy, channel layout and
 //     bit-identical values (bvh_writer.h);
-//   - Analyze (signature.h) accepts the clip, with the default and with the `paper` and
-//     `euler` energy modes and a fixed K.
+//   - Analyze (signature.h) runs on the clip, with the default and with the `paper` and
+//     `euler` energy modes and a fixed K; it may refuse only with kInvalidArgument (extreme
+//     values give non-finite energies).
 // A broken check calls __builtin_trap(), which libFuzzer reports as a crash with the input.
 #include <cstddef>
 #include <cstdint>
@@ -74,20 +75,26 @@ void CheckRoundTrip(const Clip& clip) {
   }
 }
 
+// Values near the double range (the reader accepts any finite number) can overflow a joint's
+// energy to inf, which Analyze refuses with kInvalidArgument: a clean error, not a fault.
+void CheckAnalyzed(const char* what, const Result<Signature>& sig) {
+  if (!sig.ok() && sig.status().code() != StatusCode::kInvalidArgument) Fail(what, sig.status());
+}
+
 void CheckAnalyze(const Clip& clip) {
   auto def = Analyze(clip);
-  if (!def.ok()) Fail("Analyze rejected an accepted clip", def.status());
-  if (def->joints.size() != clip.skeleton.joints.size()) Fail("Analyze lost joints");
+  CheckAnalyzed("Analyze failed on an accepted clip", def);
+  if (def.ok() && def->joints.size() != clip.skeleton.joints.size()) Fail("Analyze lost joints");
   AnalysisOptions other;
   other.energy.mode = EnergyMode::kPaper;
   other.energy.normalization = EnergyNormalization::kNone;
   other.grouping.clusters = 3;
   auto paper = Analyze(clip, other);
-  if (!paper.ok()) Fail("Analyze(paper) rejected an accepted clip", paper.status());
+  CheckAnalyzed("Analyze(paper) failed on an accepted clip", paper);
   other.energy.mode = EnergyMode::kEuler;
   other.grouping.clusters = 64;
   auto euler = Analyze(clip, other);
-  if (!euler.ok()) Fail("Analyze(euler) rejected an accepted clip", euler.status());
+  CheckAnalyzed("Analyze(euler) failed on an accepted clip", euler);
 }
 
 }  // namespace
