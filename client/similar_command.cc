@@ -1,5 +1,7 @@
 // motiondb similar ID | --file FILE [--limit N] [--rule joints|cardinality]
-// Clips ranked by the server: strictly similar (the paper's verdict) first, then by distance.
+//                     [--order verdict-first|distance]
+// Clips ranked by the server's ranking distance: by default strictly similar (the paper's
+// verdict) first, then the rest; --order distance ranks by distance alone.
 // --json: {query, results: [{id, name, similar, delta_energy, distance, mapping}]}, best first;
 // query is the clip id, or the file path with --file.
 #include <cstdio>
@@ -17,6 +19,7 @@ struct SimilarArgs {
   std::string file;
   int limit = 10;
   std::string rule = "joints";
+  std::string order = "verdict-first";
 };
 
 int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
@@ -32,6 +35,13 @@ int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
     req.set_rule(v1::SIMILARITY_RULE_CARDINALITY);
   } else {
     return ReportUsageError("--rule must be joints or cardinality");
+  }
+  if (args.order == "verdict-first") {
+    req.set_order(v1::SIMILAR_ORDER_VERDICT_FIRST);
+  } else if (args.order == "distance") {
+    req.set_order(v1::SIMILAR_ORDER_DISTANCE);
+  } else {
+    return ReportUsageError("--order must be verdict-first or distance");
   }
   std::string query = args.id;
   if (!args.file.empty()) {
@@ -84,6 +94,8 @@ void RegisterSimilarCommand(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--file", args->file, "A BVH file to compare instead (not stored)");
   cmd->add_option("--limit", args->limit, "Number of results (default 10)");
   cmd->add_option("--rule", args->rule, "joints (the paper) or cardinality");
+  cmd->add_option("--order", args->order,
+                  "verdict-first (default: strictly similar first) or distance");
   cmd->callback([args, &global] { global.exit_code = RunSimilar(*args, global); });
 }
 

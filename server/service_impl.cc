@@ -7,6 +7,7 @@
 
 #include "engine/blend.h"
 #include "engine/bvh_writer.h"
+#include "engine/ranking.h"
 #include "engine/signature.h"
 #include "engine/similarity.h"
 #include "server/proto_convert.h"
@@ -158,6 +159,7 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
     }
     auto put = repo_.PutClip(clip);
     if (!put.ok()) return ToGrpcStatus(put.status());
+    if (put->created) ranking_.Invalidate();
     auto stored = repo_.GetClip(put->id);
     if (!stored.ok()) return ToGrpcStatus(stored.status());
     response->set_id(put->id);
@@ -196,8 +198,11 @@ grpc::Status MotionDbService::ListClips(Ctx* ctx, const v1::ListClipsRequest* re
 
 grpc::Status MotionDbService::DeleteClip(Ctx* ctx, const v1::DeleteClipRequest* request,
                                          v1::DeleteClipResponse*) {
-  return Call("DeleteClip", ctx,
-              [&]() -> grpc::Status { return ToGrpcStatus(repo_.DeleteClip(request->id())); });
+  return Call("DeleteClip", ctx, [&]() -> grpc::Status {
+    Status deleted = repo_.DeleteClip(request->id());
+    if (deleted.ok()) ranking_.Invalidate();
+    return ToGrpcStatus(deleted);
+  });
 }
 
 grpc::Status MotionDbService::DownloadClip(Ctx* ctx, const v1::DownloadClipRequest* request,
@@ -322,41 +327,53 @@ grpc::Status MotionDbService::FindSimilar(Ctx* ctx, const v1::FindSimilarRequest
         return GrpcError(grpc::StatusCode::INVALID_ARGUMENT, "set clip_id or bvh");
     }
 
-    struct Hit {
-      std::string id;
-      Comparison cmp;
-    };
-    std::vector<Hit> hits;
-    Status scan = repo_.ForEachSignature(
-        settings, [&](std::string_view id, const Signature& candidate) -> Status {
-          if (ctx->IsCancelled()) return Unavailable("cancelled");
-          if (id == query_id) return Status::Ok();  // the query itself is not a result
-          hits.push_back({std::string(id), Compare(*query, candidate, *rule)});
-          return Status::Ok();
-        });
+    ResultOrder order = ResultOrder::kVerdictFirst;
+    switch (request->order()) {
+      case v1::SIMILAR_ORDER_VERDICT_FIRST:
+        break;
+      case v1::SIMILAR_ORDER_DISTANCE:
+        order = ResultOrder::kDistance;
+        break;
+      default:
+        return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
+                         "order must be VERDICT_FIRST or DISTANCE");
+    }
+
+    auto library = ranking_.Get(repo_, settings, [ctx] { return ctx->IsCancelled(); });
     if (ctx->IsCancelled()) return Cancelled(ctx);
-    if (!scan.ok()) return ToGrpcStatus(scan);
-    // Strictly similar first, then by distance; the id breaks ties so answers are stable.
-    std::sort(hits.begin(), hits.end(), [](const Hit& a, const Hit& b) {
-      if (a.cmp.similar != b.cmp.similar) return a.cmp.similar;
-      if (a.cmp.distance != b.cmp.distance) return a.cmp.distance < b.cmp.distance;
-      return a.id < b.id;
-    });
+    if (!library.ok()) return ToGrpcStatus(library.status());
+    const RankedLibrary& lib = **library;
+    std::optional<std::size_t> self;  // the query itself is not a result
+    if (!query_id.empty()) {
+      auto it = std::lower_bound(lib.ids.begin(), lib.ids.end(), query_id);
+      if (it != lib.ids.end() && *it == query_id) {
+        self = static_cast<std::size_t>(it - lib.ids.begin());
+      } else {
+        // ForEachSignature promises id order; fall back to a scan should that ever change.
+        it = std::find(lib.ids.begin(), lib.ids.end(), query_id);
+        if (it != lib.ids.end()) self = static_cast<std::size_t>(it - lib.ids.begin());
+      }
+    }
+    // Ties in distance keep the index order, which is clip id order: answers are stable.
+    std::vector<SimilarMatch> hits =
+        RankSimilar(*query, lib.signatures, lib.index, self, *rule, order);
     if (hits.size() > static_cast<std::size_t>(limit)) hits.resize(limit);
     response->set_query(query_id);
-    for (const Hit& h : hits) {
-      auto info = repo_.GetClip(h.id);
+    for (const SimilarMatch& h : hits) {
+      const std::string& id = lib.ids[h.index];
+      auto info = repo_.GetClip(id);
       if (!info.ok()) {
         if (info.status().code() == StatusCode::kNotFound) continue;  // deleted meanwhile
         return ToGrpcStatus(info.status());
       }
+      const Comparison& cmp = h.comparison;
       auto* r = response->add_results();
       ToProto(info->info, r->mutable_clip());
-      r->set_similar(h.cmp.similar);
-      r->set_delta_energy(h.cmp.delta_energy);
-      r->set_distance(h.cmp.distance);
-      r->set_mapping(h.cmp.mapping);
-      for (const auto& u : h.cmp.unmatched_joints) r->add_unmatched_joints(u);
+      r->set_similar(cmp.similar);
+      r->set_delta_energy(cmp.delta_energy);
+      r->set_distance(cmp.distance);
+      r->set_mapping(cmp.mapping);
+      for (const auto& u : cmp.unmatched_joints) r->add_unmatched_joints(u);
     }
     return grpc::Status::OK;
   });
@@ -418,6 +435,7 @@ grpc::Status MotionDbService::Blend(Ctx* ctx, const v1::BlendRequest* request,
       clip.source = bvh;
       auto put = repo_.PutClip(clip);
       if (!put.ok()) return ToGrpcStatus(put.status(), "storing the blend");
+      if (put->created) ranking_.Invalidate();
       response->set_stored_clip_id(put->id);
       response->set_created(put->created);
     }

@@ -1,7 +1,8 @@
 // The MotionDb service: thin adapters that decode a request, call the engine and the
 // repository, and map the result's Status once (status_mapping.h). Every call is logged as one
-// line (request id, method, status code, latency). Thread-safe: the repository is, and the
-// service itself holds only immutable settings and an atomic request counter.
+// line (request id, method, status code, latency). Thread-safe: the repository is; the service
+// holds immutable settings, an atomic request counter and the FindSimilar ranking cache
+// (ranking_cache.h: mutex-guarded, invalidated by every change of the stored clips).
 #pragma once
 
 #include <atomic>
@@ -11,6 +12,7 @@
 #include "engine/bvh_reader.h"
 #include "motiondb/v1/motiondb.grpc.pb.h"
 #include "server/logging.h"
+#include "server/ranking_cache.h"
 #include "storage/repository.h"
 
 namespace motiondb::server {
@@ -59,6 +61,7 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   const ServiceLimits limits_;
   const std::chrono::steady_clock::time_point started_;
   std::atomic<std::uint64_t> next_request_id_{1};
+  RankingCache ranking_;  // the library's RankingIndex per settings, for FindSimilar
 };
 
 }  // namespace motiondb::server

@@ -4,13 +4,17 @@
 #include <gtest/gtest.h>
 #include <spdlog/sinks/ostream_sink.h>
 
+#include <cstdio>
 #include <filesystem>
+#include <map>
 #include <regex>
 #include <sstream>
 
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "server/ranking_cache.h"
 #include "server/server.h"
 #include "server/service_impl.h"
+#include "storage/sqlite_repository.h"
 #include "tests/test_support.h"
 
 namespace motiondb::server {
@@ -404,6 +408,13 @@ TEST_F(ServiceTest, FindSimilarRanksAndExcludesTheQuery) {
          r.set_rule(static_cast<v1::SimilarityRule>(9));
          return r;
        }()},
+      {"bad order",
+       [&] {
+         v1::FindSimilarRequest r;
+         r.set_clip_id(walk);
+         r.set_order(static_cast<v1::SimilarOrder>(7));
+         return r;
+       }()},
       {"bad bvh",
        [&] {
          v1::FindSimilarRequest r;
@@ -417,6 +428,200 @@ TEST_F(ServiceTest, FindSimilarRanksAndExcludesTheQuery) {
     EXPECT_EQ(stub_->FindSimilar(&ctx, req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT)
         << what;
   }
+}
+
+// A library of real clips for the ranking tests: every 3rd labelled Bandai clip (30 clips).
+std::vector<fs::path> BandaiSample() {
+  std::vector<fs::path> out;
+  const auto files = ::motiondb::testing::CorpusFiles("labelled/bandai-namco-1");
+  for (std::size_t i = 0; i < files.size(); i += 3) out.push_back(files[i]);
+  return out;
+}
+
+// The BVH with every MOTION value moved by a small deterministic offset (+-0.02, 0): a near
+// copy with other bytes, so it is stored as a new clip.
+std::string NearCopy(const std::string& bvh) {
+  const std::size_t motion = bvh.find("Frame Time:");
+  std::string out = bvh.substr(0, bvh.find('\n', motion) + 1);
+  std::istringstream lines(bvh.substr(out.size()));
+  std::string line;
+  int n = 0;
+  char buf[64];
+  while (std::getline(lines, line)) {
+    std::istringstream values(line);
+    double v;
+    bool first = true;
+    while (values >> v) {
+      std::snprintf(buf, sizeof buf, "%s%.6f", first ? "" : " ", v + 0.02 * ((n++ % 3) - 1));
+      out += buf;
+      first = false;
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+class ServiceRankingTest : public ServiceTest {
+ protected:
+  void UploadSample() {
+    for (const fs::path& f : BandaiSample()) {
+      v1::UploadClipResponse resp;
+      grpc::Status st = Upload(f.filename().string(), ReadFile(f), &resp);
+      ASSERT_TRUE(st.ok()) << f << ": " << st.error_message();
+      ids_.push_back(resp.id());
+    }
+  }
+  v1::FindSimilarResponse Find(const std::string& id, v1::SimilarOrder order, int limit = 100) {
+    grpc::ClientContext ctx;
+    v1::FindSimilarRequest req;
+    req.set_clip_id(id);
+    req.set_limit(limit);
+    req.set_order(order);
+    v1::FindSimilarResponse resp;
+    grpc::Status st = stub_->FindSimilar(&ctx, req, &resp);
+    EXPECT_TRUE(st.ok()) << st.error_message();
+    return resp;
+  }
+  std::vector<std::string> ids_;
+};
+
+TEST_F(ServiceRankingTest, DefaultOrderPutsVerdictSimilarFirst) {
+  MOTIONDB_REQUIRE_CORPUS();
+  UploadSample();
+  int queries_with_both = 0;
+  for (const std::string& q : ids_) {
+    const auto resp = Find(q, v1::SIMILAR_ORDER_VERDICT_FIRST);
+    ASSERT_EQ(resp.results_size(), static_cast<int>(ids_.size()) - 1);
+    bool seen_dissimilar = false, seen_similar = false;
+    for (int i = 0; i < resp.results_size(); ++i) {
+      const auto& r = resp.results(i);
+      EXPECT_NE(r.clip().id(), q);
+      if (r.similar()) {
+        EXPECT_FALSE(seen_dissimilar) << "a similar clip after a dissimilar one, rank " << i;
+        seen_similar = true;
+      } else {
+        seen_dissimilar = true;
+      }
+      if (i > 0 && resp.results(i - 1).similar() == r.similar()) {
+        EXPECT_LE(resp.results(i - 1).distance(), r.distance()) << i;
+      }
+    }
+    if (seen_similar && seen_dissimilar) ++queries_with_both;
+  }
+  // The check above means something only if some answers mix both verdicts.
+  EXPECT_GT(queries_with_both, 0);
+}
+
+TEST_F(ServiceRankingTest, DistanceOrderIsTheSameSetSortedByDistance) {
+  MOTIONDB_REQUIRE_CORPUS();
+  UploadSample();
+  int reordered = 0;
+  for (const std::string& q : ids_) {
+    const auto verdict = Find(q, v1::SIMILAR_ORDER_VERDICT_FIRST);
+    const auto distance = Find(q, v1::SIMILAR_ORDER_DISTANCE);
+    ASSERT_EQ(distance.results_size(), verdict.results_size());
+    std::map<std::string, std::pair<bool, double>> by_id;
+    for (const auto& r : verdict.results()) by_id[r.clip().id()] = {r.similar(), r.distance()};
+    bool same_order = true;
+    for (int i = 0; i < distance.results_size(); ++i) {
+      const auto& r = distance.results(i);
+      auto it = by_id.find(r.clip().id());
+      ASSERT_NE(it, by_id.end()) << r.clip().id();
+      // Every field but the position is the same in both orders.
+      EXPECT_EQ(it->second.first, r.similar());
+      EXPECT_DOUBLE_EQ(it->second.second, r.distance());
+      if (i > 0) {
+        EXPECT_LE(distance.results(i - 1).distance(), r.distance()) << i;
+      }
+      if (verdict.results(i).clip().id() != r.clip().id()) same_order = false;
+    }
+    if (!same_order) ++reordered;
+  }
+  // On real clips the verdict reorders some answers (else both orders would be one).
+  EXPECT_GT(reordered, 0);
+}
+
+TEST_F(ServiceRankingTest, UploadRebuildsTheCacheAndANearCopyComesFirst) {
+  MOTIONDB_REQUIRE_CORPUS();
+  UploadSample();
+  const std::string original = ids_[3];
+  const auto before = Find(original, v1::SIMILAR_ORDER_DISTANCE);
+  ASSERT_EQ(before.results_size(), static_cast<int>(ids_.size()) - 1);
+  const auto files = BandaiSample();
+  v1::UploadClipResponse up;
+  ASSERT_TRUE(Upload("near copy", NearCopy(ReadFile(files[3])), &up).ok());
+  ASSERT_TRUE(up.created());
+  const auto after = Find(original, v1::SIMILAR_ORDER_DISTANCE);
+  ASSERT_EQ(after.results_size(), static_cast<int>(ids_.size()));
+  EXPECT_EQ(after.results(0).clip().id(), up.id());
+  // The copy finds its original first too.
+  EXPECT_EQ(Find(up.id(), v1::SIMILAR_ORDER_DISTANCE).results(0).clip().id(), original);
+  // A delete rebuilds as well: the copy is gone from the answer.
+  {
+    grpc::ClientContext ctx;
+    v1::DeleteClipRequest req;
+    req.set_id(up.id());
+    v1::DeleteClipResponse resp;
+    ASSERT_TRUE(stub_->DeleteClip(&ctx, req, &resp).ok());
+  }
+  const auto deleted = Find(original, v1::SIMILAR_ORDER_DISTANCE);
+  ASSERT_EQ(deleted.results_size(), before.results_size());
+  for (int i = 0; i < deleted.results_size(); ++i) {
+    EXPECT_EQ(deleted.results(i).clip().id(), before.results(i).clip().id()) << i;
+  }
+}
+
+// The cache itself: built once per settings and generation, rebuilt after Invalidate().
+TEST_F(ServiceRankingTest, CacheBuildsOncePerGenerationAndSettings) {
+  MOTIONDB_REQUIRE_CORPUS();
+  const fs::path db = dir_ / "cache.sqlite";
+  SqliteOptions options;
+  options.path = db.string();
+  auto repo = SqliteRepository::Open(options);
+  ASSERT_TRUE(repo.ok()) << repo.status().ToString();
+  const auto files = BandaiSample();
+  auto put = [&](const fs::path& f) {
+    NewClip clip;
+    clip.source = ReadFile(f);
+    auto parsed = ReadBvh(clip.source);
+    ASSERT_TRUE(parsed.ok());
+    clip.clip = std::move(parsed).value();
+    auto sig = Analyze(clip.clip, AnalysisOptions{});
+    ASSERT_TRUE(sig.ok());
+    clip.signature = std::move(sig).value();
+    clip.name = f.filename().string();
+    ASSERT_TRUE((*repo)->PutClip(clip).ok());
+  };
+  put(files[0]);
+  put(files[1]);
+  RankingCache cache;
+  const SignatureSettings defaults;
+  auto a = cache.Get(**repo, defaults, {});
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  EXPECT_EQ((*a)->ids.size(), 2u);
+  EXPECT_EQ((*a)->index.size(), 2u);
+  auto b = cache.Get(**repo, defaults, {});
+  ASSERT_TRUE(b.ok());
+  EXPECT_EQ(a->get(), b->get());  // the same library, not rebuilt
+  EXPECT_EQ(cache.builds(), 1u);
+  put(files[2]);
+  EXPECT_EQ(cache.Get(**repo, defaults, {}).value()->ids.size(), 2u);  // not told: stale
+  cache.Invalidate();
+  auto c = cache.Get(**repo, defaults, {});
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ((*c)->ids.size(), 3u);
+  EXPECT_EQ(cache.builds(), 2u);
+  EXPECT_EQ((*a)->ids.size(), 2u);  // a held snapshot stays valid
+  SignatureSettings euler;
+  euler.mode = EnergyMode::kEuler;
+  auto d = cache.Get(**repo, euler, {});
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ((*d)->ids.size(), 0u);  // nothing stored with these settings
+  EXPECT_EQ(cache.builds(), 3u);
+  // A cancelled scan caches nothing.
+  cache.Invalidate();
+  EXPECT_FALSE(cache.Get(**repo, defaults, [] { return true; }).ok());
+  EXPECT_EQ(cache.builds(), 3u);
 }
 
 // Uploads with non-default analysis settings store that signature too (in the same
