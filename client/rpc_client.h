@@ -15,6 +15,7 @@
 
 #include "client/commands.h"
 #include "motiondb/v1/motiondb.grpc.pb.h"
+#include "proto/grpc_code_name.h"
 
 namespace motiondb::cli {
 
@@ -31,7 +32,6 @@ std::unique_ptr<grpc::ClientContext> MakeContext(
 // 2 for codes that mean the request itself is wrong (INVALID_ARGUMENT, OUT_OF_RANGE,
 // NOT_FOUND, ALREADY_EXISTS, FAILED_PRECONDITION), 1 for the rest (the server or the network).
 int ExitCodeFor(grpc::StatusCode code);
-const char* CodeName(grpc::StatusCode code);
 // "CODE: message"; for UNAVAILABLE also the address tried.
 std::string DescribeRpcError(const grpc::Status& status, const GlobalOptions& global);
 // Prints "error: " + DescribeRpcError to stderr and returns ExitCodeFor(code).

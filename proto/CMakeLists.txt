@@ -29,10 +29,12 @@ foreach(proto ${PROTO_FILES})
   list(APPEND GEN_SOURCES ${GEN_DIR}/${stem}.pb.cc ${GEN_DIR}/${stem}.grpc.pb.cc)
 endforeach()
 
-add_library(motiondb_proto STATIC ${GEN_SOURCES})
-target_include_directories(motiondb_proto PUBLIC ${GEN_DIR})
+# Plus the small hand-written helpers that belong to the API layer (grpc_code_name.cc).
+add_library(motiondb_proto STATIC ${GEN_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/grpc_code_name.cc)
+target_include_directories(motiondb_proto PUBLIC ${GEN_DIR} ${PROJECT_SOURCE_DIR})
 target_link_libraries(motiondb_proto PUBLIC gRPC::grpc++ protobuf::libprotobuf)
-target_compile_options(motiondb_proto PRIVATE -w)
+# Generated code is not ours to warn about.
+set_source_files_properties(${GEN_SOURCES} PROPERTIES COMPILE_OPTIONS -w)
 
 # Python stubs (for tests/integration/python_client_test.py), generated into the build tree
 # with protoc's Python generator and Debian's grpc_python_plugin (protobuf-compiler-grpc).

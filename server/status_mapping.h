@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "engine/status.h"
+#include "proto/grpc_code_name.h"
 
 namespace motiondb::server {
 
@@ -27,7 +28,6 @@ grpc::Status GrpcError(grpc::StatusCode code, std::string message);
 
 std::string TruncateMessage(std::string message, std::size_t max_bytes = kMaxStatusMessageBytes);
 
-// The canonical upper-case name ("INVALID_ARGUMENT"), for logs and the CLI.
-const char* GrpcCodeName(grpc::StatusCode code);
+// GrpcCodeName (proto/grpc_code_name.h) spells codes for the call log.
 
 }  // namespace motiondb::server
