@@ -1,0 +1,50 @@
+// Analysis RPCs: Analyze (stateless) and RecommendEdits (stored clip).
+#include "server/service_support.h"
+
+namespace motiondb::server {
+
+grpc::Status MotionDbService::Analyze(Ctx* ctx, grpc::ServerReader<v1::AnalyzeRequest>* reader,
+                                      v1::AnalyzeResponse* response) {
+  return Call("Analyze", ctx, [&]() -> grpc::Status {
+    v1::AnalyzeHeader header;
+    std::string bytes;
+    grpc::Status read = ReadClipStream(ctx, reader, limits_.max_clip_bytes, &header, &bytes);
+    if (!read.ok()) return read;
+    auto options = FromProto(header.settings());
+    if (!options.ok()) return ToGrpcStatus(options.status());
+    auto clip = ReadBvh(bytes, ReaderLimits());
+    if (!clip.ok()) return ToGrpcStatus(clip.status());
+    auto signature = motiondb::Analyze(*clip, *options);
+    if (!signature.ok()) return ToGrpcStatus(signature.status());
+    ToProto(*signature, response->mutable_signature());
+    response->set_joints(static_cast<int>(clip->skeleton.joints.size()));
+    response->set_channels(clip->skeleton.channel_count);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status MotionDbService::RecommendEdits(Ctx* ctx, const v1::RecommendEditsRequest* request,
+                                             v1::RecommendEditsResponse* response) {
+  return Call("RecommendEdits", ctx, [&]() -> grpc::Status {
+    auto stored = repo_.GetClip(request->id());
+    if (!stored.ok()) return ToGrpcStatus(stored.status());
+    const Signature& sig = stored->signature;
+    ToProto(stored->info, response->mutable_clip());
+    const auto& g = sig.grouping;
+    for (std::size_t j = 0; j < sig.joint_names.size() && j < g.cluster_of_joint.size(); ++j) {
+      if (g.cluster_of_joint[j] == 0) {
+        response->add_major_joints(sig.joint_names[j]);
+      } else {
+        auto* m = response->add_minor_joints();
+        m->set_name(sig.joint_names[j]);
+        m->set_cluster(g.cluster_of_joint[j]);
+        m->set_energy(j < sig.joints.size() ? sig.joints[j].energy : 0.0);
+        if (j < g.limits.size()) ToProto(g.limits[j], m->mutable_limit());
+      }
+    }
+    response->set_recommendation(RecommendationText(sig));
+    return grpc::Status::OK;
+  });
+}
+
+}  // namespace motiondb::server

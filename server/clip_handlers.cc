@@ -1,0 +1,112 @@
+// Clip storage RPCs: UploadClip, GetClip, ListClips, DeleteClip, DownloadClip.
+#include "server/service_support.h"
+
+namespace motiondb::server {
+
+grpc::Status MotionDbService::UploadClip(Ctx* ctx,
+                                         grpc::ServerReader<v1::UploadClipRequest>* reader,
+                                         v1::UploadClipResponse* response) {
+  return Call("UploadClip", ctx, [&]() -> grpc::Status {
+    v1::UploadHeader header;
+    NewClip clip;
+    grpc::Status read = ReadClipStream(ctx, reader, limits_.max_clip_bytes, &header, &clip.source);
+    if (!read.ok()) return read;
+    auto options = FromProto(header.settings());
+    if (!options.ok()) return ToGrpcStatus(options.status());
+    auto parsed = ReadBvh(clip.source, ReaderLimits());
+    if (!parsed.ok()) return ToGrpcStatus(parsed.status());
+    clip.clip = std::move(parsed).value();
+    // The stored signature always uses the default settings (the one similarity search
+    // compares by default); other settings are stored beside it.
+    auto signature = motiondb::Analyze(clip.clip, AnalysisOptions{});
+    if (!signature.ok()) return ToGrpcStatus(signature.status());
+    clip.signature = std::move(signature).value();
+    clip.name = header.name();
+    for (const auto& [k, v] : header.tags()) clip.tags[k] = v;
+    if (!IsDefault(*options)) {
+      // Stored in the same transaction as the clip, so the upload stays all or nothing.
+      auto extra = motiondb::Analyze(clip.clip, *options);
+      if (!extra.ok()) return ToGrpcStatus(extra.status());
+      clip.extra_signatures.push_back(std::move(extra).value());
+    }
+    auto put = repo_.PutClip(clip);
+    if (!put.ok()) return ToGrpcStatus(put.status());
+    if (put->created) ranking_.Invalidate();
+    auto stored = repo_.GetClip(put->id);
+    if (!stored.ok()) return ToGrpcStatus(stored.status());
+    response->set_id(put->id);
+    response->set_created(put->created);
+    ToProto(stored->info, response->mutable_clip());
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status MotionDbService::GetClip(Ctx* ctx, const v1::GetClipRequest* request,
+                                      v1::GetClipResponse* response) {
+  return Call("GetClip", ctx, [&]() -> grpc::Status {
+    auto stored = repo_.GetClip(request->id());
+    if (!stored.ok()) return ToGrpcStatus(stored.status());
+    ToProto(stored->info, response->mutable_clip());
+    if (request->include_signature()) ToProto(stored->signature, response->mutable_signature());
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status MotionDbService::ListClips(Ctx* ctx, const v1::ListClipsRequest* request,
+                                        v1::ListClipsResponse* response) {
+  return Call("ListClips", ctx, [&]() -> grpc::Status {
+    motiondb::ListClipsRequest req;
+    req.page_size = request->page_size();
+    req.page_token = request->page_token();
+    req.filter.name_prefix = request->name_prefix();
+    for (const auto& [k, v] : request->tags()) req.filter.tags[k] = v;
+    auto page = repo_.ListClips(req);
+    if (!page.ok()) return ToGrpcStatus(page.status());
+    for (const auto& info : page->clips) ToProto(info, response->add_clips());
+    response->set_next_page_token(page->next_page_token);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status MotionDbService::DeleteClip(Ctx* ctx, const v1::DeleteClipRequest* request,
+                                         v1::DeleteClipResponse*) {
+  return Call("DeleteClip", ctx, [&]() -> grpc::Status {
+    Status deleted = repo_.DeleteClip(request->id());
+    if (deleted.ok()) ranking_.Invalidate();
+    return ToGrpcStatus(deleted);
+  });
+}
+
+grpc::Status MotionDbService::DownloadClip(Ctx* ctx, const v1::DownloadClipRequest* request,
+                                           grpc::ServerWriter<v1::DownloadClipResponse>* writer) {
+  return Call("DownloadClip", ctx, [&]() -> grpc::Status {
+    if (request->chunk_bytes() < 0) {
+      return GrpcError(grpc::StatusCode::INVALID_ARGUMENT, "chunk_bytes must be >= 0");
+    }
+    auto stored = repo_.GetClip(request->id());
+    if (!stored.ok()) return ToGrpcStatus(stored.status());
+    std::int64_t chunk = request->chunk_bytes() > 0 ? request->chunk_bytes() : kDefaultChunkBytes;
+    chunk = std::min(chunk, limits_.max_message_bytes - kMessageOverheadBytes);
+    chunk = std::max<std::int64_t>(chunk, 1);
+    const std::int64_t size = stored->info.byte_size;
+    std::int64_t offset = 0;
+    bool first = true;
+    while (first || offset < size) {
+      if (ctx->IsCancelled()) return Cancelled(ctx);
+      auto part = repo_.ReadClipSource(request->id(), offset, chunk);
+      if (!part.ok()) return ToGrpcStatus(part.status());
+      if (part->empty() && offset < size) {
+        return GrpcError(grpc::StatusCode::INTERNAL, "stored source shorter than its size");
+      }
+      v1::DownloadClipResponse msg;
+      if (first) ToProto(stored->info, msg.mutable_clip());
+      offset += static_cast<std::int64_t>(part->size());
+      msg.set_chunk(std::move(part).value());
+      if (!writer->Write(msg)) return Cancelled(ctx);
+      first = false;
+    }
+    return grpc::Status::OK;
+  });
+}
+
+}  // namespace motiondb::server

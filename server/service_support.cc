@@ -1,0 +1,40 @@
+#include "server/service_support.h"
+
+#include <algorithm>
+
+namespace motiondb::server {
+
+grpc::Status Cancelled(grpc::ServerContext* ctx) {
+  if (ctx->deadline() <= std::chrono::system_clock::now()) {
+    return GrpcError(grpc::StatusCode::DEADLINE_EXCEEDED, "deadline exceeded");
+  }
+  return GrpcError(grpc::StatusCode::CANCELLED, "cancelled by the client");
+}
+
+bool IsDefault(const AnalysisOptions& o) {
+  const AnalysisOptions d;
+  return o.energy.mode == d.energy.mode && o.energy.normalization == d.energy.normalization &&
+         o.grouping.clusters == d.grouping.clusters;
+}
+
+SignatureSettings SettingsOf(const AnalysisOptions& o) {
+  SignatureSettings s;
+  s.mode = o.energy.mode;
+  s.normalization = o.energy.normalization;
+  s.requested_clusters = o.grouping.clusters;
+  return s;
+}
+
+std::string RequestId(grpc::ServerContext* ctx, std::uint64_t fallback) {
+  const auto& md = ctx->client_metadata();
+  auto it = md.find("x-request-id");
+  if (it != md.end() && !it->second.empty() && it->second.size() <= 64) {
+    std::string id(it->second.data(), it->second.size());
+    const bool printable =
+        std::all_of(id.begin(), id.end(), [](char c) { return c > ' ' && c < 127 && c != '"'; });
+    if (printable) return id;
+  }
+  return std::to_string(fallback);
+}
+
+}  // namespace motiondb::server
