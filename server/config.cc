@@ -87,6 +87,22 @@ Status Apply(ServerConfig& c, const std::string& key, const std::string& v) {
     c.sqlite_synchronous = v;
   } else if (key == "reader_connections") {
     return set_int(c.reader_connections, 1, 64);
+  } else if (key == "tls_cert") {
+    c.tls_cert = v;
+  } else if (key == "tls_key") {
+    c.tls_key = v;
+  } else if (key == "tls_client_ca") {
+    c.tls_client_ca = v;
+  } else if (key == "tokens_file") {
+    c.tokens_file = v;
+  } else if (key == "insecure") {
+    MOTIONDB_RETURN_IF_ERROR(OneOf(v, {"true", "false"}));
+    c.insecure = v == "true";
+  } else if (key == "metrics_listen") {
+    if (!v.empty() && v.find(':') == std::string::npos) {
+      return InvalidArgument("expected host:port or empty, got \"" + v + "\"");
+    }
+    c.metrics_listen = v;
   } else {
     return InvalidArgument("unknown setting");
   }
@@ -105,7 +121,13 @@ const std::vector<std::string>& ConfigKeys() {
                                                 "max_frames",
                                                 "shutdown_grace_seconds",
                                                 "sqlite_synchronous",
-                                                "reader_connections"};
+                                                "reader_connections",
+                                                "tls_cert",
+                                                "tls_key",
+                                                "tls_client_ca",
+                                                "tokens_file",
+                                                "insecure",
+                                                "metrics_listen"};
   return keys;
 }
 
@@ -123,8 +145,11 @@ Result<std::map<std::string, std::string>> ParseConfigFile(const std::string& te
       out[key] = v.get<std::string>();
     } else if (v.is_number_integer()) {
       out[key] = std::to_string(v.get<std::int64_t>());
+    } else if (v.is_boolean()) {
+      out[key] = v.get<bool>() ? "true" : "false";
     } else {
-      return InvalidArgument("config file: \"" + key + "\" must be a string or an integer");
+      return InvalidArgument("config file: \"" + key +
+                             "\" must be a string, an integer or a boolean");
     }
   }
   return out;

@@ -31,6 +31,17 @@ struct ServerConfig {
   int shutdown_grace_seconds = 10;            // in-flight calls get this long to finish on SIGTERM
   std::string sqlite_synchronous = "normal";  // off | normal | full | extra
   int reader_connections = 4;                 // SQLite reader pool size, >= 1
+  // Security (README "Security"). TLS is on when tls_cert and tls_key are both set (PEM files);
+  // tls_client_ca (PEM) additionally requires and verifies client certificates (mutual TLS).
+  std::string tls_cert;
+  std::string tls_key;
+  std::string tls_client_ca;
+  // Bearer tokens with roles (read | write | admin), stored hashed; empty: no token checks.
+  std::string tokens_file;
+  // Serve on a non-loopback address without TLS and tokens. Never implied; logged loudly.
+  bool insecure = false;
+  // Prometheus text metrics over HTTP on host:port (GET /metrics); empty: off.
+  std::string metrics_listen;
 };
 
 // The keys, in documentation order.
