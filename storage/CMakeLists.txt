@@ -5,6 +5,10 @@ if(NOT STORAGE_SOURCES)
 endif()
 find_package(SQLite3 REQUIRED)
 find_package(OpenSSL REQUIRED)
+# libpq (Debian libpq-dev) for the PostgreSQL backend (postgres_repository, pg_*).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 add_library(motiondb_storage STATIC ${STORAGE_SOURCES})
 target_include_directories(motiondb_storage PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(motiondb_storage PUBLIC motiondb_engine SQLite::SQLite3 OpenSSL::Crypto Threads::Threads)
+target_link_libraries(motiondb_storage PUBLIC motiondb_engine SQLite::SQLite3 OpenSSL::Crypto PkgConfig::LIBPQ
+  Threads::Threads)

@@ -87,6 +87,9 @@ struct NewClip {
   // kBvhReaderVersion of the reader that built `clip` from `source`, so stored clips can be
   // re-read when the reader changes.
   int reader_version = kBvhReaderVersion;
+  // When the clip was first stored, milliseconds since 1970 UTC; 0 = now. Set by a copy
+  // between repositories (client/admin) so the creation time survives a migration.
+  std::int64_t created_unix_ms = 0;
 };
 
 struct PutResult {
@@ -231,6 +234,17 @@ class Repository {
   virtual Result<StoredSkeleton> GetSkeleton(std::string_view skeleton_id) = 0;
 
   virtual Result<RepositoryStats> GetStats() = 0;
+
+  // --- For copying a library between backends and for replicas sharing one database.
+
+  // Every signature stored for the clip, the one GetClip returns first, the others ordered by
+  // settings key. kNotFound if the clip is absent.
+  virtual Result<std::vector<Signature>> GetClipSignatures(std::string_view id) = 0;
+  // A number that changes whenever a write (put, delete, signature) is committed, by this
+  // process or by another one sharing the database. A cache of the library built after reading
+  // generation g is current as long as Generation() still returns g. Backends whose only
+  // writer is this process may return a constant (0): the caller's own invalidation suffices.
+  virtual Result<std::int64_t> Generation() { return std::int64_t{0}; }
 
  protected:
   Repository() = default;

@@ -266,6 +266,8 @@ class SqliteRepositoryImpl final : public Repository {
       const std::function<Status(std::string_view, const Signature&)>& fn) override;
   Result<StoredSkeleton> GetSkeleton(std::string_view skeleton_id) override;
   Result<RepositoryStats> GetStats() override;
+  // Copy support (defined at the end of the file).
+  Result<std::vector<Signature>> GetClipSignatures(std::string_view id) override;
 
  private:
   // A reader connection borrowed from the pool for one call; returned on destruction.
@@ -467,7 +469,8 @@ Result<PutResult> SqliteRepositoryImpl::PutClip(const NewClip& in) {
     st->BindText(1, id).BindText(2, in.name).BindText(3, skeleton_id);
     st->BindInt(4, motion.frames).BindDouble(5, motion.frame_time);
     st->BindInt(6, static_cast<std::int64_t>(skeleton.joints.size())).BindInt(7, motion.channels);
-    st->BindInt(8, static_cast<std::int64_t>(in.source.size())).BindInt(9, NowUnixMs());
+    st->BindInt(8, static_cast<std::int64_t>(in.source.size()))
+        .BindInt(9, in.created_unix_ms > 0 ? in.created_unix_ms : NowUnixMs());
     st->BindText(10, sig.settings);
     if (in.provenance) {
       st->BindText(11, parent_ids).BindText(12, in.provenance->parameters_json);
@@ -909,6 +912,29 @@ Result<RepositoryStats> SqliteRepositoryImpl::GetStats() {
   if (!page_size.ok()) return page_size.status();
   stats.database_bytes = *pages * *page_size;
   return stats;
+}
+
+// --- Copy support.
+
+Result<std::vector<Signature>> SqliteRepositoryImpl::GetClipSignatures(std::string_view id) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateId(id));
+  Lease lease = Acquire();
+  Result<Statement> st = lease.db().Prepare(
+      "SELECT s.data FROM clips c JOIN signatures s ON s.clip_id = c.id WHERE c.id = ?1 "
+      "ORDER BY (s.settings = c.signature_settings) DESC, s.settings");
+  if (!st.ok()) return st.status();
+  st->BindText(1, id);
+  std::vector<Signature> out;
+  for (;;) {
+    Result<bool> row = st->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) break;
+    Result<Signature> sig = DecodeSignature(st->Blob(0));
+    if (!sig.ok()) return sig.status();
+    out.push_back(std::move(*sig));
+  }
+  if (out.empty()) return NotFound("no clip with id " + std::string(id));
+  return out;
 }
 
 }  // namespace

@@ -21,14 +21,15 @@ using Clock = std::chrono::steady_clock;
 
 double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
 
-TEST(CorpusStorageTest, WholeCorpusRoundTripsAndPaperIndexAgreesWithEngine) {
+class CorpusStorageTest : public ::testing::TestWithParam<testing::Backend> {};
+
+TEST_P(CorpusStorageTest, WholeCorpusRoundTripsAndPaperIndexAgreesWithEngine) {
   MOTIONDB_REQUIRE_CORPUS();
+  testing::TestLibrary library(GetParam());
+  MOTIONDB_REQUIRE_BACKEND(library);
   const auto files = testing::CorpusFiles();
   ASSERT_GE(files.size(), 100u);
-  testing::TempDir dir;
-  SqliteOptions o;
-  o.path = dir.File("corpus.sqlite");
-  Result<std::unique_ptr<Repository>> opened = SqliteRepository::Open(o);
+  Result<std::unique_ptr<Repository>> opened = library.Open();
   ASSERT_TRUE(opened.ok()) << opened.status().ToString();
   Repository& repo = **opened;
 
@@ -115,12 +116,17 @@ TEST(CorpusStorageTest, WholeCorpusRoundTripsAndPaperIndexAgreesWithEngine) {
     scan_time += Clock::now() - t1;
   }
   EXPECT_GT(similar_pairs, 90u) << "every clip is similar to itself at least";
-  std::cout << "[ figures  ] " << ids.size() << " clips, " << source_bytes << " source bytes, "
-            << frames << " frames; PutClip total " << Ms(put_time) << " ms; database "
+  std::cout << "[ figures  ] " << testing::BackendName(GetParam()) << ": " << ids.size()
+            << " clips, " << source_bytes << " source bytes, " << frames
+            << " frames; PutClip total " << Ms(put_time) << " ms; database "
             << stats->database_bytes << " bytes; 90 paper queries: index " << Ms(index_time)
             << " ms vs full decode+Compare scan " << Ms(scan_time) << " ms; similar pairs "
             << similar_pairs << "\n";
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, CorpusStorageTest,
+                         ::testing::Values(testing::Backend::kSqlite, testing::Backend::kPostgres),
+                         testing::BackendParamName);
 
 }  // namespace
 }  // namespace motiondb

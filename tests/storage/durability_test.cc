@@ -1,4 +1,5 @@
-// An acknowledged PutClip survives a SIGKILL of the process (WAL + synchronous=NORMAL).
+// An acknowledged PutClip survives a SIGKILL of the process: SQLite (WAL + synchronous=NORMAL)
+// and PostgreSQL (a committed transaction is the server's).
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -24,9 +25,11 @@ NewClip Numbered(int i) {
   return c;
 }
 
-TEST(DurabilityTest, AcknowledgedPutsSurviveSigkill) {
-  testing::TempDir dir;
-  const std::string path = dir.File("kill.sqlite");
+class DurabilityTest : public ::testing::TestWithParam<testing::Backend> {};
+
+TEST_P(DurabilityTest, AcknowledgedPutsSurviveSigkill) {
+  testing::TestLibrary library(GetParam());
+  MOTIONDB_REQUIRE_BACKEND(library);
   int pipe_fd[2];
   ASSERT_EQ(pipe(pipe_fd), 0);
   const pid_t child = fork();
@@ -34,9 +37,7 @@ TEST(DurabilityTest, AcknowledgedPutsSurviveSigkill) {
   if (child == 0) {
     // Child: write clips forever, acknowledging each committed one with its index.
     close(pipe_fd[0]);
-    SqliteOptions o;
-    o.path = path;
-    Result<std::unique_ptr<Repository>> repo = SqliteRepository::Open(o);
+    Result<std::unique_ptr<Repository>> repo = library.Open();
     if (!repo.ok()) _exit(2);
     for (int i = 0;; ++i) {
       if (!(*repo)->PutClip(Numbered(i)).ok()) _exit(3);
@@ -58,9 +59,7 @@ TEST(DurabilityTest, AcknowledgedPutsSurviveSigkill) {
   for (int i = 0; read(pipe_fd[0], &i, sizeof i) == static_cast<ssize_t>(sizeof i);) last = i;
   close(pipe_fd[0]);
 
-  SqliteOptions o;
-  o.path = path;
-  Result<std::unique_ptr<Repository>> repo = SqliteRepository::Open(o);
+  Result<std::unique_ptr<Repository>> repo = library.Open();
   ASSERT_TRUE(repo.ok()) << repo.status().ToString();
   for (int i = 0; i <= last; ++i) {
     const NewClip c = Numbered(i);
@@ -74,6 +73,10 @@ TEST(DurabilityTest, AcknowledgedPutsSurviveSigkill) {
   EXPECT_GE(stats->clips, last + 1);
   EXPECT_LE(stats->clips, last + 2);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, DurabilityTest,
+                         ::testing::Values(testing::Backend::kSqlite, testing::Backend::kPostgres),
+                         testing::BackendParamName);
 
 }  // namespace
 }  // namespace motiondb

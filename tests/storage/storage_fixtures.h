@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <limits>
@@ -16,6 +18,10 @@
 
 #include "engine/clip.h"
 #include "engine/signature.h"
+#include "storage/pg_connection.h"
+#include "storage/postgres_repository.h"
+#include "storage/sqlite_handle.h"
+#include "storage/sqlite_repository.h"
 
 namespace motiondb::testing {
 
@@ -38,6 +44,120 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
+
+// The storage backends every repository test runs on.
+enum class Backend { kSqlite, kPostgres };
+
+inline const char* BackendName(Backend b) { return b == Backend::kSqlite ? "sqlite" : "postgres"; }
+
+// The PostgreSQL server tests may use (a URI, from MOTIONDB_TEST_POSTGRES; scripts/
+// with-postgres.sh starts one and sets it); "" when none.
+inline std::string PostgresTestUri() {
+  const char* uri = std::getenv("MOTIONDB_TEST_POSTGRES");
+  return uri ? uri : "";
+}
+
+// One fresh, empty library on one backend, removed at destruction: a SQLite file in a
+// temporary directory, or a schema of its own in the test PostgreSQL database (so tests never
+// see each other's rows and need no CREATE DATABASE).
+class TestLibrary {
+ public:
+  explicit TestLibrary(Backend backend) : backend_(backend) {
+    if (backend_ == Backend::kSqlite) {
+      locator_ = dir_.File("db.sqlite");
+      return;
+    }
+    uri_ = PostgresTestUri();
+    if (uri_.empty()) return;
+    static std::atomic<int> counter{0};
+    std::random_device rd;
+    schema_ = "motiondb_test_" + std::to_string(getpid()) + "_" + std::to_string(counter++) + "_" +
+              std::to_string(rd() % 1000000);
+    locator_ = uri_ + " schema " + schema_;
+  }
+  ~TestLibrary() {
+    if (schema_.empty()) return;
+    Result<PgConnection> c = PgConnection::Connect(uri_);
+    if (!c.ok()) return;
+    Result<PgResult> ddl = c->Exec("SELECT format('DROP SCHEMA IF EXISTS %I CASCADE', $1::text)",
+                                   PgParams().Text(schema_));
+    if (ddl.ok()) (void)c->Run(ddl->String(0, 0).c_str());
+  }
+  TestLibrary(const TestLibrary&) = delete;
+  TestLibrary& operator=(const TestLibrary&) = delete;
+
+  Backend backend() const { return backend_; }
+  // False when this is the PostgreSQL variant and no server is configured: skip the test.
+  bool available() const { return backend_ == Backend::kSqlite || !uri_.empty(); }
+  const std::string& locator() const { return locator_; }
+  const std::string& uri() const { return uri_; }
+  const std::string& schema() const { return schema_; }
+  const TempDir& dir() const { return dir_; }
+
+  Result<std::unique_ptr<Repository>> Open(bool read_only = false, int connections = 4) const {
+    if (backend_ == Backend::kSqlite) {
+      SqliteOptions o;
+      o.path = locator_;
+      o.read_only = read_only;
+      o.reader_connections = connections;
+      return SqliteRepository::Open(o);
+    }
+    PostgresOptions o;
+    o.uri = uri_;
+    o.schema = schema_;
+    o.read_only = read_only;
+    o.connections = connections;
+    return PostgresRepository::Open(o);
+  }
+
+  // Rows of a table, counted on a connection of its own, not through the repository. Table
+  // names come from the tests' constant lists, never from input.
+  std::int64_t CountRows(const std::string& table) const {
+    if (backend_ == Backend::kSqlite) {
+      Result<Database> db = Database::Open(locator_, SQLITE_OPEN_READONLY, 1000);
+      if (!db.ok()) return -1;
+      Result<Statement> st = db->Prepare("SELECT count(*) FROM " + table);
+      if (!st.ok()) return -1;
+      Result<bool> row = st->Step();
+      return row.ok() && *row ? st->Int(0) : -1;
+    }
+    Result<PgConnection> c = Connect();
+    if (!c.ok()) return -1;
+    Result<PgResult> r = c->Exec("SELECT count(*) FROM " + table);
+    return r.ok() ? r->Int(0, 0) : -1;
+  }
+
+  // PostgreSQL only: a connection whose search_path is this library's schema.
+  Result<PgConnection> Connect() const {
+    Result<PgConnection> c = PgConnection::Connect(uri_);
+    if (!c.ok()) return c.status();
+    Result<PgResult> r = c->Exec("SELECT set_config('search_path', quote_ident($1), false)",
+                                 PgParams().Text(schema_));
+    if (!r.ok()) return r.status();
+    return c;
+  }
+
+ private:
+  Backend backend_;
+  TempDir dir_;
+  std::string uri_;
+  std::string schema_;
+  std::string locator_;
+};
+
+#define MOTIONDB_REQUIRE_BACKEND(library)                                              \
+  do {                                                                                 \
+    if (!(library).available()) {                                                      \
+      GTEST_SKIP() << "MOTIONDB_TEST_POSTGRES is not set: PostgreSQL variant skipped " \
+                      "(scripts/with-postgres.sh starts a server and sets it)";        \
+    }                                                                                  \
+  } while (0)
+
+// For INSTANTIATE_TEST_SUITE_P(..., ::testing::Values(Backend::kSqlite, Backend::kPostgres),
+// BackendParamName).
+inline std::string BackendParamName(const ::testing::TestParamInfo<Backend>& info) {
+  return BackendName(info.param);
+}
 
 // A chain skeleton root -> j1 -> ... with `joints` joints named prefix+index, 6 channels on
 // the root and 3 rotations elsewhere, an End Site on the last joint, and pseudo-random motion.

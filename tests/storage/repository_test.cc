@@ -1,5 +1,4 @@
-#include "storage/sqlite_repository.h"
-
+// The Repository contract (storage/repository.h), checked on every backend.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -8,7 +7,8 @@
 #include <thread>
 
 #include "storage/content_id.h"
-#include "storage/sqlite_handle.h"
+#include "storage/postgres_repository.h"
+#include "storage/sqlite_repository.h"
 #include "tests/storage/storage_fixtures.h"
 
 namespace motiondb {
@@ -27,40 +27,29 @@ NewClip MakeNewClip(const std::string& name, unsigned seed, int joints = 5, int 
   return c;
 }
 
-std::unique_ptr<Repository> OpenOrDie(const std::string& path, SqliteOptions options = {}) {
-  options.path = path;
-  Result<std::unique_ptr<Repository>> r = SqliteRepository::Open(options);
-  EXPECT_TRUE(r.ok()) << r.status().ToString();
-  return r.ok() ? std::move(*r) : nullptr;
-}
-
-// Counts rows straight from the file on its own connection, not through the repository.
-std::int64_t CountRows(const std::string& path, const std::string& table) {
-  Result<Database> db = Database::Open(path, SQLITE_OPEN_READONLY, 1000);
-  if (!db.ok()) return -1;
-  // Table names come from this file's constant list, never from input.
-  Result<Statement> st = db->Prepare("SELECT count(*) FROM " + table);
-  if (!st.ok()) return -1;
-  Result<bool> row = st->Step();
-  return row.ok() && *row ? st->Int(0) : -1;
-}
-
 const char* kAllTables[] = {"clips",       "skeletons",  "clip_tags",          "clip_sources",
                             "clip_motion", "signatures", "signature_features", "clip_major"};
 
-class SqliteRepositoryTest : public ::testing::Test {
+// Every test runs on SQLite always and on PostgreSQL when MOTIONDB_TEST_POSTGRES is set.
+class RepositoryTest : public ::testing::TestWithParam<testing::Backend> {
  protected:
   void SetUp() override {
-    path_ = dir_.File("db.sqlite");
-    repo_ = OpenOrDie(path_);
+    MOTIONDB_REQUIRE_BACKEND(lib_);
+    repo_ = Reopen();
     ASSERT_NE(repo_, nullptr);
   }
-  TempDir dir_;
-  std::string path_;
+  std::unique_ptr<Repository> Reopen(bool read_only = false) {
+    Result<std::unique_ptr<Repository>> r = lib_.Open(read_only);
+    EXPECT_TRUE(r.ok()) << r.status().ToString();
+    return r.ok() ? std::move(*r) : nullptr;
+  }
+  std::int64_t CountRows(const std::string& table) { return lib_.CountRows(table); }
+
+  testing::TestLibrary lib_{GetParam()};
   std::unique_ptr<Repository> repo_;
 };
 
-TEST_F(SqliteRepositoryTest, PutThenGetReturnsEverything) {
+TEST_P(RepositoryTest, PutThenGetReturnsEverything) {
   NewClip in = MakeNewClip("walk_01", 3);
   in.tags = {{"action", "walk"}, {"style", "happy"}};
   Result<PutResult> put = repo_->PutClip(in);
@@ -100,7 +89,7 @@ TEST_F(SqliteRepositoryTest, PutThenGetReturnsEverything) {
   EXPECT_EQ(sk->skeleton.joints.size(), 5u);
 }
 
-TEST_F(SqliteRepositoryTest, SameBytesTwiceIsTheSameClipAndChangesNothing) {
+TEST_P(RepositoryTest, SameBytesTwiceIsTheSameClipAndChangesNothing) {
   NewClip a = MakeNewClip("first", 1);
   Result<PutResult> p1 = repo_->PutClip(a);
   ASSERT_TRUE(p1.ok());
@@ -118,7 +107,7 @@ TEST_F(SqliteRepositoryTest, SameBytesTwiceIsTheSameClipAndChangesNothing) {
   EXPECT_EQ(repo_->GetStats()->clips, 1);
 }
 
-TEST_F(SqliteRepositoryTest, SkeletonsAreDeduplicated) {
+TEST_P(RepositoryTest, SkeletonsAreDeduplicated) {
   for (unsigned s = 0; s < 4; ++s)
     ASSERT_TRUE(repo_->PutClip(MakeNewClip("c" + std::to_string(s), s)).ok());
   NewClip other = MakeNewClip("other", 9, /*joints=*/7);
@@ -131,7 +120,7 @@ TEST_F(SqliteRepositoryTest, SkeletonsAreDeduplicated) {
   EXPECT_GT(stats->database_bytes, 0);
 }
 
-TEST_F(SqliteRepositoryTest, ValidationMatrix) {
+TEST_P(RepositoryTest, ValidationMatrix) {
   struct Case {
     const char* what;
     std::function<void(NewClip&)> edit;
@@ -188,14 +177,14 @@ TEST_F(SqliteRepositoryTest, ValidationMatrix) {
   EXPECT_TRUE(repo_->PutClip(edge).ok());
   for (const char* t : kAllTables) {
     if (std::string(t) == "clip_tags") continue;
-    EXPECT_EQ(CountRows(path_, t), 1) << t;
+    EXPECT_EQ(CountRows(t), 1) << t;
   }
 }
 
-TEST_F(SqliteRepositoryTest, FailedPutLeavesNothing) {
+TEST_P(RepositoryTest, FailedPutLeavesNothing) {
   ASSERT_TRUE(repo_->PutClip(MakeNewClip("keep", 1)).ok());
   std::map<std::string, std::int64_t> before;
-  for (const char* t : kAllTables) before[t] = CountRows(path_, t);
+  for (const char* t : kAllTables) before[t] = CountRows(t);
 
   // A signature that passes validation but violates a schema constraint (sigma >= 0) on the
   // last insert of the transaction, after clip, tags, source, motion and skeleton rows.
@@ -204,27 +193,25 @@ TEST_F(SqliteRepositoryTest, FailedPutLeavesNothing) {
   bad.signature.grouping.clusters[0].stddev = -1.0;
   Result<PutResult> r = repo_->PutClip(bad);
   EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument) << r.status().ToString();
-  for (const char* t : kAllTables) EXPECT_EQ(CountRows(path_, t), before[t]) << t;
+  for (const char* t : kAllTables) EXPECT_EQ(CountRows(t), before[t]) << t;
   EXPECT_EQ(repo_->GetClip(ContentId(bad.source)).status().code(), StatusCode::kNotFound);
 
   // NaN EC (stored as NULL by SQLite) also fails the NOT NULL constraint.
   bad.signature.grouping.clusters[0].stddev = 0.1;
   bad.signature.grouping.clusters[0].energy = std::nan("");
   EXPECT_FALSE(repo_->PutClip(bad).ok());
-  for (const char* t : kAllTables) EXPECT_EQ(CountRows(path_, t), before[t]) << t;
+  for (const char* t : kAllTables) EXPECT_EQ(CountRows(t), before[t]) << t;
 
   // And the repository still works afterwards.
   bad.signature.grouping.clusters[0].energy = 1.0;
   EXPECT_TRUE(repo_->PutClip(bad).ok());
 }
 
-TEST_F(SqliteRepositoryTest, ReadOnlyDatabaseRefusesWritesAsUnavailable) {
+TEST_P(RepositoryTest, ReadOnlyDatabaseRefusesWritesAsUnavailable) {
   Result<PutResult> put = repo_->PutClip(MakeNewClip("x", 1));
   ASSERT_TRUE(put.ok());
   repo_.reset();
-  SqliteOptions ro;
-  ro.read_only = true;
-  std::unique_ptr<Repository> r = OpenOrDie(path_, ro);
+  std::unique_ptr<Repository> r = Reopen(/*read_only=*/true);
   ASSERT_NE(r, nullptr);
   EXPECT_TRUE(r->GetClip(put->id).ok());
   Result<PutResult> w = r->PutClip(MakeNewClip("y", 2));
@@ -233,7 +220,7 @@ TEST_F(SqliteRepositoryTest, ReadOnlyDatabaseRefusesWritesAsUnavailable) {
   EXPECT_EQ(r->GetStats()->clips, 1);
 }
 
-TEST_F(SqliteRepositoryTest, NotFoundAndMalformedIds) {
+TEST_P(RepositoryTest, NotFoundAndMalformedIds) {
   const std::string absent(64, 'a');
   EXPECT_EQ(repo_->GetClip(absent).status().code(), StatusCode::kNotFound);
   EXPECT_EQ(repo_->GetClipData(absent).status().code(), StatusCode::kNotFound);
@@ -248,7 +235,7 @@ TEST_F(SqliteRepositoryTest, NotFoundAndMalformedIds) {
   }
 }
 
-TEST_F(SqliteRepositoryTest, SourceReadsInChunks) {
+TEST_P(RepositoryTest, SourceReadsInChunks) {
   NewClip c = MakeNewClip("big", 4);
   c.source.clear();
   for (int i = 0; i < 300000; ++i) c.source += static_cast<char>(i * 7 % 251);
@@ -267,7 +254,7 @@ TEST_F(SqliteRepositoryTest, SourceReadsInChunks) {
   EXPECT_EQ(repo_->ReadClipSource(put->id, -1, 10).status().code(), StatusCode::kInvalidArgument);
 }
 
-TEST_F(SqliteRepositoryTest, DeleteRemovesEverythingButKeepsChildren) {
+TEST_P(RepositoryTest, DeleteRemovesEverythingButKeepsChildren) {
   NewClip a = MakeNewClip("parent_a", 1);
   NewClip b = MakeNewClip("parent_b", 2, /*joints=*/6);
   const std::string ida = repo_->PutClip(a)->id;
@@ -289,10 +276,10 @@ TEST_F(SqliteRepositoryTest, DeleteRemovesEverythingButKeepsChildren) {
 
   ASSERT_TRUE(repo_->DeleteClip(ida).ok());
   ASSERT_TRUE(repo_->DeleteClip(idc).ok());
-  for (const char* t : kAllTables) EXPECT_EQ(CountRows(path_, t), 0) << t;
+  for (const char* t : kAllTables) EXPECT_EQ(CountRows(t), 0) << t;
 }
 
-TEST_F(SqliteRepositoryTest, ReopenKeepsEverything) {
+TEST_P(RepositoryTest, ReopenKeepsEverything) {
   NewClip in = MakeNewClip("persist", 8);
   in.tags = {{"t", "1"}};
   const std::string id = repo_->PutClip(in)->id;
@@ -303,7 +290,7 @@ TEST_F(SqliteRepositoryTest, ReopenKeepsEverything) {
   ASSERT_FALSE(token.empty());
   repo_.reset();
 
-  std::unique_ptr<Repository> again = OpenOrDie(path_);
+  std::unique_ptr<Repository> again = Reopen();
   ASSERT_NE(again, nullptr);
   Result<StoredClip> got = again->GetClip(id);
   ASSERT_TRUE(got.ok());
@@ -319,7 +306,7 @@ TEST_F(SqliteRepositoryTest, ReopenKeepsEverything) {
   EXPECT_EQ(page->clips[0].name, "persist2");
 }
 
-TEST_F(SqliteRepositoryTest, ListPagesInNameOrderWithFilters) {
+TEST_P(RepositoryTest, ListPagesInNameOrderWithFilters) {
   std::vector<std::pair<std::string, std::string>> expected;  // (name, id)
   for (int i = 0; i < 25; ++i) {
     NewClip c = MakeNewClip("clip_" + std::to_string(i % 10) + "_" + std::to_string(i), i);
@@ -376,7 +363,7 @@ TEST_F(SqliteRepositoryTest, ListPagesInNameOrderWithFilters) {
   EXPECT_TRUE(repo_->ListClips(none)->clips.empty());
 }
 
-TEST_F(SqliteRepositoryTest, PrefixWithHighBytes) {
+TEST_P(RepositoryTest, PrefixWithHighBytes) {
   const std::string hi = "\xff\xff";
   for (std::string name : {std::string("a\xff"),
                            std::string("a\xff\xff"
@@ -393,7 +380,7 @@ TEST_F(SqliteRepositoryTest, PrefixWithHighBytes) {
   EXPECT_EQ(repo_->ListClips(req)->clips.size(), 2u);
 }
 
-TEST_F(SqliteRepositoryTest, PageTokensNeverIssuedAreRejected) {
+TEST_P(RepositoryTest, PageTokensNeverIssuedAreRejected) {
   for (int i = 0; i < 5; ++i)
     ASSERT_TRUE(repo_->PutClip(MakeNewClip("n" + std::to_string(i), i)).ok());
   ListClipsRequest req;
@@ -418,8 +405,10 @@ TEST_F(SqliteRepositoryTest, PageTokensNeverIssuedAreRejected) {
   other.filter.name_prefix = "n";
   EXPECT_EQ(repo_->ListClips(other).status().code(), StatusCode::kInvalidArgument);
   // A token from another database.
-  TempDir other_dir;
-  std::unique_ptr<Repository> other_repo = OpenOrDie(other_dir.File("o.sqlite"));
+  testing::TestLibrary other_library(GetParam());
+  Result<std::unique_ptr<Repository>> other_opened = other_library.Open();
+  ASSERT_TRUE(other_opened.ok()) << other_opened.status().ToString();
+  std::unique_ptr<Repository> other_repo = std::move(*other_opened);
   ListClipsRequest foreign = req;
   foreign.page_token = token;
   EXPECT_EQ(other_repo->ListClips(foreign).status().code(), StatusCode::kInvalidArgument);
@@ -432,7 +421,7 @@ TEST_F(SqliteRepositoryTest, PageTokensNeverIssuedAreRejected) {
   EXPECT_EQ(repo_->ListClips(badkey).status().code(), StatusCode::kInvalidArgument);
 }
 
-TEST_F(SqliteRepositoryTest, SqlInjectionIsHarmless) {
+TEST_P(RepositoryTest, SqlInjectionIsHarmless) {
   const std::string evil = "x'); DROP TABLE clips; --";
   NewClip c = MakeNewClip(evil, 1);
   c.tags = {{"k", "' OR '1'='1"}, {"drop", "\"; DELETE FROM clip_tags; --"}};
@@ -457,7 +446,7 @@ TEST_F(SqliteRepositoryTest, SqlInjectionIsHarmless) {
   EXPECT_EQ(repo_->GetStats()->clips, 2);
 }
 
-TEST_F(SqliteRepositoryTest, SignaturesPerSettings) {
+TEST_P(RepositoryTest, SignaturesPerSettings) {
   NewClip in = MakeNewClip("s", 1);
   const std::string id = repo_->PutClip(in)->id;
   Signature euler = MakeSignature(in.clip, {2}, 9.0, 1.0, 77);
@@ -473,7 +462,7 @@ TEST_F(SqliteRepositoryTest, SignaturesPerSettings) {
   // Replacing the same settings replaces the index row too.
   euler.grouping.clusters[0].energy = 50.0;
   ASSERT_TRUE(repo_->PutSignature(id, euler).ok());
-  EXPECT_EQ(CountRows(path_, "clip_major"), 2);
+  EXPECT_EQ(CountRows("clip_major"), 2);
   EXPECT_EQ(repo_->FindPaperSimilar(euler)->size(), 1u);
   SignatureSettings missing;
   missing.requested_clusters = 5;
@@ -483,7 +472,7 @@ TEST_F(SqliteRepositoryTest, SignaturesPerSettings) {
   EXPECT_EQ(repo_->PutSignature(std::string(64, 'b'), euler).code(), StatusCode::kNotFound);
 }
 
-TEST_F(SqliteRepositoryTest, ExtraSignaturesAreStoredWithTheClip) {
+TEST_P(RepositoryTest, ExtraSignaturesAreStoredWithTheClip) {
   NewClip in = MakeNewClip("extras", 1);
   Signature euler = MakeSignature(in.clip, {3}, 4.0, 1.0, 5);
   euler.mode = EnergyMode::kEuler;
@@ -494,7 +483,7 @@ TEST_F(SqliteRepositoryTest, ExtraSignaturesAreStoredWithTheClip) {
   testing::ExpectSameSignature(euler, *repo_->GetSignature(id, SignatureSettings::Of(euler)));
   testing::ExpectSameSignature(k2, *repo_->GetSignature(id, SignatureSettings::Of(k2)));
   testing::ExpectSameSignature(in.signature, repo_->GetClip(id)->signature);
-  EXPECT_EQ(CountRows(path_, "signatures"), 3);
+  EXPECT_EQ(CountRows("signatures"), 3);
 
   // A bad extra signature fails the whole put; duplicate settings are refused.
   NewClip bad = MakeNewClip("bad_extras", 2);
@@ -506,7 +495,7 @@ TEST_F(SqliteRepositoryTest, ExtraSignaturesAreStoredWithTheClip) {
   EXPECT_EQ(repo_->GetClip(ContentId(bad.source)).status().code(), StatusCode::kNotFound);
   bad.extra_signatures = {bad.signature};
   EXPECT_EQ(repo_->PutClip(bad).status().code(), StatusCode::kInvalidArgument);
-  EXPECT_EQ(CountRows(path_, "clips"), 1);
+  EXPECT_EQ(CountRows("clips"), 1);
 }
 
 // The paper's criterion straight from its definition, over every stored signature.
@@ -544,7 +533,7 @@ std::vector<std::string> BruteForcePaper(Repository& repo, const Signature& q, M
   return out;
 }
 
-TEST_F(SqliteRepositoryTest, PaperIndexMatchesBruteForce) {
+TEST_P(RepositoryTest, PaperIndexMatchesBruteForce) {
   std::mt19937 rng(12345);
   std::uniform_real_distribution<double> ec(0.0, 10.0), sigma(0.0, 1.5);
   const std::vector<std::vector<int>> majors = {{0, 1}, {1, 2}, {0, 1, 2}, {4}, {3}};
@@ -582,7 +571,7 @@ TEST_F(SqliteRepositoryTest, PaperIndexMatchesBruteForce) {
   EXPECT_GT(total, 40u) << "the test data should produce matches";
 }
 
-TEST_F(SqliteRepositoryTest, FeatureScanSeesEverySignatureInIdOrder) {
+TEST_P(RepositoryTest, FeatureScanSeesEverySignatureInIdOrder) {
   std::map<std::string, std::vector<double>> expected;
   for (int i = 0; i < 12; ++i) {
     NewClip c = MakeNewClip("f" + std::to_string(i), i);
@@ -610,7 +599,7 @@ TEST_F(SqliteRepositoryTest, FeatureScanSeesEverySignatureInIdOrder) {
   EXPECT_EQ(calls, 1);
 }
 
-TEST_F(SqliteRepositoryTest, ConcurrentReadersAndOneWriter) {
+TEST_P(RepositoryTest, ConcurrentReadersAndOneWriter) {
   constexpr int kSeed = 20;
   std::vector<NewClip> base;
   for (int i = 0; i < kSeed; ++i) {
@@ -652,7 +641,7 @@ TEST_F(SqliteRepositoryTest, ConcurrentReadersAndOneWriter) {
   EXPECT_EQ(repo_->GetStats()->clips, kSeed + 40);
 }
 
-TEST_F(SqliteRepositoryTest, ConcurrentWritersOfTheSameBytesCreateOneClip) {
+TEST_P(RepositoryTest, ConcurrentWritersOfTheSameBytesCreateOneClip) {
   std::atomic<int> created{0}, failed{0};
   std::vector<std::thread> writers;
   for (int t = 0; t < 4; ++t) {
@@ -669,7 +658,159 @@ TEST_F(SqliteRepositoryTest, ConcurrentWritersOfTheSameBytesCreateOneClip) {
   for (std::thread& w : writers) w.join();
   EXPECT_EQ(failed.load(), 0);
   EXPECT_EQ(created.load(), 10);
-  EXPECT_EQ(CountRows(path_, "clips"), 10);
+  EXPECT_EQ(CountRows("clips"), 10);
+}
+
+// Two Repository objects on one library stand for two motiondbd replicas (or two processes
+// on one SQLite file): racing uploads of the same bytes make one clip, and each sees the
+// other's writes at once.
+TEST_P(RepositoryTest, TwoInstancesRacingOnTheSameBytesCreateOneClip) {
+  std::unique_ptr<Repository> other = Reopen();
+  ASSERT_NE(other, nullptr);
+  std::atomic<int> created{0}, failed{0};
+  std::vector<std::thread> writers;
+  for (int t = 0; t < 4; ++t) {
+    Repository* repo = t % 2 == 0 ? repo_.get() : other.get();
+    writers.emplace_back([&, repo] {
+      for (int i = 0; i < 8; ++i) {
+        Result<PutResult> r = repo->PutClip(MakeNewClip("race" + std::to_string(i), 50 + i));
+        if (!r.ok())
+          ++failed;
+        else if (r->created)
+          ++created;
+      }
+    });
+  }
+  for (std::thread& w : writers) w.join();
+  EXPECT_EQ(failed.load(), 0);
+  EXPECT_EQ(created.load(), 8);
+  EXPECT_EQ(CountRows("clips"), 8);
+  EXPECT_EQ(other->GetStats()->clips, 8);
+  // A write through one is visible through the other immediately.
+  NewClip blend = MakeNewClip("blend_on_a", 99);
+  blend.provenance = Provenance{{ContentId(MakeNewClip("race0", 50).source)}, "{}"};
+  const std::string id = repo_->PutClip(blend)->id;
+  Result<StoredClip> seen = other->GetClip(id);
+  ASSERT_TRUE(seen.ok()) << seen.status().ToString();
+  ASSERT_TRUE(seen->info.provenance.has_value());
+  EXPECT_EQ(seen->info.provenance->parameters_json, "{}");
+}
+
+// Generation(): on a backend shared by several processes it moves with every committed write,
+// whoever made it, and stays put otherwise.
+TEST_P(RepositoryTest, GenerationMovesWithEveryWriteOfAnyInstance) {
+  std::unique_ptr<Repository> other = Reopen();
+  ASSERT_NE(other, nullptr);
+  Result<std::int64_t> g0 = other->Generation();
+  ASSERT_TRUE(g0.ok()) << g0.status().ToString();
+  if (GetParam() == testing::Backend::kSqlite) {
+    // SQLite: one writing process; the caller's own invalidation is enough (constant 0).
+    ASSERT_TRUE(repo_->PutClip(MakeNewClip("g", 1)).ok());
+    EXPECT_EQ(*other->Generation(), *g0);
+    return;
+  }
+  NewClip c = MakeNewClip("g", 1);
+  const std::string id = repo_->PutClip(c)->id;
+  const std::int64_t g1 = *other->Generation();
+  EXPECT_GT(g1, *g0);
+  EXPECT_FALSE(repo_->PutClip(c)->created);
+  EXPECT_EQ(*other->Generation(), g1) << "a repeated upload changes nothing";
+  Signature euler = MakeSignature(c.clip, {2}, 9.0, 1.0, 77);
+  euler.mode = EnergyMode::kEuler;
+  ASSERT_TRUE(repo_->PutSignature(id, euler).ok());
+  const std::int64_t g2 = *other->Generation();
+  EXPECT_GT(g2, g1);
+  ASSERT_TRUE(repo_->DeleteClip(id).ok());
+  EXPECT_GT(*other->Generation(), g2);
+  EXPECT_FALSE(repo_->DeleteClip(id).ok());
+}
+
+TEST_P(RepositoryTest, GetClipSignaturesReturnsTheMainOneFirst) {
+  NewClip in = MakeNewClip("all_sigs", 1);
+  Signature euler = MakeSignature(in.clip, {3}, 4.0, 1.0, 5);
+  euler.mode = EnergyMode::kEuler;
+  Signature k2 = MakeSignature(in.clip, {2}, 6.0, 1.0, 6);
+  k2.requested_clusters = 2;
+  in.extra_signatures = {euler, k2};
+  in.created_unix_ms = 1234567890123;
+  const std::string id = repo_->PutClip(in)->id;
+  Result<std::vector<Signature>> all = repo_->GetClipSignatures(id);
+  ASSERT_TRUE(all.ok()) << all.status().ToString();
+  ASSERT_EQ(all->size(), 3u);
+  testing::ExpectSameSignature(in.signature, (*all)[0]);
+  std::map<std::string, const Signature*> rest;
+  for (std::size_t i = 1; i < all->size(); ++i) {
+    rest[SignatureSettings::Of((*all)[i]).Key()] = &(*all)[i];
+  }
+  ASSERT_EQ(rest.size(), 2u);
+  testing::ExpectSameSignature(euler, *rest.at(SignatureSettings::Of(euler).Key()));
+  testing::ExpectSameSignature(k2, *rest.at(SignatureSettings::Of(k2).Key()));
+  EXPECT_EQ(repo_->GetClip(id)->info.created_unix_ms, 1234567890123) << "given time is kept";
+  EXPECT_EQ(repo_->GetClipSignatures(std::string(64, 'c')).status().code(), StatusCode::kNotFound);
+  EXPECT_EQ(repo_->GetClipSignatures("bad").status().code(), StatusCode::kInvalidArgument);
+}
+
+// Uploads that share a skeleton race with deletes of that skeleton's last clip: no call fails,
+// and afterwards the skeleton exists exactly when a clip uses it.
+TEST_P(RepositoryTest, UploadsAndDeletesSharingASkeletonDoNotRace) {
+  std::unique_ptr<Repository> other = Reopen();
+  ASSERT_NE(other, nullptr);
+  std::atomic<int> failures{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    Repository* repo = t % 2 == 0 ? repo_.get() : other.get();
+    threads.emplace_back([&, repo, t] {
+      for (int i = 0; i < 15; ++i) {
+        Result<PutResult> r = repo->PutClip(MakeNewClip("s", 1000 * t + i));
+        if (!r.ok()) {
+          ADD_FAILURE() << r.status().ToString();
+          ++failures;
+          continue;
+        }
+        if (i % 2 == 0) {
+          Status d = repo->DeleteClip(r->id);
+          if (!d.ok()) {
+            ADD_FAILURE() << d.ToString();
+            ++failures;
+          }
+        }
+      }
+    });
+  }
+  for (std::thread& th : threads) th.join();
+  EXPECT_EQ(failures.load(), 0);
+  EXPECT_EQ(CountRows("clips"), 4 * 7);
+  EXPECT_EQ(CountRows("skeletons"), 1);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, RepositoryTest,
+                         ::testing::Values(testing::Backend::kSqlite, testing::Backend::kPostgres),
+                         testing::BackendParamName);
+
+TEST(PostgresRepositoryOpenTest, BadOptionsAndUnreachableServer) {
+  PostgresOptions o;
+  EXPECT_EQ(PostgresRepository::Open(o).status().code(), StatusCode::kInvalidArgument);
+  o.uri = "postgresql://127.0.0.1:1/none?connect_timeout=2";
+  o.connections = 0;
+  EXPECT_EQ(PostgresRepository::Open(o).status().code(), StatusCode::kInvalidArgument);
+  o.connections = 65;
+  EXPECT_EQ(PostgresRepository::Open(o).status().code(), StatusCode::kInvalidArgument);
+  o.connections = 2;
+  Result<std::unique_ptr<Repository>> r = PostgresRepository::Open(o);
+  EXPECT_EQ(r.status().code(), StatusCode::kUnavailable) << r.status().ToString();
+  EXPECT_NE(r.status().message().find("cannot connect"), std::string::npos)
+      << r.status().ToString();
+}
+
+TEST(PostgresRepositoryOpenTest, UriSelectionAndRedaction) {
+  EXPECT_TRUE(IsPostgresUri("postgresql://h/db"));
+  EXPECT_TRUE(IsPostgresUri("postgres://h/db"));
+  EXPECT_FALSE(IsPostgresUri("./motiondb.sqlite"));
+  EXPECT_FALSE(IsPostgresUri("postgresql.sqlite"));
+  EXPECT_EQ(RedactPostgresUri("postgresql://u:secret@h:5432/db"), "postgresql://u:***@h:5432/db");
+  EXPECT_EQ(RedactPostgresUri("postgresql://u@h/db?password=secret&sslmode=require"),
+            "postgresql://u@h/db?password=***&sslmode=require");
+  EXPECT_EQ(RedactPostgresUri("postgresql://h/db"), "postgresql://h/db");
 }
 
 TEST(SqliteRepositoryOpenTest, BadOptions) {

@@ -1,0 +1,104 @@
+#include "storage/clip_validation.h"
+
+#include <algorithm>
+
+#include "storage/byte_io.h"
+#include "storage/content_id.h"
+
+namespace motiondb {
+
+namespace {
+bool IsTagKeyChar(char c) {
+  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
+         c == '.' || c == '-';
+}
+}  // namespace
+
+Status ValidateClipName(std::string_view name) {
+  if (name.empty() || name.size() > kMaxClipNameBytes || name.find('\0') != std::string::npos) {
+    return InvalidArgument("clip name must be 1-" + std::to_string(kMaxClipNameBytes) +
+                           " bytes without NUL");
+  }
+  return Status::Ok();
+}
+
+Status ValidateTagKey(std::string_view key) {
+  if (key.empty() || key.size() > kMaxTagKeyBytes ||
+      !std::all_of(key.begin(), key.end(), IsTagKeyChar)) {
+    return InvalidArgument("tag key \"" + std::string(key.substr(0, 80)) +
+                           "\" must be 1-64 characters of A-Z a-z 0-9 _ . -");
+  }
+  return Status::Ok();
+}
+
+Status ValidateTags(const Tags& tags) {
+  if (tags.size() > kMaxTagsPerClip) {
+    return InvalidArgument("a clip may have at most " + std::to_string(kMaxTagsPerClip) +
+                           " tags, got " + std::to_string(tags.size()));
+  }
+  for (const auto& [k, v] : tags) {
+    MOTIONDB_RETURN_IF_ERROR(ValidateTagKey(k));
+    if (v.size() > kMaxTagValueBytes || v.find('\0') != std::string::npos) {
+      return InvalidArgument("tag \"" + k + "\": value must be at most " +
+                             std::to_string(kMaxTagValueBytes) + " bytes without NUL");
+    }
+  }
+  return Status::Ok();
+}
+
+Status ValidateClipId(std::string_view id) {
+  if (!IsWellFormedId(id)) {
+    return InvalidArgument("clip id must be 64 lowercase hex digits (SHA-256), got \"" +
+                           std::string(id.substr(0, 80)) + "\"");
+  }
+  return Status::Ok();
+}
+
+Status ValidateSignatureFor(const Signature& s, int joints, int frames) {
+  const auto n = static_cast<std::size_t>(joints);
+  if (s.joint_names.size() != n || s.joints.size() != n) {
+    return InvalidArgument("signature describes " + std::to_string(s.joint_names.size()) +
+                           " joints, the clip has " + std::to_string(joints));
+  }
+  if (s.frames != frames) {
+    return InvalidArgument("signature describes " + std::to_string(s.frames) +
+                           " frames, the clip has " + std::to_string(frames));
+  }
+  if (!s.mapping.canonical.empty() && s.mapping.canonical.size() != n) {
+    return InvalidArgument("signature's canonical mapping does not have one name per joint");
+  }
+  if (s.grouping.clusters.empty() || s.grouping.clusters.front().joints.empty()) {
+    return InvalidArgument("signature has no major group");
+  }
+  for (const Cluster& c : s.grouping.clusters) {
+    for (int j : c.joints) {
+      if (j < 0 || j >= joints)
+        return InvalidArgument("signature cluster names joint out of range");
+    }
+  }
+  return Status::Ok();
+}
+
+std::string EncodeNameList(const std::vector<std::string>& names) {
+  ByteWriter w;
+  w.U32(static_cast<std::uint32_t>(names.size()));
+  for (const std::string& n : names) w.Str(n);
+  return w.Take();
+}
+
+Result<std::vector<std::string>> DecodeNameList(std::string_view blob) {
+  ByteReader r(blob);
+  std::vector<std::string> names(r.Count(4));
+  for (std::string& n : names) n = r.Str();
+  if (!r.ok() || !r.AtEnd()) return Internal("corrupt canonical-name blob");
+  return names;
+}
+
+std::string PrefixUpperBound(std::string prefix) {
+  while (!prefix.empty() && static_cast<unsigned char>(prefix.back()) == 0xff) prefix.pop_back();
+  if (!prefix.empty())
+    prefix.back() = static_cast<char>(static_cast<unsigned char>(prefix.back()) + 1);
+  return prefix;
+}
+
+}  // namespace motiondb

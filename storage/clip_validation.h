@@ -1,0 +1,31 @@
+// Backend-independent checks and encodings of what PutClip/ListClips accept (the limits and
+// rules of storage/repository.h), so every Repository backend refuses the same inputs with the
+// same messages. Used by the PostgreSQL backend; the SQLite backend still has its own copy of
+// these rules in sqlite_repository.cc (same text).
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/signature.h"
+#include "engine/status.h"
+#include "storage/repository.h"
+
+namespace motiondb {
+
+Status ValidateClipName(std::string_view name);  // 1..kMaxClipNameBytes, no NUL
+Status ValidateTagKey(std::string_view key);     // [A-Za-z0-9_.-]{1,64}
+Status ValidateTags(const Tags& tags);
+Status ValidateClipId(std::string_view id);  // 64 lowercase hex digits
+// A signature must describe the clip it is stored with (joints, frames) and have a major group.
+Status ValidateSignatureFor(const Signature& s, int joints, int frames);
+
+// The canonical-name list of a skeleton as stored: u32 count + (u32 length + bytes) each.
+std::string EncodeNameList(const std::vector<std::string>& names);
+Result<std::vector<std::string>> DecodeNameList(std::string_view blob);
+
+// The smallest string greater than every string with this prefix, byte-wise; "" if none.
+std::string PrefixUpperBound(std::string prefix);
+
+}  // namespace motiondb

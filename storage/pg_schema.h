@@ -1,0 +1,48 @@
+// The PostgreSQL schema and its migrations.
+//
+// The version is the single row of table schema_version. Migrations run in order, each in its
+// own transaction together with the version bump, under a transaction-scoped advisory lock, so
+// several motiondbd replicas starting at once migrate exactly once and a crash mid-migration
+// leaves the previous version intact (PostgreSQL DDL is transactional). A database whose
+// version is newer than kPgSchemaVersion is refused (kFailedPrecondition).
+//
+// Semantics are those of the SQLite schema (storage/schema.h) at its version 3, with two
+// PostgreSQL-specific choices:
+// - Names, tag values, provenance parameters, rig names and major keys are bytea, because the
+//   repository accepts any bytes but NUL there and a UTF8 database rejects invalid UTF-8 in
+//   text; bytea also compares byte-wise, which is the order ListClips promises.
+// - Ids and settings keys are ASCII text with COLLATE "C" (byte-wise order whatever the
+//   database's locale).
+//
+// Version history:
+//   1  meta, skeletons, clips, clip_tags, clip_sources (bytes stored uncompressed so a chunked
+//      read fetches only its TOAST chunks), clip_motion, signatures, signature_features,
+//      clip_major (major_key, canonical_key, ec, sigma) with the paper indexes
+//      (settings, major_key, ec) and (settings, canonical_key, ec), and library_generation
+//      (one counter bumped by every write, read by replicas to see each other's changes).
+#pragma once
+
+#include "storage/pg_connection.h"
+
+namespace motiondb {
+
+inline constexpr int kPgSchemaVersion = 1;
+
+// The paper-criterion candidate queries ($1 settings, $2 key, $3 ec - sigma, $4 ec + sigma).
+// postgres_schema_test.cc checks their plans can use the clip_major indexes.
+inline constexpr const char* kPgPaperByNameSql =
+    "SELECT m.clip_id, c.name, m.ec, m.sigma FROM clip_major m "
+    "JOIN clips c ON c.id = m.clip_id "
+    "WHERE m.settings = $1 AND m.major_key = $2 AND m.ec BETWEEN $3 AND $4";
+inline constexpr const char* kPgPaperByCanonicalSql =
+    "SELECT m.clip_id, c.name, m.ec, m.sigma FROM clip_major m "
+    "JOIN clips c ON c.id = m.clip_id "
+    "WHERE m.settings = $1 AND m.canonical_key = $2 AND m.ec BETWEEN $3 AND $4";
+
+// The schema version of the current search_path's library (0 = no motiondb tables yet).
+Result<int> PgSchemaVersion(PgConnection& conn);
+
+// Applies every migration above the stored version up to kPgSchemaVersion.
+Status PgMigrate(PgConnection& conn);
+
+}  // namespace motiondb

@@ -1,0 +1,865 @@
+#include "storage/postgres_repository.h"
+
+#include <openssl/rand.h>
+
+#include <algorithm>
+#include <chrono>
+#include <climits>
+#include <cmath>
+#include <condition_variable>
+#include <mutex>
+
+#include "storage/clip_validation.h"
+#include "storage/content_id.h"
+#include "storage/motion_codec.h"
+#include "storage/page_token.h"
+#include "storage/pg_connection.h"
+#include "storage/pg_schema.h"
+#include "storage/schema.h"
+#include "storage/signature_codec.h"
+
+#ifndef MOTIONDB_VERSION
+#define MOTIONDB_VERSION "unknown"
+#endif
+
+namespace motiondb {
+
+bool IsPostgresUri(std::string_view db) {
+  return db.starts_with("postgresql://") || db.starts_with("postgres://");
+}
+
+std::string RedactPostgresUri(std::string_view uri) {
+  // scheme://user:password@host... -> scheme://user:***@host...; and any password=... option.
+  std::string out(uri);
+  const std::size_t scheme = out.find("://");
+  if (scheme != std::string::npos) {
+    const std::size_t start = scheme + 3;
+    const std::size_t at = out.find('@', start);
+    const std::size_t slash = out.find('/', start);
+    const std::size_t colon = out.find(':', start);
+    if (at != std::string::npos && (slash == std::string::npos || at < slash) &&
+        colon != std::string::npos && colon < at) {
+      out.replace(colon + 1, at - colon - 1, "***");
+    }
+  }
+  const std::size_t pw = out.find("password=");
+  if (pw != std::string::npos) {
+    const std::size_t value = pw + 9;
+    const std::size_t end = std::min(out.find('&', value), out.size());
+    out.replace(value, end - value, "***");
+  }
+  return out;
+}
+
+namespace {
+
+constexpr int kDefaultPageSize = 100;
+constexpr int kMaxPageSize = 1000;
+constexpr std::int64_t kMaxSourceChunk = std::int64_t{64} << 20;
+constexpr int kScanBatch = 256;
+constexpr int kWriteAttempts = 4;
+constexpr const char* kSecretKey = "page_token_secret";
+constexpr const char* kSnapshot = "BEGIN ISOLATION LEVEL REPEATABLE READ READ ONLY";
+constexpr const char* kBumpGeneration = "UPDATE library_generation SET value = value + 1";
+
+// The clip columns every metadata read selects, in ReadInfo's order.
+constexpr const char* kInfoColumns =
+    "c.id, c.name, c.frames, c.frame_time, c.joint_count, c.channel_count, c.skeleton_id, "
+    "c.created_unix_ms, c.byte_size, c.parent_ids, c.parameters_json, c.reader_version";
+
+ClipInfo ReadInfo(const PgResult& r, int row) {
+  ClipInfo info;
+  info.id = r.String(row, 0);
+  info.name = r.String(row, 1);
+  info.frames = static_cast<int>(r.Int(row, 2));
+  info.frame_time = r.Double(row, 3);
+  info.joints = static_cast<int>(r.Int(row, 4));
+  info.channels = static_cast<int>(r.Int(row, 5));
+  info.skeleton_id = r.String(row, 6);
+  info.created_unix_ms = r.Int(row, 7);
+  info.byte_size = r.Int(row, 8);
+  if (!r.IsNull(row, 9)) {
+    Provenance p;
+    const std::string_view ids = r.Bytes(row, 9);
+    std::size_t start = 0;
+    while (start < ids.size()) {
+      const std::size_t comma = std::min(ids.find(',', start), ids.size());
+      p.parent_ids.emplace_back(ids.substr(start, comma - start));
+      start = comma + 1;
+    }
+    p.parameters_json = r.String(row, 10);
+    info.provenance = std::move(p);
+  }
+  info.reader_version = r.IsNull(row, 11) ? 0 : static_cast<int>(r.Int(row, 11));
+  return info;
+}
+
+std::int64_t NowUnixMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// Everything derived from a signature that is written with it, encoded before any I/O.
+struct EncodedSignature {
+  std::string settings;
+  std::string data;
+  std::string features;
+  std::string major_key;
+  std::string canonical_key;  // "" = NULL
+  int major_count = 0;
+  double ec = 0;
+  double sigma = 0;
+};
+
+EncodedSignature EncodeForStorage(const Signature& s) {
+  EncodedSignature e;
+  e.settings = SignatureSettings::Of(s).Key();
+  e.data = EncodeSignature(s);
+  e.features = EncodeFeatures(s.features);
+  e.major_key = MajorNameKey(s);
+  e.canonical_key = MajorCanonicalKey(s);
+  const Cluster& major = s.grouping.clusters.front();
+  e.major_count = static_cast<int>(major.joints.size());
+  e.ec = major.energy;
+  e.sigma = major.stddev;
+  return e;
+}
+
+Status InsertSignature(PgConnection& db, const std::string& clip_id, const EncodedSignature& e) {
+  Result<PgResult> r = db.Exec(
+      "INSERT INTO signatures(clip_id, settings, engine_version, data) VALUES ($1, $2, $3, $4)",
+      PgParams().Text(clip_id).Text(e.settings).Text(MOTIONDB_VERSION).Bytea(e.data));
+  if (!r.ok()) return r.status();
+  r = db.Exec("INSERT INTO signature_features(settings, clip_id, features) VALUES ($1, $2, $3)",
+              PgParams().Text(e.settings).Text(clip_id).Bytea(e.features));
+  if (!r.ok()) return r.status();
+  PgParams p;
+  p.Text(clip_id)
+      .Text(e.settings)
+      .Bytea(e.major_key)
+      .Int4(e.major_count)
+      .Float8(e.ec)
+      .Float8(e.sigma);
+  if (e.canonical_key.empty()) {
+    p.Null();
+  } else {
+    p.Bytea(e.canonical_key);
+  }
+  r = db.Exec(
+      "INSERT INTO clip_major(clip_id, settings, major_key, major_count, ec, sigma, "
+      "canonical_key) VALUES ($1, $2, $3, $4, $5, $6, $7)",
+      p);
+  return r.ok() ? Status::Ok() : r.status();
+}
+
+class PostgresRepositoryImpl final : public Repository {
+ public:
+  static Result<std::unique_ptr<Repository>> Open(const PostgresOptions& options);
+
+  Result<PutResult> PutClip(const NewClip& clip) override;
+  Result<StoredClip> GetClip(std::string_view id) override;
+  Result<Clip> GetClipData(std::string_view id) override;
+  Result<std::string> GetClipSource(std::string_view id) override;
+  Result<std::string> ReadClipSource(std::string_view id, std::int64_t offset,
+                                     std::int64_t max_bytes) override;
+  Result<ClipPage> ListClips(const ListClipsRequest& request) override;
+  Status DeleteClip(std::string_view id) override;
+  Status PutSignature(std::string_view id, const Signature& signature) override;
+  Result<Signature> GetSignature(std::string_view id, const SignatureSettings& settings) override;
+  Result<std::vector<PaperCandidate>> FindPaperSimilar(const Signature& query,
+                                                       MajorMatch match) override;
+  Status ForEachFeatures(const SignatureSettings& settings,
+                         const std::function<Status(const FeatureRow&)>& fn) override;
+  Status ForEachSignature(
+      const SignatureSettings& settings,
+      const std::function<Status(std::string_view, const Signature&)>& fn) override;
+  Result<StoredSkeleton> GetSkeleton(std::string_view skeleton_id) override;
+  Result<RepositoryStats> GetStats() override;
+  Result<std::vector<Signature>> GetClipSignatures(std::string_view id) override;
+  Result<std::int64_t> Generation() override;
+
+ private:
+  // A connection borrowed from the pool for one call; returned on destruction.
+  class Lease {
+   public:
+    Lease(PostgresRepositoryImpl* repo, PgConnection* db) : repo_(repo), db_(db) {}
+    Lease(const Lease&) = delete;
+    Lease& operator=(const Lease&) = delete;
+    ~Lease() { repo_->Release(db_); }
+    PgConnection& db() { return *db_; }
+
+   private:
+    PostgresRepositoryImpl* repo_;
+    PgConnection* db_;
+  };
+
+  PostgresRepositoryImpl(PostgresOptions options, std::vector<std::unique_ptr<PgConnection>> pool,
+                         std::string secret)
+      : options_(std::move(options)), pool_(std::move(pool)), tokens_(std::move(secret)) {
+    for (auto& c : pool_) free_.push_back(c.get());
+  }
+
+  // Borrows a connection, reconnecting one the server dropped.
+  Result<std::unique_ptr<Lease>> Acquire();
+  void Release(PgConnection* db) {
+    {
+      std::lock_guard lock(pool_mu_);
+      free_.push_back(db);
+    }
+    pool_cv_.notify_one();
+  }
+
+  Result<ClipInfo> LoadInfo(PgConnection& db, std::string_view id);
+  Status LoadTags(PgConnection& db, std::vector<ClipInfo>& infos);
+  Result<std::string> ReadSource(std::string_view id, std::int64_t offset, std::int64_t max_bytes,
+                                 bool whole);
+  // Runs `query` (a SELECT with one text parameter) through a cursor on one snapshot and calls
+  // fn for every row.
+  Status Scan(const char* query, const std::string& param,
+              const std::function<Status(const PgResult&, int)>& fn);
+
+  const PostgresOptions options_;
+  std::mutex pool_mu_;
+  std::condition_variable pool_cv_;
+  std::vector<std::unique_ptr<PgConnection>> pool_;  // fixed after construction
+  std::vector<PgConnection*> free_;                  // GUARDED_BY(pool_mu_)
+  const PageTokenCodec tokens_;                      // immutable, safe to share
+};
+
+// Applies the per-connection settings: the library's schema and read-only mode.
+Status SetUpSession(PgConnection& conn, const PostgresOptions& options) {
+  if (!options.schema.empty()) {
+    Result<PgResult> r = conn.Exec("SELECT set_config('search_path', quote_ident($1), false)",
+                                   PgParams().Text(options.schema));
+    if (!r.ok()) return r.status();
+  }
+  if (options.read_only) {
+    MOTIONDB_RETURN_IF_ERROR(conn.Run("SET default_transaction_read_only = on"));
+  }
+  return Status::Ok();
+}
+
+Result<std::unique_ptr<PgConnection>> ConnectSession(const PostgresOptions& options) {
+  Result<PgConnection> conn = PgConnection::Connect(options.uri);
+  if (!conn.ok()) return conn.status();
+  auto out = std::make_unique<PgConnection>(std::move(*conn));
+  MOTIONDB_RETURN_IF_ERROR(SetUpSession(*out, options));
+  return out;
+}
+
+Result<std::unique_ptr<PostgresRepositoryImpl::Lease>> PostgresRepositoryImpl::Acquire() {
+  PgConnection* db = nullptr;
+  {
+    std::unique_lock lock(pool_mu_);
+    pool_cv_.wait(lock, [this] { return !free_.empty(); });
+    db = free_.back();
+    free_.pop_back();
+  }
+  auto lease = std::make_unique<Lease>(this, db);
+  if (db->Broken()) {
+    MOTIONDB_RETURN_IF_ERROR(db->Reset());
+    MOTIONDB_RETURN_IF_ERROR(SetUpSession(*db, options_));
+  }
+  return lease;
+}
+
+Result<std::unique_ptr<Repository>> PostgresRepositoryImpl::Open(const PostgresOptions& options) {
+  if (options.uri.empty()) return InvalidArgument("PostgreSQL connection URI is empty");
+  if (options.connections < 1 || options.connections > 64) {
+    return InvalidArgument("PostgreSQL pool size must be 1..64, got " +
+                           std::to_string(options.connections));
+  }
+  if (options.schema.size() > 63) return InvalidArgument("schema name longer than 63 bytes");
+
+  Result<std::unique_ptr<PgConnection>> first = ConnectSession(options);
+  if (!first.ok()) return first.status();
+  PgConnection& w = **first;
+  if (!options.read_only) {
+    if (!options.schema.empty()) {
+      Result<PgTransaction> tx = PgTransaction::Begin(w);
+      if (!tx.ok()) return tx.status();
+      MOTIONDB_RETURN_IF_ERROR(w.Run("SELECT pg_advisory_xact_lock(7405632918347)"));
+      // The identifier is quoted by the server (format %I); the name itself is bound.
+      Result<PgResult> ddl = w.Exec("SELECT format('CREATE SCHEMA IF NOT EXISTS %I', $1::text)",
+                                    PgParams().Text(options.schema));
+      if (!ddl.ok()) return ddl.status();
+      MOTIONDB_RETURN_IF_ERROR(w.Run(ddl->String(0, 0).c_str()));
+      MOTIONDB_RETURN_IF_ERROR(tx->Commit());
+    }
+    MOTIONDB_RETURN_IF_ERROR(PgMigrate(w));
+  } else {
+    Result<int> version = PgSchemaVersion(w);
+    if (!version.ok()) return version.status();
+    if (*version != kPgSchemaVersion) {
+      return FailedPrecondition("read-only PostgreSQL library has schema version " +
+                                std::to_string(*version) + ", this build needs " +
+                                std::to_string(kPgSchemaVersion) +
+                                " (open it writable to migrate)");
+    }
+  }
+
+  // The page-token secret: made once per library and shared by every replica, so a token
+  // issued by one replica is accepted by another.
+  if (!options.read_only) {
+    std::string fresh(32, '\0');
+    if (RAND_bytes(reinterpret_cast<unsigned char*>(fresh.data()), 32) != 1) {
+      return Internal("no random bytes for the page-token secret");
+    }
+    Result<PgResult> ins =
+        w.Exec("INSERT INTO meta(key, value) VALUES ($1, $2) ON CONFLICT (key) DO NOTHING",
+               PgParams().Text(kSecretKey).Bytea(fresh));
+    if (!ins.ok()) return ins.status();
+  }
+  Result<PgResult> sec =
+      w.Exec("SELECT value FROM meta WHERE key = $1", PgParams().Text(kSecretKey));
+  if (!sec.ok()) return sec.status();
+  if (sec->rows() == 0) return FailedPrecondition("read-only library was never initialised");
+  std::string secret = sec->String(0, 0);
+
+  std::vector<std::unique_ptr<PgConnection>> pool;
+  pool.push_back(std::move(*first));
+  for (int i = 1; i < options.connections; ++i) {
+    Result<std::unique_ptr<PgConnection>> c = ConnectSession(options);
+    if (!c.ok()) return c.status();
+    pool.push_back(std::move(*c));
+  }
+  return std::unique_ptr<Repository>(
+      new PostgresRepositoryImpl(options, std::move(pool), std::move(secret)));
+}
+
+Result<PutResult> PostgresRepositoryImpl::PutClip(const NewClip& in) {
+  // Validate and encode everything before borrowing a connection.
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipName(in.name));
+  MOTIONDB_RETURN_IF_ERROR(ValidateTags(in.tags));
+  const Skeleton& skeleton = in.clip.skeleton;
+  const Motion& motion = in.clip.motion;
+  if (skeleton.joints.empty()) return InvalidArgument("clip has no joints");
+  if (motion.channels != skeleton.channel_count) {
+    return InvalidArgument("motion has " + std::to_string(motion.channels) +
+                           " channels, the skeleton " + std::to_string(skeleton.channel_count));
+  }
+  const int joints = static_cast<int>(skeleton.joints.size());
+  MOTIONDB_RETURN_IF_ERROR(ValidateSignatureFor(in.signature, joints, motion.frames));
+  std::string parent_ids;
+  if (in.provenance) {
+    for (const std::string& p : in.provenance->parent_ids) {
+      MOTIONDB_RETURN_IF_ERROR(ValidateClipId(p));
+      if (!parent_ids.empty()) parent_ids += ',';
+      parent_ids += p;
+    }
+  }
+  Result<std::string> motion_blob = EncodeMotion(motion);
+  if (!motion_blob.ok()) return motion_blob.status();
+  const std::string id = ContentId(in.source);
+  if (id.empty()) return Internal("SHA-256 failed");
+  const std::string hierarchy = EncodeHierarchy(skeleton);
+  const std::string skeleton_id = ContentId(hierarchy);
+  const std::string canonical = EncodeNameList(in.signature.mapping.canonical);
+  const EncodedSignature sig = EncodeForStorage(in.signature);
+  std::vector<EncodedSignature> extras;
+  for (const Signature& extra : in.extra_signatures) {
+    MOTIONDB_RETURN_IF_ERROR(ValidateSignatureFor(extra, joints, motion.frames));
+    extras.push_back(EncodeForStorage(extra));
+    for (std::size_t k = 0; k + 1 < extras.size(); ++k) {
+      if (extras[k].settings == extras.back().settings) {
+        return InvalidArgument("two extra signatures with settings " + extras.back().settings);
+      }
+    }
+    if (extras.back().settings == sig.settings) {
+      return InvalidArgument("an extra signature repeats the main signature's settings " +
+                             sig.settings);
+    }
+  }
+  const std::int64_t created_ms = in.created_unix_ms > 0 ? in.created_unix_ms : NowUnixMs();
+
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  PgConnection& db = (*lease)->db();
+  {
+    // The common repeat upload: answered without sending the bytes again.
+    Result<PgResult> r = db.Exec("SELECT 1 FROM clips WHERE id = $1", PgParams().Text(id));
+    if (!r.ok()) return r.status();
+    if (r->rows() > 0) return PutResult{id, false};
+  }
+  // One transaction; re-run when it lost a race that PostgreSQL reports as an error: a
+  // deadlock, or a skeleton deleted (by a concurrent DeleteClip of its last clip) between our
+  // ON CONFLICT DO NOTHING and the clip's foreign-key check.
+  Status last;
+  for (int attempt = 0; attempt < kWriteAttempts; ++attempt) {
+    auto run = [&]() -> Result<PutResult> {
+      Result<PgTransaction> tx = PgTransaction::Begin(db);
+      if (!tx.ok()) return tx.status();
+      Result<PgResult> r = db.Exec(
+          "INSERT INTO skeletons(id, hierarchy, joint_count, channel_count, rig, canonical) "
+          "VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT (id) DO NOTHING",
+          PgParams()
+              .Text(skeleton_id)
+              .Bytea(hierarchy)
+              .Int4(joints)
+              .Int4(skeleton.channel_count)
+              .Bytea(in.signature.mapping.rig)
+              .Bytea(canonical));
+      if (!r.ok()) return r.status();
+      PgParams clip;
+      clip.Text(id).Bytea(in.name).Text(skeleton_id).Int4(motion.frames).Float8(motion.frame_time);
+      clip.Int4(joints).Int4(motion.channels).Int8(static_cast<std::int64_t>(in.source.size()));
+      clip.Int8(created_ms).Text(sig.settings);
+      if (in.provenance) {
+        clip.Text(parent_ids).Bytea(in.provenance->parameters_json);
+      } else {
+        clip.Null().Null();
+      }
+      clip.Int4(in.reader_version);
+      // Another upload of the same bytes that committed first (or is in flight: this waits
+      // for it) wins; then nothing is changed here.
+      r = db.Exec(
+          "INSERT INTO clips(id, name, skeleton_id, frames, frame_time, joint_count, "
+          "channel_count, byte_size, created_unix_ms, signature_settings, parent_ids, "
+          "parameters_json, reader_version) "
+          "VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13) "
+          "ON CONFLICT (id) DO NOTHING",
+          clip);
+      if (!r.ok()) return r.status();
+      if (r->Affected() == 0) return PutResult{id, false};  // rolls back: nothing changed
+      for (const auto& [k, v] : in.tags) {
+        r = db.Exec("INSERT INTO clip_tags(clip_id, key, value) VALUES ($1, $2, $3)",
+                    PgParams().Text(id).Text(k).Bytea(v));
+        if (!r.ok()) return r.status();
+      }
+      r = db.Exec("INSERT INTO clip_sources(clip_id, bytes) VALUES ($1, $2)",
+                  PgParams().Text(id).Bytea(in.source));
+      if (!r.ok()) return r.status();
+      r = db.Exec("INSERT INTO clip_motion(clip_id, data) VALUES ($1, $2)",
+                  PgParams().Text(id).Bytea(*motion_blob));
+      if (!r.ok()) return r.status();
+      MOTIONDB_RETURN_IF_ERROR(InsertSignature(db, id, sig));
+      for (const EncodedSignature& e : extras) MOTIONDB_RETURN_IF_ERROR(InsertSignature(db, id, e));
+      MOTIONDB_RETURN_IF_ERROR(db.Run(kBumpGeneration));  // last: holds the row lock briefly
+      MOTIONDB_RETURN_IF_ERROR(tx->Commit());
+      return PutResult{id, true};
+    };
+    Result<PutResult> out = run();
+    if (out.ok()) return out;
+    const std::string& state = db.last_sqlstate();
+    if (!PgRetryable(state) && state != "23503") return out.status();
+    last = out.status();
+  }
+  return Unavailable("upload kept conflicting with concurrent writes: " + last.message());
+}
+
+Result<ClipInfo> PostgresRepositoryImpl::LoadInfo(PgConnection& db, std::string_view id) {
+  Result<PgResult> r = db.Exec(
+      std::string("SELECT ") + kInfoColumns + " FROM clips c WHERE c.id = $1", PgParams().Text(id));
+  if (!r.ok()) return r.status();
+  if (r->rows() == 0) return NotFound("no clip with id " + std::string(id));
+  std::vector<ClipInfo> one{ReadInfo(*r, 0)};
+  MOTIONDB_RETURN_IF_ERROR(LoadTags(db, one));
+  return std::move(one.front());
+}
+
+Status PostgresRepositoryImpl::LoadTags(PgConnection& db, std::vector<ClipInfo>& infos) {
+  if (infos.empty()) return Status::Ok();
+  std::vector<std::string> ids;
+  for (const ClipInfo& info : infos) ids.push_back(info.id);
+  Result<PgResult> r =
+      db.Exec("SELECT clip_id, key, value FROM clip_tags WHERE clip_id = ANY($1::text[])",
+              PgParams().TextArray(ids));
+  if (!r.ok()) return r.status();
+  std::map<std::string, ClipInfo*, std::less<>> by_id;
+  for (ClipInfo& info : infos) by_id[info.id] = &info;
+  for (int i = 0; i < r->rows(); ++i) {
+    auto it = by_id.find(r->Bytes(i, 0));
+    if (it != by_id.end()) it->second->tags.emplace(r->String(i, 1), r->String(i, 2));
+  }
+  return Status::Ok();
+}
+
+Result<StoredClip> PostgresRepositoryImpl::GetClip(std::string_view id) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  PgConnection& db = (*lease)->db();
+  Result<PgTransaction> tx = PgTransaction::Begin(db, kSnapshot);
+  if (!tx.ok()) return tx.status();
+  Result<ClipInfo> info = LoadInfo(db, id);
+  if (!info.ok()) return info.status();
+  Result<PgResult> r = db.Exec(
+      "SELECT s.data, s.settings FROM clips c JOIN signatures s "
+      "ON s.clip_id = c.id AND s.settings = c.signature_settings WHERE c.id = $1",
+      PgParams().Text(id));
+  if (!r.ok()) return r.status();
+  if (r->rows() == 0) return NotFound("clip " + std::string(id) + " has no main signature");
+  Result<Signature> sig = DecodeSignature(r->Bytes(0, 0));
+  if (!sig.ok()) return sig.status();
+  return StoredClip{std::move(*info), std::move(*sig)};
+}
+
+Result<Clip> PostgresRepositoryImpl::GetClipData(std::string_view id) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  Result<PgResult> r = (*lease)->db().Exec(
+      "SELECT m.data, s.hierarchy FROM clips c JOIN clip_motion m ON m.clip_id = c.id "
+      "JOIN skeletons s ON s.id = c.skeleton_id WHERE c.id = $1",
+      PgParams().Text(id));
+  if (!r.ok()) return r.status();
+  if (r->rows() == 0) return NotFound("no clip with id " + std::string(id));
+  Result<Motion> motion = DecodeMotion(r->Bytes(0, 0));
+  if (!motion.ok()) return motion.status();
+  Result<Skeleton> skeleton = DecodeHierarchy(r->Bytes(0, 1));
+  if (!skeleton.ok()) return skeleton.status();
+  if (skeleton->channel_count != motion->channels) {
+    return Internal("stored motion of clip " + std::string(id) +
+                    " does not match its skeleton's channel count");
+  }
+  Clip clip;
+  clip.skeleton = std::move(*skeleton);
+  clip.motion = std::move(*motion);
+  return clip;
+}
+
+Result<std::string> PostgresRepositoryImpl::ReadSource(std::string_view id, std::int64_t offset,
+                                                       std::int64_t max_bytes, bool whole) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
+  if (offset < 0 || max_bytes < 0) return InvalidArgument("offset and length must be >= 0");
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  PgConnection& db = (*lease)->db();
+  if (whole) {
+    Result<PgResult> r =
+        db.Exec("SELECT bytes FROM clip_sources WHERE clip_id = $1", PgParams().Text(id));
+    if (!r.ok()) return r.status();
+    if (r->rows() == 0) return NotFound("no clip with id " + std::string(id));
+    return r->String(0, 0);
+  }
+  // bytea holds at most 1 GB, so an offset past INT_MAX is past the end. substring() on an
+  // uncompressed (STORAGE EXTERNAL) value reads only the TOAST chunks it needs.
+  const std::int64_t from = std::min<std::int64_t>(offset, INT_MAX - 1) + 1;
+  const std::int64_t count = std::min<std::int64_t>(max_bytes, INT_MAX);
+  Result<PgResult> r =
+      db.Exec("SELECT substring(bytes FROM $2 FOR $3) FROM clip_sources WHERE clip_id = $1",
+              PgParams()
+                  .Text(id)
+                  .Int4(static_cast<std::int32_t>(from))
+                  .Int4(static_cast<std::int32_t>(count)));
+  if (!r.ok()) return r.status();
+  if (r->rows() == 0) return NotFound("no clip with id " + std::string(id));
+  return r->String(0, 0);
+}
+
+Result<std::string> PostgresRepositoryImpl::GetClipSource(std::string_view id) {
+  return ReadSource(id, 0, 0, /*whole=*/true);
+}
+
+Result<std::string> PostgresRepositoryImpl::ReadClipSource(std::string_view id, std::int64_t offset,
+                                                           std::int64_t max_bytes) {
+  return ReadSource(id, offset, std::min(max_bytes, kMaxSourceChunk), /*whole=*/false);
+}
+
+Result<ClipPage> PostgresRepositoryImpl::ListClips(const ListClipsRequest& request) {
+  if (request.page_size < 0) return InvalidArgument("page_size must be >= 0");
+  const int page_size =
+      request.page_size == 0 ? kDefaultPageSize : std::min(request.page_size, kMaxPageSize);
+  for (const auto& [k, v] : request.filter.tags) MOTIONDB_RETURN_IF_ERROR(ValidateTagKey(k));
+  std::optional<PagePosition> after;
+  if (!request.page_token.empty()) {
+    Result<PagePosition> pos = tokens_.Parse(request.page_token, request.filter);
+    if (!pos.ok()) return pos.status();
+    after = std::move(*pos);
+  }
+
+  // The SQL text depends only on which conditions are present; every value is bound.
+  const std::string& prefix = request.filter.name_prefix;
+  const std::string upper = PrefixUpperBound(prefix);
+  std::string sql = std::string("SELECT ") + kInfoColumns + " FROM clips c WHERE true";
+  PgParams params;
+  int next = 1;
+  auto placeholder = [&next] {
+    std::string p(1, '$');
+    p += std::to_string(next++);
+    return p;
+  };
+  if (!prefix.empty()) {
+    sql += " AND c.name >= " + placeholder();
+    params.Bytea(prefix);
+    if (!upper.empty()) {
+      sql += " AND c.name < " + placeholder();
+      params.Bytea(upper);
+    }
+  }
+  if (after) {
+    sql += " AND (c.name, c.id) > (" + placeholder();
+    sql += ", " + placeholder() + ")";
+    params.Bytea(after->name).Text(after->id);
+  }
+  for (const auto& [k, v] : request.filter.tags) {
+    sql += " AND EXISTS (SELECT 1 FROM clip_tags t WHERE t.clip_id = c.id AND t.key = " +
+           placeholder();
+    sql += " AND t.value = " + placeholder() + ")";
+    params.Text(k).Bytea(v);
+  }
+  sql += " ORDER BY c.name, c.id LIMIT " + placeholder();
+  params.Int8(page_size + 1);  // one extra row tells whether another page exists
+
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  PgConnection& db = (*lease)->db();
+  Result<PgTransaction> tx = PgTransaction::Begin(db, kSnapshot);
+  if (!tx.ok()) return tx.status();
+  Result<PgResult> r = db.Exec(sql, params);
+  if (!r.ok()) return r.status();
+  ClipPage page;
+  const bool more = r->rows() > page_size;
+  for (int i = 0; i < std::min(r->rows(), page_size); ++i) page.clips.push_back(ReadInfo(*r, i));
+  MOTIONDB_RETURN_IF_ERROR(LoadTags(db, page.clips));
+  if (more) {
+    page.next_page_token =
+        tokens_.Issue({page.clips.back().name, page.clips.back().id}, request.filter);
+  }
+  return page;
+}
+
+Status PostgresRepositoryImpl::DeleteClip(std::string_view id) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  PgConnection& db = (*lease)->db();
+  Status last;
+  for (int attempt = 0; attempt < kWriteAttempts; ++attempt) {
+    auto run = [&]() -> Status {
+      Result<PgTransaction> tx = PgTransaction::Begin(db);
+      if (!tx.ok()) return tx.status();
+      Result<PgResult> r =
+          db.Exec("SELECT skeleton_id FROM clips WHERE id = $1 FOR UPDATE", PgParams().Text(id));
+      if (!r.ok()) return r.status();
+      if (r->rows() == 0) return NotFound("no clip with id " + std::string(id));
+      const std::string skeleton_id = r->String(0, 0);
+      // Tags, source, motion and signatures go with it (ON DELETE CASCADE).
+      r = db.Exec("DELETE FROM clips WHERE id = $1", PgParams().Text(id));
+      if (!r.ok()) return r.status();
+      // Lock the skeleton first: an upload that uses it and is not yet committed holds a key
+      // share lock (its foreign-key check), so this waits and the next statement sees it.
+      r = db.Exec("SELECT 1 FROM skeletons WHERE id = $1 FOR UPDATE", PgParams().Text(skeleton_id));
+      if (!r.ok()) return r.status();
+      r = db.Exec(
+          "DELETE FROM skeletons WHERE id = $1 AND NOT EXISTS "
+          "(SELECT 1 FROM clips WHERE skeleton_id = $1)",
+          PgParams().Text(skeleton_id));
+      if (!r.ok()) return r.status();
+      MOTIONDB_RETURN_IF_ERROR(db.Run(kBumpGeneration));
+      return tx->Commit();
+    };
+    Status s = run();
+    if (s.ok() || !PgRetryable(db.last_sqlstate())) return s;
+    last = s;
+  }
+  return Unavailable("delete kept conflicting with concurrent writes: " + last.message());
+}
+
+Status PostgresRepositoryImpl::PutSignature(std::string_view id, const Signature& signature) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
+  const std::string clip_id(id);
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  PgConnection& db = (*lease)->db();
+  Result<PgTransaction> tx = PgTransaction::Begin(db);
+  if (!tx.ok()) return tx.status();
+  // FOR UPDATE serialises writers of the same clip's signatures.
+  Result<PgResult> r = db.Exec("SELECT joint_count, frames FROM clips WHERE id = $1 FOR UPDATE",
+                               PgParams().Text(clip_id));
+  if (!r.ok()) return r.status();
+  if (r->rows() == 0) return NotFound("no clip with id " + clip_id);
+  MOTIONDB_RETURN_IF_ERROR(ValidateSignatureFor(signature, static_cast<int>(r->Int(0, 0)),
+                                                static_cast<int>(r->Int(0, 1))));
+  const EncodedSignature sig = EncodeForStorage(signature);
+  r = db.Exec("DELETE FROM signatures WHERE clip_id = $1 AND settings = $2",
+              PgParams().Text(clip_id).Text(sig.settings));
+  if (!r.ok()) return r.status();
+  MOTIONDB_RETURN_IF_ERROR(InsertSignature(db, clip_id, sig));
+  MOTIONDB_RETURN_IF_ERROR(db.Run(kBumpGeneration));
+  return tx->Commit();
+}
+
+Result<Signature> PostgresRepositoryImpl::GetSignature(std::string_view id,
+                                                       const SignatureSettings& settings) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
+  const std::string key = settings.Key();
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  // One statement, one snapshot: the clip's existence and the signature together.
+  Result<PgResult> r = (*lease)->db().Exec(
+      "SELECT s.data FROM clips c LEFT JOIN signatures s "
+      "ON s.clip_id = c.id AND s.settings = $2 WHERE c.id = $1",
+      PgParams().Text(id).Text(key));
+  if (!r.ok()) return r.status();
+  if (r->rows() == 0) return NotFound("no clip with id " + std::string(id));
+  if (r->IsNull(0, 0)) {
+    return NotFound("clip " + std::string(id) + " has no signature for settings " + key);
+  }
+  return DecodeSignature(r->Bytes(0, 0));
+}
+
+Result<std::vector<Signature>> PostgresRepositoryImpl::GetClipSignatures(std::string_view id) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  Result<PgResult> r = (*lease)->db().Exec(
+      "SELECT s.data FROM clips c JOIN signatures s ON s.clip_id = c.id WHERE c.id = $1 "
+      "ORDER BY (s.settings = c.signature_settings) DESC, s.settings",
+      PgParams().Text(id));
+  if (!r.ok()) return r.status();
+  if (r->rows() == 0) return NotFound("no clip with id " + std::string(id));
+  std::vector<Signature> out;
+  for (int i = 0; i < r->rows(); ++i) {
+    Result<Signature> s = DecodeSignature(r->Bytes(i, 0));
+    if (!s.ok()) return s.status();
+    out.push_back(std::move(*s));
+  }
+  return out;
+}
+
+Result<std::vector<PaperCandidate>> PostgresRepositoryImpl::FindPaperSimilar(const Signature& query,
+                                                                             MajorMatch match) {
+  if (query.grouping.clusters.empty() || query.grouping.clusters.front().joints.empty()) {
+    return InvalidArgument("query signature has no major group");
+  }
+  const Cluster& major = query.grouping.clusters.front();
+  const double ec = major.energy;
+  const double sigma = major.stddev;
+  if (!std::isfinite(ec) || !std::isfinite(sigma) || sigma < 0) {
+    return InvalidArgument("query signature's major group energy or spread is not finite");
+  }
+  const std::string key =
+      match == MajorMatch::kNames ? MajorNameKey(query) : MajorCanonicalKey(query);
+  std::vector<PaperCandidate> out;
+  if (key.empty()) return out;  // canonical match with an unmapped major joint: nothing matches
+
+  // The index (settings, key, ec) narrows to |ec diff| <= sigma_query; the exact criterion
+  // (<= min of both spreads) is applied to that small range below.
+  const char* sql = match == MajorMatch::kNames ? kPgPaperByNameSql : kPgPaperByCanonicalSql;
+  const std::string settings = SignatureSettings::Of(query).Key();
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  Result<PgResult> r = (*lease)->db().Exec(
+      sql, PgParams().Text(settings).Bytea(key).Float8(ec - sigma).Float8(ec + sigma));
+  if (!r.ok()) return r.status();
+  for (int i = 0; i < r->rows(); ++i) {
+    const double delta = std::fabs(r->Double(i, 2) - ec);
+    if (delta <= std::min(sigma, r->Double(i, 3))) {
+      out.push_back({r->String(i, 0), r->String(i, 1), delta});
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const PaperCandidate& a, const PaperCandidate& b) {
+    return a.delta_energy != b.delta_energy ? a.delta_energy < b.delta_energy : a.id < b.id;
+  });
+  return out;
+}
+
+Status PostgresRepositoryImpl::Scan(const char* query, const std::string& param,
+                                    const std::function<Status(const PgResult&, int)>& fn) {
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  PgConnection& db = (*lease)->db();
+  Result<PgTransaction> tx = PgTransaction::Begin(db, kSnapshot);
+  if (!tx.ok()) return tx.status();
+  Result<PgResult> declared = db.Exec(
+      std::string("DECLARE motiondb_scan NO SCROLL CURSOR FOR ") + query, PgParams().Text(param));
+  if (!declared.ok()) return declared.status();
+  const std::string fetch = "FETCH " + std::to_string(kScanBatch) + " FROM motiondb_scan";
+  for (;;) {
+    Result<PgResult> batch = db.Exec(fetch);
+    if (!batch.ok()) return batch.status();
+    if (batch->rows() == 0) return Status::Ok();
+    for (int i = 0; i < batch->rows(); ++i) MOTIONDB_RETURN_IF_ERROR(fn(*batch, i));
+  }
+}
+
+Status PostgresRepositoryImpl::ForEachFeatures(const SignatureSettings& settings,
+                                               const std::function<Status(const FeatureRow&)>& fn) {
+  FeatureRow row;
+  return Scan(
+      "SELECT clip_id, features FROM signature_features WHERE settings = $1 ORDER BY clip_id",
+      settings.Key(), [&](const PgResult& r, int i) -> Status {
+        Result<std::vector<double>> features = DecodeFeatures(r.Bytes(i, 1));
+        if (!features.ok()) return features.status();
+        row.clip_id = r.String(i, 0);
+        row.features = *features;
+        return fn(row);
+      });
+}
+
+Status PostgresRepositoryImpl::ForEachSignature(
+    const SignatureSettings& settings,
+    const std::function<Status(std::string_view, const Signature&)>& fn) {
+  return Scan(
+      "SELECT s.clip_id, s.data FROM signature_features f JOIN signatures s "
+      "ON s.clip_id = f.clip_id AND s.settings = f.settings WHERE f.settings = $1 "
+      "ORDER BY f.clip_id",
+      settings.Key(), [&](const PgResult& r, int i) -> Status {
+        Result<Signature> sig = DecodeSignature(r.Bytes(i, 1));
+        if (!sig.ok()) return sig.status();
+        return fn(r.Bytes(i, 0), *sig);
+      });
+}
+
+Result<StoredSkeleton> PostgresRepositoryImpl::GetSkeleton(std::string_view skeleton_id) {
+  if (!IsWellFormedId(skeleton_id)) {
+    return InvalidArgument("skeleton id must be 64 lowercase hex digits");
+  }
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  Result<PgResult> r =
+      (*lease)->db().Exec("SELECT hierarchy, rig, canonical FROM skeletons WHERE id = $1",
+                          PgParams().Text(skeleton_id));
+  if (!r.ok()) return r.status();
+  if (r->rows() == 0) return NotFound("no skeleton with id " + std::string(skeleton_id));
+  Result<Skeleton> skeleton = DecodeHierarchy(r->Bytes(0, 0));
+  if (!skeleton.ok()) return skeleton.status();
+  Result<std::vector<std::string>> canonical = DecodeNameList(r->Bytes(0, 2));
+  if (!canonical.ok()) return canonical.status();
+  StoredSkeleton out;
+  out.id = std::string(skeleton_id);
+  out.skeleton = std::move(*skeleton);
+  out.mapping.rig = r->String(0, 1);
+  out.mapping.canonical = std::move(*canonical);
+  return out;
+}
+
+Result<RepositoryStats> PostgresRepositoryImpl::GetStats() {
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  // One statement, one snapshot. database_bytes: every table of the library's schema with its
+  // indexes and TOAST data.
+  Result<PgResult> r = (*lease)->db().Exec(
+      "SELECT (SELECT count(*) FROM clips), "
+      "(SELECT coalesce(sum(frames), 0)::bigint FROM clips), "
+      "(SELECT count(*) FROM skeletons), "
+      "(SELECT coalesce(sum(pg_total_relation_size(c.oid)), 0)::bigint FROM pg_class c "
+      " JOIN pg_namespace n ON n.oid = c.relnamespace "
+      " WHERE n.nspname = current_schema() AND c.relkind = 'r')");
+  if (!r.ok()) return r.status();
+  RepositoryStats stats;
+  stats.clips = r->Int(0, 0);
+  stats.total_frames = r->Int(0, 1);
+  stats.skeletons = r->Int(0, 2);
+  stats.database_bytes = r->Int(0, 3);
+  return stats;
+}
+
+Result<std::int64_t> PostgresRepositoryImpl::Generation() {
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  Result<PgResult> r = (*lease)->db().Exec("SELECT value FROM library_generation");
+  if (!r.ok()) return r.status();
+  if (r->rows() == 0) return Internal("library_generation has no row");
+  return r->Int(0, 0);
+}
+
+}  // namespace
+
+Result<std::unique_ptr<Repository>> PostgresRepository::Open(const PostgresOptions& options) {
+  return PostgresRepositoryImpl::Open(options);
+}
+
+}  // namespace motiondb

@@ -1,0 +1,55 @@
+// The PostgreSQL backend of Repository (storage/repository.h), for several motiondbd replicas
+// sharing one database.
+//
+// A fixed pool of libpq connections serves every call; a call borrows one connection for its
+// duration. Writes are not serialised in the process: PostgreSQL's row locks order them, so
+// replicas (processes) and threads behave alike. Each write is one transaction. PutClip inserts
+// the clip row with ON CONFLICT (id) DO NOTHING: two uploads of the same bytes, from two
+// threads or two replicas, create one clip and the other sees created=false. Reads that touch
+// several tables run in one REPEATABLE READ READ ONLY transaction (one snapshot); the scans
+// (ForEachFeatures/ForEachSignature) read through a cursor in batches, on one snapshot,
+// without holding the whole result in memory.
+//
+// Generation() reads a counter that every committed write bumps in its own transaction, so a
+// replica sees another replica's changes by comparing one small row.
+//
+// Durability: a write that returned ok is committed by PostgreSQL (with the server's
+// synchronous_commit, on by default: survives a crash of the server and of motiondbd).
+//
+// A lost connection (server restart) is reset when it is next borrowed; the call that found it
+// broken fails with kUnavailable.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "storage/repository.h"
+
+namespace motiondb {
+
+struct PostgresOptions {
+  // libpq connection URI ("postgresql://user@host:port/db?...", "postgres://...") or key=value
+  // connection string. Passwords belong in PGPASSWORD or ~/.pgpass rather than here.
+  std::string uri;
+  // The schema holding the library (created if absent); "" = the connection's search_path
+  // (normally "public"). Several libraries can share one database in different schemas.
+  std::string schema;
+  int connections = 4;     // pool size, 1..64
+  bool read_only = false;  // every transaction read-only; writes are kUnavailable
+};
+
+class PostgresRepository {
+ public:
+  // Connects the pool, creates the schema and migrates it (once, even when several processes
+  // open at the same time). kInvalidArgument for bad options, kUnavailable when the server
+  // cannot be reached, kFailedPrecondition when the stored schema is newer than this build's.
+  static Result<std::unique_ptr<Repository>> Open(const PostgresOptions& options);
+};
+
+// True when `db` names a PostgreSQL database ("postgresql://" or "postgres://" URI).
+bool IsPostgresUri(std::string_view db);
+
+// The URI with any password replaced by "***", for logs and error messages.
+std::string RedactPostgresUri(std::string_view uri);
+
+}  // namespace motiondb

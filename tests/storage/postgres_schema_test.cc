@@ -1,0 +1,103 @@
+// The PostgreSQL schema: versioning in schema_version, migration exactly once when several
+// processes open at once, refusal of a newer schema, and the paper-criterion indexes.
+// Skipped unless MOTIONDB_TEST_POSTGRES is set (scripts/with-postgres.sh).
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "storage/pg_schema.h"
+#include "storage/postgres_repository.h"
+#include "tests/storage/storage_fixtures.h"
+
+namespace motiondb {
+namespace {
+
+using testing::Backend;
+using testing::TestLibrary;
+
+std::int64_t QueryInt(PgConnection& c, const char* sql) {
+  Result<PgResult> r = c.Exec(sql);
+  EXPECT_TRUE(r.ok()) << sql << ": " << r.status().ToString();
+  return r.ok() && r->rows() > 0 ? r->Int(0, 0) : -1;
+}
+
+TEST(PostgresSchemaTest, FreshLibraryIsAtCurrentVersionAndReopenChangesNothing) {
+  TestLibrary lib(Backend::kPostgres);
+  MOTIONDB_REQUIRE_BACKEND(lib);
+  ASSERT_TRUE(lib.Open().ok());
+  Result<PgConnection> c = lib.Connect();
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_EQ(*PgSchemaVersion(*c), kPgSchemaVersion);
+  EXPECT_EQ(QueryInt(*c, "SELECT count(*) FROM schema_version"), 1);
+  ASSERT_TRUE(lib.Open().ok());
+  EXPECT_EQ(*PgSchemaVersion(*c), kPgSchemaVersion);
+  EXPECT_EQ(QueryInt(*c, "SELECT count(*) FROM schema_version"), 1);
+  EXPECT_EQ(QueryInt(*c, "SELECT count(*) FROM meta"), 1) << "one page-token secret";
+}
+
+TEST(PostgresSchemaTest, ReplicasOpeningAtOnceMigrateOnce) {
+  TestLibrary lib(Backend::kPostgres);
+  MOTIONDB_REQUIRE_BACKEND(lib);
+  constexpr int kOpeners = 6;
+  std::vector<std::thread> threads;
+  std::vector<Status> results(kOpeners);
+  for (int i = 0; i < kOpeners; ++i) {
+    threads.emplace_back([&, i] {
+      Result<std::unique_ptr<Repository>> r = lib.Open(false, 1);
+      results[i] = r.ok() ? Status::Ok() : r.status();
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  for (const Status& s : results) EXPECT_TRUE(s.ok()) << s.ToString();
+  Result<PgConnection> c = lib.Connect();
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(*PgSchemaVersion(*c), kPgSchemaVersion);
+  EXPECT_EQ(QueryInt(*c, "SELECT count(*) FROM schema_version"), 1);
+  EXPECT_EQ(QueryInt(*c, "SELECT count(*) FROM meta"), 1);
+  EXPECT_EQ(QueryInt(*c, "SELECT count(*) FROM library_generation"), 1);
+}
+
+TEST(PostgresSchemaTest, NewerSchemaIsRefused) {
+  TestLibrary lib(Backend::kPostgres);
+  MOTIONDB_REQUIRE_BACKEND(lib);
+  ASSERT_TRUE(lib.Open().ok());
+  Result<PgConnection> c = lib.Connect();
+  ASSERT_TRUE(c.ok());
+  ASSERT_TRUE(c->Run("UPDATE schema_version SET version = 99").ok());
+  Result<std::unique_ptr<Repository>> r = lib.Open();
+  EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition) << r.status().ToString();
+  EXPECT_NE(r.status().message().find("99"), std::string::npos) << r.status().ToString();
+  r = lib.Open(/*read_only=*/true);
+  EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition) << r.status().ToString();
+}
+
+TEST(PostgresSchemaTest, ReadOnlyOpenOfAnEmptySchemaIsRefused) {
+  TestLibrary lib(Backend::kPostgres);
+  MOTIONDB_REQUIRE_BACKEND(lib);
+  Result<std::unique_ptr<Repository>> r = lib.Open(/*read_only=*/true);
+  EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition) << r.status().ToString();
+}
+
+// The candidate queries can run from the B-tree (settings, key, ec) indexes. Sequential scans
+// are disabled because on a tiny table the planner rightly prefers them.
+TEST(PostgresSchemaTest, PaperQueriesUseTheIndexes) {
+  TestLibrary lib(Backend::kPostgres);
+  MOTIONDB_REQUIRE_BACKEND(lib);
+  ASSERT_TRUE(lib.Open().ok());
+  Result<PgConnection> c = lib.Connect();
+  ASSERT_TRUE(c.ok());
+  ASSERT_TRUE(c->Run("SET enable_seqscan = off; SET enable_bitmapscan = off").ok());
+  for (auto [sql, index] : {std::pair{kPgPaperByNameSql, "clip_major_lookup"},
+                            std::pair{kPgPaperByCanonicalSql, "clip_major_canonical"}}) {
+    Result<PgResult> plan =
+        c->Exec(std::string("EXPLAIN ") + sql,
+                PgParams().Text("v2;rotvec;per-second;k0").Bytea("Hips").Float8(1).Float8(2));
+    ASSERT_TRUE(plan.ok()) << plan.status().ToString();
+    std::string text;
+    for (int i = 0; i < plan->rows(); ++i) text += plan->String(i, 0) + "\n";
+    EXPECT_NE(text.find(std::string("Index Scan using ") + index), std::string::npos) << text;
+  }
+}
+
+}  // namespace
+}  // namespace motiondb
