@@ -3,6 +3,7 @@
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
 
+#include "storage/open_repository.h"
 #include "storage/sqlite_repository.h"
 
 namespace motiondb::server {
@@ -12,16 +13,9 @@ constexpr const char* kServiceName = "motiondb.v1.MotionDb";
 }
 
 Result<std::unique_ptr<Daemon>> Daemon::Start(const ServerConfig& config, Log& log) {
-  auto sync = ParseSqliteSynchronous(config.sqlite_synchronous);
-  if (!sync.ok()) return sync.status();
-  SqliteOptions db;
-  db.path = config.db;
-  db.synchronous = *sync;
-  db.reader_connections = config.reader_connections;
-  auto repo = SqliteRepository::Open(db);
-  if (!repo.ok()) {
-    return Status(repo.status().code(), "database " + config.db + ": " + repo.status().message());
-  }
+  // --db: a postgresql:// URI or a SQLite file (storage/open_repository.h); errors hide passwords.
+  auto repo = OpenRepository(config.db, {config.sqlite_synchronous, config.reader_connections});
+  if (!repo.ok()) return repo.status();
 
   std::unique_ptr<Daemon> d(new Daemon());
   d->repo_ = std::move(repo).value();
