@@ -36,30 +36,11 @@ target_link_libraries(motiondb_proto PUBLIC gRPC::grpc++ protobuf::libprotobuf)
 # Generated code is not ours to warn about.
 set_source_files_properties(${GEN_SOURCES} PROPERTIES COMPILE_OPTIONS -w)
 
-# Python stubs (for tests/integration/python_client_test.py), generated into the build tree
-# with protoc's Python generator and Debian's grpc_python_plugin (protobuf-compiler-grpc).
-# python3-grpc-tools in bookworm is 1.14, whose bundled protoc is too old for the python3-protobuf
-# 4.21 runtime, so protoc itself is used.
+# The Python client package (client/python): the hand-written layer plus stubs generated with
+# protoc's Python generator and Debian's grpc_python_plugin (protobuf-compiler-grpc), assembled
+# in build/python/motiondb. python3-grpc-tools in bookworm is 1.14, whose bundled protoc is too
+# old for the python3-protobuf 4.21 runtime, so protoc itself is used.
 find_program(GRPC_PYTHON_PLUGIN grpc_python_plugin)
 if(GRPC_PYTHON_PLUGIN)
-  set(PY_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/python)
-  file(MAKE_DIRECTORY ${PY_GEN_DIR})
-  set(PY_OUTS)
-  foreach(proto ${PROTO_FILES})
-    file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${proto})
-    string(REGEX REPLACE "\\.proto$" "" stem ${rel})
-    set(outs ${PY_GEN_DIR}/${stem}_pb2.py ${PY_GEN_DIR}/${stem}_pb2_grpc.py)
-    add_custom_command(
-      OUTPUT ${outs}
-      COMMAND ${Protobuf_PROTOC_EXECUTABLE}
-        --proto_path=${CMAKE_CURRENT_SOURCE_DIR}
-        --python_out=${PY_GEN_DIR} --grpc_out=${PY_GEN_DIR}
-        --plugin=protoc-gen-grpc=${GRPC_PYTHON_PLUGIN}
-        ${proto}
-      DEPENDS ${proto}
-      COMMENT "protoc (python) ${rel}")
-    list(APPEND PY_OUTS ${outs})
-  endforeach()
-  add_custom_target(motiondb_proto_python ALL DEPENDS ${PY_OUTS})
-  set(MOTIONDB_PYTHON_STUBS_DIR ${PY_GEN_DIR} CACHE INTERNAL "generated Python stubs")
+  add_subdirectory(${PROJECT_SOURCE_DIR}/client/python ${PROJECT_BINARY_DIR}/client-python)
 endif()

@@ -13,6 +13,17 @@ PACKAGES=(
   clang libclang-rt-14-dev llvm
 )
 
+# Optional extras, only for the tool checks (tests/tools: BVH imported into Blender and into
+# three.js under Node; they skip when these are absent). Not installed by default, CI stays
+# fast: `scripts/install-deps.sh --with-tools`. (node/npm may come from elsewhere: checked by
+# command.)
+OPTIONAL_PACKAGES=(blender)
+if [ "${1:-}" = "--with-tools" ]; then
+  PACKAGES+=("${OPTIONAL_PACKAGES[@]}")
+  command -v node >/dev/null 2>&1 || PACKAGES+=(nodejs)
+  command -v npm >/dev/null 2>&1 || PACKAGES+=(npm)
+fi
+
 missing=()
 for p in "${PACKAGES[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

@@ -35,21 +35,34 @@ if(INTEGRATION_SOURCES AND TARGET motiondbd)
   motiondb_test_suite(integration_tests integration motiondb_engine motiondb_proto
     nlohmann_json::nlohmann_json)
   add_dependencies(integration_tests motiondbd motiondb)
-  # The Python client (tests/integration/python_client_test.py) against the same daemon, with
-  # stubs generated at build time (proto/CMakeLists.txt). Debian's python3 is used because
-  # python3-grpcio installs there (a pyenv python3 on PATH may not have it).
+  # The Python client package (client/python, assembled in build/python) against the same
+  # daemon: tests/python/test_client.py. Debian's python3 is used because python3-grpcio
+  # installs there (a pyenv python3 on PATH may not have it).
   find_program(MOTIONDB_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
   if(NOT MOTIONDB_SYSTEM_PYTHON)
     find_program(MOTIONDB_SYSTEM_PYTHON python3)
   endif()
-  if(MOTIONDB_SYSTEM_PYTHON AND TARGET motiondb_proto_python)
-    add_dependencies(integration_tests motiondb_proto_python)
+  if(MOTIONDB_SYSTEM_PYTHON AND TARGET motiondb_python)
+    add_dependencies(integration_tests motiondb_python)
+    set(python_env PYTHONPATH=${MOTIONDB_PYTHON_DIR} MOTIONDB_BIN_DIR=${PROJECT_BINARY_DIR}/bin
+      MOTIONDB_CORPUS=${MOTIONDB_CORPUS_DIR} MOTIONDB_TEST_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data
+      PYTHONDONTWRITEBYTECODE=1)
     add_test(NAME python_client
-      COMMAND ${MOTIONDB_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/integration/python_client_test.py
-        --bin-dir ${PROJECT_BINARY_DIR}/bin --stubs ${MOTIONDB_PYTHON_STUBS_DIR}
-        --corpus ${MOTIONDB_CORPUS_DIR} --fixtures ${CMAKE_CURRENT_SOURCE_DIR}/data/server)
-    # Exit code 77 means "skipped" (python3-grpcio missing).
+      COMMAND ${MOTIONDB_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_client.py)
+    # Exit code 77 means "skipped" (python3-grpcio or the corpus missing).
     set_tests_properties(python_client PROPERTIES LABELS integration SKIP_RETURN_CODE 77
-      TIMEOUT 300)
+      TIMEOUT 120 ENVIRONMENT "${python_env}")
+    # Optional: BVH files made by motiondb imported into Blender and into three.js (Node), the
+    # joints, frames and world positions compared with the engine's (tests/tools). Each skips
+    # (77, with a message) when its tool is not installed. Label "tools".
+    add_subdirectory(tools)
+    add_dependencies(integration_tests fk_dump)
+    foreach(tool blender threejs)
+      add_test(NAME ${tool}_import
+        COMMAND ${MOTIONDB_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tools/import_check.py
+          --tool ${tool} --work-dir ${PROJECT_BINARY_DIR}/tools-${tool})
+      set_tests_properties(${tool}_import PROPERTIES LABELS tools SKIP_RETURN_CODE 77
+        TIMEOUT 600 ENVIRONMENT "${python_env}")
+    endforeach()
   endif()
 endif()
