@@ -428,11 +428,40 @@ class SecureClientTest(unittest.TestCase):
                 db.stats()
         with motiondb.Client(self.daemon.address, token=self.tokens["admin"],
                              ca_cert=self.pki["ca.pem"], timeout=5) as db:
-            with self.assertRaises(motiondb.MotionDbError):  # no client certificate (mTLS)
+            with self.assertRaises(motiondb.Unavailable):  # no client certificate (mTLS)
                 db.stats()
         with self.client("admin", ca_cert=self.pki["client.pem"], timeout=5) as db:
             with self.assertRaises(motiondb.Unavailable):  # server cert not signed by this CA
                 db.stats()
+
+
+class ExampleTest(unittest.TestCase):
+    """examples/pipeline.py end to end: a folder of corpus clips in, a spliced BVH out."""
+
+    @needs_corpus
+    def test_pipeline_example(self):
+        folder = os.path.join(workdir.name, "example_in")
+        os.makedirs(folder)
+        for style in ("angry", "happy", "normal", "proud"):
+            for action in ("walk", "run"):
+                n = "dataset-1_%s_%s_001.bvh" % (action, style)
+                os.symlink(os.path.join(BANDAI, n), os.path.join(folder, n))
+        out = os.path.join(workdir.name, "example_out.bvh")
+        src = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        r = subprocess.run([sys.executable, os.path.join(src, "examples", "pipeline.py"), folder,
+                            "--server", daemon.address, "-o", out, "--tag", "from=example"],
+                           capture_output=True, text=True, timeout=60)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("8 clips", r.stdout)
+        self.assertIn("<->", r.stdout)  # at least one near-duplicate pair listed
+        stored = r.stdout.split("stored as ")[1].split(";")[0]
+        with motiondb.Client(daemon.address) as db:
+            info = db.get(stored)
+            self.assertEqual(info.provenance.operation, "blend")
+            self.assertEqual(info.tags.get("made_by"), "examples/pipeline.py")
+            self.assertEqual(db.download(stored), read(out))
+            analysis = db.analyze(out)  # the written file is a valid clip
+            self.assertEqual(analysis.signature.frames, info.frames)
 
 
 class ConnectionTest(unittest.TestCase):
