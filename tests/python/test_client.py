@@ -35,6 +35,8 @@ needs_corpus = unittest.skipUnless(HAVE_CORPUS, "corpus not found at %s" % ENV["
 
 daemon = None
 workdir = None
+UMASK = os.umask(0o022)
+os.umask(UMASK)
 
 
 def fixture(name):
@@ -146,6 +148,12 @@ class ClientTest(unittest.TestCase):
         info = self.db.download(cid, out)
         self.assertEqual(info.id, cid)
         self.assertEqual(read(out), read(fixture("chain_sway.bvh")))
+        self.assertEqual(os.stat(out).st_mode & 0o777, 0o666 & ~UMASK)
+        self.assertEqual(sorted(os.listdir(workdir.name)).count("sway_download.bvh"), 1)
+        self.assertFalse([n for n in os.listdir(workdir.name) if n.endswith(".part")])
+        with self.assertRaises(motiondb.NotFound):  # a failed download leaves no file
+            self.db.download("1" * 64, os.path.join(workdir.name, "missing.bvh"))
+        self.assertFalse([n for n in os.listdir(workdir.name) if "missing" in n])
 
     def test_similar_by_id_path_and_bytes(self):
         q = self.ids["chain_walk.bvh"]

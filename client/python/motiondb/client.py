@@ -9,7 +9,6 @@
 """
 import os
 import re
-import tempfile
 
 import grpc
 
@@ -329,10 +328,12 @@ class Client:
         if path is None:
             return b"".join(m.chunk for m in stream)
         path = os.fspath(path)
-        fd, tmp = tempfile.mkstemp(prefix=".motiondb-", dir=os.path.dirname(path) or ".")
+        # Beside the target (same file system, so the rename is atomic); "xb" honours the umask.
+        tmp = os.path.join(os.path.dirname(path) or ".",
+                           ".%s.%s.part" % (os.path.basename(path), os.urandom(4).hex()))
         info = None
         try:
-            with os.fdopen(fd, "wb") as f:
+            with open(tmp, "xb") as f:
                 for m in stream:
                     if info is None and m.HasField("clip"):
                         info = _clip(m.clip)
