@@ -22,7 +22,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from daemon import Daemon, environment  # noqa: E402
 
 try:
-    import grpc  # noqa: F401
+    import grpc
     import motiondb
 except ImportError as e:  # reported, and the suite is skipped (77)
     motiondb = None
@@ -87,6 +87,16 @@ class ClientTest(unittest.TestCase):
     def test_health(self):
         self.assertEqual(self.db.health(), "SERVING")
         self.assertEqual(self.db.health(""), "SERVING")
+
+    def test_server_reflection_lists_the_service(self):
+        # grpc_reflection is not packaged for Debian: speak v1alpha by hand (kept from the
+        # earlier raw-stub test). ServerReflectionRequest{list_services: ""} is field 7, empty.
+        with grpc.insecure_channel(daemon.address) as channel:
+            call = channel.stream_stream(
+                "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo",
+                request_serializer=lambda b: b, response_deserializer=lambda b: b)
+            replies = list(call(iter([b"\x3a\x00"]), timeout=10))
+        self.assertTrue(replies and b"motiondb.v1.MotionDb" in replies[0], replies)
 
     def test_upload_file_is_content_addressed(self):
         path = fixture("chain_walk.bvh")
