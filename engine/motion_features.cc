@@ -21,6 +21,10 @@ const char* FeatureGroupName(FeatureGroup g) {
       return "pose";
     case FeatureGroup::kTimeProfile:
       return "time_profile";
+    case FeatureGroup::kContact:
+      return "contact";
+    case FeatureGroup::kStance:
+      return "stance";
   }
   return "?";
 }
@@ -32,7 +36,8 @@ int GroupOffset(FeatureGroup g) {
 }
 
 int FlatFeatureSize() {
-  return GroupOffset(FeatureGroup::kTimeProfile) + kGroupSizes[kFeatureGroupCount - 1];
+  return GroupOffset(static_cast<FeatureGroup>(kFeatureGroupCount - 1)) +
+         kGroupSizes[kFeatureGroupCount - 1];
 }
 
 namespace {
@@ -144,6 +149,79 @@ void OrderPair(std::vector<double>& v, int row_a, int row_b, int width, double k
   for (int k = 0; k < width; ++k) std::swap(v[row_a * width + k], v[row_b * width + k]);
 }
 
+// Per frame, for one foot: the height of its lowest joint (Y up) and the horizontal speed of
+// its slowest joint, in body heights (per second), collected frame by frame.
+struct FootTrack {
+  std::vector<int> joints;  // the foot and toe joints the rig has
+  std::vector<double> low, speed;
+  std::vector<Vec3> previous;
+
+  void Add(const WorldPose& pose, double frame_time, double height) {
+    double y = 1e300, v = 1e300;
+    for (std::size_t k = 0; k < joints.size(); ++k) {
+      const Vec3& p = pose.joint_positions[joints[k]];
+      y = std::min(y, p[1] / height);
+      if (!low.empty() && frame_time > 0) {
+        const Vec3& q = previous[k];
+        v = std::min(v, std::hypot(p[0] - q[0], p[2] - q[2]) / frame_time / height);
+      }
+      previous[k] = p;
+    }
+    low.push_back(y);
+    // Frame 0 has no step before it: it gets frame 1's speed (0 for a one-frame clip).
+    if (low.size() == 2) speed[0] = v;
+    speed.push_back(low.size() == 1 ? 0.0 : v);
+  }
+};
+
+// kContact and kStance from the two feet's tracks.
+void ContactGroups(const std::array<FootTrack, 2>& feet, double frame_time, MotionFeatures& out) {
+  std::vector<double> all(feet[0].low);
+  all.insert(all.end(), feet[1].low.begin(), feet[1].low.end());
+  if (all.empty()) return;
+  const std::size_t at = static_cast<std::size_t>(0.05 * static_cast<double>(all.size() - 1));
+  std::nth_element(all.begin(), all.begin() + at, all.end());
+  const double floor = all[at];
+  const std::size_t frames = feet[0].low.size();
+  std::array<std::vector<bool>, 2> on;
+  for (int side = 0; side < 2; ++side) {
+    on[side].resize(frames);
+    for (std::size_t f = 0; f < frames; ++f) {
+      on[side][f] =
+          feet[side].low[f] - floor < kContactHeight && feet[side].speed[f] < kContactSpeed;
+    }
+  }
+  double down = 0, flight = 0, both = 0;
+  for (std::size_t f = 0; f < frames; ++f) {
+    const int n = on[0][f] + on[1][f];
+    down += n;
+    flight += n == 0;
+    both += n == 2;
+  }
+  const double n = static_cast<double>(frames);
+  out.groups[static_cast<int>(FeatureGroup::kContact)] = {down / (2 * n), flight / n, both / n};
+
+  double stance_sum = 0;
+  int stances = 0;
+  for (const std::vector<bool>& c : on) {
+    for (std::size_t f = 0; f < frames;) {
+      if (!c[f]) {
+        ++f;
+        continue;
+      }
+      std::size_t end = f;
+      while (end < frames && c[end]) ++end;
+      if (f > 0 && end < frames) {  // both ends seen
+        stance_sum += static_cast<double>(end - f) * frame_time;
+        ++stances;
+      }
+      f = end;
+    }
+  }
+  out.groups[static_cast<int>(FeatureGroup::kStance)][0] =
+      stances ? std::min(kStanceCapSeconds, stance_sum / stances) : kStanceCapSeconds;
+}
+
 }  // namespace
 
 Clip SmoothForFeatures(const Clip& clip, double half_window_seconds) {
@@ -196,6 +274,16 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
       hips >= 0 && std::all_of(effectors.begin(), effectors.end(), [](int j) { return j >= 0; });
   const int root = MovingRootJoint(clip);
 
+  std::array<FootTrack, 2> feet;
+  for (int side = 0; side < 2; ++side) {
+    for (const char* part : {"foot", "toe"}) {
+      const int j = Find(mapping, std::string(side == 0 ? "left_" : "right_") + part);
+      if (j >= 0) feet[side].joints.push_back(j);
+    }
+    feet[side].previous.resize(feet[side].joints.size());
+  }
+  const bool contact_ok = !feet[0].joints.empty() && !feet[1].joints.empty();
+
   // Per-part weighted angular speed per frame step, for the time profile.
   const auto& parts = BodyParts();
   std::array<std::vector<int>, 5> part_joints;
@@ -212,6 +300,7 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
 
   std::array<Stats, 5> up_stats, radial_stats;
   Stats travel;
+  std::vector<double> speeds;  // per frame step, for the speed change
   std::vector<Quat> previous(sk.joints.size()), current(sk.joints.size());
   for (std::size_t j = 0; j < sk.joints.size(); ++j) {
     previous[j] = JointRotation(sk, static_cast<int>(j), m.frame(0));
@@ -220,6 +309,9 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
   const Vec3 root_first = root_prev;
   for (int f = 0; f < frames; ++f) {
     if (f > 0) ComputeWorldPose(sk, m.frame(f), pose);
+    if (contact_ok) {
+      for (FootTrack& t : feet) t.Add(pose, m.frame_time, height);
+    }
     if (pose_ok) {
       const Vec3& h = pose.joint_positions[hips];
       for (int e = 0; e < 5; ++e) {
@@ -238,6 +330,7 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
       const double speed =
           std::hypot(r[0] - root_prev[0], r[2] - root_prev[2]) / m.frame_time / height;
       travel.Add(speed);
+      speeds.push_back(speed);
       root_prev = r;
     }
     for (std::size_t j = 0; j < sk.joints.size(); ++j) {
@@ -258,6 +351,14 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
     tr[0] = travel.Mean();
     tr[1] = std::hypot(root_prev[0] - root_first[0], root_prev[2] - root_first[2]) / height /
             m.DurationSeconds();
+    // A third of the steps, at least one (a two-frame clip compares its one step with itself).
+    const std::size_t third = std::max<std::size_t>(1, speeds.size() / 3);
+    double first = 0, last = 0;
+    for (std::size_t i = 0; i < third; ++i) {
+      first += speeds[i];
+      last += speeds[speeds.size() - 1 - i];
+    }
+    tr[2] = kSpeedChangeWeight * (last - first) / third;
   } else {
     out.unavailable.push_back(FeatureGroup::kTravel);
   }
@@ -295,6 +396,13 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
   } else {
     out.unavailable.push_back(FeatureGroup::kTimeProfile);
   }
+
+  if (contact_ok) {
+    ContactGroups(feet, m.frame_time, out);
+  } else {
+    out.unavailable.push_back(FeatureGroup::kContact);
+    out.unavailable.push_back(FeatureGroup::kStance);
+  }
   return out;
 }
 
@@ -308,7 +416,10 @@ std::vector<double> FlattenFeatures(const MotionFeatures& f) {
 std::span<const double> GroupSpan(std::span<const double> flat, FeatureGroup g) {
   const int offset = GroupOffset(g);
   const int size = kGroupSizes[static_cast<int>(g)];
-  if (static_cast<int>(flat.size()) < offset + size) return {};
+  const int n = static_cast<int>(flat.size());
+  // Energy and distribution lead every layout (versions 1 to 3); the rest moved in version 3.
+  const bool shared_prefix = offset + size <= GroupOffset(FeatureGroup::kTravel);
+  if (n < offset + size || (n != FlatFeatureSize() && !shared_prefix)) return {};
   return flat.subspan(offset, size);
 }
 

@@ -30,8 +30,11 @@ enum class FeatureGroup : int {
   // the L2 distance of two such vectors is the Hellinger distance). Says which joints and axes
   // carry the motion, whatever its overall intensity. All 0 for a clip with no energy.
   kDistribution = 1,
-  // Root travel: mean horizontal speed of the moving root, and net horizontal displacement per
-  // second, both in body heights per second (Y up).
+  // Root travel: mean horizontal speed of the moving root, net horizontal displacement per
+  // second, and kSpeedChangeWeight x the speed change (mean speed over the last third of the
+  // frame steps minus that over the first third: > 0 when the figure speeds up over the clip,
+  // as the Bandai dashes do, about 0 for a steady walk or run), all in body heights per second
+  // (Y up).
   kTravel = 2,
   // Pose statistics of head, the two hands and the two feet relative to the hips, in body
   // heights: height above the hips (mean, std, max, min) and horizontal distance from the hips
@@ -42,13 +45,45 @@ enum class FeatureGroup : int {
   // speed of five body parts (trunk, the two arms, the two legs), as sqrt(share of the total):
   // 5 x 8 values. Mirror-invariant like kPose (the more active arm / leg first).
   kTimeProfile = 4,
+  // Ground contact of the feet (gait): a foot is on the ground in a frame when the lower of
+  // its foot and toe joints is within kContactHeight body heights of the floor and the slower
+  // of them moves horizontally at under kContactSpeed body heights per second. The floor is
+  // the 5th percentile of those lowest heights over both feet and all frames (one frame
+  // through the floor does not set it). Values: the duty factor (share of foot-frames on the
+  // ground: about 0.6 walking, 0.3 running, 1 standing), the share of frames with neither foot
+  // down (flight: 0 walking, > 0 running), and the share with both down (double support:
+  // > 0 walking, 0 running, 1 standing). Symmetric in left/right. Unavailable (all 0) without
+  // both feet.
+  kContact = 5,
+  // Stance duration: the mean length, in seconds, of the ground-contact phases of kContact
+  // that begin and end inside the clip (a foot's contact cut off by the clip's first or last
+  // frame has no known length), capped at kStanceCapSeconds; the cap when there is no such
+  // phase (a figure standing still keeps its feet down throughout). Ground contact shortens
+  // as running gets faster (median 0.25 s for the Bandai runs, 0.18 s for the dashes), which
+  // the duty factor alone does not tell apart well. Unavailable (0) without both feet.
+  kStance = 6,
 };
-inline constexpr int kFeatureGroupCount = 5;
-inline constexpr std::array<int, kFeatureGroupCount> kGroupSizes = {63, 63, 2, 35, 40};
+inline constexpr int kFeatureGroupCount = 7;
+inline constexpr std::array<int, kFeatureGroupCount> kGroupSizes = {63, 63, 3, 35, 40, 3, 1};
+// Contact thresholds of kContact, in body heights and body heights per second (5 cm and
+// 0.85 m/s for a 1.7 m figure): loose enough for the jitter of a planted foot, tight enough
+// that a swinging foot is off the ground.
+inline constexpr double kContactHeight = 0.03;
+inline constexpr double kContactSpeed = 0.5;
+// The speed change counts twice in kTravel's distance: chosen among 1, 1.5, 2, 3, 4 on the
+// queries of half of the Bandai styles (README "Similarity ranking"). As a group of its own
+// it ranks about as well but outvotes the other groups on a trimmed copy of a clip, whose
+// speed change differs from its original's.
+inline constexpr double kSpeedChangeWeight = 2;
+// Stance phases longer than this are walking or standing, which kContact already separates;
+// the cap keeps a long stance from outweighing the differences between running gaits. Chosen
+// among 0.3 to 2 s on half of the Bandai styles (README "Similarity ranking").
+inline constexpr double kStanceCapSeconds = 0.5;
 inline constexpr int kTimeProfileBins = 8;
-const char* FeatureGroupName(FeatureGroup g);  // "energy", "distribution", "travel", ...
+const char* FeatureGroupName(FeatureGroup g);  // "energy", "distribution", ..., "contact"
 
-// Offset of a group in the flat layout, and the flat size (203).
+// Offset of a group in the flat layout, and the flat size (208; 203 in signature version 2,
+// whose kTravel had 2 values and which had no kContact or kStance).
 int GroupOffset(FeatureGroup g);
 int FlatFeatureSize();
 
@@ -86,7 +121,9 @@ Clip SmoothForFeatures(const Clip& clip, double half_window_seconds);
 
 // The groups concatenated in FeatureGroup order: FlatFeatureSize() values.
 std::vector<double> FlattenFeatures(const MotionFeatures& f);
-// One group's span in a flat vector; empty when the vector is too short (an older layout).
+// One group's span in a flat vector. A vector of another length is an older layout: only the
+// prefix all layouts share is read from it (kEnergy, and kDistribution when long enough: the
+// first 63 and 126 values of signature versions 1 to 3); its other groups are empty.
 std::span<const double> GroupSpan(std::span<const double> flat, FeatureGroup g);
 
 }  // namespace motiondb

@@ -10,7 +10,7 @@ namespace motiondb {
 RankingScales DefaultRankingScales() {
   // Measured (ranking_test LibraryScalesOfBandaiMatchDefaults prints and pins them).
   RankingScales s;
-  s.group = {37.7127, 0.460731, 1.29779, 0.564596, 0.454415};
+  s.group = {37.7127, 0.460731, 1.39951, 0.564596, 0.454415, 0.717383, 0.0799999};
   return s;
 }
 

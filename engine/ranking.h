@@ -39,7 +39,7 @@ RankingScales DefaultRankingScales();
 
 // The distance of one group: L1 for kEnergy (the paper-style distance of energy signatures),
 // Euclidean for the others (kDistribution: Hellinger). A group absent from either vector (an
-// older, shorter layout) counts 0.
+// older layout: GroupSpan) counts 0.
 double GroupDistance(std::span<const double> a, std::span<const double> b, FeatureGroup g);
 
 // Sum over groups of GroupDistance / scale.
@@ -62,7 +62,7 @@ struct RankingOptions {
   double rerank_mix = 0.5;
   // Multiplies each group's scaled distance; 1 = the parameter-free default, 0 leaves the
   // group out (for ablations). Must be >= 0.
-  std::array<double, kFeatureGroupCount> weights = {1, 1, 1, 1, 1};
+  std::array<double, kFeatureGroupCount> weights = {1, 1, 1, 1, 1, 1, 1};
 };
 
 struct RankedEntry {

@@ -16,7 +16,11 @@ namespace motiondb {
 
 // Bumped whenever a change alters any number in a Signature for the same input and options.
 // 2: features became the ranking feature groups of motion_features.h (203 values).
-inline constexpr int kSignatureVersion = 2;
+// 3: kTravel gained the speed change (3 values), kContact (foot ground contact) and kStance
+//    were appended: 208 values. Stored version-2 rows have another settings key (storage keys
+//    signatures by version) and are recomputed; a 203-value vector still ranks by its energy
+//    and distribution groups only (motion_features.h GroupSpan).
+inline constexpr int kSignatureVersion = 3;
 
 struct AnalysisOptions {
   EnergyOptions energy;
@@ -40,7 +44,7 @@ struct Signature {
 
   // A fixed-length vector of ranking features, independent of the rig, for distance and
   // indexes: FlattenFeatures(ComputeMotionFeatures(clip, energy options, mapping)), the groups
-  // of motion_features.h in order (kSignatureVersion 2: FlatFeatureSize() = 203 values; the
+  // of motion_features.h in order (kSignatureVersion 3: FlatFeatureSize() = 208 values; the
   // first 63 are the per-axis energy of each FeatureSlots() slot, of the clip smoothed by
   // SmoothForFeatures; version 1 stored log1p of the unsmoothed energies). A slot the rig does not
   // have is 0 and listed in missing_slots.

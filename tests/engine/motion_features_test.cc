@@ -1,6 +1,6 @@
 // Motion features (engine/motion_features.h) on a hand-built skeleton whose numbers can be
 // worked out by hand: layout, body height, travel, pose statistics, mirror invariance,
-// smoothing; and sanity over every corpus file.
+// smoothing, foot contact, stance duration, speed change; and sanity over every corpus file.
 #include "engine/motion_features.h"
 
 #include <gtest/gtest.h>
@@ -73,13 +73,25 @@ MotionFeatures Features(const Clip& c) {
 }
 
 TEST(MotionFeaturesTest, Layout) {
-  EXPECT_EQ(FlatFeatureSize(), 203);
+  EXPECT_EQ(FlatFeatureSize(), 208);
   EXPECT_EQ(GroupOffset(FeatureGroup::kEnergy), 0);
   EXPECT_EQ(GroupOffset(FeatureGroup::kDistribution), 63);
   EXPECT_EQ(GroupOffset(FeatureGroup::kTravel), 126);
-  EXPECT_EQ(GroupOffset(FeatureGroup::kPose), 128);
-  EXPECT_EQ(GroupOffset(FeatureGroup::kTimeProfile), 163);
+  EXPECT_EQ(GroupOffset(FeatureGroup::kPose), 129);
+  EXPECT_EQ(GroupOffset(FeatureGroup::kTimeProfile), 164);
+  EXPECT_EQ(GroupOffset(FeatureGroup::kContact), 204);
+  EXPECT_EQ(GroupOffset(FeatureGroup::kStance), 207);
   EXPECT_STREQ(FeatureGroupName(FeatureGroup::kTimeProfile), "time_profile");
+  EXPECT_STREQ(FeatureGroupName(FeatureGroup::kStance), "stance");
+  // A version-2 vector (203 values, another layout past the first 126): only the shared
+  // energy and distribution prefix is read from it.
+  const std::vector<double> v2(203, 1.0);
+  EXPECT_EQ(GroupSpan(v2, FeatureGroup::kEnergy).size(), 63u);
+  EXPECT_EQ(GroupSpan(v2, FeatureGroup::kDistribution).size(), 63u);
+  for (FeatureGroup g : {FeatureGroup::kTravel, FeatureGroup::kPose, FeatureGroup::kTimeProfile,
+                         FeatureGroup::kContact, FeatureGroup::kStance}) {
+    EXPECT_TRUE(GroupSpan(v2, g).empty()) << FeatureGroupName(g);
+  }
   const std::vector<double> flat(FlatFeatureSize(), 1.0);
   EXPECT_EQ(GroupSpan(flat, FeatureGroup::kPose).size(), 35u);
   EXPECT_TRUE(GroupSpan(std::vector<double>(63, 1.0), FeatureGroup::kPose).empty());
@@ -136,6 +148,72 @@ TEST(MotionFeaturesTest, MirrorInvariantPoseAndTimeProfile) {
   EXPECT_NE(std::vector<double>(a.begin(), a.end()), std::vector<double>(b.begin(), b.end()));
   // The swinging arm's hand rises off its resting height: its max is above its min.
   EXPECT_GT(left.group(FeatureGroup::kPose)[7 + 2], left.group(FeatureGroup::kPose)[7 + 3]);
+}
+
+// Standing still: both feet down on every frame (duty 1, no flight, double support 1), no
+// stance phase that begins and ends inside the clip (stance = the cap), no speed change.
+TEST(MotionFeaturesTest, StandingFeetStayDown) {
+  const MotionFeatures m = Features(Figure(20, 0.1));
+  const auto contact = m.group(FeatureGroup::kContact);
+  EXPECT_DOUBLE_EQ(contact[0], 1);
+  EXPECT_DOUBLE_EQ(contact[1], 0);
+  EXPECT_DOUBLE_EQ(contact[2], 1);
+  EXPECT_DOUBLE_EQ(m.group(FeatureGroup::kStance)[0], kStanceCapSeconds);
+  EXPECT_NEAR(m.group(FeatureGroup::kTravel)[2], 0, 1e-12);  // no speed change
+}
+
+// A hand-made gait at 10 fps (no smoothing: h = floor(0.05 / 0.1) = 0). Raising a leg by 60
+// degrees about x lifts its foot from 3 to 13 (10/43 body heights, above kContactHeight); the
+// frame it comes back down, the foot has moved 20 sin 60 = 17.3 units in z in 0.1 s (4 body
+// heights/s, above kContactSpeed), so it is not yet in contact. Frames 0..13:
+//   left leg raised on 2-3 and 8-9 (landing 4 and 10): down on 0 1, 5 6 7, 11 12 13;
+//   right leg raised on 3-6 (landing 7):                down on 0 1 2, 8 .. 13.
+// Down foot-frames 8 + 9 = 17 of 28; neither down on 3 and 4 (2 of 14); both on 0 1 11 12 13
+// (5 of 14). The only stance phase inside the clip is the left foot's 5 6 7: 0.3 s.
+TEST(MotionFeaturesTest, HandMadeGaitContactAndStance) {
+  Clip c = Figure(14, 0.1);
+  const int left =
+      c.skeleton.ChannelColumn(c.skeleton.FindJoint("LeftUpLeg"), ChannelType::kXrotation);
+  const int right =
+      c.skeleton.ChannelColumn(c.skeleton.FindJoint("RightUpLeg"), ChannelType::kXrotation);
+  for (int f : {2, 3, 8, 9}) c.motion.at(f, left) = 60;
+  for (int f : {3, 4, 5, 6}) c.motion.at(f, right) = 60;
+  const MotionFeatures m = Features(c);
+  const auto contact = m.group(FeatureGroup::kContact);
+  EXPECT_NEAR(contact[0], 17.0 / 28, 1e-12);
+  EXPECT_NEAR(contact[1], 2.0 / 14, 1e-12);
+  EXPECT_NEAR(contact[2], 5.0 / 14, 1e-12);
+  EXPECT_NEAR(m.group(FeatureGroup::kStance)[0], 0.3, 1e-12);
+  // Mirrored (the same legs' motion swapped), the group is the same.
+  Clip mirrored = c.Copy();
+  for (int f = 0; f < 14; ++f) {
+    mirrored.motion.at(f, left) = c.motion.at(f, right);
+    mirrored.motion.at(f, right) = c.motion.at(f, left);
+  }
+  const MotionFeatures w = Features(mirrored);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(w.group(FeatureGroup::kContact)[k], contact[k], 1e-12);
+  EXPECT_NEAR(w.group(FeatureGroup::kStance)[0], 0.3, 1e-12);
+}
+
+// Travelling in x at 1, then 1.5, then 2 body heights per second, ten 0.1 s steps each: the
+// last third is 1 body height/s faster than the first (kTravel[2] = kSpeedChangeWeight x 1);
+// played backwards, 1 slower.
+TEST(MotionFeaturesTest, SpeedChangeComparesLastAndFirstThird) {
+  auto travel = [](bool backwards) {
+    Clip c = Figure(31, 0.1);
+    double x = 0;
+    for (int step = 0; step < 30; ++step) {
+      const int k = backwards ? 29 - step : step;
+      const double speed = 43 * (k < 10 ? 1.0 : k < 20 ? 1.5 : 2.0);
+      c.motion.at(step, 0) = x;
+      x += speed * 0.1;
+    }
+    c.motion.at(30, 0) = x;
+    return Features(c);
+  };
+  EXPECT_NEAR(travel(false).group(FeatureGroup::kTravel)[2], kSpeedChangeWeight, 1e-9);
+  EXPECT_NEAR(travel(true).group(FeatureGroup::kTravel)[2], -kSpeedChangeWeight, 1e-9);
+  EXPECT_NEAR(travel(false).group(FeatureGroup::kTravel)[0], 1.5, 1e-9);
 }
 
 // Moving averages: a linear ramp is unchanged (the window shrinks at the ends), a channel

@@ -33,7 +33,7 @@ TEST(RankingTest, GroupDistanceIsL1ForEnergyAndEuclideanElsewhere) {
   EXPECT_DOUBLE_EQ(GroupDistance(a, b, FeatureGroup::kTravel), 0);
   EXPECT_DOUBLE_EQ(GroupDistance(b, a, FeatureGroup::kPose), 5);
   RankingScales s;
-  s.group = {3, 1, 1, 10, 1};
+  s.group = {3, 1, 1, 10, 1, 1, 1};
   EXPECT_DOUBLE_EQ(FusedDistance(a, b, s), 3.0 / 3 + 5.0 / 10);
   EXPECT_DOUBLE_EQ(FusedDistance(a, a, s), 0);
   // A vector in the version-1 layout (63 energies only): the groups it lacks count 0, nothing

@@ -81,11 +81,12 @@ TEST(RetrievalEvalTest, BandaiRankingQuality) {
     EnergyMode mode;
     double p5, map, top1;
   };
-  // Measured 2026-12-14: see the README table.
-  // rotvec 0.818 / 0.790 / 0.833, euler 0.778 / 0.766 / 0.767, paper 0.773 / 0.717 / 0.767.
-  const Floor floors[] = {{EnergyMode::kRotvec, 0.80, 0.77, 0.81},
-                          {EnergyMode::kEuler, 0.76, 0.75, 0.74},
-                          {EnergyMode::kPaper, 0.75, 0.70, 0.74}};
+  // Measured 2026-12-15 (signature version 3): see the README table.
+  // rotvec 0.856 / 0.829 / 0.822, euler 0.829 / 0.820 / 0.800, paper 0.820 / 0.790 / 0.800.
+  // The target is rotvec P@5 >= 0.85 and mAP >= 0.75.
+  const Floor floors[] = {{EnergyMode::kRotvec, 0.85, 0.82, 0.81},
+                          {EnergyMode::kEuler, 0.82, 0.81, 0.79},
+                          {EnergyMode::kPaper, 0.81, 0.78, 0.79}};
   for (const Floor& floor : floors) {
     AnalysisOptions o;
     o.energy.mode = floor.mode;
