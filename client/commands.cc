@@ -7,6 +7,7 @@ void RegisterAll(CLI::App& app, GlobalOptions& global) {
   RegisterAnalyzeCommand(app, global);
   RegisterBlendCommand(app, global);
   RegisterEvalRetrievalCommand(app, global);
+  RegisterPlotCommand(app, global);
   // Remote commands (talk to motiondbd).
   RegisterUploadCommand(app, global);
   RegisterListCommand(app, global);
@@ -16,6 +17,7 @@ void RegisterAll(CLI::App& app, GlobalOptions& global) {
   RegisterStatsCommand(app, global);
   RegisterSimilarCommand(app, global);
   RegisterRecommendCommand(app, global);
+  RegisterHealthCommand(app, global);
 }
 
 }  // namespace motiondb::cli

@@ -20,6 +20,7 @@ void RegisterAll(CLI::App& app, GlobalOptions& global);
 void RegisterAnalyzeCommand(CLI::App& app, GlobalOptions& global);
 void RegisterBlendCommand(CLI::App& app, GlobalOptions& global);
 void RegisterEvalRetrievalCommand(CLI::App& app, GlobalOptions& global);
+void RegisterPlotCommand(CLI::App& app, GlobalOptions& global);  // local files or stored ids
 // Remote commands (talk to motiondbd; client/rpc_client.h).
 void RegisterUploadCommand(CLI::App& app, GlobalOptions& global);
 void RegisterListCommand(CLI::App& app, GlobalOptions& global);
@@ -29,5 +30,6 @@ void RegisterDownloadCommand(CLI::App& app, GlobalOptions& global);
 void RegisterStatsCommand(CLI::App& app, GlobalOptions& global);
 void RegisterSimilarCommand(CLI::App& app, GlobalOptions& global);
 void RegisterRecommendCommand(CLI::App& app, GlobalOptions& global);
+void RegisterHealthCommand(CLI::App& app, GlobalOptions& global);
 
 }  // namespace motiondb::cli

@@ -24,6 +24,24 @@ Result<std::unique_ptr<Daemon>> Daemon::Start(const ServerConfig& config, Log& l
   limits.max_clip_bytes = config.max_clip_bytes;
   limits.max_frames = config.max_frames;
   d->service_ = std::make_unique<MotionDbService>(*d->repo_, log, limits);
+  if (!config.metrics_listen.empty()) {
+    Repository* repo = d->repo_.get();
+    d->metrics_ = std::make_unique<Metrics>(MOTIONDB_VERSION, [repo]() -> Result<LibraryGauges> {
+      auto stats = repo->GetStats();
+      if (!stats.ok()) return stats.status();
+      return LibraryGauges{stats->clips, stats->total_frames, stats->skeletons,
+                           stats->database_bytes};
+    });
+    d->service_->set_metrics(d->metrics_.get());
+    auto http = MetricsHttpServer::Start(config.metrics_listen, *d->metrics_);
+    if (!http.ok()) return http.status();
+    d->metrics_http_ = std::move(http).value();
+    const std::string& mhost = d->metrics_http_->host();
+    const std::string metrics_address =
+        (mhost.find(':') != std::string::npos ? "[" + mhost + "]" : mhost) + ":" +
+        std::to_string(d->metrics_http_->port());
+    log.Info("metrics_listening", {{"address", metrics_address}, {"path", "/metrics"}});
+  }
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -51,6 +69,7 @@ void Daemon::Shutdown(std::chrono::system_clock::time_point deadline) {
     server_->Wait();
     server_.reset();
   }
+  metrics_http_.reset();  // before the repository it reads
   service_.reset();
   repo_.reset();  // closes the database after the last call has finished
 }

@@ -10,6 +10,8 @@
 
 #include "server/config.h"
 #include "server/logging.h"
+#include "server/metrics.h"
+#include "server/metrics_http.h"
 #include "server/service_impl.h"
 #include "storage/repository.h"
 
@@ -27,6 +29,8 @@ class Daemon {
   Daemon& operator=(const Daemon&) = delete;
 
   int port() const { return port_; }
+  // The metrics HTTP port (config.metrics_listen), 0 when metrics are off.
+  int metrics_port() const { return metrics_http_ ? metrics_http_->port() : 0; }
   // Marks the health service NOT_SERVING, lets in-flight calls finish until the deadline
   // (cancelling those still running then), waits for the server to stop and closes the
   // database. Idempotent.
@@ -37,6 +41,8 @@ class Daemon {
   std::unique_ptr<Repository> repo_;
   std::unique_ptr<MotionDbService> service_;
   std::unique_ptr<grpc::Server> server_;
+  std::unique_ptr<Metrics> metrics_;                 // null when metrics_listen is empty
+  std::unique_ptr<MetricsHttpServer> metrics_http_;  // reads metrics_ and repo_
   int port_ = 0;
 };
 

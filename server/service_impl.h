@@ -12,6 +12,7 @@
 #include "engine/bvh_reader.h"
 #include "motiondb/v1/motiondb.grpc.pb.h"
 #include "server/logging.h"
+#include "server/metrics.h"
 #include "server/ranking_cache.h"
 #include "storage/repository.h"
 
@@ -50,6 +51,9 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   grpc::Status GetStats(Ctx* ctx, const v1::GetStatsRequest* request,
                         v1::GetStatsResponse* response) override;
 
+  // Every finished call is counted here too when set (metrics.h); must outlive the service.
+  void set_metrics(Metrics* metrics) { metrics_ = metrics; }
+
  private:
   // Runs body, logs one line for the call, turns an escaped exception into INTERNAL.
   template <typename Body>
@@ -62,6 +66,7 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   const std::chrono::steady_clock::time_point started_;
   std::atomic<std::uint64_t> next_request_id_{1};
   RankingCache ranking_;  // the library's RankingIndex per settings, for FindSimilar
+  Metrics* metrics_ = nullptr;  // not owned; null when metrics are off
 };
 
 }  // namespace motiondb::server

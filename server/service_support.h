@@ -91,6 +91,7 @@ grpc::Status MotionDbService::Call(const char* method, Ctx* ctx, Body&& body) {
                             status.error_code() == grpc::StatusCode::UNKNOWN ||
                             status.error_code() == grpc::StatusCode::DATA_LOSS;
   log_.Event(server_fault ? spdlog::level::err : spdlog::level::info, "call", fields);
+  if (metrics_) metrics_->ObserveCall(method, GrpcCodeName(status.error_code()), ms / 1000.0);
   return status;
 }
 

@@ -35,6 +35,11 @@ if(INTEGRATION_SOURCES AND TARGET motiondbd)
   motiondb_test_suite(integration_tests integration motiondb_engine motiondb_proto
     nlohmann_json::nlohmann_json)
   add_dependencies(integration_tests motiondbd motiondb)
+  # plot_test reads the PNGs with cairo; metrics_test scrapes /metrics with cpp-httplib.
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(TEST_CAIRO REQUIRED IMPORTED_TARGET cairo)
+  pkg_check_modules(TEST_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+  target_link_libraries(integration_tests PRIVATE PkgConfig::TEST_CAIRO PkgConfig::TEST_HTTPLIB)
   # The Python client package (client/python, assembled in build/python) against the same
   # daemon: tests/python/test_client.py. Debian's python3 is used because python3-grpcio
   # installs there (a pyenv python3 on PATH may not have it).
@@ -64,5 +69,18 @@ if(INTEGRATION_SOURCES AND TARGET motiondbd)
       set_tests_properties(${tool}_import PROPERTIES LABELS tools SKIP_RETURN_CODE 77
         TIMEOUT 600 ENVIRONMENT "${python_env}")
     endforeach()
+  endif()
+endif()
+
+# deploy/ checked as far as this machine allows (tests/deploy/deploy_test.py): the systemd unit
+# (systemd-analyze verify), the k8s manifests (parsed, probes and ports matching the config),
+# the example configs loaded by the real motiondbd, the Dockerfile's build steps = README's.
+if(TARGET motiondbd AND TARGET motiondb)
+  find_program(MOTIONDB_DEPLOY_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(MOTIONDB_DEPLOY_PYTHON)
+    add_test(NAME deploy_files
+      COMMAND ${MOTIONDB_DEPLOY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/deploy_test.py
+        --source ${PROJECT_SOURCE_DIR} --bin-dir ${PROJECT_BINARY_DIR}/bin)
+    set_tests_properties(deploy_files PROPERTIES LABELS deploy TIMEOUT 60)
   endif()
 endif()
