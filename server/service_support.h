@@ -58,6 +58,9 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
     }
     bytes->append(chunk);
   }
+  // Read() also ends when the call is cancelled (client gone, deadline, shutdown past its
+  // grace): the bytes so far are a prefix, never to be taken for the whole clip.
+  if (ctx->IsCancelled()) return Cancelled(ctx);
   if (bytes->empty()) {
     return GrpcError(grpc::StatusCode::INVALID_ARGUMENT, "no clip bytes after the header");
   }

@@ -11,7 +11,9 @@ Status SqliteStatus(int rc, sqlite3* db, std::string_view what) {
     case SQLITE_LOCKED:
       return Unavailable(message + " (database busy; retry)");
     case SQLITE_FULL:
-      return Unavailable(message + " (disk or database full)");
+      // Not transient in the UNAVAILABLE sense: retrying fails until space is freed.
+      return ResourceExhausted(message +
+                               " (disk full: free space where the database lives, then retry)");
     case SQLITE_IOERR:
       return Unavailable(message + " (I/O error)");
     case SQLITE_READONLY:

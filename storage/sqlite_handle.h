@@ -10,9 +10,9 @@
 // None of these is thread-safe: a connection and its statements are used by one thread at a
 // time (the repository hands connections out under a mutex).
 //
-// Errors: SqliteStatus maps result codes once: BUSY/LOCKED/FULL/IOERR/READONLY/CANTOPEN/
-// NOMEM -> kUnavailable; CONSTRAINT_UNIQUE/PRIMARYKEY -> kAlreadyExists, other constraint
-// violations -> kInvalidArgument; CORRUPT/NOTADB -> kInternal; anything else kInternal.
+// Errors: SqliteStatus maps result codes once: FULL -> kResourceExhausted ("disk full");
+// BUSY/LOCKED/IOERR/READONLY/CANTOPEN/NOMEM -> kUnavailable; CONSTRAINT_UNIQUE/PRIMARYKEY ->
+// kAlreadyExists, other constraint violations -> kInvalidArgument; CORRUPT/NOTADB -> kInternal; anything else kInternal.
 #pragma once
 
 #include <sqlite3.h>

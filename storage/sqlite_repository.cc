@@ -337,6 +337,13 @@ Result<std::unique_ptr<Repository>> SqliteRepositoryImpl::Open(const SqliteOptio
   Result<Database> writer = Database::Open(options.path, write_flags, options.busy_timeout_ms);
   if (!writer.ok()) return writer.status();
   Database& w = *writer;
+  if (!options.read_only && sqlite3_db_readonly(w.get(), "main") == 1) {
+    // SQLite quietly falls back to read-only when it cannot write the file; say so plainly
+    // instead of failing later on the WAL files with "unable to open database file".
+    return Unavailable("database file " + options.path +
+                       " is read-only (read-only file system or no write permission); the "
+                       "server needs it writable");
+  }
   MOTIONDB_RETURN_IF_ERROR(w.Exec("PRAGMA foreign_keys = ON"));
   if (!options.read_only) {
     MOTIONDB_RETURN_IF_ERROR(w.Exec("PRAGMA journal_mode = WAL"));

@@ -163,6 +163,8 @@ class Daemon {
 
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   std::string LogText() const { return ReadFile(log_); }
+  // The child's pid while it runs, else -1.
+  pid_t pid() const { return pid_; }
 
  private:
   fs::path db_;

@@ -1,0 +1,414 @@
+// Issue #5 "Bad requests, not just bad files": a matrix of malformed requests against a real
+// motiondbd holding real corpus clips. Every case names the exact gRPC code and a substring of
+// the message; after the matrix the server still answers and nothing was stored.
+#include <climits>
+#include <functional>
+
+#include "tests/integration/rel_support.h"
+
+namespace motiondb::testing {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Case {
+  std::string name;
+  grpc::StatusCode code;
+  std::string message;  // substring of the error message
+  std::function<grpc::Status()> call;
+};
+
+class BadRequest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (CorpusDir().empty()) GTEST_SKIP() << "shared corpus not found; this test needs real clips";
+    ASSERT_TRUE(daemon_.Start());
+    rpc_ = std::make_unique<Rpc>(daemon_.address());
+    a_text_ = ReadFile(CorpusDir() / "labelled/bandai-namco-1/dataset-1_bow_active_001.bvh");
+    // The same skeleton at another frame rate: Frame Time edited from 0.0333333 to 0.0166667.
+    std::string fast = a_text_;
+    const auto at = fast.find("Frame Time:");
+    ASSERT_NE(at, std::string::npos);
+    fast.replace(at, fast.find('\n', at) - at, "Frame Time: 0.0166667");
+    a_ = Put("bow_active.bvh", a_text_);
+    fast_ = Put("bow_active_60fps.bvh", fast);
+    other_ = Put("cmu_walk.bvh", ReadFile(CorpusDir() / "variety/cmu_iclone_002_01_walk.bvh"));
+    ASSERT_EQ(rpc_->ClipCount(), 3);
+  }
+
+  std::string Put(const std::string& name, const std::string& bytes) {
+    v1::UploadClipResponse r;
+    const grpc::Status s = rpc_->Upload(name, bytes, &r);
+    EXPECT_TRUE(s.ok()) << name << ": " << Describe(s);
+    return r.id();
+  }
+
+  grpc::Status Blend(const std::function<void(v1::BlendRequest&)>& edit) {
+    v1::BlendRequest req;
+    req.set_clip_a_id(a_);
+    req.set_clip_b_id(a_);
+    req.set_cut_a(60);
+    req.set_cut_b(30);
+    req.set_omit_bvh(true);
+    edit(req);
+    grpc::ClientContext ctx;
+    Rpc::SetTimeout(ctx, std::chrono::seconds(30));
+    v1::BlendResponse resp;
+    return rpc_->stub().Blend(&ctx, req, &resp);
+  }
+
+  grpc::Status Similar(const std::function<void(v1::FindSimilarRequest&)>& edit) {
+    v1::FindSimilarRequest req;
+    req.set_clip_id(a_);
+    edit(req);
+    grpc::ClientContext ctx;
+    Rpc::SetTimeout(ctx, std::chrono::seconds(30));
+    v1::FindSimilarResponse resp;
+    return rpc_->stub().FindSimilar(&ctx, req, &resp);
+  }
+
+  grpc::Status List(const std::function<void(v1::ListClipsRequest&)>& edit,
+                    v1::ListClipsResponse* out = nullptr) {
+    v1::ListClipsRequest req;
+    edit(req);
+    grpc::ClientContext ctx;
+    Rpc::SetTimeout(ctx, std::chrono::seconds(30));
+    v1::ListClipsResponse resp;
+    return rpc_->stub().ListClips(&ctx, req, out ? out : &resp);
+  }
+
+  // Sends the given messages as an UploadClip stream, in order.
+  grpc::Status UploadStream(const std::vector<v1::UploadClipRequest>& messages) {
+    grpc::ClientContext ctx;
+    Rpc::SetTimeout(ctx, std::chrono::seconds(30));
+    v1::UploadClipResponse resp;
+    auto writer = rpc_->stub().UploadClip(&ctx, &resp);
+    for (const auto& m : messages) {
+      if (!writer->Write(m)) break;
+    }
+    writer->WritesDone();
+    return writer->Finish();
+  }
+
+  static v1::UploadClipRequest Header(const std::string& name) {
+    v1::UploadClipRequest m;
+    m.mutable_header()->set_name(name);
+    return m;
+  }
+  static v1::UploadClipRequest Chunk(const std::string& bytes) {
+    v1::UploadClipRequest m;
+    m.set_chunk(bytes);
+    return m;
+  }
+
+  void Run(const std::vector<Case>& cases) {
+    for (const Case& c : cases) {
+      SCOPED_TRACE(c.name);
+      const grpc::Status s = c.call();
+      EXPECT_EQ(s.error_code(), c.code) << c.name << " -> " << Describe(s);
+      EXPECT_NE(s.error_message().find(c.message), std::string::npos)
+          << c.name << " -> " << Describe(s) << "\nexpected to contain: " << c.message;
+    }
+  }
+
+  TempDir dir_{"bad_request"};
+  Daemon daemon_{dir_.path() / "db.sqlite", dir_.path() / "daemon.log"};
+  std::unique_ptr<Rpc> rpc_;
+  std::string a_text_, a_, fast_, other_;
+};
+
+const std::string kUnknownId(64, 'a');
+
+TEST_F(BadRequest, BlendMatrix) {
+  using C = grpc::StatusCode;
+  // bow_active has 128 frames (0..127).
+  Run({
+      {"valid baseline", C::OK, "", [&] { return Blend([](auto&) {}); }},
+      {"cut_a past the end", C::INVALID_ARGUMENT,
+       "cut_a must be in [0, 127] (A has 128 frames), got 128",
+       [&] { return Blend([](auto& r) { r.set_cut_a(128); }); }},
+      {"cut_a negative", C::INVALID_ARGUMENT, "cut_a must be in [0, 127]",
+       [&] { return Blend([](auto& r) { r.set_cut_a(-1); }); }},
+      {"cut_a INT_MAX", C::INVALID_ARGUMENT, "got 2147483647",
+       [&] { return Blend([](auto& r) { r.set_cut_a(INT_MAX); }); }},
+      {"cut_b past the end", C::INVALID_ARGUMENT,
+       "cut_b must be in [0, 127] (B has 128 frames), got 500",
+       [&] { return Blend([](auto& r) { r.set_cut_b(500); }); }},
+      {"cut_b negative", C::INVALID_ARGUMENT, "cut_b must be in [0, 127]",
+       [&] { return Blend([](auto& r) { r.set_cut_b(INT_MIN); }); }},
+      {"before negative", C::INVALID_ARGUMENT, "before must be >= 1, got -3",
+       [&] { return Blend([](auto& r) { r.set_before(-3); }); }},
+      {"after negative", C::INVALID_ARGUMENT, "after must be >= 1, got -1",
+       [&] { return Blend([](auto& r) { r.set_after(-1); }); }},
+      {"window before larger than A's frames before the cut", C::INVALID_ARGUMENT,
+       "before must be in [1, cut_a = 60] so that t1 = cut_a - before >= 0, got 61",
+       [&] { return Blend([](auto& r) { r.set_before(61); }); }},
+      {"window before larger than the clip", C::INVALID_ARGUMENT, "got 1000",
+       [&] { return Blend([](auto& r) { r.set_before(1000); }); }},
+      {"window 0 means the default 10, which does not fit before cut_a 5", C::INVALID_ARGUMENT,
+       "before = 0 asks for the default, 10",
+       [&] { return Blend([](auto& r) { r.set_cut_a(5); }); }},
+      {"window after past B's end", C::INVALID_ARGUMENT,
+       "cut_b + after must be a frame of B: cut_b 120 + after 10 > 127",
+       [&] {
+         return Blend([](auto& r) {
+           r.set_cut_b(120);
+           r.set_after(10);
+         });
+       }},
+      {"window after larger than the clip", C::INVALID_ARGUMENT,
+       "after must be in [1, 127] for B's 128 frames",
+       [&] {
+         return Blend([](auto& r) {
+           r.set_cut_b(0);
+           r.set_after(INT_MAX);
+         });
+       }},
+      {"different skeletons", C::FAILED_PRECONDITION, "clips differ: joint count 22 vs",
+       [&] {
+         return Blend([&](auto& r) {
+           r.set_clip_b_id(other_);
+           r.set_cut_b(10);
+         });
+       }},
+      {"different frame rates", C::FAILED_PRECONDITION, "clips differ: frame time",
+       [&] { return Blend([&](auto& r) { r.set_clip_b_id(fast_); }); }},
+      {"unknown clip A", C::NOT_FOUND, "clip_a: no clip with id " + kUnknownId,
+       [&] { return Blend([&](auto& r) { r.set_clip_a_id(kUnknownId); }); }},
+      {"unknown clip B", C::NOT_FOUND, "clip_b: no clip with id " + kUnknownId,
+       [&] { return Blend([&](auto& r) { r.set_clip_b_id(kUnknownId); }); }},
+      {"empty clip A id", C::INVALID_ARGUMENT, "clip_a: clip id must be 64 lowercase hex digits",
+       [&] { return Blend([](auto& r) { r.set_clip_a_id(""); }); }},
+      {"malformed clip B id", C::INVALID_ARGUMENT,
+       "clip_b: clip id must be 64 lowercase hex digits",
+       [&] { return Blend([&](auto& r) { r.set_clip_b_id(std::string(64, 'G')); }); }},
+      {"store with a NUL in the name", C::INVALID_ARGUMENT,
+       "clip name must be 1-1024 bytes without NUL",
+       [&] {
+         return Blend([](auto& r) {
+           r.set_store(true);
+           r.set_store_name(std::string("a\0b", 3));
+         });
+       }},
+  });
+  EXPECT_EQ(rpc_->ClipCount(), 3) << "a refused blend stored something";
+}
+
+TEST_F(BadRequest, SimilarListGetDeleteDownloadMatrix) {
+  using C = grpc::StatusCode;
+  v1::ListClipsResponse first;
+  ASSERT_TRUE(List([](auto& r) { r.set_page_size(1); }, &first).ok());
+  const std::string token = first.next_page_token();
+  ASSERT_FALSE(token.empty());
+  std::string tampered = token;
+  tampered[tampered.size() / 2] = tampered[tampered.size() / 2] == '0' ? '1' : '0';
+  Run({
+      {"similar: neither clip_id nor bvh", C::INVALID_ARGUMENT, "set clip_id or bvh",
+       [&] { return Similar([](auto& r) { r.clear_clip_id(); }); }},
+      {"similar: unknown id", C::NOT_FOUND, "no clip with id " + kUnknownId,
+       [&] { return Similar([](auto& r) { r.set_clip_id(kUnknownId); }); }},
+      {"similar: empty id", C::INVALID_ARGUMENT, "clip id must be 64 lowercase hex digits",
+       [&] { return Similar([](auto& r) { r.set_clip_id(""); }); }},
+      {"similar: limit huge", C::INVALID_ARGUMENT, "limit must be 1..1000",
+       [&] { return Similar([](auto& r) { r.set_limit(INT_MAX); }); }},
+      {"similar: limit negative", C::INVALID_ARGUMENT, "limit must be 1..1000",
+       [&] { return Similar([](auto& r) { r.set_limit(-1); }); }},
+      {"similar: unknown energy mode", C::INVALID_ARGUMENT,
+       "settings.energy_mode: unknown value 99",
+       [&] {
+         return Similar([](auto& r) {
+           r.mutable_settings()->set_energy_mode(static_cast<v1::EnergyMode>(99));
+         });
+       }},
+      {"similar: unknown normalization", C::INVALID_ARGUMENT,
+       "settings.normalization: unknown value -4",
+       [&] {
+         return Similar([](auto& r) {
+           r.mutable_settings()->set_normalization(static_cast<v1::Normalization>(-4));
+         });
+       }},
+      {"similar: clusters out of range", C::INVALID_ARGUMENT,
+       "settings.clusters: must be 0 (automatic) to 64, got 65",
+       [&] { return Similar([](auto& r) { r.mutable_settings()->set_clusters(65); }); }},
+      {"similar: negative clusters", C::INVALID_ARGUMENT, "got -1",
+       [&] { return Similar([](auto& r) { r.mutable_settings()->set_clusters(-1); }); }},
+      {"similar: unknown rule", C::INVALID_ARGUMENT, "rule: unknown value 7",
+       [&] { return Similar([](auto& r) { r.set_rule(static_cast<v1::SimilarityRule>(7)); }); }},
+      {"similar: unknown order", C::INVALID_ARGUMENT, "order must be VERDICT_FIRST or DISTANCE",
+       [&] { return Similar([](auto& r) { r.set_order(static_cast<v1::SimilarOrder>(5)); }); }},
+      {"similar: bvh query that is not BVH", C::INVALID_ARGUMENT,
+       "1:1: expected 'HIERARCHY', found 'hello'",
+       [&] { return Similar([](auto& r) { r.set_bvh("hello world"); }); }},
+      {"list: page token never issued", C::INVALID_ARGUMENT,
+       "page token was not issued by this server for this query",
+       [&] { return List([](auto& r) { r.set_page_token("not-a-token"); }); }},
+      {"list: page token of plausible shape never issued", C::INVALID_ARGUMENT,
+       "page token was not issued by this server",
+       [&] { return List([](auto& r) { r.set_page_token(std::string(120, 'a')); }); }},
+      {"list: tampered page token", C::INVALID_ARGUMENT, "page token was not issued by this server",
+       [&] { return List([&](auto& r) { r.set_page_token(tampered); }); }},
+      {"list: token reused with another filter", C::INVALID_ARGUMENT,
+       "page token was issued for a different filter",
+       [&] {
+         return List([&](auto& r) {
+           r.set_page_token(token);
+           r.set_name_prefix("bow");
+         });
+       }},
+      {"list: genuine token", C::OK, "",
+       [&] {
+         return List([&](auto& r) {
+           r.set_page_token(token);
+           r.set_page_size(1);
+         });
+       }},
+      {"list: negative page size", C::INVALID_ARGUMENT, "page_size must be >= 0",
+       [&] { return List([](auto& r) { r.set_page_size(-1); }); }},
+      {"list: bad tag key", C::INVALID_ARGUMENT, "must be 1-64 characters",
+       [&] { return List([](auto& r) { (*r.mutable_tags())["bad key!"] = "x"; }); }},
+      {"get: unknown id", C::NOT_FOUND, "no clip with id " + kUnknownId,
+       [&] {
+         grpc::ClientContext ctx;
+         v1::GetClipRequest req;
+         req.set_id(kUnknownId);
+         v1::GetClipResponse resp;
+         return rpc_->stub().GetClip(&ctx, req, &resp);
+       }},
+      {"get: empty id", C::INVALID_ARGUMENT,
+       "clip id must be 64 lowercase hex digits (SHA-256), got \"\"",
+       [&] {
+         grpc::ClientContext ctx;
+         v1::GetClipRequest req;
+         v1::GetClipResponse resp;
+         return rpc_->stub().GetClip(&ctx, req, &resp);
+       }},
+      {"delete: unknown id", C::NOT_FOUND, "no clip with id " + kUnknownId,
+       [&] {
+         grpc::ClientContext ctx;
+         v1::DeleteClipRequest req;
+         req.set_id(kUnknownId);
+         v1::DeleteClipResponse resp;
+         return rpc_->stub().DeleteClip(&ctx, req, &resp);
+       }},
+      {"delete: uppercase id", C::INVALID_ARGUMENT, "clip id must be 64 lowercase hex digits",
+       [&] {
+         grpc::ClientContext ctx;
+         v1::DeleteClipRequest req;
+         req.set_id(std::string(64, 'A'));
+         v1::DeleteClipResponse resp;
+         return rpc_->stub().DeleteClip(&ctx, req, &resp);
+       }},
+      {"download: unknown id", C::NOT_FOUND, "no clip with id " + kUnknownId,
+       [&] {
+         std::string bytes;
+         return rpc_->Download(kUnknownId, &bytes);
+       }},
+      {"download: negative chunk size", C::INVALID_ARGUMENT, "chunk_bytes must be >= 0",
+       [&] {
+         grpc::ClientContext ctx;
+         v1::DownloadClipRequest req;
+         req.set_id(a_);
+         req.set_chunk_bytes(-1);
+         auto reader = rpc_->stub().DownloadClip(&ctx, req);
+         v1::DownloadClipResponse msg;
+         while (reader->Read(&msg)) {
+         }
+         return reader->Finish();
+       }},
+  });
+  // A huge page size is coerced to the maximum (AIP-158), not refused.
+  v1::ListClipsResponse all;
+  ASSERT_TRUE(List([](auto& r) { r.set_page_size(INT_MAX); }, &all).ok());
+  EXPECT_EQ(all.clips_size(), 3);
+  // A token from another database (another secret) is refused too.
+  TempDir other_dir("bad_request_other");
+  Daemon other(other_dir.path() / "db.sqlite", other_dir.path() / "daemon.log");
+  ASSERT_TRUE(other.Start());
+  {
+    Rpc o(other.address());
+    grpc::ClientContext ctx;
+    v1::ListClipsRequest req;
+    req.set_page_token(token);
+    v1::ListClipsResponse resp;
+    const grpc::Status s = o.stub().ListClips(&ctx, req, &resp);
+    EXPECT_EQ(s.error_code(), C::INVALID_ARGUMENT) << Describe(s);
+    EXPECT_NE(s.error_message().find("page token was not issued by this server"),
+              std::string::npos);
+  }
+  EXPECT_EQ(other.Stop(), 0);
+  EXPECT_EQ(rpc_->ClipCount(), 3);
+}
+
+TEST_F(BadRequest, UploadStreamMatrix) {
+  using C = grpc::StatusCode;
+  Run({
+      {"empty stream", C::INVALID_ARGUMENT, "empty stream: expected a header first",
+       [&] { return UploadStream({}); }},
+      {"chunk before the header", C::INVALID_ARGUMENT, "the first message must be a header",
+       [&] {
+         return UploadStream({Chunk(a_text_), Header("x.bvh")});
+       }},
+      {"two headers", C::INVALID_ARGUMENT,
+       "only chunks may follow the header (got a second header)",
+       [&] {
+         return UploadStream({Header("x.bvh"), Chunk(a_text_.substr(0, 100)), Header("y.bvh")});
+       }},
+      {"two headers in a row", C::INVALID_ARGUMENT, "got a second header",
+       [&] {
+         return UploadStream({Header("x.bvh"), Header("y.bvh")});
+       }},
+      {"header only", C::INVALID_ARGUMENT, "no clip bytes after the header",
+       [&] { return UploadStream({Header("x.bvh")}); }},
+      {"empty name", C::INVALID_ARGUMENT, "clip name must be 1-1024 bytes",
+       [&] {
+         return UploadStream({Header(""), Chunk(BvhVariant(a_text_, 1))});
+       }},
+      {"name of 2000 bytes", C::INVALID_ARGUMENT, "clip name must be 1-1024 bytes",
+       [&] {
+         return UploadStream({Header(std::string(2000, 'n')), Chunk(BvhVariant(a_text_, 1))});
+       }},
+      {"unknown settings enum", C::INVALID_ARGUMENT, "settings.energy_mode: unknown value 42",
+       [&] {
+         auto h = Header("x.bvh");
+         h.mutable_header()->mutable_settings()->set_energy_mode(static_cast<v1::EnergyMode>(42));
+         return UploadStream({h, Chunk(BvhVariant(a_text_, 1))});
+       }},
+      {"a clip cut off in the middle of the motion", C::INVALID_ARGUMENT,
+       "Frames: says 128 but the data has",
+       [&] {
+         const std::string half = a_text_.substr(0, a_text_.rfind('\n', a_text_.size() / 2) + 1);
+         return UploadStream({Header("cut.bvh"), Chunk(half)});
+       }},
+  });
+  EXPECT_EQ(rpc_->ClipCount(), 3);
+}
+
+TEST_F(BadRequest, ShortDeadlineIsDeadlineExceededAndTheServerCarriesOn) {
+  // A 52 MB upload cannot finish in 50 ms; FindSimilar with a deadline already past.
+  std::string big = a_text_;
+  const std::string rows = big.substr(big.find('\n', big.find("Frame Time:")) + 1);
+  while (big.size() < (52u << 20)) big += rows;
+  const auto t0 = Clock::now();
+  const grpc::Status up = rpc_->Upload("slow.bvh", big, nullptr, std::chrono::milliseconds(50));
+  const double up_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  EXPECT_EQ(up.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << Describe(up);
+  EXPECT_NE(up.error_message().find("eadline"), std::string::npos) << Describe(up);
+  EXPECT_LT(up_ms, 5000.0);
+
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::microseconds(1));
+  v1::FindSimilarRequest req;
+  req.set_clip_id(a_);
+  v1::FindSimilarResponse resp;
+  const grpc::Status sim = rpc_->stub().FindSimilar(&ctx, req, &resp);
+  EXPECT_EQ(sim.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << Describe(sim);
+
+  // Nothing stored; the server answers at once and a normal call succeeds.
+  EXPECT_TRUE(daemon_.Serving());
+  EXPECT_EQ(rpc_->ClipCount(), 3);
+  EXPECT_TRUE(Similar([](auto&) {}).ok());
+  EXPECT_EQ(daemon_.Stop(), 0);
+}
+
+}  // namespace
+}  // namespace motiondb::testing
