@@ -12,7 +12,8 @@
 //
 // Errors: SqliteStatus maps result codes once: FULL -> kResourceExhausted ("disk full");
 // BUSY/LOCKED/IOERR/READONLY/CANTOPEN/NOMEM -> kUnavailable; CONSTRAINT_UNIQUE/PRIMARYKEY ->
-// kAlreadyExists, other constraint violations -> kInvalidArgument; CORRUPT/NOTADB -> kInternal; anything else kInternal.
+// kAlreadyExists, other constraint violations -> kInvalidArgument; CORRUPT/NOTADB -> kInternal;
+// anything else kInternal.
 #pragma once
 
 #include <sqlite3.h>
