@@ -12,6 +12,14 @@ struct GlobalOptions {
   std::string server;  // empty: $MOTIONDB_SERVER, else 127.0.0.1:50051
   bool json = false;
   int exit_code = 0;
+  // Security of remote commands (README "Security"); each empty falls back to its MOTIONDB_*
+  // environment variable. A token is sent as "authorization: Bearer <token>" on every call.
+  std::string token;            // $MOTIONDB_TOKEN
+  std::string ca_cert;          // $MOTIONDB_CA_CERT: PEM CA that signed the server's certificate
+  std::string client_cert;      // $MOTIONDB_CLIENT_CERT: PEM certificate for mutual TLS
+  std::string client_key;       // $MOTIONDB_CLIENT_KEY: its PEM private key
+  std::string tls_server_name;  // $MOTIONDB_TLS_SERVER_NAME: name to verify instead of the host
+  bool tls = false;             // TLS with the system's roots (implied by ca_cert / client_cert)
 };
 
 void RegisterAll(CLI::App& app, GlobalOptions& global);
@@ -30,7 +38,6 @@ void RegisterDownloadCommand(CLI::App& app, GlobalOptions& global);
 void RegisterStatsCommand(CLI::App& app, GlobalOptions& global);
 void RegisterSimilarCommand(CLI::App& app, GlobalOptions& global);
 void RegisterRecommendCommand(CLI::App& app, GlobalOptions& global);
-void RegisterBenchUploadCommand(CLI::App& app, GlobalOptions& global);  // ingest benchmark
 void RegisterHealthCommand(CLI::App& app, GlobalOptions& global);
 
 }  // namespace motiondb::cli

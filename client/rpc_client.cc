@@ -1,8 +1,12 @@
 #include "client/rpc_client.h"
 
+#include <grpcpp/support/client_interceptor.h>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <iomanip>
 #include <sstream>
 
@@ -14,13 +18,118 @@ std::string ServerAddress(const GlobalOptions& global) {
   return "127.0.0.1:50051";
 }
 
+namespace {
+
+// The option's value, else the environment variable's, else "".
+std::string OptionOrEnv(const std::string& value, const char* env) {
+  if (!value.empty()) return value;
+  const char* v = std::getenv(env);
+  return v != nullptr ? std::string(v) : std::string();
+}
+
+bool ReadPemFile(const char* option, const std::string& path, std::string* out,
+                 std::string* error) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    *error = std::string(option) + " " + path + ": cannot be read";
+    return false;
+  }
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  *out = ss.str();
+  if (out->find("-----BEGIN ") == std::string::npos) {
+    *error = std::string(option) + " " + path + ": not a PEM file";
+    return false;
+  }
+  return true;
+}
+
+// Adds "authorization: Bearer <token>" to every call's metadata. An interceptor rather than
+// call credentials because gRPC sends call credentials only over TLS, and tokens are also
+// accepted on plaintext loopback.
+class BearerInterceptor : public grpc::experimental::Interceptor {
+ public:
+  explicit BearerInterceptor(const std::string* value) : value_(value) {}
+  void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
+    if (methods->QueryInterceptionHookPoint(
+            grpc::experimental::InterceptionHookPoints::PRE_SEND_INITIAL_METADATA)) {
+      methods->GetSendInitialMetadata()->insert({"authorization", *value_});
+    }
+    methods->Proceed();
+  }
+
+ private:
+  const std::string* value_;
+};
+
+class BearerInterceptorFactory : public grpc::experimental::ClientInterceptorFactoryInterface {
+ public:
+  explicit BearerInterceptorFactory(std::string token) : value_("Bearer " + std::move(token)) {}
+  grpc::experimental::Interceptor* CreateClientInterceptor(
+      grpc::experimental::ClientRpcInfo*) override {
+    return new BearerInterceptor(&value_);  // gRPC owns and deletes it
+  }
+
+ private:
+  std::string value_;  // lives as long as the channel, which owns the factory
+};
+
+bool IsMetadataValue(const std::string& s) {
+  return std::all_of(s.begin(), s.end(), [](char c) { return c >= 0x20 && c < 0x7f; });
+}
+
+}  // namespace
+
+std::string BearerToken(const GlobalOptions& global) {
+  return OptionOrEnv(global.token, "MOTIONDB_TOKEN");
+}
+
+bool MakeChannelCredentials(const GlobalOptions& global,
+                            std::shared_ptr<grpc::ChannelCredentials>* credentials,
+                            std::string* error) {
+  const std::string ca = OptionOrEnv(global.ca_cert, "MOTIONDB_CA_CERT");
+  const std::string cert = OptionOrEnv(global.client_cert, "MOTIONDB_CLIENT_CERT");
+  const std::string key = OptionOrEnv(global.client_key, "MOTIONDB_CLIENT_KEY");
+  if (cert.empty() != key.empty()) {
+    *error = cert.empty() ? "--client-key needs --client-cert (mutual TLS takes both)"
+                          : "--client-cert needs --client-key (mutual TLS takes both)";
+    return false;
+  }
+  if (!global.tls && ca.empty() && cert.empty()) {
+    *credentials = grpc::InsecureChannelCredentials();
+    return true;
+  }
+  grpc::SslCredentialsOptions options;
+  if (!ca.empty() && !ReadPemFile("--ca-cert", ca, &options.pem_root_certs, error)) return false;
+  if (!cert.empty()) {
+    if (!ReadPemFile("--client-cert", cert, &options.pem_cert_chain, error)) return false;
+    if (!ReadPemFile("--client-key", key, &options.pem_private_key, error)) return false;
+  }
+  *credentials = grpc::SslCredentials(options);
+  return true;
+}
+
 std::unique_ptr<v1::MotionDb::Stub> MakeStub(const GlobalOptions& global) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(-1);  // the server's caps are the ones that matter
   args.SetMaxSendMessageSize(-1);
-  auto channel =
-      grpc::CreateCustomChannel(ServerAddress(global), grpc::InsecureChannelCredentials(), args);
-  return v1::MotionDb::NewStub(channel);
+  std::shared_ptr<grpc::ChannelCredentials> credentials;
+  std::string error;
+  if (!MakeChannelCredentials(global, &credentials, &error)) std::exit(ReportUsageError(error));
+  const std::string name = OptionOrEnv(global.tls_server_name, "MOTIONDB_TLS_SERVER_NAME");
+  if (!name.empty()) args.SetSslTargetNameOverride(name);
+  const std::string token = BearerToken(global);
+  if (token.empty()) {
+    return v1::MotionDb::NewStub(
+        grpc::CreateCustomChannel(ServerAddress(global), credentials, args));
+  }
+  if (!IsMetadataValue(token)) {
+    std::exit(ReportUsageError("--token / MOTIONDB_TOKEN: only printable ASCII is allowed"));
+  }
+  std::vector<std::unique_ptr<grpc::experimental::ClientInterceptorFactoryInterface>> factories;
+  factories.push_back(std::make_unique<BearerInterceptorFactory>(token));
+  return v1::MotionDb::NewStub(grpc::experimental::CreateCustomChannelWithInterceptors(
+      ServerAddress(global), credentials, args, std::move(factories)));
 }
 
 std::unique_ptr<grpc::ClientContext> MakeContext(std::chrono::seconds timeout) {

@@ -23,7 +23,18 @@ namespace v1 = ::motiondb::v1;
 
 // --server, else $MOTIONDB_SERVER, else 127.0.0.1:50051.
 std::string ServerAddress(const GlobalOptions& global);
-// A stub on an insecure channel (loopback by default) with no client-side message cap.
+// The channel's credentials from the security options (or their MOTIONDB_* variables):
+// plaintext unless --ca-cert, --client-cert or --tls is given; TLS verifying the server with
+// --ca-cert (else the system's roots); a client certificate for mutual TLS with --client-cert
+// and --client-key (both or neither). false with *error naming the option and file otherwise.
+bool MakeChannelCredentials(const GlobalOptions& global,
+                            std::shared_ptr<grpc::ChannelCredentials>* credentials,
+                            std::string* error);
+// The bearer token: --token, else $MOTIONDB_TOKEN, else empty (no authorization sent).
+std::string BearerToken(const GlobalOptions& global);
+// A stub with no client-side message cap, on a channel secured as MakeChannelCredentials says,
+// sending the bearer token (if any) on every call. Bad security options print
+// "error: ..." and exit the process with code 2 (they are command-line input errors).
 std::unique_ptr<v1::MotionDb::Stub> MakeStub(const GlobalOptions& global);
 // A context with a deadline (seconds from now); calls fail DEADLINE_EXCEEDED past it.
 std::unique_ptr<grpc::ClientContext> MakeContext(

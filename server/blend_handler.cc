@@ -4,12 +4,20 @@
 #include "engine/blend.h"
 #include "engine/bvh_writer.h"
 #include "server/service_support.h"
+#include "server/text_validation.h"
 
 namespace motiondb::server {
 
 grpc::Status MotionDbService::Blend(Ctx* ctx, const v1::BlendRequest* request,
                                     v1::BlendResponse* response) {
-  return Call("Blend", ctx, [&]() -> grpc::Status {
+  // Blend without store only reads; storing the result needs write (auth.h).
+  return Call("Blend", ctx, RequiredRoleForBlend(request->store()), [&]() -> grpc::Status {
+    if (request->store()) {
+      if (!request->store_name().empty()) {
+        if (auto bad = ValidateClipName("store_name", request->store_name()); !bad.ok()) return bad;
+      }
+      if (auto bad = ValidateTagValues(request->tags()); !bad.ok()) return bad;
+    }
     BlendOptions options;
     options.cut_a = request->cut_a();
     options.cut_b = request->cut_b();

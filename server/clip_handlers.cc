@@ -1,5 +1,6 @@
 // Clip storage RPCs: UploadClip, GetClip, ListClips, DeleteClip, DownloadClip.
 #include "server/service_support.h"
+#include "server/text_validation.h"
 
 namespace motiondb::server {
 
@@ -11,6 +12,8 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
     NewClip clip;
     grpc::Status read = ReadClipStream(ctx, reader, limits_.max_clip_bytes, &header, &clip.source);
     if (!read.ok()) return read;
+    if (auto bad = ValidateClipName("name", header.name()); !bad.ok()) return bad;
+    if (auto bad = ValidateTagValues(header.tags()); !bad.ok()) return bad;
     auto options = FromProto(header.settings());
     if (!options.ok()) return ToGrpcStatus(options.status());
     auto parsed = ReadBvh(clip.source, ReaderLimits());
@@ -55,6 +58,9 @@ grpc::Status MotionDbService::GetClip(Ctx* ctx, const v1::GetClipRequest* reques
 grpc::Status MotionDbService::ListClips(Ctx* ctx, const v1::ListClipsRequest* request,
                                         v1::ListClipsResponse* response) {
   return Call("ListClips", ctx, [&]() -> grpc::Status {
+    if (auto bad = ValidateNamePrefix(request->name_prefix()); !bad.ok()) return bad;
+    if (auto bad = ValidateTagValues(request->tags()); !bad.ok()) return bad;
+    if (auto bad = ValidatePageToken(request->page_token()); !bad.ok()) return bad;
     motiondb::ListClipsRequest req;
     req.page_size = request->page_size();
     req.page_token = request->page_token();

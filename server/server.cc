@@ -3,6 +3,7 @@
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
 
+#include "server/tls.h"
 #include "storage/open_repository.h"
 #include "storage/sqlite_repository.h"
 
@@ -13,6 +14,20 @@ constexpr const char* kServiceName = "motiondb.v1.MotionDb";
 }
 
 Result<std::unique_ptr<Daemon>> Daemon::Start(const ServerConfig& config, Log& log) {
+  // Security settings first: a refused configuration opens nothing (README "Security").
+  MOTIONDB_RETURN_IF_ERROR(CheckListenPolicy(config));
+  auto credentials = MakeServerCredentials(config);
+  if (!credentials.ok()) return credentials.status();
+  std::unique_ptr<Authorizer> authorizer = std::make_unique<Authorizer>();
+  if (!config.tokens_file.empty()) {
+    auto tokens = TokenTable::Load(config.tokens_file);
+    if (!tokens.ok()) return tokens.status();
+    authorizer = std::make_unique<Authorizer>(std::move(tokens).value());
+  }
+  if (const std::string warning = InsecureListenWarning(config); !warning.empty()) {
+    log.Warn("insecure", {{"address", config.listen}, {"warning", warning}});
+  }
+
   // --db: a postgresql:// URI or a SQLite file (storage/open_repository.h); errors hide passwords.
   auto repo = OpenRepository(config.db, {config.sqlite_synchronous, config.reader_connections});
   if (!repo.ok()) return repo.status();
@@ -24,6 +39,8 @@ Result<std::unique_ptr<Daemon>> Daemon::Start(const ServerConfig& config, Log& l
   limits.max_clip_bytes = config.max_clip_bytes;
   limits.max_frames = config.max_frames;
   d->service_ = std::make_unique<MotionDbService>(*d->repo_, log, limits);
+  d->authorizer_ = std::move(authorizer);
+  d->service_->set_authorizer(d->authorizer_.get());
   if (!config.metrics_listen.empty()) {
     Repository* repo = d->repo_.get();
     d->metrics_ = std::make_unique<Metrics>(MOTIONDB_VERSION, [repo]() -> Result<LibraryGauges> {
@@ -46,9 +63,9 @@ Result<std::unique_ptr<Daemon>> Daemon::Start(const ServerConfig& config, Log& l
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
-  // Insecure credentials: the daemon listens on loopback by default; put it behind a TLS
-  // terminating proxy before exposing it.
-  builder.AddListeningPort(config.listen, grpc::InsecureServerCredentials(), &d->port_);
+  // Plaintext unless TLS is configured; CheckListenPolicy above keeps plaintext on loopback
+  // unless insecure was asked for.
+  builder.AddListeningPort(config.listen, *credentials, &d->port_);
   builder.SetMaxReceiveMessageSize(static_cast<int>(config.max_message_bytes));
   builder.SetMaxSendMessageSize(static_cast<int>(config.max_message_bytes));
   builder.RegisterService(d->service_.get());
@@ -59,6 +76,10 @@ Result<std::unique_ptr<Daemon>> Daemon::Start(const ServerConfig& config, Log& l
   if (auto* health = d->server_->GetHealthCheckService()) {
     health->SetServingStatus(kServiceName, true);
   }
+  log.Info("security", {{"tls", TlsEnabled(config)},
+                        {"mutual_tls", TlsEnabled(config) && !config.tls_client_ca.empty()},
+                        {"tokens", d->authorizer_->token_count()},
+                        {"token_checks", d->authorizer_->enabled()}});
   return d;
 }
 

@@ -23,6 +23,8 @@ class Daemon {
  public:
   // Opens the database at config.db and starts listening on config.listen (port 0 picks a free
   // port; see port()). kUnavailable when the address cannot be bound or the database opened.
+  // Security (tls.h, auth.h): kFailedPrecondition when the listening policy refuses the address,
+  // kInvalidArgument / kNotFound for bad TLS files or tokens file; nothing is opened then.
   static Result<std::unique_ptr<Daemon>> Start(const ServerConfig& config, Log& log);
   ~Daemon();
   Daemon(const Daemon&) = delete;
@@ -38,6 +40,7 @@ class Daemon {
 
  private:
   Daemon() = default;
+  std::unique_ptr<Authorizer> authorizer_;  // token checks; outlives the service that uses it
   std::unique_ptr<Repository> repo_;
   std::unique_ptr<MotionDbService> service_;
   std::unique_ptr<grpc::Server> server_;

@@ -11,6 +11,7 @@
 
 #include "engine/bvh_reader.h"
 #include "motiondb/v1/motiondb.grpc.pb.h"
+#include "server/auth.h"
 #include "server/logging.h"
 #include "server/metrics.h"
 #include "server/ranking_cache.h"
@@ -53,11 +54,17 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
 
   // Every finished call is counted here too when set (metrics.h); must outlive the service.
   void set_metrics(Metrics* metrics) { metrics_ = metrics; }
+  // Every call is checked against its required role (auth.h) when set; must outlive the
+  // service. Unset: no token checks.
+  void set_authorizer(const Authorizer* authorizer) { authorizer_ = authorizer; }
 
  private:
   // Runs body, logs one line for the call, turns an escaped exception into INTERNAL.
+  // The caller's token must have RequiredRole(method) (or `needed`) when an authorizer is set.
   template <typename Body>
   grpc::Status Call(const char* method, Ctx* ctx, Body&& body);
+  template <typename Body>
+  grpc::Status Call(const char* method, Ctx* ctx, Role needed, Body&& body);
   BvhLimits ReaderLimits() const;
 
   Repository& repo_;
@@ -67,6 +74,7 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   std::atomic<std::uint64_t> next_request_id_{1};
   RankingCache ranking_;  // the library's RankingIndex per settings, for FindSimilar
   Metrics* metrics_ = nullptr;  // not owned; null when metrics are off
+  const Authorizer* authorizer_ = nullptr;  // not owned; null: no token checks
 };
 
 }  // namespace motiondb::server

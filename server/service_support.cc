@@ -37,4 +37,14 @@ std::string RequestId(grpc::ServerContext* ctx, std::uint64_t fallback) {
   return std::to_string(fallback);
 }
 
+AuthDecision CheckCaller(const Authorizer* authorizer, grpc::ServerContext* ctx,
+                         std::string_view method, Role needed) {
+  if (authorizer == nullptr || !authorizer->enabled()) return AuthDecision{};
+  const auto& md = ctx->client_metadata();
+  auto it = md.find("authorization");
+  std::optional<std::string_view> value;
+  if (it != md.end()) value = std::string_view(it->second.data(), it->second.size());
+  return authorizer->Check(value, method, needed);
+}
+
 }  // namespace motiondb::server

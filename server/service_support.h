@@ -67,20 +67,34 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
   return grpc::Status::OK;
 }
 
+// The authorizer's decision for this call from its "authorization" metadata (allowed when
+// authorizer is null: no token checks).
+AuthDecision CheckCaller(const Authorizer* authorizer, grpc::ServerContext* ctx,
+                         std::string_view method, Role needed);
+
 template <typename Body>
 grpc::Status MotionDbService::Call(const char* method, Ctx* ctx, Body&& body) {
+  return Call(method, ctx, RequiredRole(method), std::forward<Body>(body));
+}
+
+template <typename Body>
+grpc::Status MotionDbService::Call(const char* method, Ctx* ctx, Role needed, Body&& body) {
   const auto start = std::chrono::steady_clock::now();
   const std::string id = RequestId(ctx, next_request_id_.fetch_add(1));
   ctx->AddInitialMetadata("x-request-id", id);
-  grpc::Status status;
-  try {
-    status = body();
-  } catch (const std::exception& e) {
-    // The engine and storage return errors as values; this catches what escapes from the
-    // standard library (bad_alloc) so one bad request cannot take the daemon down.
-    status = GrpcError(grpc::StatusCode::INTERNAL, std::string("internal error: ") + e.what());
-  } catch (...) {
-    status = GrpcError(grpc::StatusCode::INTERNAL, "internal error");
+  // Checked before the body reads anything (a refused upload streams nothing into memory).
+  const AuthDecision auth = CheckCaller(authorizer_, ctx, method, needed);
+  grpc::Status status = auth.status;
+  if (status.ok()) {
+    try {
+      status = body();
+    } catch (const std::exception& e) {
+      // The engine and storage return errors as values; this catches what escapes from the
+      // standard library (bad_alloc) so one bad request cannot take the daemon down.
+      status = GrpcError(grpc::StatusCode::INTERNAL, std::string("internal error: ") + e.what());
+    } catch (...) {
+      status = GrpcError(grpc::StatusCode::INTERNAL, "internal error");
+    }
   }
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -89,6 +103,7 @@ grpc::Status MotionDbService::Call(const char* method, Ctx* ctx, Body&& body) {
                       {"code", GrpcCodeName(status.error_code())},
                       {"latency_ms", std::round(ms * 1000.0) / 1000.0},
                       {"peer", ctx->peer()}};
+  if (!auth.token_name.empty()) fields.emplace_back("token", auth.token_name);  // never the secret
   if (!status.ok()) fields.emplace_back("error", status.error_message());
   const bool server_fault = status.error_code() == grpc::StatusCode::INTERNAL ||
                             status.error_code() == grpc::StatusCode::UNKNOWN ||

@@ -98,7 +98,7 @@ class Daemon {
   // extra: more motiondbd flags. Fails the current test (and returns false) on timeout.
   bool Start(const std::vector<std::string>& extra = {}) {
     const std::string bin = (BinDir() / "motiondbd").string();
-    std::vector<std::string> args = {bin, "--listen", "127.0.0.1:0", "--db", db_.string()};
+    std::vector<std::string> args = {bin, "--listen", listen_, "--db", db_.string()};
     args.insert(args.end(), extra.begin(), extra.end());
     const std::size_t log_start = fs::exists(log_) ? fs::file_size(log_) : 0;
     pid_ = ::fork();
@@ -133,7 +133,7 @@ class Daemon {
   }
 
   bool Serving() const {
-    auto channel = grpc::CreateChannel(address(), grpc::InsecureChannelCredentials());
+    auto channel = grpc::CreateChannel(address(), credentials_);
     auto stub = grpc::health::v1::Health::NewStub(channel);
     grpc::ClientContext ctx;
     ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(500));
@@ -161,6 +161,14 @@ class Daemon {
     return -1;
   }
 
+  // Before Start: the --listen value (default 127.0.0.1:0; the harness connects to
+  // 127.0.0.1:PORT, so 0.0.0.0:0 works too) and the credentials Serving() connects with
+  // (default plaintext; a TLS daemon needs grpc::SslCredentials).
+  void set_listen(std::string listen) { listen_ = std::move(listen); }
+  void set_channel_credentials(std::shared_ptr<grpc::ChannelCredentials> credentials) {
+    credentials_ = std::move(credentials);
+  }
+
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   std::string LogText() const { return ReadFile(log_); }
   // The child's pid while it runs, else -1.
@@ -171,6 +179,8 @@ class Daemon {
   fs::path log_;
   pid_t pid_ = -1;
   int port_ = 0;
+  std::string listen_ = "127.0.0.1:0";
+  std::shared_ptr<grpc::ChannelCredentials> credentials_ = grpc::InsecureChannelCredentials();
 };
 
 }  // namespace motiondb::testing
