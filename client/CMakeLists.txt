@@ -10,3 +10,5 @@ target_include_directories(motiondb PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(motiondb PRIVATE motiondb_engine motiondb_proto CLI11::CLI11
   nlohmann_json::nlohmann_json Threads::Threads PkgConfig::CAIRO)
 target_compile_definitions(motiondb PRIVATE MOTIONDB_HAVE_RPC=1)
+# motiondb-admin (client/admin): copy/export/import of a library between backends.
+add_subdirectory(admin)

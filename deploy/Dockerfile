@@ -21,12 +21,13 @@ RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DMOTIONDB_BUILD_TESTS=OFF \
 
 # ---- runtime ----------------------------------------------------------------------------------
 FROM debian:bookworm-slim AS runtime
-# Runtime libraries only (what `ldd build/bin/motiondbd build/bin/motiondb` resolves to);
+# Runtime libraries only (what `ldd build/bin/motiondbd build/bin/motiondb` resolves to; libpq5
+# for the PostgreSQL backend, deploy/compose);
 # fonts for the text in `motiondb plot` pictures.
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       libgrpc++1.51 libgrpc29 libprotobuf32 libsqlite3-0 libssl3 libspdlog1.10 libfmt9 \
-      libcairo2 libcpp-httplib0.11 fonts-dejavu-core ca-certificates \
+      libcairo2 libcpp-httplib0.11 libpq5 fonts-dejavu-core ca-certificates \
  && rm -rf /var/lib/apt/lists/*
 RUN groupadd --system --gid 10001 motiondb \
  && useradd --system --uid 10001 --gid motiondb --home-dir /var/lib/motiondb \

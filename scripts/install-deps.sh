@@ -12,6 +12,7 @@ PACKAGES=(
   python3 python3-grpcio python3-protobuf
   clang libclang-rt-14-dev llvm
   libcairo2-dev libcpp-httplib-dev python3-yaml
+  libpq-dev postgresql nginx
 )
 
 # Optional extras, only for the tool checks (tests/tools: BVH imported into Blender and into

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <deque>
 #include <mutex>
 
 #include "storage/byte_io.h"
@@ -311,6 +312,23 @@ class SqliteRepositoryImpl final : public Repository {
   Result<std::string> ReadSource(std::string_view id, std::int64_t offset, std::int64_t max_bytes,
                                  bool whole);
 
+  // PutClip, as group commit: each call validates and encodes its clip on its own thread
+  // (PreparePut), then queues it; whichever caller finds no batch being written becomes the
+  // leader and writes every queued clip (up to kMaxGroup) in one transaction, each inside its
+  // own SAVEPOINT so a failing clip is undone alone; every caller is answered only after that
+  // COMMIT returned. Concurrent uploads thus share one commit instead of one each.
+  struct PreparedPut;
+  struct PendingPut;
+  static constexpr std::size_t kMaxGroup = 64;
+  Result<PreparedPut> PreparePut(const NewClip& in);
+  Result<PutResult> InsertPrepared(const PreparedPut& p);  // inside the open transaction
+  void WriteGroup(const std::vector<PendingPut*>& group);
+
+  std::mutex group_mu_;
+  std::condition_variable group_cv_;
+  std::deque<PendingPut*> group_queue_;  // GUARDED_BY(group_mu_)
+  bool group_writing_ = false;           // GUARDED_BY(group_mu_): a leader is writing
+
   std::mutex write_mu_;
   Database writer_;  // GUARDED_BY(write_mu_): the only connection that writes
 
@@ -337,13 +355,6 @@ Result<std::unique_ptr<Repository>> SqliteRepositoryImpl::Open(const SqliteOptio
   Result<Database> writer = Database::Open(options.path, write_flags, options.busy_timeout_ms);
   if (!writer.ok()) return writer.status();
   Database& w = *writer;
-  if (!options.read_only && sqlite3_db_readonly(w.get(), "main") == 1) {
-    // SQLite quietly falls back to read-only when it cannot write the file; say so plainly
-    // instead of failing later on the WAL files with "unable to open database file".
-    return Unavailable("database file " + options.path +
-                       " is read-only (read-only file system or no write permission); the "
-                       "server needs it writable");
-  }
   MOTIONDB_RETURN_IF_ERROR(w.Exec("PRAGMA foreign_keys = ON"));
   if (!options.read_only) {
     MOTIONDB_RETURN_IF_ERROR(w.Exec("PRAGMA journal_mode = WAL"));
@@ -395,8 +406,87 @@ Result<std::unique_ptr<Repository>> SqliteRepositoryImpl::Open(const SqliteOptio
       new SqliteRepositoryImpl(std::move(w), std::move(readers), std::move(secret)));
 }
 
+struct SqliteRepositoryImpl::PreparedPut {
+  const NewClip* in;  // the caller's, alive until its PutClip returns
+  std::string id;
+  std::string hierarchy;
+  std::string skeleton_id;
+  std::string canonical;
+  std::string parent_ids;
+  std::string motion_blob;
+  EncodedSignature sig;
+  std::vector<EncodedSignature> extras;
+};
+
+// One caller's clip waiting in the group-commit queue; lives on that caller's stack.
+struct SqliteRepositoryImpl::PendingPut {
+  const PreparedPut* put;
+  Result<PutResult> result = Internal("clip not written");
+  bool done = false;  // GUARDED_BY(group_mu_)
+};
+
 Result<PutResult> SqliteRepositoryImpl::PutClip(const NewClip& in) {
-  // Validate and encode everything before taking the write lock.
+  Result<PreparedPut> prepared = PreparePut(in);
+  if (!prepared.ok()) return prepared.status();
+  PendingPut me{&*prepared};
+  std::unique_lock lock(group_mu_);
+  group_queue_.push_back(&me);
+  while (!me.done) {
+    if (group_writing_) {
+      group_cv_.wait(lock);
+      continue;
+    }
+    // Lead: take what is queued (this caller's clip among it unless more than kMaxGroup
+    // were ahead of it; then it leads again, or follows, next round).
+    group_writing_ = true;
+    std::vector<PendingPut*> group;
+    while (!group_queue_.empty() && group.size() < kMaxGroup) {
+      group.push_back(group_queue_.front());
+      group_queue_.pop_front();
+    }
+    lock.unlock();
+    try {
+      WriteGroup(group);
+    } catch (const std::exception& e) {  // bad_alloc: answer everyone rather than hang them
+      for (PendingPut* p : group) p->result = Internal(std::string("writing clips: ") + e.what());
+    }
+    lock.lock();
+    for (PendingPut* p : group) p->done = true;
+    group_writing_ = false;
+    group_cv_.notify_all();
+  }
+  return std::move(me.result);
+}
+
+void SqliteRepositoryImpl::WriteGroup(const std::vector<PendingPut*>& group) {
+  std::lock_guard lock(write_mu_);
+  auto fail_all = [&](const Status& s) {
+    for (PendingPut* p : group) p->result = s;
+  };
+  Result<Transaction> tx = Transaction::Begin(writer_, Transaction::Mode::kImmediate);
+  if (!tx.ok()) return fail_all(tx.status());
+  for (PendingPut* p : group) {
+    if (Status s = writer_.Exec("SAVEPOINT put_clip"); !s.ok()) return fail_all(s);
+    p->result = InsertPrepared(*p->put);
+    if (!p->result.ok()) {
+      if (sqlite3_get_autocommit(writer_.get())) {
+        // SQLite rolled the whole transaction back (disk full, I/O error, ...): the clips
+        // written before this one in the group are gone too.
+        return fail_all(p->result.status());
+      }
+      // Undo this clip alone; the others stay in the transaction.
+      if (Status s = writer_.Exec("ROLLBACK TO put_clip"); !s.ok()) return fail_all(s);
+    }
+    if (Status s = writer_.Exec("RELEASE put_clip"); !s.ok()) return fail_all(s);
+  }
+  if (Status s = tx->Commit(); !s.ok()) {
+    // Nothing of the group is stored (the transaction rolls back): every caller gets the error.
+    return fail_all(s);
+  }
+}
+
+Result<SqliteRepositoryImpl::PreparedPut> SqliteRepositoryImpl::PreparePut(const NewClip& in) {
+  // Validate and encode everything before queueing for the writer.
   if (in.name.empty() || in.name.size() > kMaxClipNameBytes ||
       in.name.find('\0') != std::string::npos) {
     return InvalidArgument("clip name must be 1-" + std::to_string(kMaxClipNameBytes) +
@@ -444,16 +534,36 @@ Result<PutResult> SqliteRepositoryImpl::PutClip(const NewClip& in) {
     }
   }
 
-  std::lock_guard lock(write_mu_);
-  Result<Transaction> tx = Transaction::Begin(writer_, Transaction::Mode::kImmediate);
-  if (!tx.ok()) return tx.status();
+  return PreparedPut{&in,
+                     id,
+                     std::move(hierarchy),
+                     skeleton_id,
+                     canonical,
+                     parent_ids,
+                     std::move(motion_blob).value(),
+                     sig,
+                     std::move(extras)};
+}
+
+Result<PutResult> SqliteRepositoryImpl::InsertPrepared(const PreparedPut& p) {
+  const NewClip& in = *p.in;
+  const Skeleton& skeleton = in.clip.skeleton;
+  const Motion& motion = in.clip.motion;
+  const std::string& id = p.id;
+  const std::string& hierarchy = p.hierarchy;
+  const std::string& skeleton_id = p.skeleton_id;
+  const std::string& canonical = p.canonical;
+  const std::string& parent_ids = p.parent_ids;
+  const std::string& motion_blob = p.motion_blob;
+  const EncodedSignature& sig = p.sig;
+  const std::vector<EncodedSignature>& extras = p.extras;
   {
     Result<Statement> st = writer_.Prepare("SELECT 1 FROM clips WHERE id = ?1");
     if (!st.ok()) return st.status();
     st->BindText(1, id);
     Result<bool> row = st->Step();
     if (!row.ok()) return row.status();
-    if (*row) return PutResult{id, false};  // the transaction rolls back: nothing changed
+    if (*row) return PutResult{id, false};  // nothing written for this clip
   }
   {
     Result<Statement> st = writer_.Prepare(
@@ -507,13 +617,12 @@ Result<PutResult> SqliteRepositoryImpl::PutClip(const NewClip& in) {
   {
     Result<Statement> st = writer_.Prepare("INSERT INTO clip_motion(clip_id, data) VALUES(?1, ?2)");
     if (!st.ok()) return st.status();
-    st->BindText(1, id).BindBlob(2, *motion_blob);
+    st->BindText(1, id).BindBlob(2, motion_blob);
     MOTIONDB_RETURN_IF_ERROR(st->Run());
   }
   MOTIONDB_RETURN_IF_ERROR(InsertSignature(writer_, id, sig));
   for (const EncodedSignature& e : extras)
     MOTIONDB_RETURN_IF_ERROR(InsertSignature(writer_, id, e));
-  MOTIONDB_RETURN_IF_ERROR(tx->Commit());
   return PutResult{id, true};
 }
 

@@ -1,0 +1,172 @@
+// Group commit in SqliteRepository::PutClip: concurrent callers share transactions, yet each
+// gets its own result, a clip that fails inside a group is undone alone, and everything
+// acknowledged is stored (the crash test of the reliability work checks it survives SIGKILL).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <barrier>
+#include <map>
+#include <thread>
+
+#include "storage/content_id.h"
+#include "storage/sqlite_handle.h"
+#include "storage/sqlite_repository.h"
+#include "tests/storage/storage_fixtures.h"
+
+namespace motiondb {
+namespace {
+
+using testing::MakeClip;
+using testing::MakeSignature;
+using testing::TempDir;
+
+NewClip Make(const std::string& name, unsigned seed) {
+  NewClip c;
+  c.name = name;
+  c.source = "group commit fake bytes #" + std::to_string(seed);
+  c.clip = MakeClip(5, 30, seed);
+  c.signature = MakeSignature(c.clip, {0, 1}, 2.0 + seed % 7, 0.25, seed);
+  return c;
+}
+
+std::int64_t CountRows(const std::string& path, const char* table) {
+  Result<Database> db = Database::Open(path, SQLITE_OPEN_READONLY, 1000);
+  if (!db.ok()) return -1;
+  Result<Statement> st = db->Prepare(std::string("SELECT count(*) FROM ") + table);
+  if (!st.ok()) return -1;
+  Result<bool> row = st->Step();
+  return row.ok() && *row ? st->Int(0) : -1;
+}
+
+class GroupCommitTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    path_ = dir_.File("db.sqlite");
+    SqliteOptions o;
+    o.path = path_;
+    auto r = SqliteRepository::Open(o);
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    repo_ = std::move(*r);
+  }
+  TempDir dir_;
+  std::string path_;
+  std::unique_ptr<Repository> repo_;
+};
+
+constexpr int kThreads = 8;
+constexpr int kPerThread = 30;
+
+// Every caller's own clip, id and created flag come back to it, also for clips sent twice at
+// once (exactly one caller creates such a clip, the other finds it).
+TEST_F(GroupCommitTest, ConcurrentCallersEachGetTheirOwnResult) {
+  std::vector<std::vector<Result<PutResult>>> results(kThreads);
+  std::vector<std::vector<std::string>> sources(kThreads);
+  std::barrier start(kThreads);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      start.arrive_and_wait();  // all at once, so the writer finds several queued
+      for (int i = 0; i < kPerThread; ++i) {
+        // Seeds repeat across thread pairs (t, t ^ 1) every third clip: concurrent duplicates.
+        const unsigned seed = i % 3 == 0 ? 100000 + (t / 2) * 1000 + i : t * 1000 + i;
+        NewClip c = Make("t" + std::to_string(t) + "-" + std::to_string(i), seed);
+        sources[t].push_back(c.source);
+        results[t].push_back(repo_->PutClip(c));
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+
+  std::map<std::string, int> created_per_id;
+  for (int t = 0; t < kThreads; ++t) {
+    for (int i = 0; i < kPerThread; ++i) {
+      const auto& r = results[t][i];
+      ASSERT_TRUE(r.ok()) << r.status().ToString();
+      EXPECT_EQ(r->id, ContentId(sources[t][i])) << "thread " << t << " clip " << i;
+      created_per_id[r->id] += r->created ? 1 : 0;
+      auto stored = repo_->GetClip(r->id);
+      ASSERT_TRUE(stored.ok()) << stored.status().ToString();
+    }
+  }
+  for (const auto& [id, created] : created_per_id) EXPECT_EQ(created, 1) << id;
+  EXPECT_EQ(CountRows(path_, "clips"), static_cast<std::int64_t>(created_per_id.size()));
+  EXPECT_EQ(CountRows(path_, "clip_motion"), static_cast<std::int64_t>(created_per_id.size()));
+}
+
+// Bad clips (a signature that fails a schema constraint on the last insert, after the clip,
+// tags, source and motion rows) sent at the same time as good ones: each bad caller gets its
+// error, every good one is stored, and nothing of a bad clip is left behind.
+TEST_F(GroupCommitTest, FailedClipInAGroupFailsAloneAndLeavesNothing) {
+  std::vector<std::vector<Result<PutResult>>> results(kThreads);
+  std::vector<std::vector<std::string>> sources(kThreads);
+  std::barrier start(kThreads);
+  std::vector<std::thread> threads;
+  auto is_bad = [](int t, int i) { return (t + i) % 4 == 0; };
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      start.arrive_and_wait();
+      for (int i = 0; i < kPerThread; ++i) {
+        NewClip c = Make("c" + std::to_string(t) + "-" + std::to_string(i), t * 1000 + i);
+        if (is_bad(t, i)) {
+          c.tags = {{"bad", "yes"}};
+          c.signature.grouping.clusters[0].stddev = -1.0;
+        }
+        sources[t].push_back(c.source);
+        results[t].push_back(repo_->PutClip(c));
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+
+  int good = 0;
+  for (int t = 0; t < kThreads; ++t) {
+    for (int i = 0; i < kPerThread; ++i) {
+      const auto& r = results[t][i];
+      const std::string id = ContentId(sources[t][i]);
+      if (is_bad(t, i)) {
+        EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument) << r.status().ToString();
+        EXPECT_EQ(repo_->GetClip(id).status().code(), StatusCode::kNotFound);
+      } else {
+        ASSERT_TRUE(r.ok()) << "thread " << t << " clip " << i << ": " << r.status().ToString();
+        EXPECT_TRUE(r->created);
+        EXPECT_EQ(r->id, id);
+        EXPECT_TRUE(repo_->GetClip(id).ok());
+        ++good;
+      }
+    }
+  }
+  for (const char* table :
+       {"clips", "clip_sources", "clip_motion", "signatures", "signature_features", "clip_major"}) {
+    EXPECT_EQ(CountRows(path_, table), good) << table;
+  }
+  EXPECT_EQ(CountRows(path_, "clip_tags"), 0);  // only bad clips had tags
+}
+
+// What was acknowledged is in the file, read back on a fresh connection after reopening.
+TEST_F(GroupCommitTest, AcknowledgedClipsSurviveReopen) {
+  std::vector<std::string> ids(kThreads * 4);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      for (int i = 0; i < 4; ++i) {
+        auto r = repo_->PutClip(Make("r", 50000 + t * 10 + i));
+        if (r.ok()) ids[t * 4 + i] = r->id;
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  repo_.reset();
+  SqliteOptions o;
+  o.path = path_;
+  auto reopened = SqliteRepository::Open(o);
+  ASSERT_TRUE(reopened.ok());
+  for (const auto& id : ids) {
+    ASSERT_FALSE(id.empty());
+    auto data = (*reopened)->GetClipData(id);
+    ASSERT_TRUE(data.ok()) << data.status().ToString();
+    EXPECT_EQ(data->motion.frames, 30);
+  }
+}
+
+}  // namespace
+}  // namespace motiondb
