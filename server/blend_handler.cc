@@ -3,6 +3,7 @@
 
 #include "engine/blend.h"
 #include "engine/bvh_writer.h"
+#include "server/blend_cache.h"
 #include "server/service_support.h"
 #include "server/text_validation.h"
 
@@ -24,14 +25,23 @@ grpc::Status MotionDbService::Blend(Ctx* ctx, const v1::BlendRequest* request,
     options.before = request->before() == 0 ? kDefaultBlendWindow : request->before();
     options.after = request->after() == 0 ? kDefaultBlendWindow : request->after();
     options.align_root = !request->no_align();
-    auto a = repo_.GetClipData(request->clip_a_id());
+    // Decoded clips and their whole-clip peaks come from the cache, the output goes into a
+    // reused buffer: on long clips the blend itself is then the only per-call work (#6).
+    auto a = blend_cache_.Get(repo_, request->clip_a_id());
     if (!a.ok()) return ToGrpcStatus(a.status(), "clip_a");
-    auto b = repo_.GetClipData(request->clip_b_id());
+    auto b = blend_cache_.Get(repo_, request->clip_b_id());
     if (!b.ok()) return ToGrpcStatus(b.status(), "clip_b");
     if (ctx->IsCancelled()) return Cancelled(ctx);
-    auto blended = motiondb::Blend(*a, *b, options);
-    if (!blended.ok()) return ToGrpcStatus(blended.status());
-    std::string bvh = WriteBvh(blended->clip);
+    options.measure_sources = false;
+    BlendBufferLease blended(blend_cache_);
+    const Status blend_status = BlendInto((*a)->clip, (*b)->clip, options, *blended);
+    if (!blend_status.ok()) return ToGrpcStatus(blend_status);
+    blended->quality.source_a_peak = (*a)->peak;
+    blended->quality.source_b_peak = (*b)->peak;
+    // The BVH text is written only when someone reads it: writing 10,000 frames costs far more
+    // than blending them.
+    const bool need_bvh = request->store() || !request->omit_bvh();
+    std::string bvh = need_bvh ? WriteBvh(blended->clip) : std::string();
 
     response->set_t1(blended->t1);
     response->set_t0(blended->t0);

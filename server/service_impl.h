@@ -12,6 +12,7 @@
 #include "engine/bvh_reader.h"
 #include "motiondb/v1/motiondb.grpc.pb.h"
 #include "server/auth.h"
+#include "server/blend_cache.h"
 #include "server/logging.h"
 #include "server/metrics.h"
 #include "server/ranking_cache.h"
@@ -73,6 +74,7 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   const std::chrono::steady_clock::time_point started_;
   std::atomic<std::uint64_t> next_request_id_{1};
   RankingCache ranking_;  // the library's RankingIndex per settings, for FindSimilar
+  BlendCache blend_cache_;  // decoded clips and output buffers for Blend (blend_cache.h)
   Metrics* metrics_ = nullptr;  // not owned; null when metrics are off
   const Authorizer* authorizer_ = nullptr;  // not owned; null: no token checks
 };
