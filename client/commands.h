@@ -38,6 +38,7 @@ void RegisterDownloadCommand(CLI::App& app, GlobalOptions& global);
 void RegisterStatsCommand(CLI::App& app, GlobalOptions& global);
 void RegisterSimilarCommand(CLI::App& app, GlobalOptions& global);
 void RegisterRecommendCommand(CLI::App& app, GlobalOptions& global);
+void RegisterBenchSimilarCommand(CLI::App& app, GlobalOptions& global);  // load tool
 void RegisterBenchUploadCommand(CLI::App& app, GlobalOptions& global);  // ingest benchmark
 void RegisterHealthCommand(CLI::App& app, GlobalOptions& global);
 

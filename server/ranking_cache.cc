@@ -1,6 +1,9 @@
 #include "server/ranking_cache.h"
 
 #include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
 #include <utility>
 
 namespace motiondb::server {
@@ -46,6 +49,125 @@ Result<std::shared_ptr<const RankedLibrary>> RankingCache::Get(
 std::uint64_t RankingCache::builds() const {
   std::lock_guard<std::mutex> lock(mu_);
   return builds_;
+}
+
+AnnConfig AnnConfig::FromEnvironment() {
+  AnnConfig c;
+  if (const char* v = std::getenv("MOTIONDB_ANN_MIN_CLIPS")) {
+    char* end = nullptr;
+    const long long n = std::strtoll(v, &end, 10);
+    if (end != v && *end == '\0' && n >= 0) c.min_clips = n;
+  }
+  return c;
+}
+
+RankingCache::RankingCache(AnnConfig config) : config_(config) {}
+
+RankingCache::~RankingCache() {
+  stopping_ = true;
+  std::vector<std::thread> workers;
+  {
+    std::lock_guard lock(ann_mu_);
+    workers.swap(workers_);
+  }
+  for (auto& t : workers) t.join();
+  if (!config_.persist) return;
+  for (auto& [key, slot] : ann_) {
+    // Best effort: an unsaved index is rebuilt or caught up from the log on the next start.
+    if (slot.state == AnnSlot::State::kReady && slot.index->dirty())
+      (void)slot.index->Save(slot.base);
+  }
+}
+
+void RankingCache::LoadInBackground(Repository& repo, const SignatureSettings& settings,
+                                    const std::string& base) {
+  auto cancelled = [this] { return stopping_.load(); };
+  Result<std::unique_ptr<AnnIndex>> index = AnnIndex::Load(base, settings, config_.options);
+  if (index.ok()) {
+    ann_loads_.fetch_add(1);
+  } else {
+    // Absent, damaged or made for another layout: build it from the signatures.
+    index = AnnIndex::Build(repo, settings, config_.options, cancelled);
+    if (index.ok()) {
+      ann_builds_.fetch_add(1);
+      if (config_.persist) (void)(*index)->Save(base);  // not fatal: it is rebuilt next time
+    }
+  }
+  const std::uint64_t generation = generation_.load(std::memory_order_acquire);
+  Status status = index.ok() ? Status::Ok() : index.status();
+  if (index.ok()) {
+    Result<std::size_t> caught = (*index)->CatchUp(repo);
+    if (!caught.ok()) status = caught.status();
+  }
+  std::lock_guard lock(ann_mu_);
+  AnnSlot& slot = ann_[settings.Key()];
+  if (status.ok()) {
+    slot.state = AnnSlot::State::kReady;
+    slot.index = std::shared_ptr<AnnIndex>(std::move(*index));
+    slot.generation = generation;
+  } else {
+    slot.state = AnnSlot::State::kFailed;
+    slot.error = status;
+  }
+  ann_cv_.notify_all();
+}
+
+void RankingCache::DecideLocked(Repository& repo, const SignatureSettings& settings, AnnSlot& slot,
+                                std::uint64_t generation) {
+  if (slot.decided && slot.state != AnnSlot::State::kExact) return;
+  if (slot.decided && slot.generation == generation) return;
+  slot.decided = true;
+  slot.generation = generation;
+  slot.state = AnnSlot::State::kExact;
+  slot.base = AnnIndex::BasePath(repo.DatabasePath(), settings);
+  if (slot.base.empty()) return;
+  std::error_code ec;
+  bool large = std::filesystem::exists(slot.base + ".meta", ec);
+  if (!large) {
+    Result<std::int64_t> count = repo.CountSignatures(settings);
+    large = count.ok() && *count >= config_.min_clips && *count >= 2;
+  }
+  if (!large) return;
+  slot.state = AnnSlot::State::kLoading;
+  workers_.emplace_back(
+      [this, &repo, settings, base = slot.base] { LoadInBackground(repo, settings, base); });
+}
+
+void RankingCache::Warm(Repository& repo, const SignatureSettings& settings) {
+  std::lock_guard lock(ann_mu_);
+  DecideLocked(repo, settings, ann_[settings.Key()], generation_.load(std::memory_order_acquire));
+}
+
+Result<std::shared_ptr<AnnIndex>> RankingCache::Candidates(Repository& repo,
+                                                           const SignatureSettings& settings,
+                                                           const std::function<bool()>& cancelled) {
+  const std::string key = settings.Key();
+  std::shared_ptr<AnnIndex> index;
+  const std::uint64_t generation = generation_.load(std::memory_order_acquire);
+  {
+    std::unique_lock lock(ann_mu_);
+    AnnSlot& slot = ann_[key];
+    DecideLocked(repo, settings, slot, generation);
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::milliseconds(config_.wait_ms);
+    while (slot.state == AnnSlot::State::kLoading) {
+      if ((cancelled && cancelled()) || std::chrono::steady_clock::now() >= deadline) {
+        return Unavailable("the similarity index of this large library is still loading; retry");
+      }
+      ann_cv_.wait_for(lock, std::chrono::milliseconds(50));
+    }
+    if (slot.state == AnnSlot::State::kExact) return std::shared_ptr<AnnIndex>();
+    if (slot.state == AnnSlot::State::kFailed) return slot.error;
+    index = slot.index;
+    if (slot.generation == generation) return index;
+  }
+  // The library changed since the index last caught up: apply the logged changes.
+  Result<std::size_t> caught = index->CatchUp(repo);
+  if (!caught.ok()) return caught.status();
+  std::lock_guard lock(ann_mu_);
+  AnnSlot& slot = ann_[key];
+  if (slot.generation < generation) slot.generation = generation;
+  return index;
 }
 
 }  // namespace motiondb::server

@@ -7,6 +7,13 @@
 // of the stored clips (an upload that created a clip, a stored blend, a delete). Get() rebuilds
 // an entry whose generation is older than the current one.
 //
+// Large libraries (at least AnnConfig::min_clips signatures with one settings key) are not
+// ranked this way: Candidates() hands out an AnnIndex (ann_index.h) instead, loaded from the
+// file persisted beside the database or built once, in the background (Warm starts it at
+// startup, so the daemon serves health checks while it loads), and caught up from the
+// database's feature_changes log after every change. Small libraries keep the exact path, so
+// the retrieval figures (eval-retrieval, engine tests) are those of RankingIndex.
+//
 // Thread-safe: one mutex guards the entries; a rebuild happens under it (concurrent queries
 // wait instead of building the same index twice). Get() hands out a shared_ptr to an immutable
 // library, so ranking runs outside the lock and an entry replaced meanwhile stays alive for
@@ -15,17 +22,20 @@
 #pragma once
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "engine/ranking.h"
 #include "engine/signature.h"
 #include "engine/status.h"
+#include "server/ann_index.h"
 #include "storage/repository.h"
 
 namespace motiondb::server {
@@ -38,8 +48,27 @@ struct RankedLibrary {
   RankingIndex index;
 };
 
+// When FindSimilar uses the candidate index.
+struct AnnConfig {
+  // Libraries with at least this many signatures (for the queried settings) use it.
+  std::int64_t min_clips = 20000;
+  AnnOptions options;
+  // Write the index next to the database after building it and, if it changed, on destruction.
+  bool persist = true;
+  // How long a query waits for an index that is still loading before UNAVAILABLE.
+  int wait_ms = 5000;
+  // Defaults, with min_clips from MOTIONDB_ANN_MIN_CLIPS when that is set (tests force the
+  // index on small libraries with it; an unparsable value is ignored).
+  static AnnConfig FromEnvironment();
+};
+
 class RankingCache {
  public:
+  explicit RankingCache(AnnConfig config = AnnConfig::FromEnvironment());
+  // Stops background loading and saves every changed candidate index (see AnnConfig::persist).
+  ~RankingCache();
+  RankingCache(const RankingCache&) = delete;
+  RankingCache& operator=(const RankingCache&) = delete;
   // At most this many settings keys are kept; a further key evicts the oldest built.
   static constexpr std::size_t kMaxEntries = 4;
 
@@ -56,7 +85,47 @@ class RankingCache {
   // How many indexes were built so far (for tests and diagnostics).
   std::uint64_t builds() const;
 
+  // Decides, for `settings`, between the exact path and the candidate index, and starts
+  // loading (or building) the index in the background when the library is large. Returns at
+  // once. `repo` must outlive the cache.
+  void Warm(Repository& repo, const SignatureSettings& settings = {});
+
+  // The candidate index for `settings`, caught up with the repository's changes; nullptr when
+  // the library is small (rank exactly with Get). Waits up to AnnConfig::wait_ms (polling
+  // `cancelled`) while it loads, then kUnavailable.
+  Result<std::shared_ptr<AnnIndex>> Candidates(Repository& repo, const SignatureSettings& settings,
+                                               const std::function<bool()>& cancelled);
+
+  // For tests and diagnostics: how many candidate indexes were built from the signatures and
+  // how many were loaded from files.
+  std::uint64_t ann_builds() const { return ann_builds_.load(); }
+  std::uint64_t ann_loads() const { return ann_loads_.load(); }
+
  private:
+  struct AnnSlot {
+    enum class State { kExact, kLoading, kReady, kFailed };
+    State state = State::kExact;
+    std::uint64_t generation = 0;  // kExact: counted at; kReady: caught up at
+    bool decided = false;
+    std::shared_ptr<AnnIndex> index;
+    Status error;
+    std::string base;  // file base path
+  };
+  // Caller holds ann_mu_.
+  void DecideLocked(Repository& repo, const SignatureSettings& settings, AnnSlot& slot,
+                    std::uint64_t generation);
+  void LoadInBackground(Repository& repo, const SignatureSettings& settings,
+                        const std::string& base);
+
+  const AnnConfig config_;
+  std::atomic<bool> stopping_{false};
+  std::atomic<std::uint64_t> ann_builds_{0};
+  std::atomic<std::uint64_t> ann_loads_{0};
+  mutable std::mutex ann_mu_;
+  std::condition_variable ann_cv_;
+  std::map<std::string, AnnSlot> ann_;  // by SignatureSettings::Key(); guarded by ann_mu_
+  std::vector<std::thread> workers_;    // guarded by ann_mu_; joined by the destructor
+
   struct Entry {
     std::uint64_t generation = 0;
     std::uint64_t built_order = 0;

@@ -1,11 +1,115 @@
-// FindSimilar: the ranked list from the cached RankingIndex, with the paper verdict per result.
+// FindSimilar: the ranked list from the cached RankingIndex (small libraries) or from the
+// candidate index re-ranked exactly (large ones), with the paper verdict per result.
+#include <algorithm>
 #include <optional>
+#include <unordered_set>
 
 #include "engine/ranking.h"
 #include "engine/similarity.h"
 #include "server/service_support.h"
 
 namespace motiondb::server {
+
+namespace {
+
+// Candidates asked of the index per result returned (at least kMinCandidates): the embedding
+// only approximates the fused distance, the exact re-rank sorts them out.
+constexpr std::size_t kCandidatesPerResult = 4;
+constexpr std::size_t kMinCandidates = 100;
+// Paper-criterion rows read from the clip_major index for the verdict-first order.
+constexpr int kMinPaperCandidates = 50;
+
+// A large library's answer: candidates from the index, re-ranked exactly with the fused
+// distance; with the verdict-first order, the strictly similar set from the clip_major index
+// joins the candidates. Compare runs only on the results returned.
+grpc::Status AnswerFromCandidates(Repository& repo, const AnnIndex& index, const Signature& query,
+                                  const std::string& query_id, const SignatureSettings& settings,
+                                  SimilarityRule rule, ResultOrder order, int limit,
+                                  v1::FindSimilarResponse* response) {
+  struct Pool {
+    std::string id;
+    double fused = 0;
+    bool paper = false;  // passes the paper criterion by the clip_major index
+  };
+  const std::size_t want =
+      std::max(kMinCandidates, kCandidatesPerResult * static_cast<std::size_t>(limit));
+  std::vector<std::string> ids;
+  for (AnnIndex::Hit& h : index.Search(query.features, want + 1)) {
+    if (h.id != query_id) ids.push_back(std::move(h.id));
+  }
+  std::unordered_set<std::string> paper;
+  if (order == ResultOrder::kVerdictFirst && rule == SimilarityRule::kJoints) {
+    // The strictly similar set from the index (same major set by name, or by canonical name
+    // across rigs, and |EC difference| within both spreads), nearest in EC first: bounded work
+    // however many clips share the major set.
+    const int take = std::max(kMinPaperCandidates, 2 * limit);
+    for (MajorMatch m : {MajorMatch::kNames, MajorMatch::kCanonical}) {
+      auto found = repo.FindPaperSimilarTop(query, m, take);
+      if (!found.ok()) return ToGrpcStatus(found.status());
+      for (PaperCandidate& c : *found) {
+        if (c.id == query_id) continue;
+        if (paper.insert(c.id).second) ids.push_back(std::move(c.id));
+      }
+    }
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  }
+  // Exact re-rank: the fused distance with the scales frozen in the index.
+  auto features = repo.GetFeatures(settings, ids);
+  if (!features.ok()) return ToGrpcStatus(features.status());
+  std::vector<Pool> pool;
+  pool.reserve(ids.size());
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (!(*features)[i]) continue;  // deleted meanwhile
+    pool.push_back({ids[i],
+                    FusedDistance(query.features, *(*features)[i], index.embedding().scales()),
+                    paper.count(ids[i]) > 0});
+  }
+  std::sort(pool.begin(), pool.end(), [](const Pool& a, const Pool& b) {
+    if (a.paper != b.paper) return a.paper;
+    return a.fused != b.fused ? a.fused < b.fused : a.id < b.id;
+  });
+  // With the cardinality rule the index cannot answer the verdict: order the pool by it.
+  const bool verdict_of_pool =
+      order == ResultOrder::kVerdictFirst && rule == SimilarityRule::kCardinality;
+  if (!verdict_of_pool && pool.size() > static_cast<std::size_t>(limit)) pool.resize(limit);
+  std::vector<std::string> result_ids;
+  for (const Pool& p : pool) result_ids.push_back(p.id);
+  auto clips = repo.GetClipsWithSignature(result_ids, settings);
+  if (!clips.ok()) return ToGrpcStatus(clips.status());
+  struct Result1 {
+    const StoredClip* clip;
+    Comparison cmp;
+  };
+  std::vector<Result1> results;
+  for (std::size_t i = 0; i < pool.size(); ++i) {
+    if (!(*clips)[i]) continue;  // deleted meanwhile
+    Comparison cmp = Compare(query, (*clips)[i]->signature, rule);
+    cmp.distance = pool[i].fused;
+    results.push_back({&*(*clips)[i], std::move(cmp)});
+  }
+  if (order == ResultOrder::kVerdictFirst) {
+    // The reported verdict is Compare's; keep it first even where the index's criterion and
+    // Compare's name matching disagree.
+    std::stable_partition(results.begin(), results.end(),
+                          [](const Result1& r) { return r.cmp.similar; });
+  }
+  if (results.size() > static_cast<std::size_t>(limit)) results.resize(limit);
+  response->set_query(query_id);
+  for (const Result1& res : results) {
+    const Comparison& cmp = res.cmp;
+    auto* r = response->add_results();
+    ToProto(res.clip->info, r->mutable_clip());
+    r->set_similar(cmp.similar);
+    r->set_delta_energy(cmp.delta_energy);
+    r->set_distance(cmp.distance);
+    r->set_mapping(cmp.mapping);
+    for (const auto& u : cmp.unmatched_joints) r->add_unmatched_joints(u);
+  }
+  return grpc::Status::OK;
+}
+
+}  // namespace
 
 grpc::Status MotionDbService::FindSimilar(Ctx* ctx, const v1::FindSimilarRequest* request,
                                           v1::FindSimilarResponse* response) {
@@ -63,6 +167,14 @@ grpc::Status MotionDbService::FindSimilar(Ctx* ctx, const v1::FindSimilarRequest
       default:
         return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
                          "order must be VERDICT_FIRST or DISTANCE");
+    }
+
+    auto candidates = ranking_.Candidates(repo_, settings, [ctx] { return ctx->IsCancelled(); });
+    if (ctx->IsCancelled()) return Cancelled(ctx);
+    if (!candidates.ok()) return ToGrpcStatus(candidates.status());
+    if (*candidates) {
+      return AnswerFromCandidates(repo_, **candidates, *query, query_id, settings, *rule, order,
+                                  limit, response);
     }
 
     auto library = ranking_.Get(repo_, settings, [ctx] { return ctx->IsCancelled(); });

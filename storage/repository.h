@@ -235,6 +235,38 @@ class Repository {
 
   virtual Result<RepositoryStats> GetStats() = 0;
 
+  // --- For a candidate index kept outside the repository (server/ann_index.h). A backend
+  // without them answers kFailedPrecondition and the caller ranks exactly.
+
+  // The file the repository lives in ("" when it has none): the index is persisted beside it.
+  virtual std::string DatabasePath() const { return {}; }
+  // How many signatures are stored with these settings.
+  virtual Result<std::int64_t> CountSignatures(const SignatureSettings& settings);
+  // ForEachFeatures, and the last feature change (FeatureChangesSince) its snapshot contains.
+  virtual Result<std::int64_t> ForEachFeaturesWithSeq(
+      const SignatureSettings& settings, const std::function<Status(const FeatureRow&)>& fn);
+  // Clips whose feature row for these settings was added, replaced or removed after change
+  // `after_seq`, each once, and the last change seen. The caller re-reads each clip's features
+  // (GetFeatures; absent = removed).
+  struct FeatureChanges {
+    std::vector<std::string> clip_ids;
+    std::int64_t last_seq = 0;
+  };
+  virtual Result<FeatureChanges> FeatureChangesSince(const SignatureSettings& settings,
+                                                     std::int64_t after_seq);
+  // The feature vectors of these clips for these settings, in order; nullopt for a clip (or a
+  // signature) that is not stored. One read snapshot.
+  virtual Result<std::vector<std::optional<std::vector<double>>>> GetFeatures(
+      const SignatureSettings& settings, std::span<const std::string> ids);
+  // Metadata plus the signature for `settings` of each clip, in order; nullopt where absent.
+  // One read snapshot.
+  virtual Result<std::vector<std::optional<StoredClip>>> GetClipsWithSignature(
+      std::span<const std::string> ids, const SignatureSettings& settings);
+  // FindPaperSimilar, at most `limit` candidates (the smallest delta_energy first): bounded
+  // work however many clips share the major set.
+  virtual Result<std::vector<PaperCandidate>> FindPaperSimilarTop(const Signature& query,
+                                                                  MajorMatch match, int limit);
+
   // --- For copying a library between backends and for replicas sharing one database.
 
   // Every signature stored for the clip, the one GetClip returns first, the others ordered by

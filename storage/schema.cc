@@ -130,6 +130,30 @@ Status MigrateToV3(Database& db) {
   return db.Exec("ALTER TABLE clips ADD COLUMN reader_version INTEGER");
 }
 
+// A log of signature_features rows added and removed, kept by triggers so every writer (this
+// build, an older one, a bulk loader) records its changes. A candidate index persisted outside
+// the database (server/ann_index.h) remembers the last seq it covers and replays the rest.
+// The log holds no features: the index re-reads the row (absent = removed).
+Status MigrateToV4(Database& db) {
+  return db.Exec(R"sql(
+CREATE TABLE feature_changes(
+  seq INTEGER PRIMARY KEY AUTOINCREMENT,
+  settings TEXT NOT NULL,
+  clip_id TEXT NOT NULL
+) STRICT;
+CREATE INDEX feature_changes_by_settings ON feature_changes(settings, seq);
+CREATE TRIGGER feature_changes_insert AFTER INSERT ON signature_features BEGIN
+  INSERT INTO feature_changes(settings, clip_id) VALUES(NEW.settings, NEW.clip_id);
+END;
+CREATE TRIGGER feature_changes_delete AFTER DELETE ON signature_features BEGIN
+  INSERT INTO feature_changes(settings, clip_id) VALUES(OLD.settings, OLD.clip_id);
+END;
+CREATE TRIGGER feature_changes_update AFTER UPDATE ON signature_features BEGIN
+  INSERT INTO feature_changes(settings, clip_id) VALUES(NEW.settings, NEW.clip_id);
+END;
+)sql");
+}
+
 struct Migration {
   int version;  // the version the database has after this migration
   Status (*apply)(Database&);
@@ -139,6 +163,7 @@ constexpr Migration kMigrations[] = {
     {1, MigrateToV1},
     {2, MigrateToV2},
     {3, MigrateToV3},
+    {4, MigrateToV4},
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion);
 

@@ -12,6 +12,9 @@
 //      joint has none) + index (settings, canonical_key, ec), backfilled from stored
 //      signatures, for cross-rig paper queries.
 //   3  clips.reader_version (kBvhReaderVersion that parsed the clip; NULL for older rows).
+//   4  feature_changes(seq, settings, clip_id), appended by triggers on every insert, update
+//      and delete of signature_features (also the ON DELETE CASCADE of a clip), so an index
+//      kept outside the database can catch up without scanning.
 #pragma once
 
 #include <string>
@@ -22,7 +25,7 @@
 
 namespace motiondb {
 
-inline constexpr int kSchemaVersion = 3;
+inline constexpr int kSchemaVersion = 4;
 
 // The paper-criterion candidate queries the clip_major indexes exist for (parameters: settings
 // key, major key, ec - sigma, ec + sigma). schema_test.cc checks their plans use the indexes.

@@ -270,6 +270,24 @@ class SqliteRepositoryImpl final : public Repository {
   // Copy support (defined at the end of the file).
   Result<std::vector<Signature>> GetClipSignatures(std::string_view id) override;
 
+  // Candidate-index support (defined at the end of the file).
+  std::string DatabasePath() const override { return path_; }
+  Result<std::int64_t> CountSignatures(const SignatureSettings& settings) override;
+  Result<std::int64_t> ForEachFeaturesWithSeq(
+      const SignatureSettings& settings,
+      const std::function<Status(const FeatureRow&)>& fn) override;
+  Result<FeatureChanges> FeatureChangesSince(const SignatureSettings& settings,
+                                             std::int64_t after_seq) override;
+  Result<std::vector<std::optional<std::vector<double>>>> GetFeatures(
+      const SignatureSettings& settings, std::span<const std::string> ids) override;
+  Result<std::vector<std::optional<StoredClip>>> GetClipsWithSignature(
+      std::span<const std::string> ids, const SignatureSettings& settings) override;
+  Result<std::vector<PaperCandidate>> FindPaperSimilarTop(const Signature& query, MajorMatch match,
+                                                          int limit) override;
+  std::string path_;  // set once by Open
+  // Copy support (defined at the end of the file).
+  Result<std::vector<Signature>> GetClipSignatures(std::string_view id) override;
+
  private:
   // A reader connection borrowed from the pool for one call; returned on destruction.
   class Lease {
@@ -402,8 +420,9 @@ Result<std::unique_ptr<Repository>> SqliteRepositoryImpl::Open(const SqliteOptio
     if (!r.ok()) return r.status();
     readers.push_back(std::move(*r));
   }
-  return std::unique_ptr<Repository>(
-      new SqliteRepositoryImpl(std::move(w), std::move(readers), std::move(secret)));
+  auto* impl = new SqliteRepositoryImpl(std::move(w), std::move(readers), std::move(secret));
+  impl->path_ = options.path;
+  return std::unique_ptr<Repository>(impl);
 }
 
 struct SqliteRepositoryImpl::PreparedPut {
@@ -1028,6 +1047,219 @@ Result<RepositoryStats> SqliteRepositoryImpl::GetStats() {
   if (!page_size.ok()) return page_size.status();
   stats.database_bytes = *pages * *page_size;
   return stats;
+}
+
+// --- Copy support.
+
+Result<std::vector<Signature>> SqliteRepositoryImpl::GetClipSignatures(std::string_view id) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateId(id));
+  Lease lease = Acquire();
+  Result<Statement> st = lease.db().Prepare(
+      "SELECT s.data FROM clips c JOIN signatures s ON s.clip_id = c.id WHERE c.id = ?1 "
+      "ORDER BY (s.settings = c.signature_settings) DESC, s.settings");
+  if (!st.ok()) return st.status();
+  st->BindText(1, id);
+  std::vector<Signature> out;
+  for (;;) {
+    Result<bool> row = st->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) break;
+    Result<Signature> sig = DecodeSignature(st->Blob(0));
+    if (!sig.ok()) return sig.status();
+    out.push_back(std::move(*sig));
+  }
+  if (out.empty()) return NotFound("no clip with id " + std::string(id));
+  return out;
+}
+
+// --- Candidate-index support.
+
+Result<std::int64_t> SqliteRepositoryImpl::CountSignatures(const SignatureSettings& settings) {
+  Lease lease = Acquire();
+  Result<Statement> st =
+      lease.db().Prepare("SELECT count(*) FROM signature_features WHERE settings = ?1");
+  if (!st.ok()) return st.status();
+  const std::string key = settings.Key();  // bound without a copy: must outlive the step
+  st->BindText(1, key);
+  Result<bool> row = st->Step();
+  if (!row.ok()) return row.status();
+  return st->Int(0);
+}
+
+namespace {
+Result<std::int64_t> LastChangeSeq(Database& db) {
+  return QueryInt(db, "SELECT coalesce(max(seq), 0) FROM feature_changes");
+}
+}  // namespace
+
+Result<std::int64_t> SqliteRepositoryImpl::ForEachFeaturesWithSeq(
+    const SignatureSettings& settings, const std::function<Status(const FeatureRow&)>& fn) {
+  const std::string key = settings.Key();
+  Lease lease = Acquire();
+  Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
+  if (!tx.ok()) return tx.status();
+  // Read first: the snapshot starts with this read, so seq and the rows agree.
+  Result<std::int64_t> seq = LastChangeSeq(lease.db());
+  if (!seq.ok()) return seq.status();
+  Result<Statement> st = lease.db().Prepare(
+      "SELECT clip_id, features FROM signature_features WHERE settings = ?1 ORDER BY clip_id");
+  if (!st.ok()) return st.status();
+  st->BindText(1, key);
+  FeatureRow row;
+  for (;;) {
+    Result<bool> has = st->Step();
+    if (!has.ok()) return has.status();
+    if (!*has) return *seq;
+    Result<std::vector<double>> features = DecodeFeatures(st->Blob(1));
+    if (!features.ok()) return features.status();
+    row.clip_id = std::string(st->Text(0));
+    row.features = *features;
+    MOTIONDB_RETURN_IF_ERROR(fn(row));
+  }
+}
+
+Result<Repository::FeatureChanges> SqliteRepositoryImpl::FeatureChangesSince(
+    const SignatureSettings& settings, std::int64_t after_seq) {
+  Lease lease = Acquire();
+  Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
+  if (!tx.ok()) return tx.status();
+  FeatureChanges out;
+  Result<std::int64_t> last = LastChangeSeq(lease.db());
+  if (!last.ok()) return last.status();
+  out.last_seq = std::max(*last, after_seq);
+  Result<Statement> st = lease.db().Prepare(
+      "SELECT DISTINCT clip_id FROM feature_changes WHERE settings = ?1 AND seq > ?2 "
+      "AND seq <= ?3 ORDER BY clip_id");
+  if (!st.ok()) return st.status();
+  const std::string key = settings.Key();  // bound without a copy: must outlive the steps
+  st->BindText(1, key).BindInt(2, after_seq).BindInt(3, out.last_seq);
+  for (;;) {
+    Result<bool> row = st->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return out;
+    out.clip_ids.emplace_back(st->Text(0));
+  }
+}
+
+Result<std::vector<std::optional<std::vector<double>>>> SqliteRepositoryImpl::GetFeatures(
+    const SignatureSettings& settings, std::span<const std::string> ids) {
+  std::vector<std::optional<std::vector<double>>> out(ids.size());
+  if (ids.empty()) return out;
+  Lease lease = Acquire();
+  Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
+  if (!tx.ok()) return tx.status();
+  Result<Statement> st = lease.db().Prepare(
+      "SELECT features FROM signature_features WHERE settings = ?1 AND clip_id = ?2");
+  if (!st.ok()) return st.status();
+  const std::string key = settings.Key();
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    st->BindText(1, key).BindText(2, ids[i]);
+    Result<bool> row = st->Step();
+    if (!row.ok()) return row.status();
+    if (*row) {
+      Result<std::vector<double>> f = DecodeFeatures(st->Blob(0));
+      if (!f.ok()) return f.status();
+      out[i] = std::move(*f);
+    }
+    st->Reset();
+  }
+  return out;
+}
+
+Result<std::vector<std::optional<StoredClip>>> SqliteRepositoryImpl::GetClipsWithSignature(
+    std::span<const std::string> ids, const SignatureSettings& settings) {
+  std::vector<std::optional<StoredClip>> out(ids.size());
+  if (ids.empty()) return out;
+  Lease lease = Acquire();
+  Database& db = lease.db();
+  Result<Transaction> tx = Transaction::Begin(db, Transaction::Mode::kDeferred);
+  if (!tx.ok()) return tx.status();
+  Result<Statement> info_st = db.Prepare(std::string("SELECT ") + kInfoColumns +
+                                         ", s.data FROM clips c JOIN signatures s ON "
+                                         "s.clip_id = c.id AND s.settings = ?2 WHERE c.id = ?1");
+  if (!info_st.ok()) return info_st.status();
+  Result<Statement> tags_st = db.Prepare("SELECT key, value FROM clip_tags WHERE clip_id = ?1");
+  if (!tags_st.ok()) return tags_st.status();
+  const std::string key = settings.Key();
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    info_st->BindText(1, ids[i]).BindText(2, key);
+    Result<bool> row = info_st->Step();
+    if (!row.ok()) return row.status();
+    if (*row) {
+      StoredClip clip;
+      clip.info = ReadInfo(*info_st);
+      Result<Signature> sig = DecodeSignature(info_st->Blob(12));
+      if (!sig.ok()) return sig.status();
+      clip.signature = std::move(*sig);
+      tags_st->BindText(1, ids[i]);
+      for (;;) {
+        Result<bool> t = tags_st->Step();
+        if (!t.ok()) return t.status();
+        if (!*t) break;
+        clip.info.tags.emplace(std::string(tags_st->Text(0)), std::string(tags_st->Text(1)));
+      }
+      tags_st->Reset();
+      out[i] = std::move(clip);
+    }
+    info_st->Reset();
+  }
+  return out;
+}
+
+Result<std::vector<PaperCandidate>> SqliteRepositoryImpl::FindPaperSimilarTop(
+    const Signature& query, MajorMatch match, int limit) {
+  if (limit < 0) return InvalidArgument("limit must be >= 0");
+  if (query.grouping.clusters.empty() || query.grouping.clusters.front().joints.empty()) {
+    return InvalidArgument("query signature has no major group");
+  }
+  const Cluster& major = query.grouping.clusters.front();
+  const double ec = major.energy;
+  const double sigma = major.stddev;
+  if (!std::isfinite(ec) || !std::isfinite(sigma) || sigma < 0) {
+    return InvalidArgument("query signature's major group energy or spread is not finite");
+  }
+  const std::string key =
+      match == MajorMatch::kNames ? MajorNameKey(query) : MajorCanonicalKey(query);
+  std::vector<PaperCandidate> out;
+  if (key.empty() || limit == 0) return out;
+  // Walk the (settings, key, ec) index outwards from ec in both directions, so the rows read
+  // are the nearest in EC; stop each side once `limit` rows passed the criterion there (the
+  // union of both sides' first `limit` holds the overall first `limit`).
+  const std::string settings = SignatureSettings::Of(query).Key();
+  const std::string column = match == MajorMatch::kNames ? "major_key" : "canonical_key";
+  const std::string base =
+      "SELECT m.clip_id, c.name, m.ec, m.sigma FROM clip_major m "
+      "JOIN clips c ON c.id = m.clip_id WHERE m.settings = ?1 AND m." +
+      column + " = ?2 AND ";
+  Lease lease = Acquire();
+  Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
+  if (!tx.ok()) return tx.status();
+  for (int side = 0; side < 2; ++side) {
+    Result<Statement> st =
+        lease.db().Prepare(base + (side == 0 ? "m.ec >= ?3 AND m.ec <= ?4 ORDER BY m.ec ASC"
+                                             : "m.ec < ?3 AND m.ec >= ?4 ORDER BY m.ec DESC"));
+    if (!st.ok()) return st.status();
+    st->BindText(1, settings)
+        .BindText(2, key)
+        .BindDouble(3, ec)
+        .BindDouble(4, side == 0 ? ec + sigma : ec - sigma);
+    int taken = 0;
+    while (taken < limit) {
+      Result<bool> row = st->Step();
+      if (!row.ok()) return row.status();
+      if (!*row) break;
+      const double delta = std::fabs(st->Double(2) - ec);
+      if (delta <= std::min(sigma, st->Double(3))) {
+        out.push_back({std::string(st->Text(0)), std::string(st->Text(1)), delta});
+        ++taken;
+      }
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const PaperCandidate& a, const PaperCandidate& b) {
+    return a.delta_energy != b.delta_energy ? a.delta_energy < b.delta_energy : a.id < b.id;
+  });
+  if (out.size() > static_cast<std::size_t>(limit)) out.resize(limit);
+  return out;
 }
 
 // --- Copy support.

@@ -1,0 +1,57 @@
+// A short float vector per clip whose Euclidean distance approximates the fused ranking
+// distance (ranking.h), so a general nearest-neighbour index (hnswlib) can propose candidates
+// that are then re-ranked exactly with FusedDistance.
+//
+// How: each feature group is divided by the median Euclidean distance of that group over a
+// sample of the library (so every group's typical distance is 1, as the fused sum makes it),
+// then the weighted vector is centred and projected on its first `dims` principal components
+// (computed from the sample's covariance by Jacobi rotations). The fused distance is a sum of
+// per-group distances (one of them L1), not a Euclidean one, so the embedding only ranks
+// roughly; callers take several times more candidates than they return.
+//
+// Contract: Fit is deterministic for a given sample; Project is pure and thread-safe; an
+// embedding round-trips through Serialize/Deserialize exactly.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/motion_features.h"
+#include "engine/ranking.h"
+#include "engine/status.h"
+
+namespace motiondb {
+
+class CandidateEmbedding {
+ public:
+  CandidateEmbedding() = default;
+
+  // Fits on `sample` (feature vectors of FlatFeatureSize(); at least 2). dims in 1..size.
+  // The ranking scales (LibraryScales of the sample) are kept too: they are what the exact
+  // re-rank divides by, frozen with the embedding.
+  static Result<CandidateEmbedding> Fit(std::span<const std::vector<double>> sample, int dims);
+
+  // The embedded vector (dims() floats). Features shorter than the layout count 0 where absent.
+  std::vector<float> Project(std::span<const double> features) const;
+  void ProjectInto(std::span<const double> features, std::span<float> out) const;
+
+  int dims() const { return dims_; }
+  const RankingScales& scales() const { return scales_; }
+
+  std::string Serialize() const;
+  static Result<CandidateEmbedding> Deserialize(std::string_view bytes);
+
+ private:
+  int dims_ = 0;
+  int size_ = 0;                                           // input length (FlatFeatureSize())
+  RankingScales scales_;                                   // fused-distance scales of the sample
+  std::array<double, kFeatureGroupCount> group_weight_{};  // 1 / median group L2 distance
+  std::vector<double> mean_;                               // size_, of the weighted vectors
+  std::vector<double> basis_;                              // dims_ x size_, row-major
+};
+
+}  // namespace motiondb

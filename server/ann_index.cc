@@ -1,0 +1,383 @@
+#include "server/ann_index.h"
+
+#include <hnswlib/hnswlib.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <thread>
+#include <unordered_map>
+
+namespace motiondb::server {
+
+namespace {
+
+using Key = std::array<std::uint8_t, 32>;  // a clip id (64 hex digits) as bytes
+
+struct KeyHash {
+  std::size_t operator()(const Key& k) const {
+    std::size_t h;
+    std::memcpy(&h, k.data(), sizeof h);  // SHA-256 bytes: already uniform
+    return h;
+  }
+};
+
+int HexValue(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  return -1;
+}
+
+bool ToKey(std::string_view id, Key& key) {
+  if (id.size() != 64) return false;
+  for (int i = 0; i < 32; ++i) {
+    const int hi = HexValue(id[2 * i]), lo = HexValue(id[2 * i + 1]);
+    if (hi < 0 || lo < 0) return false;
+    key[i] = static_cast<std::uint8_t>(hi * 16 + lo);
+  }
+  return true;
+}
+
+std::string ToId(const Key& key) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string id(64, '0');
+  for (int i = 0; i < 32; ++i) {
+    id[2 * i] = kHex[key[i] >> 4];
+    id[2 * i + 1] = kHex[key[i] & 15];
+  }
+  return id;
+}
+
+constexpr std::uint32_t kMetaMagic = 0x4d414e4e;  // "NNAM"
+constexpr std::uint32_t kMetaFormat = 1;
+
+template <typename T>
+void Put(std::string& out, const T& v) {
+  out.append(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+template <typename T>
+bool Get(std::string_view& in, T& v) {
+  if (in.size() < sizeof(T)) return false;
+  std::memcpy(&v, in.data(), sizeof(T));
+  in.remove_prefix(sizeof(T));
+  return true;
+}
+
+Result<std::string> ReadWholeFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return NotFound("no file " + path);
+  std::string data;
+  in.seekg(0, std::ios::end);
+  data.resize(static_cast<std::size_t>(in.tellg()));
+  in.seekg(0);
+  in.read(data.data(), static_cast<std::streamsize>(data.size()));
+  if (!in) return Unavailable("reading " + path + " failed");
+  return data;
+}
+
+}  // namespace
+
+// The HNSW graph and the clip id of every label (labels are dense: 0, 1, 2, ... in insertion
+// order; a deleted clip keeps its label, marked deleted, and gets it back when re-added).
+struct AnnIndex::Graph {
+  explicit Graph(int dims) : space(static_cast<std::size_t>(dims)) {}
+  hnswlib::L2Space space;
+  std::unique_ptr<hnswlib::HierarchicalNSW<float>> hnsw;
+  std::vector<Key> keys;                                   // by label
+  std::unordered_map<Key, std::uint32_t, KeyHash> labels;  // by key
+  std::size_t live = 0;
+};
+
+AnnIndex::AnnIndex() = default;
+AnnIndex::~AnnIndex() = default;
+
+std::string AnnIndex::BasePath(const std::string& db_path, const SignatureSettings& settings) {
+  if (db_path.empty()) return {};
+  // The key holds ';' and letters only; keep it readable in the file name.
+  std::string key = settings.Key();
+  std::replace(key.begin(), key.end(), ';', '_');
+  return db_path + ".ann-" + key;
+}
+
+std::size_t AnnIndex::size() const {
+  std::shared_lock lock(mu_);
+  return graph_->live;
+}
+std::int64_t AnnIndex::seq() const { return seq_.load(); }
+bool AnnIndex::dirty() const { return dirty_.load(); }
+
+Result<std::unique_ptr<AnnIndex>> AnnIndex::Build(Repository& repo,
+                                                  const SignatureSettings& settings,
+                                                  const AnnOptions& options,
+                                                  const std::function<bool()>& cancelled) {
+  std::unique_ptr<AnnIndex> index(new AnnIndex());
+  index->settings_ = settings;
+  index->options_ = options;
+  // One pass over the snapshot: the first fit_sample rows (ids are SHA-256, so the first by id
+  // are a random sample) fit the embedding; every row is projected as it streams.
+  std::vector<std::vector<double>> sample;
+  std::vector<Key> keys;
+  std::vector<float> vectors;
+  bool fitted = false;
+  auto project_all = [&](const std::vector<double>& f) {
+    const std::size_t at = vectors.size();
+    vectors.resize(at + options.dims);
+    index->embedding_.ProjectInto(f, std::span<float>(vectors.data() + at, options.dims));
+  };
+  Result<std::int64_t> seq = repo.ForEachFeaturesWithSeq(settings, [&](const FeatureRow& row) {
+    if (cancelled && cancelled()) return Unavailable("cancelled");
+    Key key;
+    if (!ToKey(row.clip_id, key)) return Internal("stored clip id is not hex: " + row.clip_id);
+    if (static_cast<int>(row.features.size()) != FlatFeatureSize()) {
+      return Status::Ok();  // an older layout (v1 signature): not ranked by this index
+    }
+    keys.push_back(key);
+    if (!fitted) {
+      sample.emplace_back(row.features.begin(), row.features.end());
+      if (static_cast<int>(sample.size()) < options.fit_sample) return Status::Ok();
+      auto e = CandidateEmbedding::Fit(sample, options.dims);
+      if (!e.ok()) return e.status();
+      index->embedding_ = std::move(*e);
+      fitted = true;
+      for (const auto& f : sample) project_all(f);
+      return Status::Ok();
+    }
+    project_all(std::vector<double>(row.features.begin(), row.features.end()));
+    return Status::Ok();
+  });
+  if (!seq.ok()) return seq.status();
+  if (!fitted) {
+    if (sample.size() < 2) return FailedPrecondition("too few clips for a candidate index");
+    auto e = CandidateEmbedding::Fit(sample, options.dims);
+    if (!e.ok()) return e.status();
+    index->embedding_ = std::move(*e);
+    for (const auto& f : sample) project_all(f);
+  }
+  sample.clear();
+
+  const std::size_t n = keys.size();
+  auto graph = std::make_unique<Graph>(options.dims);
+  try {
+    graph->hnsw = std::make_unique<hnswlib::HierarchicalNSW<float>>(
+        &graph->space, std::max<std::size_t>(n + n / 4, 1024), options.m, options.ef_construction);
+  } catch (const std::exception& e) {
+    return ResourceExhausted(std::string("candidate index: ") + e.what());
+  }
+  graph->hnsw->setEf(options.ef_search);
+  // Parallel insertion: hnswlib locks per node, so several threads may add at once.
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  auto worker = [&] {
+    for (;;) {
+      const std::size_t i = next.fetch_add(1);
+      if (i >= n || failed.load()) return;
+      if ((i & 1023) == 0 && cancelled && cancelled()) {
+        failed = true;
+        return;
+      }
+      graph->hnsw->addPoint(vectors.data() + i * options.dims, i);
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 1; t < std::max(1, options.build_threads); ++t) threads.emplace_back(worker);
+  worker();
+  for (auto& t : threads) t.join();
+  if (failed) return Unavailable("cancelled");
+  graph->labels.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) graph->labels.emplace(keys[i], static_cast<std::uint32_t>(i));
+  graph->keys = std::move(keys);
+  graph->live = n;
+  index->graph_ = std::move(graph);
+  index->seq_ = *seq;
+  index->dirty_ = true;
+  return index;
+}
+
+Status AnnIndex::Save(const std::string& base) const {
+  std::shared_lock lock(mu_);
+  std::string meta;
+  Put(meta, kMetaMagic);
+  Put(meta, kMetaFormat);
+  const std::string key = settings_.Key();
+  Put(meta, static_cast<std::uint32_t>(key.size()));
+  meta += key;
+  Put(meta, seq_.load());
+  const std::string emb = embedding_.Serialize();
+  Put(meta, static_cast<std::uint64_t>(emb.size()));
+  meta += emb;
+  Put(meta, static_cast<std::uint64_t>(graph_->keys.size()));
+  for (const Key& k : graph_->keys) meta.append(reinterpret_cast<const char*>(k.data()), 32);
+  const std::string hnsw_tmp = base + ".hnsw.tmp", meta_tmp = base + ".meta.tmp";
+  try {
+    graph_->hnsw->saveIndex(hnsw_tmp);
+  } catch (const std::exception& e) {
+    return Unavailable("writing " + hnsw_tmp + ": " + e.what());
+  }
+  {
+    std::ofstream out(meta_tmp, std::ios::binary | std::ios::trunc);
+    out.write(meta.data(), static_cast<std::streamsize>(meta.size()));
+    out.close();
+    if (!out) return Unavailable("writing " + meta_tmp + " failed");
+  }
+  std::error_code ec;
+  // The graph first: a crash between the renames leaves the old meta with a newer graph,
+  // which Load refuses (label count differs) and the caller rebuilds.
+  std::filesystem::rename(hnsw_tmp, base + ".hnsw", ec);
+  if (!ec) std::filesystem::rename(meta_tmp, base + ".meta", ec);
+  if (ec) return Unavailable("renaming the candidate index into " + base + ": " + ec.message());
+  dirty_ = false;
+  return Status::Ok();
+}
+
+Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
+                                                 const SignatureSettings& settings,
+                                                 const AnnOptions& options) {
+  Result<std::string> meta_bytes = ReadWholeFile(base + ".meta");
+  if (!meta_bytes.ok()) return meta_bytes.status();
+  if (!std::filesystem::exists(base + ".hnsw")) return NotFound("no file " + base + ".hnsw");
+  std::string_view in = *meta_bytes;
+  std::uint32_t magic = 0, format = 0, key_size = 0;
+  if (!Get(in, magic) || magic != kMetaMagic || !Get(in, format) || format != kMetaFormat ||
+      !Get(in, key_size) || in.size() < key_size) {
+    return InvalidArgument(base + ".meta: not a candidate index of this format");
+  }
+  if (in.substr(0, key_size) != settings.Key()) {
+    return InvalidArgument(base + ".meta: made for other settings");
+  }
+  in.remove_prefix(key_size);
+  std::unique_ptr<AnnIndex> index(new AnnIndex());
+  index->settings_ = settings;
+  index->options_ = options;
+  std::int64_t seq = 0;
+  std::uint64_t emb_size = 0, count = 0;
+  if (!Get(in, seq) || !Get(in, emb_size) || in.size() < emb_size) {
+    return InvalidArgument(base + ".meta: truncated");
+  }
+  auto emb = CandidateEmbedding::Deserialize(in.substr(0, emb_size));
+  if (!emb.ok()) return InvalidArgument(base + ".meta: " + emb.status().message());
+  in.remove_prefix(emb_size);
+  index->embedding_ = std::move(*emb);
+  if (!Get(in, count) || in.size() != count * 32) {
+    return InvalidArgument(base + ".meta: truncated id table");
+  }
+  auto graph = std::make_unique<Graph>(index->embedding_.dims());
+  graph->keys.resize(count);
+  for (std::uint64_t i = 0; i < count; ++i)
+    std::memcpy(graph->keys[i].data(), in.data() + i * 32, 32);
+  try {
+    graph->hnsw = std::make_unique<hnswlib::HierarchicalNSW<float>>(&graph->space, base + ".hnsw");
+  } catch (const std::exception& e) {
+    return InvalidArgument(base + ".hnsw: " + e.what());
+  }
+  if (graph->hnsw->cur_element_count != count) {
+    return InvalidArgument(base + ".hnsw holds " + std::to_string(graph->hnsw->cur_element_count) +
+                           " entries, the meta file " + std::to_string(count));
+  }
+  graph->hnsw->setEf(options.ef_search);
+  graph->labels.reserve(count);
+  for (std::uint64_t i = 0; i < count; ++i)
+    graph->labels.emplace(graph->keys[i], static_cast<std::uint32_t>(i));
+  // hnswlib 0.6.2's loadIndex leaves num_deleted_ unset; the marks themselves are in the file.
+  std::size_t deleted = 0;
+  for (std::uint64_t i = 0; i < count; ++i) deleted += graph->hnsw->isMarkedDeleted(i) ? 1 : 0;
+  graph->hnsw->num_deleted_ = deleted;
+  graph->live = count - deleted;
+  index->graph_ = std::move(graph);
+  index->seq_ = seq;
+  return index;
+}
+
+Status AnnIndex::Upsert(const std::string& id, std::span<const double> features) {
+  Key key;
+  if (!ToKey(id, key)) return Internal("clip id is not hex: " + id);
+  if (static_cast<int>(features.size()) != FlatFeatureSize()) {
+    Remove(id);  // replaced by an older layout: no longer indexed
+    return Status::Ok();
+  }
+  const std::vector<float> v = embedding_.Project(features);
+  Graph& g = *graph_;
+  auto it = g.labels.find(key);
+  try {
+    if (it != g.labels.end()) {
+      const auto internal = g.hnsw->label_lookup_.at(it->second);
+      const bool was_deleted = g.hnsw->isMarkedDeleted(internal);
+      g.hnsw->addPoint(v.data(), it->second);  // updates the vector, clears the deleted mark
+      if (was_deleted) ++g.live;
+      return Status::Ok();
+    }
+    if (g.hnsw->cur_element_count >= g.hnsw->max_elements_) {
+      g.hnsw->resizeIndex(g.hnsw->max_elements_ + g.hnsw->max_elements_ / 2 + 1024);
+    }
+    const auto label = static_cast<std::uint32_t>(g.keys.size());
+    g.hnsw->addPoint(v.data(), label);
+    g.keys.push_back(key);
+    g.labels.emplace(key, label);
+    ++g.live;
+  } catch (const std::exception& e) {
+    return ResourceExhausted(std::string("candidate index insert: ") + e.what());
+  }
+  return Status::Ok();
+}
+
+void AnnIndex::Remove(const std::string& id) {
+  Key key;
+  if (!ToKey(id, key)) return;
+  Graph& g = *graph_;
+  auto it = g.labels.find(key);
+  if (it == g.labels.end()) return;
+  const auto internal = g.hnsw->label_lookup_.at(it->second);
+  if (g.hnsw->isMarkedDeleted(internal)) return;
+  g.hnsw->markDelete(it->second);
+  --g.live;
+}
+
+Result<std::size_t> AnnIndex::CatchUp(Repository& repo) {
+  std::lock_guard serial(catch_up_mu_);
+  Result<Repository::FeatureChanges> changes = repo.FeatureChangesSince(settings_, seq_.load());
+  if (!changes.ok()) return changes.status();
+  if (changes->clip_ids.empty()) {
+    seq_ = changes->last_seq;
+    return std::size_t{0};
+  }
+  // Read the current rows outside the graph lock; a change committed after this read has a
+  // larger seq than last_seq and is applied by the next CatchUp.
+  auto rows = repo.GetFeatures(settings_, changes->clip_ids);
+  if (!rows.ok()) return rows.status();
+  {
+    std::unique_lock lock(mu_);
+    for (std::size_t i = 0; i < changes->clip_ids.size(); ++i) {
+      const std::string& id = changes->clip_ids[i];
+      if ((*rows)[i]) {
+        MOTIONDB_RETURN_IF_ERROR(Upsert(id, *(*rows)[i]));
+      } else {
+        Remove(id);
+      }
+    }
+  }
+  seq_ = changes->last_seq;
+  dirty_ = true;
+  return changes->clip_ids.size();
+}
+
+std::vector<AnnIndex::Hit> AnnIndex::Search(std::span<const double> features, std::size_t k) const {
+  std::vector<Hit> out;
+  if (k == 0) return out;
+  const std::vector<float> q = embedding_.Project(features);
+  std::shared_lock lock(mu_);
+  const Graph& g = *graph_;
+  if (g.live == 0) return out;
+  auto heap = g.hnsw->searchKnn(q.data(), std::min(k, g.live));
+  out.resize(heap.size());
+  for (std::size_t i = heap.size(); i-- > 0;) {  // the heap pops farthest first
+    out[i].distance = heap.top().first;
+    out[i].id = ToId(g.keys[heap.top().second]);
+    heap.pop();
+  }
+  return out;
+}
+
+}  // namespace motiondb::server

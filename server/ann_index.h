@@ -1,0 +1,94 @@
+// The candidate index behind FindSimilar on a large library: every stored clip's
+// CandidateEmbedding (engine/candidate_embedding.h) in an hnswlib HNSW graph, so a query reads
+// a few hundred graph nodes instead of every row. Callers re-rank the candidates exactly with
+// FusedDistance and the embedding's frozen scales.
+//
+// Persistence: Save writes <base>.meta (embedding, clip ids by label, the last feature change
+// covered) and <base>.hnsw (the graph) next to the database; Load reads them back without
+// touching the signatures. The database's feature_changes log (schema v4) says what changed
+// since: CatchUp re-reads those clips' features and inserts, replaces or marks deleted.
+//
+// Thread-safe: Search runs concurrently with other searches; CatchUp serialises with itself
+// and takes an exclusive lock only while it edits the graph.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <shared_mutex>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "engine/candidate_embedding.h"
+#include "engine/status.h"
+#include "storage/repository.h"
+
+namespace motiondb::server {
+
+struct AnnOptions {
+  int dims = 40;              // embedding size
+  int m = 16;                 // HNSW links per node
+  int ef_construction = 100;  // HNSW build beam
+  int ef_search = 160;        // HNSW query beam (>= the candidates asked for)
+  int fit_sample = 4096;      // clips the embedding is fitted on (the first by id: random)
+  int build_threads = 2;
+};
+
+class AnnIndex {
+ public:
+  ~AnnIndex();
+  AnnIndex(const AnnIndex&) = delete;
+  AnnIndex& operator=(const AnnIndex&) = delete;
+
+  // Builds over every signature with `settings` (one snapshot); `cancelled` is polled.
+  static Result<std::unique_ptr<AnnIndex>> Build(Repository& repo,
+                                                 const SignatureSettings& settings,
+                                                 const AnnOptions& options,
+                                                 const std::function<bool()>& cancelled);
+  // Reads what Save wrote. kNotFound when the files are absent, kInvalidArgument when they are
+  // damaged or made for other settings or another layout (the caller rebuilds).
+  static Result<std::unique_ptr<AnnIndex>> Load(const std::string& base,
+                                                const SignatureSettings& settings,
+                                                const AnnOptions& options);
+  // Writes both files under temporary names, then renames them into place.
+  Status Save(const std::string& base) const;
+
+  // Applies every feature change logged after seq(); returns how many clips it synced.
+  Result<std::size_t> CatchUp(Repository& repo);
+
+  struct Hit {
+    std::string id;
+    float distance = 0;  // squared Euclidean distance of the embeddings
+  };
+  // Up to k live entries nearest to the features' embedding, nearest first.
+  std::vector<Hit> Search(std::span<const double> features, std::size_t k) const;
+
+  const CandidateEmbedding& embedding() const { return embedding_; }
+  std::size_t size() const;  // live entries
+  std::int64_t seq() const;  // last feature change covered
+  bool dirty() const;        // changed since built or loaded / saved
+
+  // The base path of the files for this database and settings ("" when the repository has no
+  // file).
+  static std::string BasePath(const std::string& db_path, const SignatureSettings& settings);
+
+ private:
+  struct Graph;
+  AnnIndex();
+  Status Upsert(const std::string& id, std::span<const double> features);  // mu_ held
+  void Remove(const std::string& id);                                      // mu_ held
+
+  SignatureSettings settings_;
+  AnnOptions options_;
+  CandidateEmbedding embedding_;
+  std::unique_ptr<Graph> graph_;
+  mutable std::shared_mutex mu_;  // graph edits exclusive, searches shared
+  std::mutex catch_up_mu_;        // one CatchUp at a time
+  std::atomic<std::int64_t> seq_{0};
+  mutable std::atomic<bool> dirty_{false};  // cleared by Save
+};
+
+}  // namespace motiondb::server

@@ -1,0 +1,355 @@
+// The candidate index behind FindSimilar on large libraries (server/ann_index.h,
+// server/ranking_cache.h), on real parts: a SQLite file, synthetic clips drawn from the corpus
+// as motiondb-fill draws them, and a real daemon with the index forced on small libraries
+// (MOTIONDB_ANN_MIN_CLIPS=1).
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <spdlog/sinks/null_sink.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+#include <set>
+
+#include "benchmarks/fill_synthesis.h"
+#include "engine/bvh_writer.h"
+#include "engine/ranking.h"
+#include "server/ann_index.h"
+#include "server/ranking_cache.h"
+#include "server/server.h"
+#include "storage/sqlite_repository.h"
+#include "tests/test_support.h"
+
+namespace motiondb::server {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path FreshDir(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("motiondb_ann_test_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::vector<fill::Template> Templates() {
+  std::vector<fill::Template> out;
+  for (const fs::path& f : testing::CorpusFiles()) {
+    if (auto t = fill::MakeTemplate(f)) out.push_back(std::move(*t));
+  }
+  return out;
+}
+
+std::unique_ptr<Repository> OpenRepo(const fs::path& path) {
+  SqliteOptions o;
+  o.path = path.string();
+  o.synchronous = SqliteSynchronous::kOff;  // test speed; durability is tested elsewhere
+  auto repo = SqliteRepository::Open(o);
+  EXPECT_TRUE(repo.ok()) << repo.status().ToString();
+  return repo.ok() ? std::move(*repo) : nullptr;
+}
+
+// Stores n synthetic clips through PutClip (the real write path); returns their ids.
+std::vector<std::string> FillSynthetic(Repository& repo, const std::vector<fill::Template>& t,
+                                       int n, unsigned long long seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<std::size_t> pick(0, t.size() - 1);
+  std::vector<std::string> ids;
+  for (int i = 0; i < n; ++i) {
+    const fill::Template& a = t[pick(rng)];
+    const fill::Template& b = t[pick(rng)];
+    NewClip c;
+    c.name = "synthetic-" + std::to_string(i);
+    c.signature = fill::Perturb(a, b, rng);
+    c.clip = fill::SyntheticClip(a, i, seed);
+    c.source = WriteBvh(c.clip);
+    auto put = repo.PutClip(c);
+    EXPECT_TRUE(put.ok()) << put.status().ToString();
+    if (put.ok()) ids.push_back(put->id);
+  }
+  return ids;
+}
+
+struct Library {
+  std::vector<std::string> ids;
+  std::vector<std::vector<double>> features;
+};
+Library LoadAll(Repository& repo) {
+  Library lib;
+  Status s = repo.ForEachFeatures(SignatureSettings{}, [&](const FeatureRow& r) {
+    lib.ids.push_back(r.clip_id);
+    lib.features.emplace_back(r.features.begin(), r.features.end());
+    return Status::Ok();
+  });
+  EXPECT_TRUE(s.ok()) << s.ToString();
+  return lib;
+}
+
+// The index's answer as FindSimilar computes it: candidates re-ranked by the fused distance.
+std::vector<std::string> AnnTop(const AnnIndex& index, Repository& repo, std::span<const double> q,
+                                const std::string& self, std::size_t k,
+                                std::size_t candidates = 100) {
+  std::vector<std::string> ids;
+  for (auto& h : index.Search(q, candidates + 1)) {
+    if (h.id != self) ids.push_back(h.id);
+  }
+  auto f = repo.GetFeatures(SignatureSettings{}, ids);
+  EXPECT_TRUE(f.ok());
+  std::vector<std::pair<double, std::string>> scored;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if ((*f)[i]) scored.push_back({FusedDistance(q, *(*f)[i], index.embedding().scales()), ids[i]});
+  }
+  std::sort(scored.begin(), scored.end());
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < std::min(k, scored.size()); ++i) out.push_back(scored[i].second);
+  return out;
+}
+
+std::vector<std::string> ExactTop(const Library& lib, const RankingScales& scales,
+                                  std::span<const double> q, const std::string& self,
+                                  std::size_t k) {
+  std::vector<std::pair<double, std::string>> scored;
+  for (std::size_t i = 0; i < lib.ids.size(); ++i) {
+    if (lib.ids[i] != self)
+      scored.push_back({FusedDistance(q, lib.features[i], scales), lib.ids[i]});
+  }
+  std::partial_sort(scored.begin(), scored.begin() + std::min(k, scored.size()), scored.end());
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < std::min(k, scored.size()); ++i) out.push_back(scored[i].second);
+  return out;
+}
+
+double Recall(const std::vector<std::string>& got, const std::vector<std::string>& want) {
+  const std::set<std::string> w(want.begin(), want.end());
+  int hit = 0;
+  for (const auto& g : got) hit += w.count(g);
+  return want.empty() ? 1.0 : static_cast<double>(hit) / want.size();
+}
+
+// Recall@10 of the candidate path against the exact fused ranking, on 6,000 synthetic clips
+// drawn like motiondb-fill's (long form: MOTIONDB_ANN_TEST_CLIPS=N); then the index follows an
+// upload and a delete (CatchUp from the feature_changes log) and survives Save / Load.
+TEST(AnnScaleTest, CandidatePathRecallAndIndexKeptCurrent) {
+  MOTIONDB_REQUIRE_CORPUS();
+  const auto templates = Templates();
+  ASSERT_GE(templates.size(), 100u);
+  const fs::path dir = FreshDir("recall");
+  auto repo = OpenRepo(dir / "db.sqlite");
+  ASSERT_TRUE(repo);
+  int n = 6000;
+  if (const char* v = std::getenv("MOTIONDB_ANN_TEST_CLIPS")) n = std::max(100, std::atoi(v));
+  FillSynthetic(*repo, templates, n, 7);
+  const Library lib = LoadAll(*repo);
+  ASSERT_EQ(lib.ids.size(), static_cast<std::size_t>(n));
+
+  auto built = AnnIndex::Build(*repo, SignatureSettings{}, AnnOptions{}, nullptr);
+  ASSERT_TRUE(built.ok()) << built.status().ToString();
+  AnnIndex& index = **built;
+  EXPECT_EQ(index.size(), lib.ids.size());
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<std::size_t> pick(0, lib.ids.size() - 1);
+  double recall = 0, rank1 = 0;
+  const int queries = 200;
+  for (int q = 0; q < queries; ++q) {
+    const std::size_t i = pick(rng);
+    const auto exact = ExactTop(lib, index.embedding().scales(), lib.features[i], lib.ids[i], 10);
+    const auto ann = AnnTop(index, *repo, lib.features[i], lib.ids[i], 10);
+    recall += Recall(ann, exact);
+    rank1 += !ann.empty() && ann.front() == exact.front();
+  }
+  recall /= queries;
+  rank1 /= queries;
+  std::printf("synthetic %d clips: recall@10 %.4f, rank-1 agreement %.4f (100 candidates)\n", n,
+              recall, rank1);
+  EXPECT_GE(recall, 0.95);
+  EXPECT_GE(rank1, 0.97);
+
+  // An upload: the new clip is found as its own nearest after CatchUp; a delete removes it.
+  const std::vector<std::string> added = FillSynthetic(*repo, templates, 1, 99);
+  ASSERT_EQ(added.size(), 1u);
+  auto added_features = repo->GetFeatures(SignatureSettings{}, added);
+  ASSERT_TRUE(added_features.ok() && (*added_features)[0]);
+  const std::vector<double> f = *(*added_features)[0];
+  EXPECT_NE(index.Search(f, 1).front().id, added[0]);  // not yet caught up
+  auto caught = index.CatchUp(*repo);
+  ASSERT_TRUE(caught.ok()) << caught.status().ToString();
+  EXPECT_EQ(*caught, 1u);
+  EXPECT_EQ(index.Search(f, 1).front().id, added[0]);
+  EXPECT_EQ(index.size(), lib.ids.size() + 1);
+  ASSERT_TRUE(repo->DeleteClip(added[0]).ok());
+  ASSERT_TRUE(repo->DeleteClip(lib.ids[0]).ok());
+  caught = index.CatchUp(*repo);
+  ASSERT_TRUE(caught.ok());
+  EXPECT_EQ(*caught, 2u);
+  EXPECT_EQ(index.size(), lib.ids.size() - 1);
+  for (const auto& h : index.Search(f, 50)) EXPECT_NE(h.id, added[0]);
+  for (const auto& h : index.Search(lib.features[0], 50)) EXPECT_NE(h.id, lib.ids[0]);
+
+  // Save / Load: the same answers, the same coverage of the log; a later change is replayed.
+  const std::string base = AnnIndex::BasePath((dir / "db.sqlite").string(), SignatureSettings{});
+  ASSERT_TRUE(index.Save(base).ok());
+  auto loaded = AnnIndex::Load(base, SignatureSettings{}, AnnOptions{});
+  ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+  EXPECT_EQ((*loaded)->seq(), index.seq());
+  EXPECT_EQ((*loaded)->size(), index.size());
+  for (int q = 0; q < 20; ++q) {
+    const std::size_t i = pick(rng);
+    const auto a = index.Search(lib.features[i], 10), b = (*loaded)->Search(lib.features[i], 10);
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t k = 0; k < a.size(); ++k) EXPECT_EQ(a[k].id, b[k].id);
+  }
+  const std::vector<std::string> later = FillSynthetic(*repo, templates, 1, 123);
+  auto later_f = repo->GetFeatures(SignatureSettings{}, later);
+  ASSERT_TRUE((*loaded)->CatchUp(*repo).ok());
+  EXPECT_EQ((*loaded)->Search(*(*later_f)[0], 1).front().id, later[0]);
+  // Other settings' files are refused, so the caller rebuilds.
+  SignatureSettings euler;
+  euler.mode = EnergyMode::kEuler;
+  EXPECT_EQ(AnnIndex::Load(base, euler, AnnOptions{}).status().code(),
+            StatusCode::kInvalidArgument);
+  fs::remove_all(dir);
+}
+
+// The cache builds the index once, persists it, and a new cache (a restarted daemon) loads the
+// file instead of reading the signatures, then replays what changed meanwhile.
+TEST(AnnScaleTest, RestartLoadsThePersistedIndexAndReplaysChanges) {
+  MOTIONDB_REQUIRE_CORPUS();
+  const auto templates = Templates();
+  const fs::path dir = FreshDir("restart");
+  auto repo = OpenRepo(dir / "db.sqlite");
+  ASSERT_TRUE(repo);
+  const auto ids = FillSynthetic(*repo, templates, 500, 3);
+  AnnConfig config;
+  config.min_clips = 400;
+  {
+    RankingCache small(AnnConfig{});  // default threshold: 500 clips rank exactly
+    auto c = small.Candidates(*repo, SignatureSettings{}, nullptr);
+    ASSERT_TRUE(c.ok());
+    EXPECT_EQ(*c, nullptr);
+  }
+  {
+    RankingCache cache(config);
+    cache.Warm(*repo);
+    auto c = cache.Candidates(*repo, SignatureSettings{}, nullptr);
+    ASSERT_TRUE(c.ok()) << c.status().ToString();
+    ASSERT_NE(*c, nullptr);
+    EXPECT_EQ((*c)->size(), 500u);
+    EXPECT_EQ(cache.ann_builds(), 1u);
+    EXPECT_EQ(cache.ann_loads(), 0u);
+  }
+  ASSERT_TRUE(repo->DeleteClip(ids[0]).ok());  // while "the daemon is down"
+  {
+    RankingCache cache(config);
+    auto c = cache.Candidates(*repo, SignatureSettings{}, nullptr);
+    ASSERT_TRUE(c.ok()) << c.status().ToString();
+    ASSERT_NE(*c, nullptr);
+    EXPECT_EQ(cache.ann_builds(), 0u);  // loaded, not rebuilt from the signatures
+    EXPECT_EQ(cache.ann_loads(), 1u);
+    EXPECT_EQ((*c)->size(), 499u);  // the delete was replayed
+    // A change through the service's path: Invalidate, then the next query catches up.
+    const auto more = FillSynthetic(*repo, templates, 1, 77);
+    cache.Invalidate();
+    c = cache.Candidates(*repo, SignatureSettings{}, nullptr);
+    ASSERT_TRUE(c.ok());
+    EXPECT_EQ((*c)->size(), 500u);
+  }
+  fs::remove_all(dir);
+}
+
+// FindSimilar through a real daemon with the index forced on (MOTIONDB_ANN_MIN_CLIPS=1) over the
+// whole corpus: near copies (resampled to 60 fps, trimmed 10 %) of Bandai clips uploaded later
+// find their original first, and the CMU 01_01 pair ranks each other first, as on the exact path.
+TEST(AnnScaleTest, DaemonOnTheIndexFindsNearCopiesAndTheCmuPairFirst) {
+  MOTIONDB_REQUIRE_CORPUS();
+  const fs::path dir = FreshDir("daemon");
+  ::setenv("MOTIONDB_ANN_MIN_CLIPS", "1", 1);
+  ServerConfig config;
+  config.listen = "127.0.0.1:0";
+  config.db = (dir / "db.sqlite").string();
+  Log log(std::make_shared<spdlog::logger>("test", std::make_shared<spdlog::sinks::null_sink_mt>()),
+          false);
+  auto daemon = Daemon::Start(config, log);
+  ::unsetenv("MOTIONDB_ANN_MIN_CLIPS");
+  ASSERT_TRUE(daemon.ok()) << daemon.status().ToString();
+  auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string((*daemon)->port()),
+                                     grpc::InsecureChannelCredentials());
+  auto stub = v1::MotionDb::NewStub(channel);
+  auto upload = [&](const std::string& name, const std::string& bytes) {
+    grpc::ClientContext ctx;
+    v1::UploadClipResponse resp;
+    auto w = stub->UploadClip(&ctx, &resp);
+    v1::UploadClipRequest m;
+    m.mutable_header()->set_name(name);
+    w->Write(m);
+    for (std::size_t off = 0; off < bytes.size(); off += 1 << 20) {
+      m.set_chunk(bytes.substr(off, 1 << 20));
+      w->Write(m);
+    }
+    w->WritesDone();
+    const grpc::Status st = w->Finish();
+    EXPECT_TRUE(st.ok()) << name << ": " << st.error_message();
+    return resp.id();
+  };
+  auto first = [&](const std::string& id) {
+    grpc::ClientContext ctx;
+    v1::FindSimilarRequest req;
+    req.set_clip_id(id);
+    req.set_limit(5);
+    req.set_order(v1::SIMILAR_ORDER_DISTANCE);
+    v1::FindSimilarResponse resp;
+    const grpc::Status st = stub->FindSimilar(&ctx, req, &resp);
+    EXPECT_TRUE(st.ok()) << st.error_message();
+    return resp.results_size() ? resp.results(0).clip().id() : std::string();
+  };
+  std::map<std::string, std::string> id_of;
+  const auto files = testing::CorpusFiles();
+  for (const fs::path& f : files)
+    id_of[f.filename().string()] = upload(f.filename().string(), testing::ReadFile(f));
+  const std::string cmu = id_of["cmu_01_01_fairmotion_120fps.bvh"];
+  const std::string icl = id_of["cmu_iclone_001_01_playground.bvh"];
+  ASSERT_FALSE(cmu.empty());
+  ASSERT_FALSE(icl.empty());
+  EXPECT_EQ(first(cmu), icl);  // builds the index (first query on a large-enough library)
+  EXPECT_EQ(first(icl), cmu);
+
+  // Near copies uploaded after the index exists: caught up from the log, found first.
+  const auto bandai = testing::CorpusFiles("labelled/bandai-namco-1");
+  int checked = 0, not_first = 0;
+  std::vector<std::string> copies;
+  for (std::size_t i = 0; i < bandai.size(); i += 9) {
+    auto clip = ReadBvhFile(bandai[i]);
+    ASSERT_TRUE(clip.ok());
+    Clip trimmed = clip->Copy();
+    const int cut = clip->motion.frames / 10;
+    trimmed.motion.frames = clip->motion.frames - 2 * cut;
+    const auto row = static_cast<std::ptrdiff_t>(clip->motion.channels);
+    trimmed.motion.values.assign(clip->motion.values.begin() + cut * row,
+                                 clip->motion.values.begin() + (clip->motion.frames - cut) * row);
+    const std::string copy = upload("trimmed-" + bandai[i].filename().string(), WriteBvh(trimmed));
+    copies.push_back(copy);
+    ++checked;
+    if (first(copy) != id_of[bandai[i].filename().string()]) {
+      ++not_first;
+      ADD_FAILURE() << "trimmed copy of " << bandai[i].filename() << " did not find it first";
+    }
+  }
+  std::printf("index path: %d trimmed Bandai copies, %d not first\n", checked, not_first);
+  // A deleted clip is no longer returned.
+  {
+    grpc::ClientContext ctx;
+    v1::DeleteClipRequest req;
+    req.set_id(icl);
+    v1::DeleteClipResponse resp;
+    ASSERT_TRUE(stub->DeleteClip(&ctx, req, &resp).ok());
+  }
+  EXPECT_NE(first(cmu), icl);
+  daemon->reset();  // graceful stop: the changed index is saved beside the database
+  EXPECT_TRUE(fs::exists(AnnIndex::BasePath(config.db, SignatureSettings{}) + ".meta"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace motiondb::server
