@@ -213,16 +213,20 @@ int Run(int argc, char** argv) {
       FILL_CHECK((*mot_st).Run());
       (*mot_st).Reset();
       (*sig_st).BindText(1, id).BindText(2, settings).BindText(3, "motiondb-fill");
-      (*sig_st).BindBlob(4, EncodeSignature(sig));
+      // Statements bind without copying: every bound value must outlive its Run.
+      const std::string sig_blob = EncodeSignature(sig);
+      const std::string feature_blob = EncodeFeatures(sig.features);
+      const std::string major_key = MajorNameKey(sig);
+      (*sig_st).BindBlob(4, sig_blob);
       FILL_CHECK((*sig_st).Run());
       (*sig_st).Reset();
-      (*feat_st).BindText(1, settings).BindText(2, id).BindBlob(3, EncodeFeatures(sig.features));
+      (*feat_st).BindText(1, settings).BindText(2, id).BindBlob(3, feature_blob);
       FILL_CHECK((*feat_st).Run());
       (*feat_st).Reset();
       const Cluster& major = sig.grouping.clusters.front();
       const std::string canonical_key = MajorCanonicalKey(sig);
       auto& m = *major_st;
-      m.BindText(1, id).BindText(2, settings).BindText(3, MajorNameKey(sig));
+      m.BindText(1, id).BindText(2, settings).BindText(3, major_key);
       m.BindInt(4, static_cast<std::int64_t>(major.joints.size()));
       m.BindDouble(5, major.energy).BindDouble(6, major.stddev);
       if (canonical_key.empty()) {
