@@ -24,14 +24,3 @@ if(TARGET motiondb_storage)
   target_compile_definitions(motiondb-fill PRIVATE
     MOTIONDB_DEFAULT_CORPUS_DIR="${MOTIONDB_CORPUS_DIR}")
 endif()
-
-# motiondb-fill: synthetic library for the scale measurements (BENCHMARKS.md "Similarity at
-# scale"); needs the storage layer.
-if(TARGET motiondb_storage)
-  find_package(CLI11 CONFIG REQUIRED)
-  add_executable(motiondb-fill ${CMAKE_CURRENT_SOURCE_DIR}/fill_library.cc)
-  target_include_directories(motiondb-fill PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(motiondb-fill PRIVATE motiondb_storage CLI11::CLI11)
-  target_compile_definitions(motiondb-fill PRIVATE
-    MOTIONDB_DEFAULT_CORPUS_DIR="${MOTIONDB_CORPUS_DIR}")
-endif()

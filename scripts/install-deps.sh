@@ -11,8 +11,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-grpcio python3-protobuf
   clang libclang-rt-14-dev llvm
-  libhnswlib-dev
   libcairo2-dev libcpp-httplib-dev python3-yaml
+  libhnswlib-dev
   libpq-dev postgresql nginx
 )
 

@@ -35,7 +35,18 @@ grpc::Status MotionDbService::Blend(Ctx* ctx, const v1::BlendRequest* request,
     options.measure_sources = false;
     BlendBufferLease blended(blend_cache_);
     const Status blend_status = BlendInto((*a)->clip, (*b)->clip, options, *blended);
-    if (!blend_status.ok()) return ToGrpcStatus(blend_status);
+    if (!blend_status.ok()) {
+      // The engine names the window it was given; say when that was the default for a 0.
+      std::string note;
+      const std::string& m = blend_status.message();
+      if (request->before() == 0 && m.find("before") != std::string::npos) {
+        note += " (before = 0 asks for the default, " + std::to_string(kDefaultBlendWindow) + ")";
+      }
+      if (request->after() == 0 && m.find("after") != std::string::npos) {
+        note += " (after = 0 asks for the default, " + std::to_string(kDefaultBlendWindow) + ")";
+      }
+      return ToGrpcStatus(Status(blend_status.code(), m + note));
+    }
     blended->quality.source_a_peak = (*a)->peak;
     blended->quality.source_b_peak = (*b)->peak;
     // The BVH text is written only when someone reads it: writing 10,000 frames costs far more

@@ -267,8 +267,6 @@ class SqliteRepositoryImpl final : public Repository {
       const std::function<Status(std::string_view, const Signature&)>& fn) override;
   Result<StoredSkeleton> GetSkeleton(std::string_view skeleton_id) override;
   Result<RepositoryStats> GetStats() override;
-  // Copy support (defined at the end of the file).
-  Result<std::vector<Signature>> GetClipSignatures(std::string_view id) override;
 
   // Candidate-index support (defined at the end of the file).
   std::string DatabasePath() const override { return path_; }
@@ -373,6 +371,13 @@ Result<std::unique_ptr<Repository>> SqliteRepositoryImpl::Open(const SqliteOptio
   Result<Database> writer = Database::Open(options.path, write_flags, options.busy_timeout_ms);
   if (!writer.ok()) return writer.status();
   Database& w = *writer;
+  if (!options.read_only && sqlite3_db_readonly(w.get(), "main") == 1) {
+    // SQLite quietly falls back to read-only when it cannot write the file; say so plainly
+    // instead of failing later on the WAL files with "unable to open database file".
+    return Unavailable("database file " + options.path +
+                       " is read-only (read-only file system or no write permission); the "
+                       "server needs it writable");
+  }
   MOTIONDB_RETURN_IF_ERROR(w.Exec("PRAGMA foreign_keys = ON"));
   if (!options.read_only) {
     MOTIONDB_RETURN_IF_ERROR(w.Exec("PRAGMA journal_mode = WAL"));
@@ -1047,29 +1052,6 @@ Result<RepositoryStats> SqliteRepositoryImpl::GetStats() {
   if (!page_size.ok()) return page_size.status();
   stats.database_bytes = *pages * *page_size;
   return stats;
-}
-
-// --- Copy support.
-
-Result<std::vector<Signature>> SqliteRepositoryImpl::GetClipSignatures(std::string_view id) {
-  MOTIONDB_RETURN_IF_ERROR(ValidateId(id));
-  Lease lease = Acquire();
-  Result<Statement> st = lease.db().Prepare(
-      "SELECT s.data FROM clips c JOIN signatures s ON s.clip_id = c.id WHERE c.id = ?1 "
-      "ORDER BY (s.settings = c.signature_settings) DESC, s.settings");
-  if (!st.ok()) return st.status();
-  st->BindText(1, id);
-  std::vector<Signature> out;
-  for (;;) {
-    Result<bool> row = st->Step();
-    if (!row.ok()) return row.status();
-    if (!*row) break;
-    Result<Signature> sig = DecodeSignature(st->Blob(0));
-    if (!sig.ok()) return sig.status();
-    out.push_back(std::move(*sig));
-  }
-  if (out.empty()) return NotFound("no clip with id " + std::string(id));
-  return out;
 }
 
 // --- Candidate-index support.
