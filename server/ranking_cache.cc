@@ -15,8 +15,13 @@ Result<std::shared_ptr<const RankedLibrary>> RankingCache::Get(
   // Read before scanning: a change committed after this read bumps the generation past the
   // one recorded, so the next Get rebuilds (at worst once more than needed, never stale).
   const std::uint64_t generation = generation_.load(std::memory_order_acquire);
+  auto repo_generation = repo.Generation();
+  if (!repo_generation.ok()) return repo_generation.status();
   auto it = entries_.find(key);
-  if (it != entries_.end() && it->second.generation == generation) return it->second.library;
+  if (it != entries_.end() && it->second.generation == generation &&
+      it->second.repo_generation == *repo_generation) {
+    return it->second.library;
+  }
 
   auto library = std::make_shared<RankedLibrary>();
   Status scan = repo.ForEachSignature(
@@ -41,6 +46,7 @@ Result<std::shared_ptr<const RankedLibrary>> RankingCache::Get(
   ++builds_;
   Entry& entry = entries_[key];
   entry.generation = generation;
+  entry.repo_generation = *repo_generation;
   entry.built_order = builds_;
   entry.library = std::move(library);
   return entry.library;

@@ -128,6 +128,9 @@ class RankingCache {
 
   struct Entry {
     std::uint64_t generation = 0;
+    // Repository::Generation() when built: other processes' writes to a shared database
+    // (PostgreSQL replicas) move it; SQLite's stays 0, local changes move generation_.
+    std::int64_t repo_generation = 0;
     std::uint64_t built_order = 0;
     std::shared_ptr<const RankedLibrary> library;
   };

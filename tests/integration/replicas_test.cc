@@ -9,6 +9,7 @@
 #include <netinet/in.h>
 #include <sys/socket.h>
 
+#include <algorithm>
 #include <atomic>
 #include <fstream>
 #include <map>
@@ -355,6 +356,30 @@ TEST_F(ReplicasTest, RacingUploadsGiveOneClipAndABlendIsVisibleEverywhereAtOnce)
   ASSERT_TRUE(r0.Download(blended.stored_clip_id(), &via_r0).ok());
   EXPECT_EQ(via_r2, via_r0);
   EXPECT_FALSE(via_r2.empty());
+
+  // FindSimilar through replica 2 (whose ranking cache was built before the blend was stored
+  // through replica 0) sees the blend at once: the cache follows Repository::Generation().
+  auto similar_ids = [&](const std::string& query) {
+    v1::FindSimilarRequest fs;
+    fs.set_clip_id(query);
+    fs.set_limit(1000);
+    fs.set_order(v1::SIMILAR_ORDER_DISTANCE);
+    v1::FindSimilarResponse out;
+    grpc::ClientContext c;
+    Rpc::SetTimeout(c, std::chrono::seconds(30));
+    const grpc::Status st = r2.stub().FindSimilar(&c, fs, &out);
+    EXPECT_TRUE(st.ok()) << Describe(st);
+    std::vector<std::string> ids;
+    for (const auto& r : out.results()) ids.push_back(r.clip().id());
+    return ids;
+  };
+  (void)similar_ids(a.id());  // builds replica 2's cache
+  v1::UploadClipResponse c2;
+  ASSERT_TRUE(r0.Upload("after_cache.bvh", BvhVariant(blend_base_, 91), &c2).ok());
+  const std::vector<std::string> after = similar_ids(a.id());
+  EXPECT_NE(std::find(after.begin(), after.end(), c2.id()), after.end())
+      << "a clip uploaded through replica 0 is missing from replica 2's FindSimilar";
+  EXPECT_NE(std::find(after.begin(), after.end(), blended.stored_clip_id()), after.end());
 }
 
 }  // namespace
