@@ -5,7 +5,11 @@
 namespace motiondb::server {
 
 MotionDbService::MotionDbService(Repository& repo, Log& log, ServiceLimits limits)
-    : repo_(repo), log_(log), limits_(limits), started_(std::chrono::steady_clock::now()) {
+    : repo_(repo),
+      log_(log),
+      limits_(limits),
+      started_(std::chrono::steady_clock::now()),
+      backfill_(repo, log, [this] { ranking_.Invalidate(); }) {
   // A large library's candidate index loads in the background while the daemon serves.
   ranking_.Warm(repo_);
 }

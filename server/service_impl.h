@@ -16,6 +16,7 @@
 #include "server/logging.h"
 #include "server/metrics.h"
 #include "server/ranking_cache.h"
+#include "server/signature_backfill.h"
 #include "storage/repository.h"
 
 namespace motiondb::server {
@@ -73,10 +74,12 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   const ServiceLimits limits_;
   const std::chrono::steady_clock::time_point started_;
   std::atomic<std::uint64_t> next_request_id_{1};
-  RankingCache ranking_;  // the library's RankingIndex per settings, for FindSimilar
-  BlendCache blend_cache_;  // decoded clips and output buffers for Blend (blend_cache.h)
+  RankingCache ranking_;        // the library's RankingIndex per settings, for FindSimilar
+  BlendCache blend_cache_;      // decoded clips and output buffers for Blend (blend_cache.h)
   Metrics* metrics_ = nullptr;  // not owned; null when metrics are off
   const Authorizer* authorizer_ = nullptr;  // not owned; null: no token checks
+  // Last member: its thread stops (and joins) before everything above is destroyed.
+  SignatureBackfill backfill_;  // signatures of the current default settings, for old clips
 };
 
 }  // namespace motiondb::server

@@ -1,0 +1,95 @@
+// A library stored by an older motiondbd (signatures of an older version only) gets the
+// current default signature of every clip in the background after start, so FindSimilar ranks
+// all of them without a re-upload.
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+
+#include <chrono>
+#include <filesystem>
+#include <sstream>
+#include <thread>
+
+#include "engine/bvh_reader.h"
+#include "engine/signature.h"
+#include "server/server.h"
+#include "storage/sqlite_repository.h"
+#include "tests/test_support.h"
+
+namespace motiondb::server {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(SignatureBackfillTest, ClipsWithOnlyOlderSignaturesBecomeRankable) {
+  MOTIONDB_REQUIRE_CORPUS();
+  const fs::path dir =
+      fs::temp_directory_path() / ("motiondb_backfill_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string db = (dir / "old.sqlite").string();
+
+  // Store 6 Bandai clips as an older daemon would have: signature version one below today's.
+  std::vector<std::string> ids;
+  {
+    auto repo = SqliteRepository::Open(SqliteOptions{db});
+    ASSERT_TRUE(repo.ok()) << repo.status().ToString();
+    int n = 0;
+    for (const fs::path& file : ::motiondb::testing::CorpusFiles()) {
+      if (file.string().find("bandai-namco-1") == std::string::npos || n == 6) continue;
+      NewClip clip;
+      clip.source = ::motiondb::testing::ReadFile(file);
+      auto parsed = ReadBvh(clip.source);
+      ASSERT_TRUE(parsed.ok()) << file;
+      clip.clip = std::move(parsed).value();
+      auto sig = Analyze(clip.clip, AnalysisOptions{});
+      ASSERT_TRUE(sig.ok());
+      clip.signature = std::move(sig).value();
+      clip.signature.version = kSignatureVersion - 1;
+      clip.name = file.filename().string();
+      auto put = (*repo)->PutClip(clip);
+      ASSERT_TRUE(put.ok()) << put.status().ToString();
+      ids.push_back(put->id);
+      ++n;
+    }
+    ASSERT_EQ(ids.size(), 6u);
+    ASSERT_EQ(*(*repo)->CountSignatures(SignatureSettings{}), 0);
+  }
+
+  std::ostringstream lines;
+  auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(lines);
+  Log log(std::make_shared<spdlog::logger>("test", sink), false);
+  ServerConfig config;
+  config.listen = "127.0.0.1:0";
+  config.db = db;
+  auto daemon = Daemon::Start(config, log);
+  ASSERT_TRUE(daemon.ok()) << daemon.status().ToString();
+  auto stub = v1::MotionDb::NewStub(grpc::CreateChannel(
+      "127.0.0.1:" + std::to_string((*daemon)->port()), grpc::InsecureChannelCredentials()));
+
+  // FindSimilar by id ranks the other 5 once the pass has stored their signatures.
+  int results = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline) {
+    v1::FindSimilarRequest req;
+    req.set_clip_id(ids.front());
+    v1::FindSimilarResponse resp;
+    grpc::ClientContext ctx;
+    ASSERT_TRUE(stub->FindSimilar(&ctx, req, &resp).ok());
+    results = resp.results_size();
+    if (results == 5) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_EQ(results, 5) << lines.str();
+  (*daemon)->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  daemon->reset();
+  EXPECT_NE(lines.str().find("signature_backfill"), std::string::npos) << lines.str();
+
+  auto repo = SqliteRepository::Open(SqliteOptions{db});
+  ASSERT_TRUE(repo.ok());
+  EXPECT_EQ(*(*repo)->CountSignatures(SignatureSettings{}), 6);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace motiondb::server
