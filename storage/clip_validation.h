@@ -1,7 +1,6 @@
 // Backend-independent checks and encodings of what PutClip/ListClips accept (the limits and
 // rules of storage/repository.h), so every Repository backend refuses the same inputs with the
-// same messages. Used by the PostgreSQL backend; the SQLite backend still has its own copy of
-// these rules in sqlite_repository.cc (same text).
+// same messages. Used by both the SQLite and the PostgreSQL backend.
 #pragma once
 
 #include <string>

@@ -10,6 +10,7 @@
 #include <mutex>
 
 #include "storage/byte_io.h"
+#include "storage/clip_validation.h"
 #include "storage/content_id.h"
 #include "storage/motion_codec.h"
 #include "storage/page_token.h"
@@ -83,92 +84,6 @@ ClipInfo ReadInfo(const Statement& st) {
   }
   info.reader_version = st.IsNull(11) ? 0 : static_cast<int>(st.Int(11));
   return info;
-}
-
-bool IsTagKeyChar(char c) {
-  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
-         c == '.' || c == '-';
-}
-
-Status ValidateTagKey(std::string_view key) {
-  if (key.empty() || key.size() > kMaxTagKeyBytes ||
-      !std::all_of(key.begin(), key.end(), IsTagKeyChar)) {
-    return InvalidArgument("tag key \"" + std::string(key.substr(0, 80)) +
-                           "\" must be 1-64 characters of A-Z a-z 0-9 _ . -");
-  }
-  return Status::Ok();
-}
-
-Status ValidateTags(const Tags& tags) {
-  if (tags.size() > kMaxTagsPerClip) {
-    return InvalidArgument("a clip may have at most " + std::to_string(kMaxTagsPerClip) +
-                           " tags, got " + std::to_string(tags.size()));
-  }
-  for (const auto& [k, v] : tags) {
-    MOTIONDB_RETURN_IF_ERROR(ValidateTagKey(k));
-    if (v.size() > kMaxTagValueBytes || v.find('\0') != std::string::npos) {
-      return InvalidArgument("tag \"" + k + "\": value must be at most " +
-                             std::to_string(kMaxTagValueBytes) + " bytes without NUL");
-    }
-  }
-  return Status::Ok();
-}
-
-Status ValidateId(std::string_view id) {
-  if (!IsWellFormedId(id)) {
-    return InvalidArgument("clip id must be 64 lowercase hex digits (SHA-256), got \"" +
-                           std::string(id.substr(0, 80)) + "\"");
-  }
-  return Status::Ok();
-}
-
-// A signature must describe the clip it is stored with and be internally consistent.
-Status ValidateSignature(const Signature& s, int joints, int frames) {
-  const auto n = static_cast<std::size_t>(joints);
-  if (s.joint_names.size() != n || s.joints.size() != n) {
-    return InvalidArgument("signature describes " + std::to_string(s.joint_names.size()) +
-                           " joints, the clip has " + std::to_string(joints));
-  }
-  if (s.frames != frames) {
-    return InvalidArgument("signature describes " + std::to_string(s.frames) +
-                           " frames, the clip has " + std::to_string(frames));
-  }
-  if (!s.mapping.canonical.empty() && s.mapping.canonical.size() != n) {
-    return InvalidArgument("signature's canonical mapping does not have one name per joint");
-  }
-  if (s.grouping.clusters.empty() || s.grouping.clusters.front().joints.empty()) {
-    return InvalidArgument("signature has no major group");
-  }
-  for (const Cluster& c : s.grouping.clusters) {
-    for (int j : c.joints) {
-      if (j < 0 || j >= joints)
-        return InvalidArgument("signature cluster names joint out of range");
-    }
-  }
-  return Status::Ok();
-}
-
-std::string EncodeNames(const std::vector<std::string>& names) {
-  ByteWriter w;
-  w.U32(static_cast<std::uint32_t>(names.size()));
-  for (const std::string& n : names) w.Str(n);
-  return w.Take();
-}
-
-Result<std::vector<std::string>> DecodeNames(std::string_view blob) {
-  ByteReader r(blob);
-  std::vector<std::string> names(r.Count(4));
-  for (std::string& n : names) n = r.Str();
-  if (!r.ok() || !r.AtEnd()) return Internal("corrupt canonical-name blob");
-  return names;
-}
-
-// The smallest string greater than every string with this prefix, byte-wise; "" if none.
-std::string PrefixUpperBound(std::string prefix) {
-  while (!prefix.empty() && static_cast<unsigned char>(prefix.back()) == 0xff) prefix.pop_back();
-  if (!prefix.empty())
-    prefix.back() = static_cast<char>(static_cast<unsigned char>(prefix.back()) + 1);
-  return prefix;
 }
 
 std::int64_t NowUnixMs() {
@@ -511,11 +426,7 @@ void SqliteRepositoryImpl::WriteGroup(const std::vector<PendingPut*>& group) {
 
 Result<SqliteRepositoryImpl::PreparedPut> SqliteRepositoryImpl::PreparePut(const NewClip& in) {
   // Validate and encode everything before queueing for the writer.
-  if (in.name.empty() || in.name.size() > kMaxClipNameBytes ||
-      in.name.find('\0') != std::string::npos) {
-    return InvalidArgument("clip name must be 1-" + std::to_string(kMaxClipNameBytes) +
-                           " bytes without NUL");
-  }
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipName(in.name));
   MOTIONDB_RETURN_IF_ERROR(ValidateTags(in.tags));
   const Skeleton& skeleton = in.clip.skeleton;
   const Motion& motion = in.clip.motion;
@@ -525,11 +436,11 @@ Result<SqliteRepositoryImpl::PreparedPut> SqliteRepositoryImpl::PreparePut(const
                            " channels, the skeleton " + std::to_string(skeleton.channel_count));
   }
   MOTIONDB_RETURN_IF_ERROR(
-      ValidateSignature(in.signature, static_cast<int>(skeleton.joints.size()), motion.frames));
+      ValidateSignatureFor(in.signature, static_cast<int>(skeleton.joints.size()), motion.frames));
   std::string parent_ids;
   if (in.provenance) {
     for (const std::string& p : in.provenance->parent_ids) {
-      MOTIONDB_RETURN_IF_ERROR(ValidateId(p));
+      MOTIONDB_RETURN_IF_ERROR(ValidateClipId(p));
       if (!parent_ids.empty()) parent_ids += ',';
       parent_ids += p;
     }
@@ -540,12 +451,12 @@ Result<SqliteRepositoryImpl::PreparedPut> SqliteRepositoryImpl::PreparePut(const
   if (id.empty()) return Internal("SHA-256 failed");
   const std::string hierarchy = EncodeHierarchy(skeleton);
   const std::string skeleton_id = ContentId(hierarchy);
-  const std::string canonical = EncodeNames(in.signature.mapping.canonical);
+  const std::string canonical = EncodeNameList(in.signature.mapping.canonical);
   const EncodedSignature sig = EncodeForStorage(in.signature);
   std::vector<EncodedSignature> extras;
   for (const Signature& extra : in.extra_signatures) {
     MOTIONDB_RETURN_IF_ERROR(
-        ValidateSignature(extra, static_cast<int>(skeleton.joints.size()), motion.frames));
+        ValidateSignatureFor(extra, static_cast<int>(skeleton.joints.size()), motion.frames));
     extras.push_back(EncodeForStorage(extra));
     for (std::size_t k = 0; k + 1 < extras.size(); ++k) {
       if (extras[k].settings == extras.back().settings) {
@@ -690,7 +601,7 @@ Result<Signature> SqliteRepositoryImpl::LoadSignature(Database& db, std::string_
 }
 
 Result<StoredClip> SqliteRepositoryImpl::GetClip(std::string_view id) {
-  MOTIONDB_RETURN_IF_ERROR(ValidateId(id));
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
   Lease lease = Acquire();
   Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
   if (!tx.ok()) return tx.status();
@@ -712,7 +623,7 @@ Result<StoredClip> SqliteRepositoryImpl::GetClip(std::string_view id) {
 }
 
 Result<Clip> SqliteRepositoryImpl::GetClipData(std::string_view id) {
-  MOTIONDB_RETURN_IF_ERROR(ValidateId(id));
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
   Lease lease = Acquire();
   Result<Statement> st = lease.db().Prepare(
       "SELECT m.data, s.hierarchy FROM clips c JOIN clip_motion m ON m.clip_id = c.id "
@@ -738,7 +649,7 @@ Result<Clip> SqliteRepositoryImpl::GetClipData(std::string_view id) {
 
 Result<std::string> SqliteRepositoryImpl::ReadSource(std::string_view id, std::int64_t offset,
                                                      std::int64_t max_bytes, bool whole) {
-  MOTIONDB_RETURN_IF_ERROR(ValidateId(id));
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
   if (offset < 0 || max_bytes < 0) return InvalidArgument("offset and length must be >= 0");
   Lease lease = Acquire();
   Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
@@ -843,7 +754,7 @@ Result<ClipPage> SqliteRepositoryImpl::ListClips(const ListClipsRequest& request
 }
 
 Status SqliteRepositoryImpl::DeleteClip(std::string_view id) {
-  MOTIONDB_RETURN_IF_ERROR(ValidateId(id));
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
   std::lock_guard lock(write_mu_);
   Result<Transaction> tx = Transaction::Begin(writer_, Transaction::Mode::kImmediate);
   if (!tx.ok()) return tx.status();
@@ -876,7 +787,7 @@ Status SqliteRepositoryImpl::DeleteClip(std::string_view id) {
 }
 
 Status SqliteRepositoryImpl::PutSignature(std::string_view id, const Signature& signature) {
-  MOTIONDB_RETURN_IF_ERROR(ValidateId(id));
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
   std::lock_guard lock(write_mu_);
   Result<Transaction> tx = Transaction::Begin(writer_, Transaction::Mode::kImmediate);
   if (!tx.ok()) return tx.status();
@@ -888,8 +799,8 @@ Status SqliteRepositoryImpl::PutSignature(std::string_view id, const Signature& 
     Result<bool> row = st->Step();
     if (!row.ok()) return row.status();
     if (!*row) return NotFound("no clip with id " + clip_id);
-    MOTIONDB_RETURN_IF_ERROR(
-        ValidateSignature(signature, static_cast<int>(st->Int(0)), static_cast<int>(st->Int(1))));
+    MOTIONDB_RETURN_IF_ERROR(ValidateSignatureFor(signature, static_cast<int>(st->Int(0)),
+                                                  static_cast<int>(st->Int(1))));
   }
   const EncodedSignature sig = EncodeForStorage(signature);
   {
@@ -905,7 +816,7 @@ Status SqliteRepositoryImpl::PutSignature(std::string_view id, const Signature& 
 
 Result<Signature> SqliteRepositoryImpl::GetSignature(std::string_view id,
                                                      const SignatureSettings& settings) {
-  MOTIONDB_RETURN_IF_ERROR(ValidateId(id));
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
   Lease lease = Acquire();
   Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
   if (!tx.ok()) return tx.status();
@@ -1022,7 +933,7 @@ Result<StoredSkeleton> SqliteRepositoryImpl::GetSkeleton(std::string_view skelet
   if (!*row) return NotFound("no skeleton with id " + std::string(skeleton_id));
   Result<Skeleton> skeleton = DecodeHierarchy(st->Blob(0));
   if (!skeleton.ok()) return skeleton.status();
-  Result<std::vector<std::string>> canonical = DecodeNames(st->Blob(2));
+  Result<std::vector<std::string>> canonical = DecodeNameList(st->Blob(2));
   if (!canonical.ok()) return canonical.status();
   StoredSkeleton out;
   out.id = std::string(skeleton_id);
@@ -1247,7 +1158,7 @@ Result<std::vector<PaperCandidate>> SqliteRepositoryImpl::FindPaperSimilarTop(
 // --- Copy support.
 
 Result<std::vector<Signature>> SqliteRepositoryImpl::GetClipSignatures(std::string_view id) {
-  MOTIONDB_RETURN_IF_ERROR(ValidateId(id));
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
   Lease lease = Acquire();
   Result<Statement> st = lease.db().Prepare(
       "SELECT s.data FROM clips c JOIN signatures s ON s.clip_id = c.id WHERE c.id = ?1 "
