@@ -28,6 +28,7 @@
 #include "server/config.h"
 #include "server/logging.h"
 #include "server/server.h"
+#include "storage/open_repository.h"
 
 namespace {
 
@@ -187,7 +188,7 @@ int main(int argc, char** argv) {
   }
   logger.Info("listening", {{"address", config->listen},
                             {"port", (*daemon)->port()},
-                            {"db", config->db},
+                            {"db", motiondb::DisplayDatabase(config->db)},
                             {"version", MOTIONDB_VERSION},
                             {"max_clip_bytes", config->max_clip_bytes},
                             {"max_message_bytes", config->max_message_bytes},
