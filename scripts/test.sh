@@ -18,6 +18,7 @@ cmake -S . -B "$build" "${extra[@]}" >/dev/null
 cmake --build "$build" -j "$jobs"
 ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 600
 # The PostgreSQL variants (storage suite, schema, copy round trip, replicas behind nginx) on a
-# throw-away server: scripts/with-postgres.sh sets MOTIONDB_TEST_POSTGRES for them.
+# throw-away server: scripts/with-postgres.sh sets MOTIONDB_TEST_POSTGRES for them. ctest names
+# parametrised tests "Suite.Test/postgres  # GetParam() = ...", hence the "( |$)".
 scripts/with-postgres.sh ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 600 \
-  -R '/postgres$|^Postgres|^LibraryCopy|^ReplicasTest'
+  -R '/postgres( |$)|^Postgres|^LibraryCopy|^ReplicasTest'
