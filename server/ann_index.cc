@@ -168,7 +168,7 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Build(Repository& repo,
     return ResourceExhausted(std::string("candidate index: ") + e.what());
   }
   graph->hnsw->setEf(options.ef_search);
-  // Parallel insertion: hnswlib locks per node, so several threads may add at once.
+  // build_threads > 1 inserts in parallel (see AnnOptions: unsafe with hnswlib 0.6.2).
   std::atomic<std::size_t> next{0};
   std::atomic<bool> failed{false};
   auto worker = [&] {
