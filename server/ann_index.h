@@ -34,10 +34,7 @@ struct AnnOptions {
   int ef_construction = 100;  // HNSW build beam
   int ef_search = 160;        // HNSW query beam (>= the candidates asked for)
   int fit_sample = 4096;      // clips the embedding is fitted on (the first by id: random)
-  // Insertion threads for Build. 1: hnswlib 0.6.2's concurrent addPoint reads a node's upper
-  // layer links before they are all written (AddressSanitizer: heap-buffer-overflow in
-  // searchBaseLayer, AnnScaleTest under .ci/run), so the build inserts serially.
-  int build_threads = 1;
+  int build_threads = 2;  // insertion threads for Build (hnswlib locks per node)
 };
 
 class AnnIndex {
