@@ -4,6 +4,8 @@
 
 #include "storage/byte_io.h"
 #include "storage/content_id.h"
+#include "storage/schema.h"
+#include "storage/signature_codec.h"
 
 namespace motiondb {
 
@@ -99,6 +101,20 @@ std::string PrefixUpperBound(std::string prefix) {
   if (!prefix.empty())
     prefix.back() = static_cast<char>(static_cast<unsigned char>(prefix.back()) + 1);
   return prefix;
+}
+
+EncodedSignature EncodeForStorage(const Signature& s) {
+  EncodedSignature e;
+  e.settings = SignatureSettings::Of(s).Key();
+  e.data = EncodeSignature(s);
+  e.features = EncodeFeatures(s.features);
+  e.major_key = MajorNameKey(s);
+  e.canonical_key = MajorCanonicalKey(s);
+  const Cluster& major = s.grouping.clusters.front();
+  e.major_count = static_cast<int>(major.joints.size());
+  e.ec = major.energy;
+  e.sigma = major.stddev;
+  return e;
 }
 
 }  // namespace motiondb

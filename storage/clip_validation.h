@@ -1,6 +1,7 @@
 // Backend-independent checks and encodings of what PutClip/ListClips accept (the limits and
 // rules of storage/repository.h), so every Repository backend refuses the same inputs with the
-// same messages. Used by both the SQLite and the PostgreSQL backend.
+// same messages, and encode what they write the same way. Used by both the SQLite and the
+// PostgreSQL backend.
 #pragma once
 
 #include <string>
@@ -26,5 +27,20 @@ Result<std::vector<std::string>> DecodeNameList(std::string_view blob);
 
 // The smallest string greater than every string with this prefix, byte-wise; "" if none.
 std::string PrefixUpperBound(std::string prefix);
+
+// Everything derived from a signature that is written with it (the signature row, its
+// features and its major-group index row), encoded before any I/O or lock.
+struct EncodedSignature {
+  std::string settings;
+  std::string data;
+  std::string features;
+  std::string major_key;
+  std::string canonical_key;  // "" = NULL
+  int major_count = 0;
+  double ec = 0;
+  double sigma = 0;
+};
+// s must have a major group (ValidateSignatureFor).
+EncodedSignature EncodeForStorage(const Signature& s);
 
 }  // namespace motiondb

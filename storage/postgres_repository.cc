@@ -100,32 +100,6 @@ std::int64_t NowUnixMs() {
       .count();
 }
 
-// Everything derived from a signature that is written with it, encoded before any I/O.
-struct EncodedSignature {
-  std::string settings;
-  std::string data;
-  std::string features;
-  std::string major_key;
-  std::string canonical_key;  // "" = NULL
-  int major_count = 0;
-  double ec = 0;
-  double sigma = 0;
-};
-
-EncodedSignature EncodeForStorage(const Signature& s) {
-  EncodedSignature e;
-  e.settings = SignatureSettings::Of(s).Key();
-  e.data = EncodeSignature(s);
-  e.features = EncodeFeatures(s.features);
-  e.major_key = MajorNameKey(s);
-  e.canonical_key = MajorCanonicalKey(s);
-  const Cluster& major = s.grouping.clusters.front();
-  e.major_count = static_cast<int>(major.joints.size());
-  e.ec = major.energy;
-  e.sigma = major.stddev;
-  return e;
-}
-
 Status InsertSignature(PgConnection& db, const std::string& clip_id, const EncodedSignature& e) {
   Result<PgResult> r = db.Exec(
       "INSERT INTO signatures(clip_id, settings, engine_version, data) VALUES ($1, $2, $3, $4)",

@@ -101,32 +101,6 @@ Result<std::int64_t> QueryInt(Database& db, const char* sql) {
   return st->Int(0);
 }
 
-// Everything derived from a signature that is written with it, encoded before the write lock.
-struct EncodedSignature {
-  std::string settings;
-  std::string data;
-  std::string features;
-  std::string major_key;
-  std::string canonical_key;  // "" = NULL
-  int major_count = 0;
-  double ec = 0;
-  double sigma = 0;
-};
-
-EncodedSignature EncodeForStorage(const Signature& s) {
-  EncodedSignature e;
-  e.settings = SignatureSettings::Of(s).Key();
-  e.data = EncodeSignature(s);
-  e.features = EncodeFeatures(s.features);
-  e.major_key = MajorNameKey(s);
-  e.canonical_key = MajorCanonicalKey(s);
-  const Cluster& major = s.grouping.clusters.front();
-  e.major_count = static_cast<int>(major.joints.size());
-  e.ec = major.energy;
-  e.sigma = major.stddev;
-  return e;
-}
-
 Status InsertSignature(Database& db, const std::string& clip_id, const EncodedSignature& e) {
   {
     Result<Statement> st = db.Prepare(
