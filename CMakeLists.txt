@@ -16,6 +16,13 @@ option(MOTIONDB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 # Where the shared test corpus lives; tests skip with a message when it is absent.
 set(MOTIONDB_CORPUS_DIR "${PROJECT_SOURCE_DIR}/../shared/corpus" CACHE PATH "BVH test corpus")
 
+# Developers' rebuilds (several worktrees, sanitizer builds) reuse objects through ccache when it
+# is installed; a clean CI machine without it builds as before.
+find_program(MOTIONDB_CCACHE ccache)
+if(MOTIONDB_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${MOTIONDB_CCACHE})
+endif()
+
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)

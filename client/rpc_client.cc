@@ -113,6 +113,12 @@ std::unique_ptr<v1::MotionDb::Stub> MakeStub(const GlobalOptions& global) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(-1);  // the server's caps are the ones that matter
   args.SetMaxSendMessageSize(-1);
+  // FindSimilar answers UNAVAILABLE while a large library's candidate index is still loading
+  // after a restart; gRPC retries it with backoff (the call's deadline still bounds it all).
+  args.SetServiceConfigJSON(R"({"methodConfig":[{
+    "name":[{"service":"motiondb.v1.MotionDb","method":"FindSimilar"}],
+    "retryPolicy":{"maxAttempts":5,"initialBackoff":"0.5s","maxBackoff":"5s",
+                   "backoffMultiplier":2,"retryableStatusCodes":["UNAVAILABLE"]}}]})");
   std::shared_ptr<grpc::ChannelCredentials> credentials;
   std::string error;
   if (!MakeChannelCredentials(global, &credentials, &error)) std::exit(ReportUsageError(error));

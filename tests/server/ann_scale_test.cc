@@ -8,10 +8,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
 #include <set>
+#include <thread>
 
 #include "benchmarks/fill_synthesis.h"
 #include "engine/bvh_writer.h"
@@ -224,6 +226,9 @@ TEST(AnnScaleTest, RestartLoadsThePersistedIndexAndReplaysChanges) {
   const auto ids = FillSynthetic(*repo, templates, 500, 3);
   AnnConfig config;
   config.min_clips = 400;
+  // Sanitizer builds take far longer than the daemon's 5 s to build the index; this test checks
+  // what is built and loaded, not how long a query waits.
+  config.wait_ms = 10 * 60 * 1000;
   {
     RankingCache small(AnnConfig{});  // default threshold: 500 clips rank exactly
     auto c = small.Candidates(*repo, SignatureSettings{}, nullptr);
@@ -293,16 +298,26 @@ TEST(AnnScaleTest, DaemonOnTheIndexFindsNearCopiesAndTheCmuPairFirst) {
     EXPECT_TRUE(st.ok()) << name << ": " << st.error_message();
     return resp.id();
   };
+  // While the index is still being built the daemon answers UNAVAILABLE ("retry"); a client
+  // retries, as this one does (for up to 10 minutes: sanitizer builds are slow).
   auto first = [&](const std::string& id) {
-    grpc::ClientContext ctx;
-    v1::FindSimilarRequest req;
-    req.set_clip_id(id);
-    req.set_limit(5);
-    req.set_order(v1::SIMILAR_ORDER_DISTANCE);
-    v1::FindSimilarResponse resp;
-    const grpc::Status st = stub->FindSimilar(&ctx, req, &resp);
-    EXPECT_TRUE(st.ok()) << st.error_message();
-    return resp.results_size() ? resp.results(0).clip().id() : std::string();
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::minutes(10);
+    for (;;) {
+      grpc::ClientContext ctx;
+      v1::FindSimilarRequest req;
+      req.set_clip_id(id);
+      req.set_limit(5);
+      req.set_order(v1::SIMILAR_ORDER_DISTANCE);
+      v1::FindSimilarResponse resp;
+      const grpc::Status st = stub->FindSimilar(&ctx, req, &resp);
+      if (st.error_code() == grpc::StatusCode::UNAVAILABLE &&
+          std::chrono::steady_clock::now() < give_up) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));
+        continue;
+      }
+      EXPECT_TRUE(st.ok()) << st.error_message();
+      return resp.results_size() ? resp.results(0).clip().id() : std::string();
+    }
   };
   std::map<std::string, std::string> id_of;
   const auto files = testing::CorpusFiles();
