@@ -11,13 +11,13 @@
 // may_rise is null when unbounded (the major group). Without --json: a table, major group
 // first. Exit codes: 0 success, 2 bad input ("error: FILE:LINE:COL: message", or
 // "error: FILE: message" when there is no location, on stderr).
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "client/analysis_flags.h"
 #include "client/commands.h"
 #include "engine/bvh_reader.h"
 #include "engine/signature.h"
@@ -27,10 +27,7 @@ namespace {
 
 struct AnalyzeArgs {
   std::string file;
-  std::string energy = "rotvec";
-  std::string normalize = "per-second";
-  std::string clusters = "auto";
-  std::string limits;
+  AnalysisFlags analysis;
 };
 
 int Fail(const std::string& message) {
@@ -46,41 +43,18 @@ int FailIn(const std::string& path, const Status& status) {
   return Fail(path + ": " + status.message());
 }
 
-// "auto" -> 0, a positive integer -> itself, anything else -> -1.
-int ParseClusters(const std::string& s) {
-  if (s == "auto") return 0;
-  int k = 0;
-  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), k);
-  if (ec != std::errc() || ptr != s.data() + s.size() || k < 1) return -1;
-  return k;
-}
-
 nlohmann::ordered_json LimitJson(double v) {
   return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
 }
 
 int RunAnalyze(const AnalyzeArgs& args, const GlobalOptions& global) {
-  AnalysisOptions options;
-  auto mode = ParseEnergyMode(args.energy);
-  if (!mode.ok()) return Fail("--energy: " + mode.status().message());
-  options.energy.mode = *mode;
-  auto norm = ParseNormalization(args.normalize);
-  if (!norm.ok()) return Fail("--normalize: " + norm.status().message());
-  options.energy.normalization = *norm;
-  const int k = ParseClusters(args.clusters);
-  if (k < 0) {
-    return Fail("--clusters: expected a positive integer or auto, found '" + args.clusters + "'");
-  }
-  options.grouping.clusters = k;
-  if (!args.limits.empty()) {
-    auto rom = RangeOfMotion::ReadFile(args.limits);
-    if (!rom.ok()) return FailIn(args.limits, rom.status());
-    options.energy.range_of_motion = std::move(rom).value();
-  }
+  auto options = args.analysis.ToOptions();
+  if (!options.ok()) return Fail(options.status().message());
+  const int k = options->grouping.clusters;
 
   auto clip = ReadBvhFile(args.file);
   if (!clip.ok()) return FailIn(args.file, clip.status());
-  auto analyzed = Analyze(*clip, options);
+  auto analyzed = Analyze(*clip, *options);
   if (!analyzed.ok()) return FailIn(args.file, analyzed.status());
   const Signature& s = *analyzed;
   const JointGrouping& g = s.grouping;
@@ -124,8 +98,8 @@ int RunAnalyze(const AnalyzeArgs& args, const GlobalOptions& global) {
           {"normalize", NormalizationName(s.normalization)},
           {"clusters", k == 0 ? nlohmann::ordered_json("auto") : nlohmann::ordered_json(k)},
           {"k", g.clusters.size()},
-          {"limits", args.limits.empty() ? nlohmann::ordered_json(nullptr)
-                                         : nlohmann::ordered_json(args.limits)},
+          {"limits", args.analysis.limits.empty() ? nlohmann::ordered_json(nullptr)
+                                                  : nlohmann::ordered_json(args.analysis.limits)},
           {"signature_version", s.version}}},
     };
     std::printf("%s\n", out.dump().c_str());
@@ -167,14 +141,8 @@ void RegisterAnalyzeCommand(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand(
       "analyze", "Joint energies, major/minor groups and edit limits of a BVH file (local)");
   cmd->add_option("file", args->file, "The BVH file")->required();
-  cmd->add_option("--energy", args->energy, "Energy mode: rotvec, euler or paper")
-      ->capture_default_str();
-  cmd->add_option("--normalize", args->normalize, "Normalisation: per-second or none")
-      ->capture_default_str();
-  cmd->add_option("--clusters", args->clusters, "Number of clusters K, or auto")
-      ->capture_default_str();
-  cmd->add_option("--limits", args->limits,
-                  "Range-of-motion table: lines of 'JOINT AXIS DEGREES' (AXIS x, y, z or *)");
+  args->analysis.Register(
+      cmd, "Range-of-motion table: lines of 'JOINT AXIS DEGREES' (AXIS x, y, z or *)");
   cmd->callback([args, &global] { global.exit_code = RunAnalyze(*args, global); });
 }
 

@@ -17,13 +17,13 @@
 // centres of the dots).
 // Exit codes: 0 written, 1 server error or the PNG could not be written, 2 bad input
 // ("error: FILE:LINE:COL: message", "error: --frame ...", "error: CODE: message").
-#include <charconv>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "client/analysis_flags.h"
 #include "client/commands.h"
 #include "client/plot_blend.h"
 #include "client/plot_energy.h"
@@ -97,38 +97,16 @@ void AddCommon(CLI::App* cmd, CommonArgs& c) {
 struct EnergyArgs {
   CommonArgs common;
   std::string source;
-  std::string energy = "rotvec";
-  std::string normalize = "per-second";
-  std::string clusters = "auto";
-  std::string limits;
+  AnalysisFlags analysis;
 };
 
 int RunEnergy(const EnergyArgs& args, const GlobalOptions& global) {
-  AnalysisOptions options;
-  auto mode = ParseEnergyMode(args.energy);
-  if (!mode.ok()) return Fail("--energy: " + mode.status().message());
-  options.energy.mode = *mode;
-  auto norm = ParseNormalization(args.normalize);
-  if (!norm.ok()) return Fail("--normalize: " + norm.status().message());
-  options.energy.normalization = *norm;
-  if (args.clusters != "auto") {
-    int k = 0;
-    const auto [p, ec] =
-        std::from_chars(args.clusters.data(), args.clusters.data() + args.clusters.size(), k);
-    if (ec != std::errc() || p != args.clusters.data() + args.clusters.size() || k < 1) {
-      return Fail("--clusters: expected a positive integer or auto, found '" + args.clusters + "'");
-    }
-    options.grouping.clusters = k;
-  }
-  if (!args.limits.empty()) {
-    auto rom = RangeOfMotion::ReadFile(args.limits);
-    if (!rom.ok()) return Fail(args.limits + ": " + rom.status().ToString());
-    options.energy.range_of_motion = std::move(rom).value();
-  }
+  auto options = args.analysis.ToOptions();
+  if (!options.ok()) return Fail(options.status().message());
   Clip clip;
   std::string name;
   if (int rc = LoadClip(args.source, global, &clip, &name); rc != 0) return rc;
-  auto sig = Analyze(clip, options);
+  auto sig = Analyze(clip, *options);
   if (!sig.ok()) return Fail(name + ": " + sig.status().ToString());
 
   EnergyPlotOptions plot;
@@ -290,13 +268,7 @@ void RegisterPlotCommand(CLI::App& app, GlobalOptions& global) {
       "energy", "Joint energies sorted, coloured by cluster, edit limits (paper Fig. 2)");
   energy->add_option("source", e->source, "A BVH file, or a stored clip id")->required();
   AddCommon(energy, e->common);
-  energy->add_option("--energy", e->energy, "Energy mode: rotvec, euler or paper")
-      ->capture_default_str();
-  energy->add_option("--normalize", e->normalize, "Normalisation: per-second or none")
-      ->capture_default_str();
-  energy->add_option("--clusters", e->clusters, "Number of clusters K, or auto")
-      ->capture_default_str();
-  energy->add_option("--limits", e->limits, "Range-of-motion table (as motiondb analyze)");
+  e->analysis.Register(energy, "Range-of-motion table (as motiondb analyze)");
   energy->callback([e, &global] { global.exit_code = RunEnergy(*e, global); });
 
   auto b = std::make_shared<BlendPlotArgs>();
