@@ -12,11 +12,15 @@ build=${MOTIONDB_FUZZ_BUILD:-build-fuzz}
 jobs=${MOTIONDB_FUZZ_JOBS:-2}
 corpus=${MOTIONDB_CORPUS_DIR:-$PWD/../shared/corpus}
 
-scripts/install-deps.sh
-CXX=${CXX:-clang++} cmake -S . -B "$build" -DMOTIONDB_FUZZ=ON -DMOTIONDB_BUILD_TESTS=OFF \
-  -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  "-DCMAKE_CXX_FLAGS=-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
-  >/dev/null
+# MOTIONDB_FUZZ_CONFIGURED=1: $build is already configured with clang, MOTIONDB_FUZZ=ON and the
+# instrumentation (.ci/run shares its sanitizer build with the fuzzers this way).
+if [ "${MOTIONDB_FUZZ_CONFIGURED:-0}" != 1 ]; then
+  scripts/install-deps.sh
+  CXX=${CXX:-clang++} cmake -S . -B "$build" -DMOTIONDB_FUZZ=ON -DMOTIONDB_BUILD_TESTS=OFF \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    "-DCMAKE_CXX_FLAGS=-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
+    >/dev/null
+fi
 cmake --build "$build" -j "$jobs" --target bvh_reader_fuzzer request_fuzzer make_request_seeds
 
 work="$build/fuzz-run"
