@@ -53,8 +53,6 @@ std::string RedactPostgresUri(std::string_view uri) {
 
 namespace {
 
-constexpr int kDefaultPageSize = 100;
-constexpr int kMaxPageSize = 1000;
 constexpr std::int64_t kMaxSourceChunk = std::int64_t{64} << 20;
 constexpr int kScanBatch = 256;
 constexpr int kWriteAttempts = 4;
@@ -532,48 +530,18 @@ Result<std::string> PostgresRepositoryImpl::ReadClipSource(std::string_view id, 
 }
 
 Result<ClipPage> PostgresRepositoryImpl::ListClips(const ListClipsRequest& request) {
-  if (request.page_size < 0) return InvalidArgument("page_size must be >= 0");
-  const int page_size =
-      request.page_size == 0 ? kDefaultPageSize : std::min(request.page_size, kMaxPageSize);
-  for (const auto& [k, v] : request.filter.tags) MOTIONDB_RETURN_IF_ERROR(ValidateTagKey(k));
-  std::optional<PagePosition> after;
-  if (!request.page_token.empty()) {
-    Result<PagePosition> pos = tokens_.Parse(request.page_token, request.filter);
-    if (!pos.ok()) return pos.status();
-    after = std::move(*pos);
-  }
-
-  // The SQL text depends only on which conditions are present; every value is bound.
-  const std::string& prefix = request.filter.name_prefix;
-  const std::string upper = PrefixUpperBound(prefix);
-  std::string sql = std::string("SELECT ") + kInfoColumns + " FROM clips c WHERE true";
+  Result<ListClipsQuery> q =
+      PlanListClips(request, tokens_, kInfoColumns, [](int n) { return "$" + std::to_string(n); });
+  if (!q.ok()) return q.status();
+  const int page_size = q->page_size;
   PgParams params;
-  int next = 1;
-  auto placeholder = [&next] {
-    std::string p(1, '$');
-    p += std::to_string(next++);
-    return p;
-  };
-  if (!prefix.empty()) {
-    sql += " AND c.name >= " + placeholder();
-    params.Bytea(prefix);
-    if (!upper.empty()) {
-      sql += " AND c.name < " + placeholder();
-      params.Bytea(upper);
+  for (const ListClipsQuery::Param& p : q->params) {
+    if (p.bytes) {
+      params.Bytea(p.value);
+    } else {
+      params.Text(p.value);
     }
   }
-  if (after) {
-    sql += " AND (c.name, c.id) > (" + placeholder();
-    sql += ", " + placeholder() + ")";
-    params.Bytea(after->name).Text(after->id);
-  }
-  for (const auto& [k, v] : request.filter.tags) {
-    sql += " AND EXISTS (SELECT 1 FROM clip_tags t WHERE t.clip_id = c.id AND t.key = " +
-           placeholder();
-    sql += " AND t.value = " + placeholder() + ")";
-    params.Text(k).Bytea(v);
-  }
-  sql += " ORDER BY c.name, c.id LIMIT " + placeholder();
   params.Int8(page_size + 1);  // one extra row tells whether another page exists
 
   Result<std::unique_ptr<Lease>> lease = Acquire();
@@ -581,7 +549,7 @@ Result<ClipPage> PostgresRepositoryImpl::ListClips(const ListClipsRequest& reque
   PgConnection& db = (*lease)->db();
   Result<PgTransaction> tx = PgTransaction::Begin(db, kSnapshot);
   if (!tx.ok()) return tx.status();
-  Result<PgResult> r = db.Exec(sql, params);
+  Result<PgResult> r = db.Exec(q->sql, params);
   if (!r.ok()) return r.status();
   ClipPage page;
   const bool more = r->rows() > page_size;

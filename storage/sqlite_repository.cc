@@ -49,8 +49,6 @@ Result<SqliteSynchronous> ParseSqliteSynchronous(std::string_view s) {
 
 namespace {
 
-constexpr int kDefaultPageSize = 100;
-constexpr int kMaxPageSize = 1000;
 constexpr std::int64_t kMaxSourceChunk = std::int64_t{64} << 20;
 constexpr const char* kSecretKey = "page_token_secret";
 
@@ -655,57 +653,19 @@ Result<std::string> SqliteRepositoryImpl::ReadClipSource(std::string_view id, st
 }
 
 Result<ClipPage> SqliteRepositoryImpl::ListClips(const ListClipsRequest& request) {
-  if (request.page_size < 0) return InvalidArgument("page_size must be >= 0");
-  const int page_size =
-      request.page_size == 0 ? kDefaultPageSize : std::min(request.page_size, kMaxPageSize);
-  for (const auto& [k, v] : request.filter.tags) MOTIONDB_RETURN_IF_ERROR(ValidateTagKey(k));
-  std::optional<PagePosition> after;
-  if (!request.page_token.empty()) {
-    Result<PagePosition> pos = tokens_.Parse(request.page_token, request.filter);
-    if (!pos.ok()) return pos.status();
-    after = std::move(*pos);
-  }
-
-  // The SQL text depends only on which conditions are present; every value is bound.
-  const std::string& prefix = request.filter.name_prefix;
-  const std::string upper = PrefixUpperBound(prefix);
-  std::string sql = std::string("SELECT ") + kInfoColumns + " FROM clips c WHERE 1";
-  int next = 1;
-  const int prefix_at = next;
-  if (!prefix.empty()) {
-    sql += " AND c.name >= ?" + std::to_string(next++);
-    if (!upper.empty()) sql += " AND c.name < ?" + std::to_string(next++);
-  }
-  const int after_at = next;
-  if (after) {
-    sql +=
-        " AND (c.name, c.id) > (?" + std::to_string(next) + ", ?" + std::to_string(next + 1) + ")";
-    next += 2;
-  }
-  const int tags_at = next;
-  for (std::size_t i = 0; i < request.filter.tags.size(); ++i) {
-    sql += " AND EXISTS (SELECT 1 FROM clip_tags t WHERE t.clip_id = c.id AND t.key = ?" +
-           std::to_string(next) + " AND t.value = ?" + std::to_string(next + 1) + ")";
-    next += 2;
-  }
-  sql += " ORDER BY c.name, c.id LIMIT ?" + std::to_string(next);
+  Result<ListClipsQuery> q =
+      PlanListClips(request, tokens_, kInfoColumns, [](int n) { return "?" + std::to_string(n); });
+  if (!q.ok()) return q.status();
+  const int page_size = q->page_size;
 
   Lease lease = Acquire();
   Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
   if (!tx.ok()) return tx.status();
-  Result<Statement> st = lease.db().Prepare(sql);
+  Result<Statement> st = lease.db().Prepare(q->sql);
   if (!st.ok()) return st.status();
-  if (!prefix.empty()) {
-    st->BindText(prefix_at, prefix);
-    if (!upper.empty()) st->BindText(prefix_at + 1, upper);
-  }
-  if (after) st->BindText(after_at, after->name).BindText(after_at + 1, after->id);
-  int at = tags_at;
-  for (const auto& [k, v] : request.filter.tags) {
-    st->BindText(at, k).BindText(at + 1, v);
-    at += 2;
-  }
-  st->BindInt(next, page_size + 1);  // one extra row tells whether another page exists
+  int at = 1;
+  for (const ListClipsQuery::Param& p : q->params) st->BindText(at++, p.value);
+  st->BindInt(at, page_size + 1);  // one extra row tells whether another page exists
 
   ClipPage page;
   bool more = false;
