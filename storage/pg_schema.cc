@@ -101,6 +101,45 @@ CREATE TABLE library_generation(
 INSERT INTO library_generation(value) VALUES (0);
 )sql";
 
+// The log of signature_features changes for a candidate index kept outside the database
+// (server/ann_index.h), as in the SQLite schema v4: every insert, update and delete of a row
+// appends (seq, settings, clip_id), whoever the writer is.
+//
+// The catch: a reader remembers the last seq it applied and later asks for the changes after
+// it. A plain bigserial default takes its value when the row is inserted, but transactions
+// commit in another order, so a change could become visible with a seq below one a reader has
+// already passed, and be skipped forever. Here seq values are handed out in commit order
+// instead: the trigger is deferred to commit time and first locks the library_generation row
+// (which every write of the repository also updates), so no two logging transactions are
+// between taking a seq and committing at once, and a transaction releases that lock only after
+// its commit is visible. Hence any snapshot that shows seq s shows every seq below s that will
+// ever exist (a rolled-back transaction leaves a gap, never a late arrival).
+constexpr const char* kSchemaV2 = R"sql(
+CREATE TABLE feature_changes(
+  seq bigserial PRIMARY KEY,
+  settings text COLLATE "C" NOT NULL,
+  clip_id text COLLATE "C" NOT NULL
+);
+CREATE INDEX feature_changes_by_settings ON feature_changes(settings, seq);
+
+CREATE FUNCTION motiondb_log_feature_change() RETURNS trigger LANGUAGE plpgsql AS $$
+BEGIN
+  PERFORM 1 FROM library_generation FOR UPDATE;  -- seq in commit order (see pg_schema.cc)
+  IF TG_OP = 'DELETE' THEN
+    INSERT INTO feature_changes(settings, clip_id) VALUES (OLD.settings, OLD.clip_id);
+  ELSE
+    INSERT INTO feature_changes(settings, clip_id) VALUES (NEW.settings, NEW.clip_id);
+  END IF;
+  RETURN NULL;
+END
+$$;
+
+CREATE CONSTRAINT TRIGGER feature_changes_log
+  AFTER INSERT OR UPDATE OR DELETE ON signature_features
+  DEFERRABLE INITIALLY DEFERRED
+  FOR EACH ROW EXECUTE FUNCTION motiondb_log_feature_change();
+)sql";
+
 struct Migration {
   int version;      // the version the database has after this migration
   const char* sql;  // constant DDL
@@ -108,6 +147,7 @@ struct Migration {
 
 constexpr Migration kMigrations[] = {
     {1, kSchemaV1},
+    {2, kSchemaV2},
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kPgSchemaVersion);
 

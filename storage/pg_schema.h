@@ -6,7 +6,7 @@
 // leaves the previous version intact (PostgreSQL DDL is transactional). A database whose
 // version is newer than kPgSchemaVersion is refused (kFailedPrecondition).
 //
-// Semantics are those of the SQLite schema (storage/schema.h) at its version 3, with two
+// Semantics are those of the SQLite schema (storage/schema.h) at its version 4, with two
 // PostgreSQL-specific choices:
 // - Names, tag values, provenance parameters, rig names and major keys are bytea, because the
 //   repository accepts any bytes but NUL there and a UTF8 database rejects invalid UTF-8 in
@@ -20,13 +20,16 @@
 //      clip_major (major_key, canonical_key, ec, sigma) with the paper indexes
 //      (settings, major_key, ec) and (settings, canonical_key, ec), and library_generation
 //      (one counter bumped by every write, read by replicas to see each other's changes).
+//   2  feature_changes(seq, settings, clip_id), appended at commit by a deferred trigger on
+//      signature_features, with seq values in commit order (pg_schema.cc says how), for the
+//      candidate index (server/ann_index.h) of each replica to catch up from.
 #pragma once
 
 #include "storage/pg_connection.h"
 
 namespace motiondb {
 
-inline constexpr int kPgSchemaVersion = 1;
+inline constexpr int kPgSchemaVersion = 2;
 
 // The paper-criterion candidate queries ($1 settings, $2 key, $3 ec - sigma, $4 ec + sigma).
 // postgres_schema_test.cc checks their plans can use the clip_major indexes.

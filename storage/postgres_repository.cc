@@ -153,6 +153,19 @@ class PostgresRepositoryImpl final : public Repository {
   Result<std::vector<Signature>> GetClipSignatures(std::string_view id) override;
   Result<std::int64_t> Generation() override;
 
+  Result<std::int64_t> CountSignatures(const SignatureSettings& settings) override;
+  Result<std::int64_t> ForEachFeaturesWithSeq(
+      const SignatureSettings& settings,
+      const std::function<Status(const FeatureRow&)>& fn) override;
+  Result<FeatureChanges> FeatureChangesSince(const SignatureSettings& settings,
+                                             std::int64_t after_seq) override;
+  Result<std::vector<std::optional<std::vector<double>>>> GetFeatures(
+      const SignatureSettings& settings, std::span<const std::string> ids) override;
+  Result<std::vector<std::optional<StoredClip>>> GetClipsWithSignature(
+      std::span<const std::string> ids, const SignatureSettings& settings) override;
+  Result<std::vector<PaperCandidate>> FindPaperSimilarTop(const Signature& query, MajorMatch match,
+                                                          int limit) override;
+
  private:
   // A connection borrowed from the pool for one call; returned on destruction.
   class Lease {
@@ -189,9 +202,10 @@ class PostgresRepositoryImpl final : public Repository {
   Result<std::string> ReadSource(std::string_view id, std::int64_t offset, std::int64_t max_bytes,
                                  bool whole);
   // Runs `query` (a SELECT with one text parameter) through a cursor on one snapshot and calls
-  // fn for every row.
+  // fn for every row. `first`, when given, runs on the same snapshot before the scan.
   Status Scan(const char* query, const std::string& param,
-              const std::function<Status(const PgResult&, int)>& fn);
+              const std::function<Status(const PgResult&, int)>& fn,
+              const std::function<Status(PgConnection&)>& first = nullptr);
 
   const PostgresOptions options_;
   std::mutex pool_mu_;
@@ -731,12 +745,14 @@ Result<std::vector<PaperCandidate>> PostgresRepositoryImpl::FindPaperSimilar(con
 }
 
 Status PostgresRepositoryImpl::Scan(const char* query, const std::string& param,
-                                    const std::function<Status(const PgResult&, int)>& fn) {
+                                    const std::function<Status(const PgResult&, int)>& fn,
+                                    const std::function<Status(PgConnection&)>& first) {
   Result<std::unique_ptr<Lease>> lease = Acquire();
   if (!lease.ok()) return lease.status();
   PgConnection& db = (*lease)->db();
   Result<PgTransaction> tx = PgTransaction::Begin(db, kSnapshot);
   if (!tx.ok()) return tx.status();
+  if (first) MOTIONDB_RETURN_IF_ERROR(first(db));
   Result<PgResult> declared = db.Exec(
       std::string("DECLARE motiondb_scan NO SCROLL CURSOR FOR ") + query, PgParams().Text(param));
   if (!declared.ok()) return declared.status();
@@ -828,6 +844,190 @@ Result<std::int64_t> PostgresRepositoryImpl::Generation() {
   if (!r.ok()) return r.status();
   if (r->rows() == 0) return Internal("library_generation has no row");
   return r->Int(0, 0);
+}
+
+// --- Candidate-index support. feature_changes gets its seq values in commit order (pg_schema.cc),
+// so a snapshot's max(seq) covers every change that snapshot shows and none it does not.
+
+constexpr const char* kLastChangeSeq = "SELECT coalesce(max(seq), 0) FROM feature_changes";
+
+Result<std::int64_t> PostgresRepositoryImpl::CountSignatures(const SignatureSettings& settings) {
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  Result<PgResult> r =
+      (*lease)->db().Exec("SELECT count(*) FROM signature_features WHERE settings = $1",
+                          PgParams().Text(settings.Key()));
+  if (!r.ok()) return r.status();
+  return r->Int(0, 0);
+}
+
+Result<std::int64_t> PostgresRepositoryImpl::ForEachFeaturesWithSeq(
+    const SignatureSettings& settings, const std::function<Status(const FeatureRow&)>& fn) {
+  std::int64_t seq = 0;
+  FeatureRow row;
+  Status s = Scan(
+      "SELECT clip_id, features FROM signature_features WHERE settings = $1 ORDER BY clip_id",
+      settings.Key(),
+      [&](const PgResult& r, int i) -> Status {
+        Result<std::vector<double>> features = DecodeFeatures(r.Bytes(i, 1));
+        if (!features.ok()) return features.status();
+        row.clip_id = r.String(i, 0);
+        row.features = *features;
+        return fn(row);
+      },
+      [&](PgConnection& db) -> Status {
+        Result<PgResult> r = db.Exec(kLastChangeSeq);
+        if (!r.ok()) return r.status();
+        seq = r->Int(0, 0);
+        return Status::Ok();
+      });
+  if (!s.ok()) return s;
+  return seq;
+}
+
+Result<Repository::FeatureChanges> PostgresRepositoryImpl::FeatureChangesSince(
+    const SignatureSettings& settings, std::int64_t after_seq) {
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  PgConnection& db = (*lease)->db();
+  Result<PgTransaction> tx = PgTransaction::Begin(db, kSnapshot);
+  if (!tx.ok()) return tx.status();
+  Result<PgResult> last = db.Exec(kLastChangeSeq);
+  if (!last.ok()) return last.status();
+  FeatureChanges out;
+  out.last_seq = std::max(last->Int(0, 0), after_seq);
+  Result<PgResult> r = db.Exec(
+      "SELECT DISTINCT clip_id FROM feature_changes WHERE settings = $1 AND seq > $2 "
+      "AND seq <= $3 ORDER BY clip_id",
+      PgParams().Text(settings.Key()).Int8(after_seq).Int8(out.last_seq));
+  if (!r.ok()) return r.status();
+  out.clip_ids.reserve(r->rows());
+  for (int i = 0; i < r->rows(); ++i) out.clip_ids.push_back(r->String(i, 0));
+  return out;
+}
+
+Result<std::vector<std::optional<std::vector<double>>>> PostgresRepositoryImpl::GetFeatures(
+    const SignatureSettings& settings, std::span<const std::string> ids) {
+  std::vector<std::optional<std::vector<double>>> out(ids.size());
+  // Only well-formed ids can be stored (and only ASCII may be bound as text).
+  std::vector<std::string> wanted;
+  for (const std::string& id : ids) {
+    if (IsWellFormedId(id)) wanted.push_back(id);
+  }
+  if (wanted.empty()) return out;
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  // One statement: one snapshot.
+  Result<PgResult> r = (*lease)->db().Exec(
+      "SELECT clip_id, features FROM signature_features "
+      "WHERE settings = $1 AND clip_id = ANY($2::text[])",
+      PgParams().Text(settings.Key()).TextArray(wanted));
+  if (!r.ok()) return r.status();
+  std::map<std::string, std::vector<double>, std::less<>> found;
+  for (int i = 0; i < r->rows(); ++i) {
+    Result<std::vector<double>> f = DecodeFeatures(r->Bytes(i, 1));
+    if (!f.ok()) return f.status();
+    found.emplace(r->String(i, 0), std::move(*f));
+  }
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    auto it = found.find(ids[i]);
+    if (it != found.end()) out[i] = it->second;
+  }
+  return out;
+}
+
+Result<std::vector<std::optional<StoredClip>>> PostgresRepositoryImpl::GetClipsWithSignature(
+    std::span<const std::string> ids, const SignatureSettings& settings) {
+  std::vector<std::optional<StoredClip>> out(ids.size());
+  std::vector<std::string> wanted;
+  for (const std::string& id : ids) {
+    if (IsWellFormedId(id)) wanted.push_back(id);
+  }
+  if (wanted.empty()) return out;
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  PgConnection& db = (*lease)->db();
+  Result<PgTransaction> tx = PgTransaction::Begin(db, kSnapshot);
+  if (!tx.ok()) return tx.status();
+  Result<PgResult> r = db.Exec(std::string("SELECT ") + kInfoColumns +
+                                   ", s.data FROM clips c JOIN signatures s "
+                                   "ON s.clip_id = c.id AND s.settings = $2 "
+                                   "WHERE c.id = ANY($1::text[])",
+                               PgParams().TextArray(wanted).Text(settings.Key()));
+  if (!r.ok()) return r.status();
+  std::vector<ClipInfo> infos;
+  std::vector<Signature> signatures;
+  for (int i = 0; i < r->rows(); ++i) {
+    Result<Signature> sig = DecodeSignature(r->Bytes(i, 12));
+    if (!sig.ok()) return sig.status();
+    infos.push_back(ReadInfo(*r, i));
+    signatures.push_back(std::move(*sig));
+  }
+  MOTIONDB_RETURN_IF_ERROR(LoadTags(db, infos));
+  std::map<std::string, std::size_t, std::less<>> row_of;
+  for (std::size_t k = 0; k < infos.size(); ++k) row_of.emplace(infos[k].id, k);
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    auto it = row_of.find(ids[i]);
+    if (it != row_of.end()) out[i] = StoredClip{infos[it->second], signatures[it->second]};
+  }
+  return out;
+}
+
+Result<std::vector<PaperCandidate>> PostgresRepositoryImpl::FindPaperSimilarTop(
+    const Signature& query, MajorMatch match, int limit) {
+  if (limit < 0) return InvalidArgument("limit must be >= 0");
+  if (query.grouping.clusters.empty() || query.grouping.clusters.front().joints.empty()) {
+    return InvalidArgument("query signature has no major group");
+  }
+  const Cluster& major = query.grouping.clusters.front();
+  const double ec = major.energy;
+  const double sigma = major.stddev;
+  if (!std::isfinite(ec) || !std::isfinite(sigma) || sigma < 0) {
+    return InvalidArgument("query signature's major group energy or spread is not finite");
+  }
+  const std::string key =
+      match == MajorMatch::kNames ? MajorNameKey(query) : MajorCanonicalKey(query);
+  std::vector<PaperCandidate> out;
+  if (key.empty() || limit == 0) return out;
+  // Walk the (settings, key, ec) index outwards from ec in both directions with the exact
+  // criterion as a filter, so each side stops after `limit` matches (the union of both sides'
+  // first `limit` holds the overall first `limit`).
+  const std::string column = match == MajorMatch::kNames ? "major_key" : "canonical_key";
+  const std::string base =
+      "SELECT m.clip_id, c.name, m.ec, m.sigma FROM clip_major m "
+      "JOIN clips c ON c.id = m.clip_id WHERE m.settings = $1 AND m." +
+      column + " = $2 AND abs(m.ec - $3) <= least($5, m.sigma) AND ";
+  const std::string settings = SignatureSettings::Of(query).Key();
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  PgConnection& db = (*lease)->db();
+  Result<PgTransaction> tx = PgTransaction::Begin(db, kSnapshot);
+  if (!tx.ok()) return tx.status();
+  for (int side = 0; side < 2; ++side) {
+    Result<PgResult> r =
+        db.Exec(base + (side == 0 ? "m.ec >= $3 AND m.ec <= $4 ORDER BY m.ec ASC LIMIT $6"
+                                  : "m.ec < $3 AND m.ec >= $4 ORDER BY m.ec DESC LIMIT $6"),
+                PgParams()
+                    .Text(settings)
+                    .Bytea(key)
+                    .Float8(ec)
+                    .Float8(side == 0 ? ec + sigma : ec - sigma)
+                    .Float8(sigma)
+                    .Int8(limit));
+    if (!r.ok()) return r.status();
+    for (int i = 0; i < r->rows(); ++i) {
+      // The same test in C++ as FindPaperSimilar, so both agree to the bit.
+      const double delta = std::fabs(r->Double(i, 2) - ec);
+      if (delta <= std::min(sigma, r->Double(i, 3))) {
+        out.push_back({r->String(i, 0), r->String(i, 1), delta});
+      }
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const PaperCandidate& a, const PaperCandidate& b) {
+    return a.delta_energy != b.delta_energy ? a.delta_energy < b.delta_energy : a.id < b.id;
+  });
+  if (out.size() > static_cast<std::size_t>(limit)) out.resize(limit);
+  return out;
 }
 
 }  // namespace

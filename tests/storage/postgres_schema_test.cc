@@ -78,6 +78,36 @@ TEST(PostgresSchemaTest, ReadOnlyOpenOfAnEmptySchemaIsRefused) {
   EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition) << r.status().ToString();
 }
 
+// A library made by a build at schema version 1 (no change log) is migrated to the current
+// version on open, and its writes are logged from then on.
+TEST(PostgresSchemaTest, VersionOneLibraryGetsTheChangeLog) {
+  TestLibrary lib(Backend::kPostgres);
+  MOTIONDB_REQUIRE_BACKEND(lib);
+  ASSERT_TRUE(lib.Open().ok());
+  Result<PgConnection> c = lib.Connect();
+  ASSERT_TRUE(c.ok());
+  // Back to version 1: what version 2 added, removed.
+  ASSERT_TRUE(c->Run("DROP TRIGGER feature_changes_log ON signature_features; "
+                     "DROP FUNCTION motiondb_log_feature_change(); DROP TABLE feature_changes; "
+                     "UPDATE schema_version SET version = 1")
+                  .ok());
+  EXPECT_EQ(*PgSchemaVersion(*c), 1);
+  Result<std::unique_ptr<Repository>> repo = lib.Open();
+  ASSERT_TRUE(repo.ok()) << repo.status().ToString();
+  EXPECT_EQ(*PgSchemaVersion(*c), kPgSchemaVersion);
+  EXPECT_EQ(QueryInt(*c, "SELECT count(*) FROM feature_changes"), 0);
+  NewClip clip;
+  clip.name = "after migration";
+  clip.source = "bytes after migration";
+  clip.clip = testing::MakeClip(4, 10, 3);
+  clip.signature = testing::MakeSignature(clip.clip, {0}, 2.0, 0.5);
+  ASSERT_TRUE((*repo)->PutClip(clip).ok());
+  EXPECT_EQ(QueryInt(*c, "SELECT count(*) FROM feature_changes"), 1);
+  Result<Repository::FeatureChanges> changes = (*repo)->FeatureChangesSince({}, 0);
+  ASSERT_TRUE(changes.ok()) << changes.status().ToString();
+  EXPECT_EQ(changes->clip_ids.size(), 1u);
+}
+
 // The candidate queries can run from the B-tree (settings, key, ec) indexes. Sequential scans
 // are disabled because on a tiny table the planner rightly prefers them.
 TEST(PostgresSchemaTest, PaperQueriesUseTheIndexes) {
