@@ -17,8 +17,14 @@ jobs=$(nproc)
 cmake -S . -B "$build" "${extra[@]}" >/dev/null
 cmake --build "$build" -j "$jobs"
 ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 600
-# The PostgreSQL variants (storage suite, schema, copy round trip, replicas behind nginx) on a
-# throw-away server: scripts/with-postgres.sh sets MOTIONDB_TEST_POSTGRES for them. ctest names
-# parametrised tests "Suite.Test/postgres  # GetParam() = ...", hence the "( |$)".
-scripts/with-postgres.sh ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 600 \
-  -R '/postgres( |$)|^Postgres|^LibraryCopy|^ReplicasTest'
+# The PostgreSQL pass on a throw-away server (scripts/with-postgres.sh sets
+# MOTIONDB_TEST_POSTGRES): the PostgreSQL variants of the storage suite (ctest names
+# parametrised tests "Suite.Test/postgres  # GetParam() = ...", hence the "( |$)"), then the
+# whole integration suite again, every daemon on a PostgreSQL schema of its own
+# (tests/integration/daemon_harness.h). Left out there: the Python client (its daemon is
+# SQLite; the protocol is the same) and FullDisk (about a SQLite file on a full tmpfs).
+scripts/with-postgres.sh bash -c '
+  ctest --test-dir "$1" --output-on-failure -j "$2" --timeout 600 -L "^storage$" \
+    -R "/postgres( |$)|^Postgres|^LibraryCopy" &&
+  ctest --test-dir "$1" --output-on-failure -j "$2" --timeout 600 -L "^integration$" \
+    -E "^python_client$|^FullDisk"' pg-pass "$build" "$jobs"

@@ -1,8 +1,9 @@
 // Issue #5 "Crashes and restarts": parallel clients upload hundreds of clips (corpus files and
 // distinct one-value variants of them) while motiondbd is killed with SIGKILL at spread-out
-// moments; after each restart on the same file the database passes PRAGMA integrity_check and
-// foreign_key_check, every acknowledged upload downloads byte-identical, and every stored clip
-// is whole (source, motion, signature, major group, skeleton) and is one of the clips sent.
+// moments; after each restart on the same library (on SQLite the database then passes PRAGMA
+// integrity_check and foreign_key_check) every acknowledged upload downloads byte-identical, and
+// every stored clip is whole (source, motion, signature, major group, skeleton) and is one of
+// the clips sent. On a PostgreSQL run (MOTIONDB_TEST_POSTGRES) the same, read through psql.
 // Also SIGTERM with slow uploads and downloads in flight: they finish and the daemon exits 0
 // within its grace; past the grace it still exits 0 in bounded time and stores no prefix.
 #include <atomic>
@@ -65,12 +66,18 @@ std::vector<std::string> Lines(const std::string& text) {
 
 TEST(CrashRestart, SigkillDuringParallelUploadsLosesNothingAcknowledged) {
   MOTIONDB_REQUIRE_CORPUS();
-  if (!HaveSqliteShell()) GTEST_SKIP() << "the sqlite3 shell (Debian package sqlite3) is missing";
   const std::vector<std::string> texts = SmallCorpusTexts();
   ASSERT_GE(texts.size(), 80u);
   TempDir dir("crash");
   const fs::path db = dir.path() / "db.sqlite";
   Daemon d(db, dir.path() / "daemon.log");
+  if (!d.on_postgres() && !HaveSqliteShell()) {
+    GTEST_SKIP() << "the sqlite3 shell (Debian package sqlite3) is missing";
+  }
+  // The library is read beside the daemon with the backend's own shell (sqlite3 or psql).
+  auto query = [&](const std::string& sql) {
+    return d.on_postgres() ? PsqlQuery(d.db(), sql, dir.path()) : SqliteQuery(db, sql, dir.path());
+  };
   ASSERT_TRUE(d.Start());
 
   constexpr int kClients = 4;
@@ -146,11 +153,15 @@ TEST(CrashRestart, SigkillDuringParallelUploadsLosesNothingAcknowledged) {
     if (kill_after[round] >= 0) {
       ASSERT_TRUE(d.Start());
     }
-    EXPECT_EQ(SqliteQuery(db, "PRAGMA integrity_check;", dir.path()), "ok\n");
-    EXPECT_EQ(SqliteQuery(db, "PRAGMA foreign_key_check;", dir.path()), "");
-    EXPECT_EQ(SqliteQuery(db, kOrphanSql, dir.path()), kOrphanExpected);
-    const std::vector<std::string> stored =
-        Lines(SqliteQuery(db, "SELECT id FROM clips ORDER BY id;", dir.path()));
+    if (!d.on_postgres()) {
+      // The file's own checks are SQLite's; PostgreSQL enforces its foreign keys itself and
+      // recovers from a client's SIGKILL by rolling back, with no file here to check. On both,
+      // every clip is whole (kOrphanSql) and every acknowledged one byte-identical (below).
+      EXPECT_EQ(SqliteQuery(db, "PRAGMA integrity_check;", dir.path()), "ok\n");
+      EXPECT_EQ(SqliteQuery(db, "PRAGMA foreign_key_check;", dir.path()), "");
+    }
+    EXPECT_EQ(query(kOrphanSql), kOrphanExpected);
+    const std::vector<std::string> stored = Lines(query("SELECT id FROM clips ORDER BY id;"));
     Rpc after(d.address());
     EXPECT_EQ(after.ClipCount(), static_cast<long long>(stored.size()));
     // Every acknowledged upload is there, byte for byte.

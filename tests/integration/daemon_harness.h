@@ -1,6 +1,14 @@
 // Test harness for the integration tests: a real motiondbd child process on a free loopback
 // port (it listens on port 0 and the harness reads the chosen port from its log) with a fresh
-// SQLite file, and the real motiondb CLI run through popen.
+// library, and the real motiondb CLI run through popen.
+//
+// Backends: the library is a SQLite file (the path the test names) unless
+// MOTIONDB_TEST_POSTGRES is set (scripts/with-postgres.sh sets it to a throw-away server's
+// URI). Then every daemon gets `--db <that URI>?options=-csearch_path=<schema>`, a schema of
+// its own named after the test's path (the same path, the same schema: a restarted daemon
+// finds its library), so the same tests run on both backends. A test that is about SQLite by
+// nature (a file on a full tmpfs, a read-only file) asks for DaemonDb::kSqliteFile and says
+// why. The schemas are left to the throw-away server, which with-postgres.sh deletes.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -11,10 +19,13 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <regex>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "grpc/health/v1/health.grpc.pb.h"
@@ -55,6 +66,71 @@ inline std::string ShellQuote(const std::string& s) {
   return out + "'";
 }
 
+// The PostgreSQL server of this run ("" = the integration suite runs on SQLite).
+inline std::string TestPostgresUri() {
+  const char* uri = std::getenv("MOTIONDB_TEST_POSTGRES");
+  return uri ? uri : "";
+}
+
+inline bool IsPostgresDb(const std::string& db) {
+  return db.rfind("postgresql://", 0) == 0 || db.rfind("postgres://", 0) == 0;
+}
+
+// Runs SQL (never with input from outside the test) with psql on a PostgreSQL --db value;
+// returns psql's exit code. Output is discarded.
+inline int Psql(const std::string& db, const std::string& sql) {
+  const std::string cmd =
+      "psql -X -q -v ON_ERROR_STOP=1 " + ShellQuote(db) + " -c " + ShellQuote(sql) + " >/dev/null";
+  return std::system(cmd.c_str());
+}
+
+// Runs SQL (constant text of the test) with psql on a PostgreSQL --db value; returns its
+// stdout like the sqlite3 shell's (one row per line, columns separated by '|'), or
+// "<psql failed: ...>".
+inline std::string PsqlQuery(const std::string& db, const std::string& sql,
+                             const fs::path& scratch) {
+  const fs::path sql_file = scratch / "query.psql";
+  if (FILE* f = std::fopen(sql_file.c_str(), "w")) {
+    std::fputs(sql.c_str(), f);
+    std::fclose(f);
+  }
+  const std::string cmd = "psql -X -q -A -t -F '|' -v ON_ERROR_STOP=1 " + ShellQuote(db) + " -f " +
+                          ShellQuote(sql_file.string()) + " 2>&1";
+  std::string text;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (p == nullptr) return "<psql failed: popen>";
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) text.append(buf, n);
+  const int status = ::pclose(p);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) return "<psql failed: " + text + ">";
+  return text;
+}
+
+// The base URI with the libpq option that makes `schema` the search_path.
+inline std::string PostgresSchemaUri(const std::string& base, const std::string& schema) {
+  return base + (base.find('?') == std::string::npos ? "?" : "&") + "options=-csearch_path%3D" +
+         schema;
+}
+
+// The --db value for a test's library at `sqlite_path` on this run's backend (see the top of
+// this file). On PostgreSQL the schema is created here (idempotent); "" if that failed.
+inline std::string TestDatabase(const fs::path& sqlite_path) {
+  const std::string base = TestPostgresUri();
+  if (base.empty()) return sqlite_path.string();
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016zx", std::hash<std::string>{}(sqlite_path.string()));
+  const std::string schema = std::string("it_") + hex;
+  if (Psql(base, "CREATE SCHEMA IF NOT EXISTS " + schema) != 0) return "";
+  return PostgresSchemaUri(base, schema);
+}
+
+// Which library a Daemon gets.
+enum class DaemonDb {
+  kTestBackend,  // this run's backend: SQLite at the path, or a PostgreSQL schema for it
+  kSqliteFile,   // always the SQLite file at the path (a test about files; say why)
+};
+
 struct CliResult {
   int exit_code = -1;
   std::string out;
@@ -87,7 +163,12 @@ inline CliResult RunCli(const std::string& address, const std::vector<std::strin
 // motiondbd as a child process. Start() returns once its health service answers SERVING.
 class Daemon {
  public:
-  Daemon(fs::path db, fs::path log) : db_(std::move(db)), log_(std::move(log)) {}
+  // db: a SQLite path (mapped by `which`, see DaemonDb) or a PostgreSQL URI (used as is).
+  Daemon(const fs::path& db, fs::path log, DaemonDb which = DaemonDb::kTestBackend)
+      : log_(std::move(log)) {
+    db_ = IsPostgresDb(db.string()) || which == DaemonDb::kSqliteFile ? db.string()
+                                                                      : TestDatabase(db);
+  }
   ~Daemon() {
     if (pid_ > 0) {
       ::kill(pid_, SIGKILL);
@@ -98,13 +179,18 @@ class Daemon {
   // extra: more motiondbd flags. Fails the current test (and returns false) on timeout.
   bool Start(const std::vector<std::string>& extra = {}) {
     const std::string bin = (BinDir() / "motiondbd").string();
-    std::vector<std::string> args = {bin, "--listen", listen_, "--db", db_.string()};
+    if (db_.empty()) {
+      ADD_FAILURE() << "no library: creating its PostgreSQL schema failed";
+      return false;
+    }
+    std::vector<std::string> args = {bin, "--listen", listen_, "--db", db_};
     args.insert(args.end(), extra.begin(), extra.end());
     const std::size_t log_start = fs::exists(log_) ? fs::file_size(log_) : 0;
     pid_ = ::fork();
     if (pid_ == 0) {
       FILE* f = std::fopen(log_.c_str(), "a");
       if (f) ::dup2(::fileno(f), STDERR_FILENO);
+      for (const auto& [name, value] : env_) ::setenv(name.c_str(), value.c_str(), 1);
       std::vector<char*> argv;
       for (auto& a : args) argv.push_back(a.data());
       argv.push_back(nullptr);
@@ -168,18 +254,26 @@ class Daemon {
   void set_channel_credentials(std::shared_ptr<grpc::ChannelCredentials> credentials) {
     credentials_ = std::move(credentials);
   }
+  // Before Start: an environment variable for the daemon (e.g. MOTIONDB_ANN_MIN_CLIPS).
+  void set_env(std::string name, std::string value) {
+    env_.emplace_back(std::move(name), std::move(value));
+  }
 
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   std::string LogText() const { return ReadFile(log_); }
   // The child's pid while it runs, else -1.
   pid_t pid() const { return pid_; }
+  // The --db value it is started with, and whether that is PostgreSQL.
+  const std::string& db() const { return db_; }
+  bool on_postgres() const { return IsPostgresDb(db_); }
 
  private:
-  fs::path db_;
+  std::string db_;
   fs::path log_;
   pid_t pid_ = -1;
   int port_ = 0;
   std::string listen_ = "127.0.0.1:0";
+  std::vector<std::pair<std::string, std::string>> env_;
   std::shared_ptr<grpc::ChannelCredentials> credentials_ = grpc::InsecureChannelCredentials();
 };
 

@@ -81,8 +81,11 @@ TEST(FullDisk, FullDiskRefusesUploadsCleanlyReadsWorkAndFreeingSpaceRecovers) {
                  << "); this test needs root or CAP_SYS_ADMIN";
   }
   const fs::path db = dir.path() / "mnt" / "db.sqlite";
-  // The log stays off the small disk: a full disk must not silence the daemon.
-  Daemon d(db, dir.path() / "daemon.log");
+  // The log stays off the small disk: a full disk must not silence the daemon. SQLite even on
+  // a PostgreSQL run: the test is about the library's own file filling a disk (a PostgreSQL
+  // server's full disk is the server's to handle; the client side maps its SQLSTATE class 53
+  // to UNAVAILABLE like any other transient server trouble).
+  Daemon d(db, dir.path() / "daemon.log", DaemonDb::kSqliteFile);
   ASSERT_TRUE(d.Start());
   Rpc rpc(d.address());
 

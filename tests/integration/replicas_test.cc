@@ -4,6 +4,9 @@
 // after a restart. Content-addressed uploads racing on two replicas give one clip, and a blend
 // stored through one replica is visible through another at once.
 //
+// Also: each replica's own candidate index (ANN) catches up from the shared feature_changes log,
+// and the database URI's password never reaches a log.
+//
 // Needs MOTIONDB_TEST_POSTGRES (scripts/with-postgres.sh) and nginx (/usr/sbin/nginx); skips
 // with a message otherwise. The library lives in a schema of its own, removed afterwards.
 #include <netinet/in.h>
@@ -37,12 +40,6 @@ int FreePort() {
   }
   ::close(fd);
   return port;
-}
-
-int Psql(const std::string& uri, const std::string& sql) {
-  const std::string cmd =
-      "psql -q -v ON_ERROR_STOP=1 " + ShellQuote(uri) + " -c " + ShellQuote(sql) + " >/dev/null";
-  return std::system(cmd.c_str());
 }
 
 std::string Replace(std::string text, const std::string& from, const std::string& to) {
@@ -131,8 +128,7 @@ class ReplicasTest : public ::testing::Test {
     schema_ = "replicas_" + std::to_string(::getpid()) + "_" +
               std::to_string(Clock::now().time_since_epoch().count() % 1000000);
     ASSERT_EQ(Psql(uri_, "CREATE SCHEMA " + schema_), 0);
-    db_ = uri_ + (uri_.find('?') == std::string::npos ? "?" : "&") + "options=-csearch_path%3D" +
-          schema_;
+    db_ = PostgresSchemaUri(uri_, schema_);
     for (int i = 0; i < 3; ++i) {
       ports_.push_back(FreePort());
       replicas_.push_back(std::make_unique<Daemon>(
@@ -380,6 +376,125 @@ TEST_F(ReplicasTest, RacingUploadsGiveOneClipAndABlendIsVisibleEverywhereAtOnce)
   EXPECT_NE(std::find(after.begin(), after.end(), c2.id()), after.end())
       << "a clip uploaded through replica 0 is missing from replica 2's FindSimilar";
   EXPECT_NE(std::find(after.begin(), after.end(), blended.stored_clip_id()), after.end());
+}
+
+// Two replicas without nginx on one library, with MOTIONDB_ANN_MIN_CLIPS=1 so even this small
+// library is ranked through each replica's own candidate index: a clip uploaded through A is
+// found by FindSimilar on B (B caught up from the shared change log), and once deleted through
+// A it is gone from B's answers.
+TEST(ReplicaCandidateIndex, AnUploadOnOneReplicaIsFoundOnTheOther) {
+  const std::string uri = TestPostgresUri();
+  if (uri.empty()) GTEST_SKIP() << "MOTIONDB_TEST_POSTGRES is not set (scripts/with-postgres.sh)";
+  MOTIONDB_REQUIRE_CORPUS();
+  TempDir dir("replica_ann");
+  const std::string schema = "replica_ann_" + std::to_string(::getpid());
+  ASSERT_EQ(Psql(uri, "DROP SCHEMA IF EXISTS " + schema + " CASCADE; CREATE SCHEMA " + schema), 0);
+  const std::string db = PostgresSchemaUri(uri, schema);
+  Daemon a(db, dir.path() / "a.log"), b(db, dir.path() / "b.log");
+  for (Daemon* d : {&a, &b}) d->set_env("MOTIONDB_ANN_MIN_CLIPS", "1");
+  ASSERT_TRUE(a.Start());
+  Rpc ra(a.address());
+
+  std::vector<fs::path> files = CorpusFiles();
+  std::sort(files.begin(), files.end(), [](const fs::path& x, const fs::path& y) {
+    return fs::file_size(x) < fs::file_size(y);
+  });
+  std::vector<std::string> texts;
+  std::string query_id;
+  for (std::size_t i = 0; i < 12 && i < files.size(); ++i) {
+    texts.push_back(ReadFile(files[i]));
+    v1::UploadClipResponse r;
+    ASSERT_TRUE(ra.Upload(files[i].filename().string(), texts.back(), &r).ok());
+    if (i == 0) query_id = r.id();
+  }
+  // B starts on the filled library, so it decides for the index at once and builds its own.
+  ASSERT_TRUE(b.Start());
+  Rpc rb(b.address());
+  // B's answer for the first clip; the index loads in the background, so UNAVAILABLE
+  // ("still loading") is retried as a client would.
+  auto similar_on_b = [&](const std::string& query) {
+    std::vector<std::string> ids;
+    const auto deadline = Clock::now() + std::chrono::seconds(60);
+    for (;;) {
+      v1::FindSimilarRequest req;
+      req.set_clip_id(query);
+      req.set_limit(50);
+      req.set_order(v1::SIMILAR_ORDER_DISTANCE);
+      v1::FindSimilarResponse resp;
+      grpc::ClientContext ctx;
+      Rpc::SetTimeout(ctx, std::chrono::seconds(30));
+      const grpc::Status s = rb.stub().FindSimilar(&ctx, req, &resp);
+      if (s.error_code() == grpc::StatusCode::UNAVAILABLE && Clock::now() < deadline) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        continue;
+      }
+      EXPECT_TRUE(s.ok()) << Describe(s);
+      for (const auto& r : resp.results()) ids.push_back(r.clip().id());
+      return ids;
+    }
+  };
+  const std::vector<std::string> before = similar_on_b(query_id);
+  EXPECT_EQ(before.size(), texts.size() - 1) << "every other clip is a candidate";
+
+  // A near duplicate of the query, uploaded through A only.
+  v1::UploadClipResponse dup;
+  ASSERT_TRUE(ra.Upload("near_duplicate.bvh", BvhVariant(texts[0], 3), &dup).ok());
+  const std::vector<std::string> after = similar_on_b(query_id);
+  ASSERT_FALSE(after.empty());
+  EXPECT_EQ(after.front(), dup.id()) << "B's index did not catch up with A's upload";
+  EXPECT_EQ(after.size(), texts.size());
+  // The new clip as a query on B too.
+  EXPECT_EQ(similar_on_b(dup.id()).front(), query_id);
+
+  {
+    grpc::ClientContext ctx;
+    Rpc::SetTimeout(ctx, std::chrono::seconds(10));
+    v1::DeleteClipRequest del;
+    del.set_id(dup.id());
+    v1::DeleteClipResponse resp;
+    ASSERT_TRUE(ra.stub().DeleteClip(&ctx, del, &resp).ok());
+  }
+  const std::vector<std::string> deleted = similar_on_b(query_id);
+  EXPECT_EQ(std::find(deleted.begin(), deleted.end(), dup.id()), deleted.end())
+      << "a clip deleted through A is still in B's answers";
+  EXPECT_EQ(deleted.size(), texts.size() - 1);
+  EXPECT_EQ(a.Stop(), 0);
+  EXPECT_EQ(b.Stop(), 0);
+  Psql(uri, "DROP SCHEMA IF EXISTS " + schema + " CASCADE");
+}
+
+// motiondbd logs the database it serves with the URI's password masked, on a normal start and
+// on a failed one (trust authentication ignores the password, so the daemon does start).
+TEST(PostgresDaemon, TheDatabasePasswordIsNeverLogged) {
+  const std::string uri = TestPostgresUri();
+  if (uri.empty()) GTEST_SKIP() << "MOTIONDB_TEST_POSTGRES is not set (scripts/with-postgres.sh)";
+  const std::size_t at = uri.find('@');
+  const std::size_t user = uri.find("://") + 3;
+  ASSERT_NE(at, std::string::npos) << "expected a user in " << uri;
+  ASSERT_EQ(uri.substr(user, at - user).find(':'), std::string::npos) << uri;
+  const std::string secret = "pw-0f3b9c-secret";
+  const std::string with_password = uri.substr(0, at) + ":" + secret + uri.substr(at);
+  TempDir dir("pg_password");
+  {
+    Daemon d(with_password, dir.path() / "daemon.log");
+    ASSERT_TRUE(d.Start());
+    EXPECT_EQ(d.Stop(), 0);
+    const std::string log = d.LogText();
+    EXPECT_EQ(log.find(secret), std::string::npos) << log;
+    EXPECT_NE(log.find(":***@"), std::string::npos) << log;
+  }
+  // A database that does not exist: the start fails and the error names it, masked.
+  std::string missing = with_password;
+  missing.replace(missing.rfind('/'), std::string::npos, "/no_such_db_motiondb");
+  const fs::path err = dir.path() / "failed.log";
+  const std::string cmd = "timeout 30 " + ShellQuote((BinDir() / "motiondbd").string()) +
+                          " --listen 127.0.0.1:0 --db " + ShellQuote(missing) + " 2>" +
+                          ShellQuote(err.string()) + " </dev/null >/dev/null";
+  const int status = std::system(cmd.c_str());
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << status;
+  const std::string log = ReadFile(err);
+  EXPECT_NE(log.find("no_such_db_motiondb"), std::string::npos) << log;
+  EXPECT_EQ(log.find(secret), std::string::npos) << log;
 }
 
 }  // namespace
