@@ -163,23 +163,46 @@ double RangeOfMotion::Get(std::string_view joint, int axis) const {
 
 namespace {
 
-// V_j^k for the three axes, in degrees, before weighting and normalisation.
-Vec3 AmountOfMotion(const Clip& clip, int joint, EnergyMode mode) {
+bool HasRotation(const Joint& j) {
+  for (ChannelType c : j.channels) {
+    if (IsRotation(c)) return true;
+  }
+  return false;
+}
+
+// V_j^k of every joint in the rotvec mode. Frame by frame (each row read once, each joint's
+// rotation composed once per frame, unchanged channels reused); every joint's sum still runs
+// over t in order.
+std::vector<Vec3> RotvecAmounts(const Clip& clip) {
   const Skeleton& sk = clip.skeleton;
   const Motion& m = clip.motion;
-  const Joint& j = sk.joints[joint];
+  const std::size_t n = sk.joints.size();
+  std::vector<Vec3> v(n, Vec3{0, 0, 0});
+  if (m.frames < 2) return v;
+  std::vector<int> rotating;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (HasRotation(sk.joints[i])) rotating.push_back(static_cast<int>(i));
+  }
+  std::vector<Quat> prev(n), next(n);
+  JointRotationSequence rotations(sk);
+  rotations.Next(m.frame(0), prev);
+  for (int t = 0; t + 1 < m.frames; ++t) {
+    rotations.Next(m.frame(t + 1), next);
+    for (int j : rotating) {
+      const Vec3 r = RotationVectorDegrees(Multiply(Conjugate(prev[j]), next[j]));
+      for (int k = 0; k < 3; ++k) v[j][k] += std::abs(r[k]);
+    }
+    std::swap(prev, next);
+  }
+  return v;
+}
+
+// V_j^k for the three axes in the euler and paper modes, in degrees.
+Vec3 ChannelAmount(const Clip& clip, int joint, EnergyMode mode) {
+  const Motion& m = clip.motion;
+  const Joint& j = clip.skeleton.joints[joint];
   Vec3 v{0, 0, 0};
   if (m.frames < 2) return v;
-  if (mode == EnergyMode::kRotvec) {
-    Quat prev = JointRotation(sk, joint, m.frame(0));
-    for (int t = 0; t + 1 < m.frames; ++t) {
-      const Quat next = JointRotation(sk, joint, m.frame(t + 1));
-      const Vec3 r = RotationVectorDegrees(Multiply(Conjugate(prev), next));
-      for (int k = 0; k < 3; ++k) v[k] += std::abs(r[k]);
-      prev = next;
-    }
-    return v;
-  }
   for (std::size_t c = 0; c < j.channels.size(); ++c) {
     if (!IsRotation(j.channels[c])) continue;
     const int col = j.first_channel + static_cast<int>(c);
@@ -197,16 +220,23 @@ Vec3 AmountOfMotion(const Clip& clip, int joint, EnergyMode mode) {
   return v;
 }
 
-bool HasRotation(const Joint& j) {
-  for (ChannelType c : j.channels) {
-    if (IsRotation(c)) return true;
-  }
-  return false;
-}
-
 }  // namespace
 
 std::vector<JointEnergy> ComputeJointEnergies(const Clip& clip, const EnergyOptions& options) {
+  if (options.mode == EnergyMode::kRotvec) {
+    return EnergiesFromAmounts(clip, options, RotvecAmounts(clip));
+  }
+  std::vector<Vec3> amounts(clip.skeleton.joints.size(), Vec3{0, 0, 0});
+  for (std::size_t i = 0; i < amounts.size(); ++i) {
+    if (HasRotation(clip.skeleton.joints[i])) {
+      amounts[i] = ChannelAmount(clip, static_cast<int>(i), options.mode);
+    }
+  }
+  return EnergiesFromAmounts(clip, options, amounts);
+}
+
+std::vector<JointEnergy> EnergiesFromAmounts(const Clip& clip, const EnergyOptions& options,
+                                             std::span<const Vec3> amounts) {
   const Skeleton& sk = clip.skeleton;
   const int height = sk.Height();
   const double duration = clip.motion.DurationSeconds();
@@ -219,7 +249,7 @@ std::vector<JointEnergy> ComputeJointEnergies(const Clip& clip, const EnergyOpti
     e.weight = height - j.depth;
     if (!HasRotation(j) || clip.motion.frames < 2) continue;
     if (per_second && !(duration > 0)) continue;  // no duration: nothing moved per second
-    const Vec3 v = AmountOfMotion(clip, static_cast<int>(i), options.mode);
+    const Vec3& v = amounts[i];
     for (int k = 0; k < 3; ++k) {
       double term = e.weight * v[k] / options.range_of_motion.Get(j.name, k);
       if (per_second) term /= duration;

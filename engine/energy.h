@@ -8,6 +8,7 @@
 #pragma once
 
 #include <map>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -28,7 +29,7 @@ enum class EnergyNormalization {
   kNone,       // the paper's plain sum
 };
 
-const char* EnergyModeName(EnergyMode m);          // "rotvec" | "euler" | "paper"
+const char* EnergyModeName(EnergyMode m);              // "rotvec" | "euler" | "paper"
 const char* NormalizationName(EnergyNormalization n);  // "per-second" | "none"
 Result<EnergyMode> ParseEnergyMode(std::string_view s);
 Result<EnergyNormalization> ParseNormalization(std::string_view s);
@@ -59,12 +60,19 @@ struct EnergyOptions {
 
 struct JointEnergy {
   int depth = 0;
-  int weight = 0;             // w = H - d
-  double energy = 0.0;        // E(j), the sum over the three axes
-  Vec3 per_axis{0, 0, 0};     // the three terms of that sum (weighted, normalised), x y z
+  int weight = 0;          // w = H - d
+  double energy = 0.0;     // E(j), the sum over the three axes
+  Vec3 per_axis{0, 0, 0};  // the three terms of that sum (weighted, normalised), x y z
 };
 
 // One entry per joint of clip.skeleton, in file order.
 std::vector<JointEnergy> ComputeJointEnergies(const Clip& clip, const EnergyOptions& options);
+
+// The energies from amounts of motion already summed (amounts[j] = V_j^k in degrees, one per
+// joint, options.mode's V), weighted and normalised exactly as ComputeJointEnergies does (a
+// joint without rotation channels, or a clip without duration, still gets 0). For a caller that
+// walks the frames anyway (ComputeMotionFeatures) and so shares each frame's rotations.
+std::vector<JointEnergy> EnergiesFromAmounts(const Clip& clip, const EnergyOptions& options,
+                                             std::span<const Vec3> amounts);
 
 }  // namespace motiondb

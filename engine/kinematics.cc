@@ -4,7 +4,33 @@
 
 namespace motiondb {
 
-void ComputeWorldPose(const Skeleton& skeleton, std::span<const double> frame_row, WorldPose& out) {
+namespace {
+
+// Joint i's world position and rotation from its parent's, already in out.
+void PlaceJoint(const Skeleton& skeleton, std::size_t i, std::span<const double> frame_row,
+                const Quat& rotation, WorldPose& out) {
+  const Joint& j = skeleton.joints[i];
+  Vec3 local = j.offset;
+  for (std::size_t k = 0; k < j.channels.size(); ++k) {
+    // Position channels replace the OFFSET on their axis, on any joint (METHOD.md §1).
+    if (IsPosition(j.channels[k])) local[AxisOf(j.channels[k])] = frame_row[j.first_channel + k];
+  }
+  if (j.parent < 0) {
+    out.joint_positions[i] = local;
+    out.joint_rotations[i] = rotation;
+  } else {
+    const Vec3& p = out.joint_positions[j.parent];
+    const Quat& r = out.joint_rotations[j.parent];
+    const Vec3 d = Rotate(r, local);
+    out.joint_positions[i] = {p[0] + d[0], p[1] + d[1], p[2] + d[2]};
+    out.joint_rotations[i] = Multiply(r, rotation);
+  }
+}
+
+// rotation_of(i) is joint i's local rotation in this frame.
+template <typename RotationOf>
+void WorldPoseFrom(const Skeleton& skeleton, std::span<const double> frame_row,
+                   RotationOf&& rotation_of, WorldPose& out) {
   const std::size_t n = skeleton.joints.size();
   // resize() keeps capacity, so a caller that reuses `out` across frames allocates only once.
   out.joint_positions.resize(n);
@@ -15,29 +41,47 @@ void ComputeWorldPose(const Skeleton& skeleton, std::span<const double> frame_ro
 
   std::size_t e = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const Joint& j = skeleton.joints[i];
-    Vec3 local = j.offset;
-    for (std::size_t k = 0; k < j.channels.size(); ++k) {
-      // Position channels replace the OFFSET on their axis, on any joint (METHOD.md §1).
-      if (IsPosition(j.channels[k])) local[AxisOf(j.channels[k])] = frame_row[j.first_channel + k];
-    }
-    const Quat rotation = JointRotation(skeleton, static_cast<int>(i), frame_row);
-    if (j.parent < 0) {
-      out.joint_positions[i] = local;
-      out.joint_rotations[i] = rotation;
-    } else {
-      const Vec3& p = out.joint_positions[j.parent];
-      const Quat& r = out.joint_rotations[j.parent];
-      const Vec3 d = Rotate(r, local);
-      out.joint_positions[i] = {p[0] + d[0], p[1] + d[1], p[2] + d[2]};
-      out.joint_rotations[i] = Multiply(r, rotation);
-    }
+    PlaceJoint(skeleton, i, frame_row, rotation_of(i), out);
     const Vec3& p = out.joint_positions[i];
-    for (const Vec3& site : j.end_sites) {
+    for (const Vec3& site : skeleton.joints[i].end_sites) {
       const Vec3 d = Rotate(out.joint_rotations[i], site);
       out.end_site_positions[e++] = {p[0] + d[0], p[1] + d[1], p[2] + d[2]};
     }
   }
+}
+
+}  // namespace
+
+void ComputeWorldPose(const Skeleton& skeleton, std::span<const double> frame_row, WorldPose& out) {
+  WorldPoseFrom(
+      skeleton, frame_row,
+      [&](std::size_t i) { return JointRotation(skeleton, static_cast<int>(i), frame_row); }, out);
+}
+
+void ComputeWorldPose(const Skeleton& skeleton, std::span<const double> frame_row,
+                      std::span<const Quat> local_rotations, WorldPose& out) {
+  WorldPoseFrom(
+      skeleton, frame_row, [&](std::size_t i) { return local_rotations[i]; }, out);
+}
+
+void ComputeWorldPoseOf(const Skeleton& skeleton, std::span<const double> frame_row,
+                        std::span<const Quat> local_rotations, std::span<const int> joints,
+                        WorldPose& out) {
+  for (int i : joints) {
+    PlaceJoint(skeleton, static_cast<std::size_t>(i), frame_row, local_rotations[i], out);
+  }
+}
+
+std::vector<int> WithAncestors(const Skeleton& skeleton, std::span<const int> joints) {
+  std::vector<char> keep(skeleton.joints.size(), 0);
+  for (int j : joints) {
+    for (int i = j; i >= 0 && !keep[i]; i = skeleton.joints[i].parent) keep[i] = 1;
+  }
+  std::vector<int> out;
+  for (std::size_t i = 0; i < keep.size(); ++i) {
+    if (keep[i]) out.push_back(static_cast<int>(i));
+  }
+  return out;
 }
 
 WorldPose ComputeWorldPose(const Clip& clip, int frame) {

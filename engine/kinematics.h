@@ -21,7 +21,20 @@ struct WorldPose {
 // rotation parent rotation * local rotation. `out` is resized, never shrunk in capacity, so a
 // caller reusing it across frames does not allocate per frame.
 void ComputeWorldPose(const Skeleton& skeleton, std::span<const double> frame_row, WorldPose& out);
+// The same pose from the frame's local rotations already computed (JointRotations of the same
+// row, local_rotations.size() == skeleton.joints.size()): identical results, no sin/cos.
+void ComputeWorldPose(const Skeleton& skeleton, std::span<const double> frame_row,
+                      std::span<const Quat> local_rotations, WorldPose& out);
 WorldPose ComputeWorldPose(const Clip& clip, int frame);
+// Only the world position and rotation of `joints` (ascending, each joint's ancestors included:
+// WithAncestors), no End Sites; the other entries of `out` are left as they are. `out` must
+// already be sized for the skeleton (a full ComputeWorldPose once). The same numbers as the
+// full pose for those joints, for a caller that reads a few joints in every frame.
+void ComputeWorldPoseOf(const Skeleton& skeleton, std::span<const double> frame_row,
+                        std::span<const Quat> local_rotations, std::span<const int> joints,
+                        WorldPose& out);
+// `joints` (any order, -1 entries ignored) and all their ancestors, ascending.
+std::vector<int> WithAncestors(const Skeleton& skeleton, std::span<const int> joints);
 
 // The topmost joint whose position channels change over the clip ("the moving root"), or the
 // first root when none changes; -1 for a skeleton without joints. "Topmost" is the smallest

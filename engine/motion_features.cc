@@ -225,26 +225,56 @@ void ContactGroups(const std::array<FootTrack, 2>& feet, double frame_time, Moti
 }  // namespace
 
 Clip SmoothForFeatures(const Clip& clip, double half_window_seconds) {
-  Clip out = clip.Copy();
   const Motion& m = clip.motion;
   const int h = m.frame_time > 0 ? static_cast<int>(half_window_seconds / m.frame_time + 1e-9) : 0;
-  if (h < 1 || m.frames < 3) return out;
-  std::vector<double> column(m.frames), prefix(m.frames + 1);
+  if (h < 1 || m.frames < 3) return clip.Copy();
+  Clip out;
+  out.skeleton = clip.skeleton;
+  out.motion.frames = m.frames;
+  out.motion.channels = m.channels;
+  out.motion.frame_time = m.frame_time;
+  out.motion.values.resize(m.values.size());
+  std::vector<char> rotation(m.channels, 0);
   for (const Joint& j : clip.skeleton.joints) {
     for (std::size_t k = 0; k < j.channels.size(); ++k) {
-      const int c = j.first_channel + static_cast<int>(k);
-      column[0] = m.at(0, c);
-      for (int f = 1; f < m.frames; ++f) {
+      rotation[j.first_channel + k] = IsRotation(j.channels[k]);
+    }
+  }
+  // Channels are filtered a block of adjacent columns at a time (rows are contiguous, so this
+  // reads whole cache lines); each channel's sums still run over the frames in order.
+  constexpr int kBlock = 8;
+  const std::size_t frames = static_cast<std::size_t>(m.frames);
+  const std::size_t stride = static_cast<std::size_t>(m.channels);
+  std::vector<double> column(frames * kBlock), prefix((frames + 1) * kBlock);
+  for (int c0 = 0; c0 < m.channels; c0 += kBlock) {
+    const int width = std::min(kBlock, m.channels - c0);
+    const double* in = m.values.data() + c0;
+    for (int b = 0; b < width; ++b) column[b] = in[b];
+    for (std::size_t f = 1; f < frames; ++f) {
+      const double* row = in + f * stride;
+      const double* before = row - stride;
+      for (int b = 0; b < width; ++b) {
         // Rotation channels are unwrapped first: averaging across a +-180 jump would be garbage.
-        const double step = m.at(f, c) - m.at(f - 1, c);
-        column[f] = column[f - 1] + (IsRotation(j.channels[k]) ? WrapDegrees(step) : step);
+        const double step = row[b] - before[b];
+        column[f * kBlock + b] =
+            column[(f - 1) * kBlock + b] + (rotation[c0 + b] ? WrapDegrees(step) : step);
       }
-      prefix[0] = 0;
-      for (int f = 0; f < m.frames; ++f) prefix[f + 1] = prefix[f] + column[f];
-      for (int f = 0; f < m.frames; ++f) {
-        // The window shrinks symmetrically at the ends so the first and last frames stay put.
-        const int r = std::min({h, f, m.frames - 1 - f});
-        out.motion.at(f, c) = (prefix[f + r + 1] - prefix[f - r]) / (2 * r + 1);
+    }
+    for (int b = 0; b < width; ++b) prefix[b] = 0;
+    for (std::size_t f = 0; f < frames; ++f) {
+      for (int b = 0; b < width; ++b) {
+        prefix[(f + 1) * kBlock + b] = prefix[f * kBlock + b] + column[f * kBlock + b];
+      }
+    }
+    double* dst = out.motion.values.data() + c0;
+    for (int f = 0; f < m.frames; ++f) {
+      // The window shrinks symmetrically at the ends so the first and last frames stay put.
+      const int r = std::min({h, f, m.frames - 1 - f});
+      const std::size_t hi = static_cast<std::size_t>(f + r + 1) * kBlock;
+      const std::size_t lo = static_cast<std::size_t>(f - r) * kBlock;
+      for (int b = 0; b < width; ++b) {
+        dst[static_cast<std::size_t>(f) * stride + b] =
+            (prefix[hi + b] - prefix[lo + b]) / (2 * r + 1);
       }
     }
   }
@@ -256,13 +286,18 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
   MotionFeatures out;
   for (int g = 0; g < kFeatureGroupCount; ++g) out.groups[g].assign(kGroupSizes[g], 0.0);
   const Clip clip = SmoothForFeatures(original, kFeatureSmoothingSeconds);
-  EnergyGroups(ComputeJointEnergies(clip, energy), mapping, out);
 
   const Skeleton& sk = clip.skeleton;
   const Motion& m = clip.motion;
   const int frames = m.frames;
+  // Each joint's local rotation is composed once per frame (sin/cos of every rotation channel)
+  // and shared by forward kinematics, the time profile and, in the rotvec mode, the energies.
+  const std::size_t joint_count = sk.joints.size();
+  std::vector<Quat> previous(joint_count), current(joint_count);
+  JointRotationSequence rotations(sk);
+  rotations.Next(m.frame(0), previous);
   WorldPose pose;
-  ComputeWorldPose(sk, m.frame(0), pose);
+  ComputeWorldPose(sk, m.frame(0), previous, pose);
   const double height = BodyHeight(clip, mapping, pose);
   out.body_height = height;
 
@@ -283,6 +318,12 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
     feet[side].previous.resize(feet[side].joints.size());
   }
   const bool contact_ok = !feet[0].joints.empty() && !feet[1].joints.empty();
+  // After frame 0 (body height, which may read every joint) only these joints' positions are
+  // read: forward kinematics skips the rest (fingers, End Sites).
+  std::vector<int> placed = {hips, root};
+  placed.insert(placed.end(), effectors.begin(), effectors.end());
+  for (const FootTrack& t : feet) placed.insert(placed.end(), t.joints.begin(), t.joints.end());
+  placed = WithAncestors(sk, placed);
 
   // Per-part weighted angular speed per frame step, for the time profile.
   const auto& parts = BodyParts();
@@ -301,14 +342,16 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
   std::array<Stats, 5> up_stats, radial_stats;
   Stats travel;
   std::vector<double> speeds;  // per frame step, for the speed change
-  std::vector<Quat> previous(sk.joints.size()), current(sk.joints.size());
-  for (std::size_t j = 0; j < sk.joints.size(); ++j) {
-    previous[j] = JointRotation(sk, static_cast<int>(j), m.frame(0));
-  }
+  const bool rotvec = energy.mode == EnergyMode::kRotvec;
+  std::vector<Vec3> amounts(rotvec ? joint_count : 0, Vec3{0, 0, 0});  // V_j^k, rotvec mode
+  std::vector<double> step_angle(joint_count, 0.0);  // per joint, this frame step, degrees
   Vec3 root_prev = root >= 0 ? pose.joint_positions[root] : Vec3{0, 0, 0};
   const Vec3 root_first = root_prev;
   for (int f = 0; f < frames; ++f) {
-    if (f > 0) ComputeWorldPose(sk, m.frame(f), pose);
+    if (f > 0) {
+      rotations.Next(m.frame(f), current);
+      ComputeWorldPoseOf(sk, m.frame(f), current, placed, pose);
+    }
     if (contact_ok) {
       for (FootTrack& t : feet) t.Add(pose, m.frame_time, height);
     }
@@ -333,18 +376,35 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
       speeds.push_back(speed);
       root_prev = r;
     }
-    for (std::size_t j = 0; j < sk.joints.size(); ++j) {
-      current[j] = JointRotation(sk, static_cast<int>(j), m.frame(f));
+    // The step's relative rotation per joint: the rotvec energy sums its components, the time
+    // profile its angle (the same numbers ComputeJointEnergies and a separate pass would get).
+    auto step_rotation = [&](int j) {
+      return RotationVectorDegrees(Multiply(Conjugate(previous[j]), current[j]));
+    };
+    if (rotvec) {
+      for (std::size_t j = 0; j < joint_count; ++j) {
+        const Vec3 r = step_rotation(static_cast<int>(j));
+        for (int k = 0; k < 3; ++k) amounts[j][k] += std::abs(r[k]);
+        step_angle[j] = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+      }
+    } else {
+      for (const std::vector<int>& joints : part_joints) {
+        for (int j : joints) {
+          const Vec3 r = step_rotation(j);
+          step_angle[j] = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+        }
+      }
     }
     for (int p = 0; p < 5; ++p) {
       for (int j : part_joints[p]) {
-        const Vec3 r = RotationVectorDegrees(Multiply(Conjugate(previous[j]), current[j]));
-        const double angle = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-        profile[p][bin] += (height_weight - sk.joints[j].depth) * angle;
+        profile[p][bin] += (height_weight - sk.joints[j].depth) * step_angle[j];
       }
     }
     std::swap(previous, current);
   }
+  EnergyGroups(
+      rotvec ? EnergiesFromAmounts(clip, energy, amounts) : ComputeJointEnergies(clip, energy),
+      mapping, out);
 
   std::vector<double>& tr = out.groups[static_cast<int>(FeatureGroup::kTravel)];
   if (root >= 0 && frames > 1) {

@@ -1,5 +1,6 @@
 #include "engine/rotation.h"
 
+#include <bit>
 #include <cmath>
 #include <numbers>
 
@@ -11,10 +12,9 @@ constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 }  // namespace
 
 Quat Multiply(const Quat& a, const Quat& b) {
-  return {a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
-          a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
-          a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
-          a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
+  return {
+      a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z, a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+      a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x, a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
 }
 
 Quat Conjugate(const Quat& q) { return {q.w, -q.x, -q.y, -q.z}; }
@@ -52,6 +52,52 @@ Quat JointRotation(const Skeleton& skeleton, int joint, std::span<const double> 
   return q;
 }
 
+void JointRotations(const Skeleton& skeleton, std::span<const double> frame_row,
+                    std::span<Quat> out) {
+  for (std::size_t i = 0; i < skeleton.joints.size(); ++i) {
+    out[i] = JointRotation(skeleton, static_cast<int>(i), frame_row);
+  }
+}
+
+JointRotationSequence::JointRotationSequence(const Skeleton& skeleton) : skeleton_(skeleton) {
+  first_.reserve(skeleton.joints.size() + 1);
+  for (const Joint& j : skeleton.joints) {
+    first_.push_back(static_cast<int>(channels_.size()));
+    for (std::size_t k = 0; k < j.channels.size(); ++k) {
+      if (IsRotation(j.channels[k])) {
+        channels_.push_back({j.first_channel + static_cast<int>(k), AxisOf(j.channels[k])});
+      }
+    }
+  }
+  first_.push_back(static_cast<int>(channels_.size()));
+  bits_.resize(channels_.size());
+  factor_.resize(channels_.size());
+  joint_.resize(skeleton.joints.size());
+}
+
+void JointRotationSequence::Next(std::span<const double> frame_row, std::span<Quat> out) {
+  for (std::size_t i = 0; i < joint_.size(); ++i) {
+    bool changed = !started_;
+    for (int c = first_[i]; c < first_[i + 1]; ++c) {
+      // Bits, not ==: -0.0 == 0.0 but their sines differ in sign.
+      const std::uint64_t bits = std::bit_cast<std::uint64_t>(frame_row[channels_[c].column]);
+      if (!started_ || bits != bits_[c]) {
+        bits_[c] = bits;
+        factor_[c] = AxisAngleDegrees(channels_[c].axis, frame_row[channels_[c].column]);
+        changed = true;
+      }
+    }
+    if (changed) {
+      // Composed exactly as JointRotation does: from the identity, in CHANNELS order.
+      Quat q;
+      for (int c = first_[i]; c < first_[i + 1]; ++c) q = Multiply(q, factor_[c]);
+      joint_[i] = q;
+    }
+    out[i] = joint_[i];
+  }
+  started_ = true;
+}
+
 Vec3 RotationVectorDegrees(const Quat& in) {
   Quat q = in;
   if (q.w < 0) q = {-q.w, -q.x, -q.y, -q.z};
@@ -64,6 +110,8 @@ Vec3 RotationVectorDegrees(const Quat& in) {
 }
 
 double WrapDegrees(double degrees) {
+  // Already in range (the usual frame-to-frame step): fmod would return it unchanged.
+  if (degrees > -180.0 && degrees <= 180.0) return degrees;
   double r = std::fmod(degrees, 360.0);  // (-360, 360)
   if (r <= -180.0) r += 360.0;
   if (r > 180.0) r -= 360.0;
