@@ -1,5 +1,8 @@
 #include "storage/sqlite_handle.h"
 
+#include <string>
+#include <unordered_map>
+
 namespace motiondb {
 
 Status SqliteStatus(int rc, sqlite3* db, std::string_view what) {
@@ -35,6 +38,44 @@ Status SqliteStatus(int rc, sqlite3* db, std::string_view what) {
   }
 }
 
+// The statements of one connection, by SQL text. Entries are never removed until the
+// connection closes; unordered_map nodes do not move, so leases may point into them.
+class StatementCache {
+ public:
+  struct Entry {
+    Statement statement;
+    bool in_use = false;
+  };
+  struct Hash {
+    using is_transparent = void;
+    std::size_t operator()(std::string_view s) const { return std::hash<std::string_view>{}(s); }
+  };
+  Entry* Find(std::string_view sql) {
+    auto it = entries_.find(sql);
+    return it == entries_.end() ? nullptr : &it->second;
+  }
+  Entry* Add(std::string_view sql, Statement st) {
+    Entry& e = entries_[std::string(sql)];
+    e.statement = std::move(st);
+    return &e;
+  }
+
+ private:
+  std::unordered_map<std::string, Entry, Hash, std::equal_to<>> entries_;
+};
+
+Database::Database(sqlite3* db) : db_(db), cache_(std::make_unique<StatementCache>()) {}
+
+Database::Database(Database&& other) noexcept : db_(other.db_), cache_(std::move(other.cache_)) {
+  other.db_ = nullptr;
+}
+
+void Database::Close() {
+  cache_.reset();  // finalize every cached statement first
+  if (db_) sqlite3_close_v2(db_);
+  db_ = nullptr;
+}
+
 Result<Database> Database::Open(const std::string& path, int flags, int busy_timeout_ms) {
   sqlite3* raw = nullptr;
   const int rc = sqlite3_open_v2(path.c_str(), &raw, flags | SQLITE_OPEN_NOMUTEX, nullptr);
@@ -47,16 +88,15 @@ Result<Database> Database::Open(const std::string& path, int flags, int busy_tim
 
 Database& Database::operator=(Database&& other) noexcept {
   if (this != &other) {
-    if (db_) sqlite3_close_v2(db_);
+    Close();
     db_ = other.db_;
+    cache_ = std::move(other.cache_);
     other.db_ = nullptr;
   }
   return *this;
 }
 
-Database::~Database() {
-  if (db_) sqlite3_close_v2(db_);
-}
+Database::~Database() { Close(); }
 
 Status Database::Exec(const char* sql) {
   char* error = nullptr;
@@ -72,6 +112,39 @@ Result<Statement> Database::Prepare(std::string_view sql) {
   Statement s(stmt, db_);
   if (rc != SQLITE_OK) return SqliteStatus(rc, db_, "preparing SQL");
   return s;
+}
+
+Result<CachedStatement> Database::Cached(std::string_view sql) {
+  if (!cache_) return Internal("statement cache used on a closed connection");
+  StatementCache::Entry* e = cache_->Find(sql);
+  if (e != nullptr && e->in_use) {
+    // Already lent (a nested use of the same text): a statement of its own for this lease.
+    Result<Statement> st = Prepare(sql);
+    if (!st.ok()) return st.status();
+    return CachedStatement(std::move(st).value());
+  }
+  if (e == nullptr) {
+    sqlite3_stmt* stmt = nullptr;
+    const int rc = sqlite3_prepare_v3(db_, sql.data(), static_cast<int>(sql.size()),
+                                      SQLITE_PREPARE_PERSISTENT, &stmt, nullptr);
+    Statement st(stmt, db_);
+    if (rc != SQLITE_OK) return SqliteStatus(rc, db_, "preparing SQL");
+    e = cache_->Add(sql, std::move(st));
+  }
+  e->in_use = true;
+  return CachedStatement(&e->statement, &e->in_use);
+}
+
+Status Database::ExecCached(std::string_view sql) {
+  Result<CachedStatement> st = Cached(sql);
+  if (!st.ok()) return st.status();
+  return (**st).Run();
+}
+
+CachedStatement::~CachedStatement() {
+  if (statement_ == nullptr) return;  // moved from
+  if (statement_->valid()) statement_->Reset();
+  if (in_use_ != nullptr) *in_use_ = false;
 }
 
 Statement& Statement::operator=(Statement&& other) noexcept {

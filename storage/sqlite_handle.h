@@ -7,6 +7,12 @@
 // source is not copied). Transaction begins on construction and rolls back on destruction
 // unless Commit() succeeded. Blob is an incremental reader over one BLOB cell.
 //
+// A Database also caches prepared statements (Database::Cached): each SQL text is prepared once
+// per connection (SQLITE_PREPARE_PERSISTENT) and handed out as a CachedStatement lease, which
+// resets the statement and clears its bindings when it ends, so a cached statement never keeps
+// a read snapshot open or points at a caller's freed buffer. The cache is finalized before the
+// connection closes.
+//
 // None of these is thread-safe: a connection and its statements are used by one thread at a
 // time (the repository hands connections out under a mutex).
 //
@@ -19,6 +25,7 @@
 #include <sqlite3.h>
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
@@ -32,6 +39,8 @@ namespace motiondb {
 Status SqliteStatus(int rc, sqlite3* db, std::string_view what);
 
 class Statement;
+class CachedStatement;
+class StatementCache;
 
 class Database {
  public:
@@ -39,7 +48,7 @@ class Database {
   static Result<Database> Open(const std::string& path, int flags, int busy_timeout_ms);
 
   Database() = default;
-  Database(Database&& other) noexcept : db_(other.db_) { other.db_ = nullptr; }
+  Database(Database&& other) noexcept;
   Database& operator=(Database&& other) noexcept;
   Database(const Database&) = delete;
   Database& operator=(const Database&) = delete;
@@ -49,12 +58,19 @@ class Database {
   // Runs SQL without parameters (pragmas, DDL, BEGIN/COMMIT). Never with user input.
   Status Exec(const char* sql);
   Result<Statement> Prepare(std::string_view sql);
+  // The cached statement for this SQL text (prepared on first use). While one lease of a text
+  // is out, asking for the same text again prepares a separate statement for that lease.
+  Result<CachedStatement> Cached(std::string_view sql);
+  // Exec through the cache, for a parameterless statement run often (SAVEPOINT, RELEASE).
+  Status ExecCached(std::string_view sql);
   int Changes() const { return sqlite3_changes(db_); }
   std::int64_t LastInsertRowid() const { return sqlite3_last_insert_rowid(db_); }
 
  private:
-  explicit Database(sqlite3* db) : db_(db) {}
+  explicit Database(sqlite3* db);
+  void Close();
   sqlite3* db_ = nullptr;
+  std::unique_ptr<StatementCache> cache_;  // finalized before db_ is closed
 };
 
 class Statement {
@@ -80,6 +96,7 @@ class Statement {
   // Step() expecting completion (INSERT/UPDATE/DELETE).
   Status Run();
   void Reset();
+  bool valid() const { return stmt_ != nullptr; }
 
   // 0-based column index, valid after Step() returned true.
   bool IsNull(int col) const { return sqlite3_column_type(stmt_, col) == SQLITE_NULL; }
@@ -95,6 +112,33 @@ class Statement {
   sqlite3_stmt* stmt_ = nullptr;
   sqlite3* db_ = nullptr;
   int bind_error_ = SQLITE_OK;
+};
+
+// A statement lent by Database::Cached: use it like a Statement; on destruction it is reset and
+// its bindings cleared, then returned to the cache (or finalized if it was prepared apart).
+class CachedStatement {
+ public:
+  CachedStatement(CachedStatement&& other) noexcept
+      : statement_(other.statement_), in_use_(other.in_use_), own_(std::move(other.own_)) {
+    other.statement_ = nullptr;
+    other.in_use_ = nullptr;
+    if (statement_ == &other.own_) statement_ = &own_;
+  }
+  CachedStatement& operator=(CachedStatement&&) = delete;
+  CachedStatement(const CachedStatement&) = delete;
+  CachedStatement& operator=(const CachedStatement&) = delete;
+  ~CachedStatement();
+
+  Statement& operator*() { return *statement_; }
+  Statement* operator->() { return statement_; }
+
+ private:
+  friend class Database;
+  CachedStatement(Statement* cached, bool* in_use) : statement_(cached), in_use_(in_use) {}
+  explicit CachedStatement(Statement own) : own_(std::move(own)) { statement_ = &own_; }
+  Statement* statement_ = nullptr;
+  bool* in_use_ = nullptr;  // the cache entry's flag, null for a separate statement
+  Statement own_;           // a statement prepared apart (the cached one was lent already)
 };
 
 class Transaction {

@@ -16,6 +16,7 @@
 #include "storage/page_token.h"
 #include "storage/schema.h"
 #include "storage/signature_codec.h"
+#include "storage/sqlite_checkpointer.h"
 #include "storage/sqlite_handle.h"
 
 #ifndef MOTIONDB_VERSION
@@ -103,34 +104,37 @@ Result<std::int64_t> QueryInt(Database& db, const char* sql) {
 
 Status InsertSignature(Database& db, const std::string& clip_id, const EncodedSignature& e) {
   {
-    Result<Statement> st = db.Prepare(
+    Result<CachedStatement> cached = db.Cached(
         "INSERT INTO signatures(clip_id, settings, engine_version, data) VALUES(?1, ?2, ?3, ?4)");
-    if (!st.ok()) return st.status();
-    st->BindText(1, clip_id)
+    if (!cached.ok()) return cached.status();
+    Statement& st = **cached;
+    st.BindText(1, clip_id)
         .BindText(2, e.settings)
         .BindText(3, MOTIONDB_VERSION)
         .BindBlob(4, e.data);
-    MOTIONDB_RETURN_IF_ERROR(st->Run());
+    MOTIONDB_RETURN_IF_ERROR(st.Run());
   }
   {
-    Result<Statement> st = db.Prepare(
-        "INSERT INTO signature_features(settings, clip_id, features) VALUES(?1, ?2, ?3)");
-    if (!st.ok()) return st.status();
-    st->BindText(1, e.settings).BindText(2, clip_id).BindBlob(3, e.features);
-    MOTIONDB_RETURN_IF_ERROR(st->Run());
+    Result<CachedStatement> cached =
+        db.Cached("INSERT INTO signature_features(settings, clip_id, features) VALUES(?1, ?2, ?3)");
+    if (!cached.ok()) return cached.status();
+    Statement& st = **cached;
+    st.BindText(1, e.settings).BindText(2, clip_id).BindBlob(3, e.features);
+    MOTIONDB_RETURN_IF_ERROR(st.Run());
   }
-  Result<Statement> st = db.Prepare(
+  Result<CachedStatement> cached = db.Cached(
       "INSERT INTO clip_major(clip_id, settings, major_key, major_count, ec, sigma, "
       "canonical_key) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7)");
-  if (!st.ok()) return st.status();
-  st->BindText(1, clip_id).BindText(2, e.settings).BindText(3, e.major_key);
-  st->BindInt(4, e.major_count).BindDouble(5, e.ec).BindDouble(6, e.sigma);
+  if (!cached.ok()) return cached.status();
+  Statement& st = **cached;
+  st.BindText(1, clip_id).BindText(2, e.settings).BindText(3, e.major_key);
+  st.BindInt(4, e.major_count).BindDouble(5, e.ec).BindDouble(6, e.sigma);
   if (e.canonical_key.empty()) {
-    st->BindNull(7);
+    st.BindNull(7);
   } else {
-    st->BindText(7, e.canonical_key);
+    st.BindText(7, e.canonical_key);
   }
-  return st->Run();
+  return st.Run();
 }
 
 class SqliteRepositoryImpl final : public Repository {
@@ -236,6 +240,9 @@ class SqliteRepositoryImpl final : public Repository {
 
   std::mutex write_mu_;
   Database writer_;  // GUARDED_BY(write_mu_): the only connection that writes
+  // WAL checkpoints in the background (null when read-only); declared after writer_ so it is
+  // destroyed, and its hook removed, before writer_ closes.
+  std::unique_ptr<WalCheckpointer> checkpointer_;
 
   std::mutex pool_mu_;
   std::condition_variable pool_cv_;
@@ -314,9 +321,17 @@ Result<std::unique_ptr<Repository>> SqliteRepositoryImpl::Open(const SqliteOptio
     if (!r.ok()) return r.status();
     readers.push_back(std::move(*r));
   }
-  auto* impl = new SqliteRepositoryImpl(std::move(w), std::move(readers), std::move(secret));
+  std::unique_ptr<SqliteRepositoryImpl> impl(
+      new SqliteRepositoryImpl(std::move(w), std::move(readers), std::move(secret)));
   impl->path_ = options.path;
-  return std::unique_ptr<Repository>(impl);
+  if (!options.read_only) {
+    Result<std::unique_ptr<WalCheckpointer>> c =
+        WalCheckpointer::Start(impl->writer_, options.path);
+    // Not in WAL mode (journal_mode = WAL was refused): there is no WAL to checkpoint.
+    if (!c.ok() && c.status().code() != StatusCode::kFailedPrecondition) return c.status();
+    if (c.ok()) impl->checkpointer_ = std::move(c).value();
+  }
+  return std::unique_ptr<Repository>(std::move(impl));
 }
 
 struct SqliteRepositoryImpl::PreparedPut {
@@ -379,7 +394,7 @@ void SqliteRepositoryImpl::WriteGroup(const std::vector<PendingPut*>& group) {
   Result<Transaction> tx = Transaction::Begin(writer_, Transaction::Mode::kImmediate);
   if (!tx.ok()) return fail_all(tx.status());
   for (PendingPut* p : group) {
-    if (Status s = writer_.Exec("SAVEPOINT put_clip"); !s.ok()) return fail_all(s);
+    if (Status s = writer_.ExecCached("SAVEPOINT put_clip"); !s.ok()) return fail_all(s);
     p->result = InsertPrepared(*p->put);
     if (!p->result.ok()) {
       if (sqlite3_get_autocommit(writer_.get())) {
@@ -388,9 +403,9 @@ void SqliteRepositoryImpl::WriteGroup(const std::vector<PendingPut*>& group) {
         return fail_all(p->result.status());
       }
       // Undo this clip alone; the others stay in the transaction.
-      if (Status s = writer_.Exec("ROLLBACK TO put_clip"); !s.ok()) return fail_all(s);
+      if (Status s = writer_.ExecCached("ROLLBACK TO put_clip"); !s.ok()) return fail_all(s);
     }
-    if (Status s = writer_.Exec("RELEASE put_clip"); !s.ok()) return fail_all(s);
+    if (Status s = writer_.ExecCached("RELEASE put_clip"); !s.ok()) return fail_all(s);
   }
   if (Status s = tx->Commit(); !s.ok()) {
     // Nothing of the group is stored (the transaction rolls back): every caller gets the error.
@@ -467,67 +482,74 @@ Result<PutResult> SqliteRepositoryImpl::InsertPrepared(const PreparedPut& p) {
   const EncodedSignature& sig = p.sig;
   const std::vector<EncodedSignature>& extras = p.extras;
   {
-    Result<Statement> st = writer_.Prepare("SELECT 1 FROM clips WHERE id = ?1");
-    if (!st.ok()) return st.status();
-    st->BindText(1, id);
-    Result<bool> row = st->Step();
+    Result<CachedStatement> cached = writer_.Cached("SELECT 1 FROM clips WHERE id = ?1");
+    if (!cached.ok()) return cached.status();
+    Statement& st = **cached;
+    st.BindText(1, id);
+    Result<bool> row = st.Step();
     if (!row.ok()) return row.status();
     if (*row) return PutResult{id, false};  // nothing written for this clip
   }
   {
-    Result<Statement> st = writer_.Prepare(
+    Result<CachedStatement> cached = writer_.Cached(
         "INSERT INTO skeletons(id, hierarchy, joint_count, channel_count, rig, canonical) "
         "VALUES(?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT(id) DO NOTHING");
-    if (!st.ok()) return st.status();
-    st->BindText(1, skeleton_id).BindBlob(2, hierarchy);
-    st->BindInt(3, static_cast<std::int64_t>(skeleton.joints.size()))
+    if (!cached.ok()) return cached.status();
+    Statement& st = **cached;
+    st.BindText(1, skeleton_id).BindBlob(2, hierarchy);
+    st.BindInt(3, static_cast<std::int64_t>(skeleton.joints.size()))
         .BindInt(4, skeleton.channel_count);
-    st->BindText(5, in.signature.mapping.rig).BindBlob(6, canonical);
-    MOTIONDB_RETURN_IF_ERROR(st->Run());
+    st.BindText(5, in.signature.mapping.rig).BindBlob(6, canonical);
+    MOTIONDB_RETURN_IF_ERROR(st.Run());
   }
   {
-    Result<Statement> st = writer_.Prepare(
+    Result<CachedStatement> cached = writer_.Cached(
         "INSERT INTO clips(id, name, skeleton_id, frames, frame_time, joint_count, "
         "channel_count, byte_size, created_unix_ms, signature_settings, parent_ids, "
         "parameters_json, reader_version) "
         "VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)");
-    if (!st.ok()) return st.status();
-    st->BindText(1, id).BindText(2, in.name).BindText(3, skeleton_id);
-    st->BindInt(4, motion.frames).BindDouble(5, motion.frame_time);
-    st->BindInt(6, static_cast<std::int64_t>(skeleton.joints.size())).BindInt(7, motion.channels);
-    st->BindInt(8, static_cast<std::int64_t>(in.source.size()))
+    if (!cached.ok()) return cached.status();
+    Statement& st = **cached;
+    st.BindText(1, id).BindText(2, in.name).BindText(3, skeleton_id);
+    st.BindInt(4, motion.frames).BindDouble(5, motion.frame_time);
+    st.BindInt(6, static_cast<std::int64_t>(skeleton.joints.size())).BindInt(7, motion.channels);
+    st.BindInt(8, static_cast<std::int64_t>(in.source.size()))
         .BindInt(9, in.created_unix_ms > 0 ? in.created_unix_ms : NowUnixMs());
-    st->BindText(10, sig.settings);
+    st.BindText(10, sig.settings);
     if (in.provenance) {
-      st->BindText(11, parent_ids).BindText(12, in.provenance->parameters_json);
+      st.BindText(11, parent_ids).BindText(12, in.provenance->parameters_json);
     } else {
-      st->BindNull(11).BindNull(12);
+      st.BindNull(11).BindNull(12);
     }
-    st->BindInt(13, in.reader_version);
-    MOTIONDB_RETURN_IF_ERROR(st->Run());
+    st.BindInt(13, in.reader_version);
+    MOTIONDB_RETURN_IF_ERROR(st.Run());
   }
   if (!in.tags.empty()) {
-    Result<Statement> st =
-        writer_.Prepare("INSERT INTO clip_tags(clip_id, key, value) VALUES(?1, ?2, ?3)");
-    if (!st.ok()) return st.status();
+    Result<CachedStatement> cached =
+        writer_.Cached("INSERT INTO clip_tags(clip_id, key, value) VALUES(?1, ?2, ?3)");
+    if (!cached.ok()) return cached.status();
+    Statement& st = **cached;
     for (const auto& [k, v] : in.tags) {
-      st->BindText(1, id).BindText(2, k).BindText(3, v);
-      MOTIONDB_RETURN_IF_ERROR(st->Run());
-      st->Reset();
+      st.BindText(1, id).BindText(2, k).BindText(3, v);
+      MOTIONDB_RETURN_IF_ERROR(st.Run());
+      st.Reset();
     }
   }
   {
-    Result<Statement> st =
-        writer_.Prepare("INSERT INTO clip_sources(clip_id, bytes) VALUES(?1, ?2)");
-    if (!st.ok()) return st.status();
-    st->BindText(1, id).BindBlob(2, in.source);
-    MOTIONDB_RETURN_IF_ERROR(st->Run());
+    Result<CachedStatement> cached =
+        writer_.Cached("INSERT INTO clip_sources(clip_id, bytes) VALUES(?1, ?2)");
+    if (!cached.ok()) return cached.status();
+    Statement& st = **cached;
+    st.BindText(1, id).BindBlob(2, in.source);
+    MOTIONDB_RETURN_IF_ERROR(st.Run());
   }
   {
-    Result<Statement> st = writer_.Prepare("INSERT INTO clip_motion(clip_id, data) VALUES(?1, ?2)");
-    if (!st.ok()) return st.status();
-    st->BindText(1, id).BindBlob(2, motion_blob);
-    MOTIONDB_RETURN_IF_ERROR(st->Run());
+    Result<CachedStatement> cached =
+        writer_.Cached("INSERT INTO clip_motion(clip_id, data) VALUES(?1, ?2)");
+    if (!cached.ok()) return cached.status();
+    Statement& st = **cached;
+    st.BindText(1, id).BindBlob(2, motion_blob);
+    MOTIONDB_RETURN_IF_ERROR(st.Run());
   }
   MOTIONDB_RETURN_IF_ERROR(InsertSignature(writer_, id, sig));
   for (const EncodedSignature& e : extras)

@@ -88,5 +88,74 @@ TEST(SqliteHandleTest, BlobReadsRanges) {
   EXPECT_EQ(Blob::Open(*db, "s", "b", 999).status().code(), StatusCode::kInternal);
 }
 
+// Prepared statements on the connection, and how many of them are mid-step.
+std::pair<int, int> StatementsOn(Database& db) {
+  int all = 0, busy = 0;
+  for (sqlite3_stmt* s = sqlite3_next_stmt(db.get(), nullptr); s != nullptr;
+       s = sqlite3_next_stmt(db.get(), s)) {
+    ++all;
+    busy += sqlite3_stmt_busy(s) != 0;
+  }
+  return {all, busy};
+}
+
+TEST(SqliteHandleTest, CachedStatementsArePreparedOnceAndResetAfterUse) {
+  testing::TempDir dir;
+  Result<Database> db = Database::Open(dir.File("c.sqlite"), kRw, 0);
+  ASSERT_TRUE(db.ok());
+  ASSERT_TRUE(db->Exec("CREATE TABLE t(x INTEGER PRIMARY KEY, y TEXT)").ok());
+  ASSERT_TRUE(db->Exec("INSERT INTO t VALUES(1, 'a'), (2, 'b'), (3, 'c')").ok());
+  for (int i = 0; i < 3; ++i) {
+    Result<CachedStatement> st = db->Cached("SELECT y FROM t WHERE x >= ?1 ORDER BY x");
+    ASSERT_TRUE(st.ok()) << st.status().ToString();
+    (*st)->BindInt(1, i + 1);
+    Result<bool> row = (*st)->Step();
+    ASSERT_TRUE(row.ok() && *row);
+    EXPECT_EQ((*st)->Text(0), std::string(1, static_cast<char>('a' + i)));
+    EXPECT_EQ(StatementsOn(*db), std::make_pair(1, 1));  // one statement, mid-step
+  }
+  // Every lease ended mid-result: the statement was reset (no open read), not re-prepared.
+  EXPECT_EQ(StatementsOn(*db), std::make_pair(1, 0));
+  {
+    // Bindings were cleared too: an unbound ?1 is NULL, which matches no row.
+    Result<CachedStatement> st = db->Cached("SELECT y FROM t WHERE x >= ?1 ORDER BY x");
+    ASSERT_TRUE(st.ok());
+    Result<bool> row = (*st)->Step();
+    ASSERT_TRUE(row.ok());
+    EXPECT_FALSE(*row);
+  }
+  ASSERT_TRUE(db->ExecCached("SAVEPOINT s").ok());
+  ASSERT_TRUE(db->ExecCached("RELEASE s").ok());
+  EXPECT_EQ(StatementsOn(*db), std::make_pair(3, 0));
+  EXPECT_EQ(db->Cached("SELEC nonsense").status().code(), StatusCode::kInternal);
+  EXPECT_EQ(db->ExecCached("INSERT INTO t VALUES(1, 'dup')").code(), StatusCode::kAlreadyExists);
+  EXPECT_EQ(StatementsOn(*db).second, 0);
+}
+
+TEST(SqliteHandleTest, NestedUseOfOneCachedTextGetsItsOwnStatement) {
+  testing::TempDir dir;
+  Result<Database> db = Database::Open(dir.File("n.sqlite"), kRw, 0);
+  ASSERT_TRUE(db.ok());
+  ASSERT_TRUE(db->Exec("CREATE TABLE t(x INTEGER PRIMARY KEY)").ok());
+  ASSERT_TRUE(db->Exec("INSERT INTO t VALUES(1), (2)").ok());
+  const char* sql = "SELECT x FROM t WHERE x = ?1";
+  Result<CachedStatement> outer = db->Cached(sql);
+  ASSERT_TRUE(outer.ok());
+  (*outer)->BindInt(1, 1);
+  {
+    Result<CachedStatement> inner = db->Cached(sql);
+    ASSERT_TRUE(inner.ok());
+    (*inner)->BindInt(1, 2);
+    ASSERT_TRUE(*(*inner)->Step());
+    EXPECT_EQ((*inner)->Int(0), 2);
+    EXPECT_EQ(StatementsOn(*db).first, 2);
+  }
+  EXPECT_EQ(StatementsOn(*db).first, 1);  // the separate one is finalized with its lease
+  ASSERT_TRUE(*(*outer)->Step());
+  EXPECT_EQ((*outer)->Int(0), 1);  // the outer binding was not disturbed
+  Result<CachedStatement> moved = std::move(outer).value();
+  EXPECT_EQ((*moved)->Int(0), 1);
+}
+
 }  // namespace
 }  // namespace motiondb
