@@ -35,10 +35,15 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
     auto put = repo_.PutClip(clip);
     if (!put.ok()) return ToGrpcStatus(put.status());
     if (put->created) ranking_.Invalidate();
-    auto stored = repo_.GetClip(put->id);
-    if (!stored.ok()) return ToGrpcStatus(stored.status());
     response->set_id(put->id);
     response->set_created(put->created);
+    if (put->info) {
+      ToProto(*put->info, response->mutable_clip());
+      return grpc::Status::OK;
+    }
+    // A backend that does not return the metadata with the put: read it back.
+    auto stored = repo_.GetClip(put->id);
+    if (!stored.ok()) return ToGrpcStatus(stored.status());
     ToProto(stored->info, response->mutable_clip());
     return grpc::Status::OK;
   });

@@ -13,6 +13,7 @@
 // Settings: flags > MOTIONDB_* environment > config file (JSON, see server/config.h) >
 // defaults. SIGTERM or SIGINT shut it down gracefully: health turns NOT_SERVING, in-flight calls
 // get shutdown_grace_seconds to finish, the database closes, and the process exits 0.
+#include <malloc.h>
 #include <signal.h>
 
 #include <CLI/CLI.hpp>
@@ -112,6 +113,14 @@ int RunTokenCommand(int argc, char** argv) {
 int main(int argc, char** argv) {
   using namespace motiondb::server;
   if (argc >= 2 && std::string(argv[1]) == "token") return RunTokenCommand(argc - 1, argv + 1);
+  // Uploads allocate and free buffers of a clip's size (chunks, parsed frames, smoothed copy,
+  // motion blob) on every call. glibc's defaults hand each such block back to the kernel and
+  // page-fault it in again on the next upload: a third of the daemon's CPU on large clips here
+  // (issue #6, BENCHMARKS.md "Ingest"). Keep blocks up to 64 MB in the heap and up to 128 MB of
+  // free heap per arena; memory stays bounded by the concurrent uploads' peak.
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 128 << 20);
+  mallopt(M_TOP_PAD, 16 << 20);
   // Block the shutdown signals before any thread exists, so every thread (gRPC's included)
   // inherits the mask and only sigwait below receives them: no async handler runs at all.
   sigset_t signals;

@@ -56,7 +56,12 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
           grpc::StatusCode::RESOURCE_EXHAUSTED,
           "clip larger than the server's max_clip_bytes (" + std::to_string(max_bytes) + " bytes)");
     }
-    bytes->append(chunk);
+    if (bytes->empty()) {
+      // The first chunk's buffer becomes the clip's (no copy; a small clip is one chunk).
+      bytes->swap(*msg.mutable_chunk());
+    } else {
+      bytes->append(chunk);
+    }
   }
   // Read() also ends when the call is cancelled (client gone, deadline, shutdown past its
   // grace): the bytes so far are a prefix, never to be taken for the whole clip.

@@ -92,11 +92,6 @@ struct NewClip {
   std::int64_t created_unix_ms = 0;
 };
 
-struct PutResult {
-  std::string id;
-  bool created = false;  // false: these exact bytes were already stored; nothing was changed
-};
-
 // A clip's metadata, without its motion data or source bytes.
 struct ClipInfo {
   std::string id;
@@ -112,6 +107,15 @@ struct ClipInfo {
   std::optional<Provenance> provenance;
   int reader_version = 0;  // kBvhReaderVersion that parsed it; 0 = unknown (stored before
                            // schema version 3)
+};
+
+struct PutResult {
+  std::string id;
+  bool created = false;  // false: these exact bytes were already stored; nothing was changed
+  // The stored clip's metadata (the existing clip's when created is false), when the backend
+  // has it at hand without another read (SQLite does; PostgreSQL leaves it empty): what
+  // GetClip(id).info would return, so an upload need not read it back.
+  std::optional<ClipInfo> info;
 };
 
 // GetClip's answer: metadata plus the signature stored by PutClip.

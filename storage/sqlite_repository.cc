@@ -488,8 +488,14 @@ Result<PutResult> SqliteRepositoryImpl::InsertPrepared(const PreparedPut& p) {
     st.BindText(1, id);
     Result<bool> row = st.Step();
     if (!row.ok()) return row.status();
-    if (*row) return PutResult{id, false};  // nothing written for this clip
+    if (*row) {
+      // Nothing written for this clip; the stored one's metadata for the caller.
+      Result<ClipInfo> info = LoadInfo(writer_, id);
+      if (!info.ok()) return info.status();
+      return PutResult{id, false, std::move(info).value()};
+    }
   }
+  const std::int64_t created_unix_ms = in.created_unix_ms > 0 ? in.created_unix_ms : NowUnixMs();
   {
     Result<CachedStatement> cached = writer_.Cached(
         "INSERT INTO skeletons(id, hierarchy, joint_count, channel_count, rig, canonical) "
@@ -513,8 +519,7 @@ Result<PutResult> SqliteRepositoryImpl::InsertPrepared(const PreparedPut& p) {
     st.BindText(1, id).BindText(2, in.name).BindText(3, skeleton_id);
     st.BindInt(4, motion.frames).BindDouble(5, motion.frame_time);
     st.BindInt(6, static_cast<std::int64_t>(skeleton.joints.size())).BindInt(7, motion.channels);
-    st.BindInt(8, static_cast<std::int64_t>(in.source.size()))
-        .BindInt(9, in.created_unix_ms > 0 ? in.created_unix_ms : NowUnixMs());
+    st.BindInt(8, static_cast<std::int64_t>(in.source.size())).BindInt(9, created_unix_ms);
     st.BindText(10, sig.settings);
     if (in.provenance) {
       st.BindText(11, parent_ids).BindText(12, in.provenance->parameters_json);
@@ -554,7 +559,21 @@ Result<PutResult> SqliteRepositoryImpl::InsertPrepared(const PreparedPut& p) {
   MOTIONDB_RETURN_IF_ERROR(InsertSignature(writer_, id, sig));
   for (const EncodedSignature& e : extras)
     MOTIONDB_RETURN_IF_ERROR(InsertSignature(writer_, id, e));
-  return PutResult{id, true};
+  // What LoadInfo would read back from the rows just written.
+  ClipInfo info;
+  info.id = id;
+  info.name = in.name;
+  info.tags = in.tags;
+  info.frames = motion.frames;
+  info.frame_time = motion.frame_time;
+  info.joints = static_cast<int>(skeleton.joints.size());
+  info.channels = motion.channels;
+  info.skeleton_id = skeleton_id;
+  info.created_unix_ms = created_unix_ms;
+  info.byte_size = static_cast<std::int64_t>(in.source.size());
+  info.provenance = in.provenance;
+  info.reader_version = in.reader_version;
+  return PutResult{id, true, std::move(info)};
 }
 
 Result<ClipInfo> SqliteRepositoryImpl::LoadInfo(Database& db, std::string_view id) {
