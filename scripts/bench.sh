@@ -107,6 +107,10 @@ print(f"{n} clips, {mb:.1f} MB, {st} streams: {cps:.0f} clips/s, {mbps:.1f} MB/s
     run --synthetic "$n" --from "$from" --frames 30 --streams "$s" --first-copy $(( s * 1000000 )) \
       --name-prefix "s$s"
   done
+  # Re-sent bytes: parse + analyze + the id lookup, nothing inserted (created 0).
+  echo "-- the same $(( small / 10 )) small clips as the 4-stream run again, 4 streams (already stored)"
+  run --synthetic $(( small / 10 )) --from "$from" --frames 30 --streams 4 --first-copy 4000000 \
+    --name-prefix s4
   kill "$sampler" 2>/dev/null || true
   end_rss=$(rss)
   peak_rss=$(sort -n "$out/rss.txt" | tail -1)
