@@ -396,7 +396,9 @@ TEST_F(BadRequest, ShortDeadlineIsDeadlineExceededAndTheServerCarriesOn) {
   EXPECT_LT(up_ms, 5000.0);
 
   grpc::ClientContext ctx;
-  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::microseconds(1));
+  // Already past: gRPC keeps deadlines in whole milliseconds, so "now + 1 us" rounds up to a
+  // millisecond in which a small library's FindSimilar can finish.
+  ctx.set_deadline(std::chrono::system_clock::now() - std::chrono::seconds(1));
   v1::FindSimilarRequest req;
   req.set_clip_id(a_);
   v1::FindSimilarResponse resp;
