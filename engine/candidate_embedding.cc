@@ -84,7 +84,7 @@ bool Get(std::string_view& in, T& v) {
 }
 
 constexpr std::uint32_t kMagic = 0x4d444345;  // "ECDM"
-constexpr std::uint32_t kFormat = 1;
+constexpr std::uint32_t kFormat = 2;          // 2: the feature code's ranges
 
 }  // namespace
 
@@ -145,6 +145,21 @@ Result<CandidateEmbedding> CandidateEmbedding::Fit(std::span<const std::vector<d
   for (int r = 0; r < n; ++r) {
     for (int c = r + 1; c < n; ++c) cov[static_cast<std::size_t>(c) * n + r] = cov[r * n + c];
   }
+  // The feature code: each feature's sample range, widened so that most of the library's
+  // values (the sample is a few thousand of them) fall inside.
+  e.code_lo_.resize(n);
+  e.code_step_.resize(n);
+  for (int k = 0; k < n; ++k) {
+    double lo = sample[0][k], hi = lo;
+    for (const auto& v : sample) {
+      lo = std::min(lo, v[k]);
+      hi = std::max(hi, v[k]);
+    }
+    const double pad = 0.05 * (hi - lo);
+    e.code_lo_[k] = lo - pad;
+    e.code_step_[k] = hi > lo ? (hi - lo + 2 * pad) / 255.0 : 0.0;
+  }
+
   std::vector<double> vectors;
   const std::vector<double> values = SymmetricEigen(cov, n, vectors);
   std::vector<int> order(n);
@@ -178,6 +193,35 @@ std::vector<float> CandidateEmbedding::Project(std::span<const double> features)
   return out;
 }
 
+void CandidateEmbedding::Encode(std::span<const double> features,
+                                std::span<std::uint8_t> code) const {
+  for (int k = 0; k < size_ && k < static_cast<int>(code.size()); ++k) {
+    const double x = k < static_cast<int>(features.size()) ? features[k] : 0.0;
+    const double step = code_step_[k];
+    const double q = step > 0 ? std::round((x - code_lo_[k]) / step) : 0.0;
+    code[k] = static_cast<std::uint8_t>(std::clamp(q, 0.0, 255.0));
+  }
+}
+
+void CandidateEmbedding::Decode(std::span<const std::uint8_t> code, std::span<double> out) const {
+  for (int k = 0; k < size_ && k < static_cast<int>(out.size()); ++k) {
+    out[k] = code_lo_[k] + code_step_[k] * (k < static_cast<int>(code.size()) ? code[k] : 0);
+  }
+}
+
+double CandidateEmbedding::ApproxFusedDistance(std::span<const double> query,
+                                               std::span<const std::uint8_t> code) const {
+  double buffer[256];  // FlatFeatureSize() is 208: no allocation per candidate
+  std::vector<double> heap;
+  std::span<double> decoded(buffer, static_cast<std::size_t>(size_));
+  if (size_ > 256) {
+    heap.resize(size_);
+    decoded = heap;
+  }
+  Decode(code, decoded);
+  return FusedDistance(query, decoded, scales_);
+}
+
 std::string CandidateEmbedding::Serialize() const {
   std::string out;
   Put(out, kMagic);
@@ -188,6 +232,8 @@ std::string CandidateEmbedding::Serialize() const {
   for (double g : group_weight_) Put(out, g);
   for (double x : mean_) Put(out, x);
   for (double x : basis_) Put(out, x);
+  for (double x : code_lo_) Put(out, x);
+  for (double x : code_step_) Put(out, x);
   return out;
 }
 
@@ -212,6 +258,10 @@ Result<CandidateEmbedding> CandidateEmbedding::Deserialize(std::string_view in) 
   for (double& x : e.mean_) ok = ok && Get(in, x);
   e.basis_.resize(static_cast<std::size_t>(dims) * size);
   for (double& x : e.basis_) ok = ok && Get(in, x);
+  e.code_lo_.resize(size);
+  e.code_step_.resize(size);
+  for (double& x : e.code_lo_) ok = ok && Get(in, x);
+  for (double& x : e.code_step_) ok = ok && Get(in, x);
   if (!ok || !in.empty()) return InvalidArgument("candidate embedding is truncated or too long");
   return e;
 }

@@ -9,8 +9,14 @@
 // per-group distances (one of them L1), not a Euclidean one, so the embedding only ranks
 // roughly; callers take several times more candidates than they return.
 //
-// Contract: Fit is deterministic for a given sample; Project is pure and thread-safe; an
-// embedding round-trips through Serialize/Deserialize exactly.
+// The embedding also carries a one-byte-per-feature code of the full feature vector (each
+// feature mapped linearly from the sample's [min, max], widened by 5 % each side, onto 0..255;
+// values outside clamp), so an index can keep every clip's features in memory at 208 bytes
+// instead of 1,664 and compute an approximate fused distance (ApproxFusedDistance) for its
+// candidates without reading them back; the callers re-rank the best few exactly.
+//
+// Contract: Fit is deterministic for a given sample; Project, Encode and ApproxFusedDistance
+// are pure and thread-safe; an embedding round-trips through Serialize/Deserialize exactly.
 #pragma once
 
 #include <array>
@@ -39,6 +45,17 @@ class CandidateEmbedding {
   std::vector<float> Project(std::span<const double> features) const;
   void ProjectInto(std::span<const double> features, std::span<float> out) const;
 
+  // The feature code: code_size() bytes (FlatFeatureSize()). Features shorter than the layout
+  // count 0 where absent, as in Project.
+  int code_size() const { return size_; }
+  void Encode(std::span<const double> features, std::span<std::uint8_t> code) const;
+  // The features a code stands for (each within half a code step of the original unless it
+  // was clamped); out has code_size() values.
+  void Decode(std::span<const std::uint8_t> code, std::span<double> out) const;
+  // FusedDistance(query, Decode(code), scales()).
+  double ApproxFusedDistance(std::span<const double> query,
+                             std::span<const std::uint8_t> code) const;
+
   int dims() const { return dims_; }
   const RankingScales& scales() const { return scales_; }
 
@@ -52,6 +69,7 @@ class CandidateEmbedding {
   std::array<double, kFeatureGroupCount> group_weight_{};  // 1 / median group L2 distance
   std::vector<double> mean_;                               // size_, of the weighted vectors
   std::vector<double> basis_;                              // dims_ x size_, row-major
+  std::vector<double> code_lo_, code_step_;                // size_ each: value = lo + step * c
 };
 
 }  // namespace motiondb

@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -22,6 +23,9 @@
 #include <functional>
 #include <thread>
 #include <unordered_map>
+
+#include "server/paper_index.h"
+#include "storage/schema.h"
 
 namespace motiondb::server {
 
@@ -63,8 +67,10 @@ std::string ToId(const Key& key) {
   return id;
 }
 
-constexpr std::uint32_t kMetaMagic = 0x4d414e4e;  // "NNAM"
-constexpr std::uint32_t kMetaFormat = 1;
+constexpr std::uint32_t kMetaMagic = 0x4d414e4e;   // "NNAM"
+constexpr std::uint32_t kMetaFormat = 2;           // 2: with the .codes file
+constexpr std::uint32_t kCodesMagic = 0x53444f43;  // "CODS"
+constexpr std::uint32_t kCodesFormat = 1;
 
 template <typename T>
 void Put(std::string& out, const T& v) {
@@ -98,7 +104,10 @@ struct AnnIndex::Graph {
   explicit Graph(int dims) : space(static_cast<std::size_t>(dims)) {}
   hnswlib::L2Space space;
   std::unique_ptr<hnswlib::HierarchicalNSW<float>> hnsw;
-  std::vector<Key> keys;                                   // by label
+  std::vector<Key> keys;            // by label
+  std::vector<std::uint8_t> codes;  // by label, code_size bytes each
+  std::size_t code_size = 0;
+  PaperIndex paper;                                        // by label
   std::unordered_map<Key, std::uint32_t, KeyHash> labels;  // by key
   std::size_t live = 0;
 };
@@ -133,11 +142,15 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Build(Repository& repo,
   std::vector<std::vector<double>> sample;
   std::vector<Key> keys;
   std::vector<float> vectors;
+  std::vector<std::uint8_t> codes;
   bool fitted = false;
   auto project_all = [&](const std::vector<double>& f) {
     const std::size_t at = vectors.size();
     vectors.resize(at + options.dims);
     index->embedding_.ProjectInto(f, std::span<float>(vectors.data() + at, options.dims));
+    const std::size_t c = codes.size(), w = index->embedding_.code_size();
+    codes.resize(c + w);
+    index->embedding_.Encode(f, std::span<std::uint8_t>(codes.data() + c, w));
   };
   Result<std::int64_t> seq = repo.ForEachFeaturesWithSeq(settings, [&](const FeatureRow& row) {
     if (cancelled && cancelled()) return Unavailable("cancelled");
@@ -173,8 +186,10 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Build(Repository& repo,
   const std::size_t n = keys.size();
   auto graph = std::make_unique<Graph>(options.dims);
   try {
+    // Little room to grow (Upsert resizes when full): at a million clips each spare slot of
+    // hnswlib's level 0 costs ~340 bytes whether used or not.
     graph->hnsw = std::make_unique<hnswlib::HierarchicalNSW<float>>(
-        &graph->space, std::max<std::size_t>(n + n / 4, 1024), options.m, options.ef_construction);
+        &graph->space, std::max<std::size_t>(n + n / 32, 1024), options.m, options.ef_construction);
   } catch (const std::exception& e) {
     return ResourceExhausted(std::string("candidate index: ") + e.what());
   }
@@ -201,11 +216,31 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Build(Repository& repo,
   graph->labels.reserve(n);
   for (std::size_t i = 0; i < n; ++i) graph->labels.emplace(keys[i], static_cast<std::uint32_t>(i));
   graph->keys = std::move(keys);
+  graph->codes = std::move(codes);
+  graph->code_size = index->embedding_.code_size();
   graph->live = n;
   index->graph_ = std::move(graph);
   index->seq_ = *seq;
   index->dirty_ = true;
+  // A later snapshot than the features': a clip changed in between is in the feature_changes
+  // log after seq, so CatchUp re-reads both its features and its row.
+  MOTIONDB_RETURN_IF_ERROR(index->FillPaperIndex(repo));
   return index;
+}
+
+Status AnnIndex::FillPaperIndex(Repository& repo) {
+  Graph& g = *graph_;
+  Status s = repo.ForEachMajor(settings_, [&](const MajorRow& row) -> Status {
+    Key key;
+    if (!ToKey(row.clip_id, key)) return Status::Ok();
+    auto it = g.labels.find(key);
+    if (it == g.labels.end()) return Status::Ok();  // not indexed (yet)
+    if (g.hnsw->isMarkedDeleted(g.hnsw->label_lookup_.at(it->second))) return Status::Ok();
+    g.paper.Put(it->second, row);
+    return Status::Ok();
+  });
+  if (s.ok()) paper_filled_ = true;
+  return s;
 }
 
 Status AnnIndex::Save(const std::string& base) const {
@@ -222,11 +257,25 @@ Status AnnIndex::Save(const std::string& base) const {
   meta += emb;
   Put(meta, static_cast<std::uint64_t>(graph_->keys.size()));
   for (const Key& k : graph_->keys) meta.append(reinterpret_cast<const char*>(k.data()), 32);
-  const std::string hnsw_tmp = base + ".hnsw.tmp", meta_tmp = base + ".meta.tmp";
+  const std::string hnsw_tmp = base + ".hnsw.tmp", meta_tmp = base + ".meta.tmp",
+                    codes_tmp = base + ".codes.tmp";
   try {
     graph_->hnsw->saveIndex(hnsw_tmp);
   } catch (const std::exception& e) {
     return Unavailable("writing " + hnsw_tmp + ": " + e.what());
+  }
+  {
+    std::string header;
+    Put(header, kCodesMagic);
+    Put(header, kCodesFormat);
+    Put(header, static_cast<std::uint64_t>(graph_->keys.size()));
+    Put(header, static_cast<std::uint32_t>(graph_->code_size));
+    std::ofstream out(codes_tmp, std::ios::binary | std::ios::trunc);
+    out.write(header.data(), static_cast<std::streamsize>(header.size()));
+    out.write(reinterpret_cast<const char*>(graph_->codes.data()),
+              static_cast<std::streamsize>(graph_->codes.size()));
+    out.close();
+    if (!out) return Unavailable("writing " + codes_tmp + " failed");
   }
   {
     std::ofstream out(meta_tmp, std::ios::binary | std::ios::trunc);
@@ -235,9 +284,11 @@ Status AnnIndex::Save(const std::string& base) const {
     if (!out) return Unavailable("writing " + meta_tmp + " failed");
   }
   std::error_code ec;
-  // The graph first: a crash between the renames leaves the old meta with a newer graph,
-  // which Load refuses (label count differs) and the caller rebuilds.
+  // The graph and codes first: a crash between the renames leaves the old meta with newer
+  // files, which Load refuses when the label counts differ (the caller rebuilds); with equal
+  // counts the old meta's seq only makes CatchUp replay changes again, which is idempotent.
   std::filesystem::rename(hnsw_tmp, base + ".hnsw", ec);
+  if (!ec) std::filesystem::rename(codes_tmp, base + ".codes", ec);
   if (!ec) std::filesystem::rename(meta_tmp, base + ".meta", ec);
   if (ec) return Unavailable("renaming the candidate index into " + base + ": " + ec.message());
   dirty_ = false;
@@ -289,6 +340,28 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
                            " entries, the meta file " + std::to_string(count));
   }
   graph->hnsw->setEf(options.ef_search);
+  {
+    // Read straight into the vector: at a million clips the codes are ~200 MB.
+    std::ifstream in_codes(base + ".codes", std::ios::binary);
+    if (!in_codes) return InvalidArgument("no file " + base + ".codes");
+    std::uint32_t cmagic = 0, cformat = 0, width = 0;
+    std::uint64_t ccount = 0;
+    in_codes.read(reinterpret_cast<char*>(&cmagic), sizeof cmagic);
+    in_codes.read(reinterpret_cast<char*>(&cformat), sizeof cformat);
+    in_codes.read(reinterpret_cast<char*>(&ccount), sizeof ccount);
+    in_codes.read(reinterpret_cast<char*>(&width), sizeof width);
+    if (!in_codes || cmagic != kCodesMagic || cformat != kCodesFormat || ccount != count ||
+        width != static_cast<std::uint32_t>(index->embedding_.code_size())) {
+      return InvalidArgument(base + ".codes: not the feature codes of this index");
+    }
+    graph->code_size = width;
+    graph->codes.resize(count * width);
+    in_codes.read(reinterpret_cast<char*>(graph->codes.data()),
+                  static_cast<std::streamsize>(graph->codes.size()));
+    if (!in_codes || in_codes.peek() != std::char_traits<char>::eof()) {
+      return InvalidArgument(base + ".codes: truncated or too long");
+    }
+  }
   graph->labels.reserve(count);
   for (std::uint64_t i = 0; i < count; ++i)
     graph->labels.emplace(graph->keys[i], static_cast<std::uint32_t>(i));
@@ -302,7 +375,8 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
   return index;
 }
 
-Status AnnIndex::Upsert(const std::string& id, std::span<const double> features) {
+Status AnnIndex::Upsert(const std::string& id, std::span<const double> features,
+                        const std::optional<MajorRow>& major) {
   Key key;
   if (!ToKey(id, key)) return Internal("clip id is not hex: " + id);
   if (static_cast<int>(features.size()) != FlatFeatureSize()) {
@@ -317,6 +391,14 @@ Status AnnIndex::Upsert(const std::string& id, std::span<const double> features)
       const auto internal = g.hnsw->label_lookup_.at(it->second);
       const bool was_deleted = g.hnsw->isMarkedDeleted(internal);
       g.hnsw->addPoint(v.data(), it->second);  // updates the vector, clears the deleted mark
+      embedding_.Encode(
+          features, std::span<std::uint8_t>(g.codes.data() + std::size_t{it->second} * g.code_size,
+                                            g.code_size));
+      if (major) {
+        g.paper.Put(it->second, *major);
+      } else {
+        g.paper.Remove(it->second);
+      }
       if (was_deleted) ++g.live;
       return Status::Ok();
     }
@@ -325,8 +407,13 @@ Status AnnIndex::Upsert(const std::string& id, std::span<const double> features)
     }
     const auto label = static_cast<std::uint32_t>(g.keys.size());
     g.hnsw->addPoint(v.data(), label);
+    g.codes.resize(g.codes.size() + g.code_size);
+    embedding_.Encode(
+        features,
+        std::span<std::uint8_t>(g.codes.data() + std::size_t{label} * g.code_size, g.code_size));
     g.keys.push_back(key);
     g.labels.emplace(key, label);
+    if (major) g.paper.Put(label, *major);
     ++g.live;
   } catch (const std::exception& e) {
     return ResourceExhausted(std::string("candidate index insert: ") + e.what());
@@ -343,11 +430,17 @@ void AnnIndex::Remove(const std::string& id) {
   const auto internal = g.hnsw->label_lookup_.at(it->second);
   if (g.hnsw->isMarkedDeleted(internal)) return;
   g.hnsw->markDelete(it->second);
+  g.paper.Remove(it->second);
   --g.live;
 }
 
 Result<std::size_t> AnnIndex::CatchUp(Repository& repo) {
   std::lock_guard serial(catch_up_mu_);
+  {
+    // After Load: the paper-criterion rows are not persisted; read them once.
+    std::unique_lock lock(mu_);
+    if (!paper_filled_) MOTIONDB_RETURN_IF_ERROR(FillPaperIndex(repo));
+  }
   Result<Repository::FeatureChanges> changes = repo.FeatureChangesSince(settings_, seq_.load());
   if (!changes.ok()) return changes.status();
   if (changes->clip_ids.empty()) {
@@ -358,12 +451,14 @@ Result<std::size_t> AnnIndex::CatchUp(Repository& repo) {
   // larger seq than last_seq and is applied by the next CatchUp.
   auto rows = repo.GetFeatures(settings_, changes->clip_ids);
   if (!rows.ok()) return rows.status();
+  auto majors = repo.GetMajors(settings_, changes->clip_ids);
+  if (!majors.ok()) return majors.status();
   {
     std::unique_lock lock(mu_);
     for (std::size_t i = 0; i < changes->clip_ids.size(); ++i) {
       const std::string& id = changes->clip_ids[i];
       if ((*rows)[i]) {
-        MOTIONDB_RETURN_IF_ERROR(Upsert(id, *(*rows)[i]));
+        MOTIONDB_RETURN_IF_ERROR(Upsert(id, *(*rows)[i], (*majors)[i]));
       } else {
         Remove(id);
       }
@@ -372,6 +467,39 @@ Result<std::size_t> AnnIndex::CatchUp(Repository& repo) {
   seq_ = changes->last_seq;
   dirty_ = true;
   return changes->clip_ids.size();
+}
+
+Result<std::vector<std::string>> AnnIndex::PaperTop(const Signature& query, MajorMatch match,
+                                                    int limit) const {
+  if (limit < 0) return InvalidArgument("limit must be >= 0");
+  if (query.grouping.clusters.empty() || query.grouping.clusters.front().joints.empty()) {
+    return InvalidArgument("query signature has no major group");
+  }
+  const Cluster& major = query.grouping.clusters.front();
+  if (!std::isfinite(major.energy) || !std::isfinite(major.stddev) || major.stddev < 0) {
+    return InvalidArgument("query signature's major group energy or spread is not finite");
+  }
+  const std::string key =
+      match == MajorMatch::kNames ? MajorNameKey(query) : MajorCanonicalKey(query);
+  std::vector<std::string> out;
+  if (key.empty() || limit == 0) return out;
+  std::vector<std::pair<PaperIndex::Match, Key>> found;
+  {
+    std::shared_lock lock(mu_);
+    for (const PaperIndex::Match& m :
+         graph_->paper.Top(match, key, major.energy, major.stddev, limit)) {
+      found.push_back({m, graph_->keys[m.label]});
+    }
+  }
+  // The key bytes sort as the hex ids do.
+  std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) {
+    return a.first.delta_energy != b.first.delta_energy
+               ? a.first.delta_energy < b.first.delta_energy
+               : a.second < b.second;
+  });
+  if (found.size() > static_cast<std::size_t>(limit)) found.resize(limit);
+  for (const auto& f : found) out.push_back(ToId(f.second));
+  return out;
 }
 
 std::vector<AnnIndex::Hit> AnnIndex::Search(std::span<const double> features, std::size_t k) const {
@@ -384,9 +512,30 @@ std::vector<AnnIndex::Hit> AnnIndex::Search(std::span<const double> features, st
   auto heap = g.hnsw->searchKnn(q.data(), std::min(k, g.live));
   out.resize(heap.size());
   for (std::size_t i = heap.size(); i-- > 0;) {  // the heap pops farthest first
+    const std::size_t label = heap.top().second;
     out[i].distance = heap.top().first;
-    out[i].id = ToId(g.keys[heap.top().second]);
+    out[i].id = ToId(g.keys[label]);
+    out[i].approx = embedding_.ApproxFusedDistance(
+        features, std::span<const std::uint8_t>(g.codes.data() + label * g.code_size, g.code_size));
     heap.pop();
+  }
+  return out;
+}
+
+std::vector<std::optional<double>> AnnIndex::ApproxDistances(
+    std::span<const double> features, std::span<const std::string> ids) const {
+  std::vector<std::optional<double>> out(ids.size());
+  std::shared_lock lock(mu_);
+  const Graph& g = *graph_;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    Key key;
+    if (!ToKey(ids[i], key)) continue;
+    auto it = g.labels.find(key);
+    if (it == g.labels.end()) continue;
+    if (g.hnsw->isMarkedDeleted(g.hnsw->label_lookup_.at(it->second))) continue;
+    out[i] = embedding_.ApproxFusedDistance(
+        features, std::span<const std::uint8_t>(
+                      g.codes.data() + std::size_t{it->second} * g.code_size, g.code_size));
   }
   return out;
 }

@@ -3,8 +3,15 @@
 // a few hundred graph nodes instead of every row. Callers re-rank the candidates exactly with
 // FusedDistance and the embedding's frozen scales.
 //
+// Beside the graph it keeps every clip's paper-criterion row (paper_index.h: major-set keys,
+// EC and spread; filled from the database's clip_major rows when built or first caught up
+// after a load) and every clip's feature code (CandidateEmbedding::Encode: one byte per
+// feature, 208 bytes a clip), so Search scores its candidates by an approximate fused distance
+// without reading their features from the database; callers re-rank the best few exactly.
+//
 // Persistence: Save writes <base>.meta (embedding, clip ids by label, the last feature change
-// covered) and <base>.hnsw (the graph) next to the database; Load reads them back without
+// covered), <base>.hnsw (the graph) and <base>.codes (the feature codes by label) next to the
+// database; Load reads them back without
 // touching the signatures. The database's feature_changes log (schema v4) says what changed
 // since: CatchUp re-reads those clips' features and inserts, replaces or marks deleted.
 //
@@ -17,6 +24,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <shared_mutex>
 #include <span>
 #include <string>
@@ -34,7 +42,7 @@ struct AnnOptions {
   int ef_construction = 100;  // HNSW build beam
   int ef_search = 160;        // HNSW query beam (>= the candidates asked for)
   int fit_sample = 4096;      // clips the embedding is fitted on (the first by id: random)
-  int build_threads = 2;  // insertion threads for Build (hnswlib locks per node)
+  int build_threads = 2;      // insertion threads for Build (hnswlib locks per node)
 };
 
 class AnnIndex {
@@ -62,9 +70,19 @@ class AnnIndex {
   struct Hit {
     std::string id;
     float distance = 0;  // squared Euclidean distance of the embeddings
+    double approx = 0;   // ApproxFusedDistance of the query to this clip's feature code
   };
   // Up to k live entries nearest to the features' embedding, nearest first.
   std::vector<Hit> Search(std::span<const double> features, std::size_t k) const;
+  // Repository::FindPaperSimilarTop answered from memory: ids of the indexed clips that pass
+  // the paper criterion against `query` by `match`, at most `limit`, the smallest EC
+  // difference first (ties by id). kInvalidArgument for a query without a finite major group.
+  Result<std::vector<std::string>> PaperTop(const Signature& query, MajorMatch match,
+                                            int limit) const;
+  // ApproxFusedDistance of the query to each clip's feature code; nullopt for a clip the index
+  // does not hold (not stored, deleted, or an older feature layout).
+  std::vector<std::optional<double>> ApproxDistances(std::span<const double> features,
+                                                     std::span<const std::string> ids) const;
 
   const CandidateEmbedding& embedding() const { return embedding_; }
   std::size_t size() const;  // live entries
@@ -78,8 +96,11 @@ class AnnIndex {
  private:
   struct Graph;
   AnnIndex();
-  Status Upsert(const std::string& id, std::span<const double> features);  // mu_ held
-  void Remove(const std::string& id);                                      // mu_ held
+  // mu_ held exclusively for these three.
+  Status Upsert(const std::string& id, std::span<const double> features,
+                const std::optional<MajorRow>& major);
+  void Remove(const std::string& id);
+  Status FillPaperIndex(Repository& repo);  // every clip_major row of the indexed clips
 
   SignatureSettings settings_;
   AnnOptions options_;
@@ -89,6 +110,7 @@ class AnnIndex {
   std::mutex catch_up_mu_;        // one CatchUp at a time
   std::atomic<std::int64_t> seq_{0};
   mutable std::atomic<bool> dirty_{false};  // cleared by Save
+  bool paper_filled_ = false;               // under mu_ (set by Build, or the first CatchUp)
 };
 
 }  // namespace motiondb::server

@@ -130,8 +130,11 @@ void RankingCache::DecideLocked(Repository& repo, const SignatureSettings& setti
   std::error_code ec;
   bool large = std::filesystem::exists(slot.base + ".meta", ec);
   if (!large) {
-    Result<std::int64_t> count = repo.CountSignatures(settings);
-    large = count.ok() && *count >= config_.min_clips && *count >= 2;
+    // Bounded: this runs before the daemon serves, and a full count of a million rows
+    // takes over a second.
+    const std::int64_t enough = std::max<std::int64_t>(config_.min_clips, 2);
+    Result<std::int64_t> count = repo.CountSignaturesUpTo(settings, enough);
+    large = count.ok() && *count >= enough;
   }
   if (!large) return;
   slot.state = AnnSlot::State::kLoading;

@@ -13,65 +13,105 @@ namespace motiondb::server {
 namespace {
 
 // Candidates asked of the index per result returned (at least kMinCandidates): the embedding
-// only approximates the fused distance, the exact re-rank sorts them out.
+// only approximates the fused distance, the re-rank sorts them out.
 constexpr std::size_t kCandidatesPerResult = 4;
 constexpr std::size_t kMinCandidates = 100;
 // Paper-criterion rows read from the clip_major index for the verdict-first order.
 constexpr int kMinPaperCandidates = 50;
+// The pool is first ordered by the approximate fused distance of the index's feature codes;
+// the best limit + max(kMinExactExtra, limit / 4) have their stored features read and are
+// re-ranked by the exact fused distance; only the `limit` returned are read whole.
+constexpr std::size_t kMinExactExtra = 5;
 
-// A large library's answer: candidates from the index, re-ranked exactly with the fused
-// distance; with the verdict-first order, the strictly similar set from the clip_major index
-// joins the candidates. Compare runs only on the results returned.
+// A large library's answer: candidates from the index, scored by the approximate fused
+// distance of their in-memory feature codes; with the verdict-first order, the strictly
+// similar set from the clip_major index joins them. The best few are re-ranked exactly from
+// their stored signatures; Compare runs only on the results returned.
 grpc::Status AnswerFromCandidates(Repository& repo, const AnnIndex& index, const Signature& query,
                                   const std::string& query_id, const SignatureSettings& settings,
                                   SimilarityRule rule, ResultOrder order, int limit,
                                   v1::FindSimilarResponse* response) {
   struct Pool {
     std::string id;
-    double fused = 0;
+    double fused = 0;    // approximate, then exact for the ones re-ranked
     bool paper = false;  // passes the paper criterion by the clip_major index
   };
   const std::size_t want =
       std::max(kMinCandidates, kCandidatesPerResult * static_cast<std::size_t>(limit));
-  std::vector<std::string> ids;
+  std::vector<Pool> pool;
+  std::unordered_set<std::string> seen;
   for (AnnIndex::Hit& h : index.Search(query.features, want + 1)) {
-    if (h.id != query_id) ids.push_back(std::move(h.id));
+    if (h.id == query_id) continue;
+    seen.insert(h.id);
+    pool.push_back({std::move(h.id), h.approx, false});
   }
-  std::unordered_set<std::string> paper;
   if (order == ResultOrder::kVerdictFirst && rule == SimilarityRule::kJoints) {
     // The strictly similar set from the index (same major set by name, or by canonical name
     // across rigs, and |EC difference| within both spreads), nearest in EC first: bounded work
     // however many clips share the major set.
     const int take = std::max(kMinPaperCandidates, 2 * limit);
+    std::vector<std::string> paper_ids;
+    std::unordered_set<std::string> paper;
     for (MajorMatch m : {MajorMatch::kNames, MajorMatch::kCanonical}) {
-      auto found = repo.FindPaperSimilarTop(query, m, take);
+      auto found = index.PaperTop(query, m, take);  // FindPaperSimilarTop, from memory
       if (!found.ok()) return ToGrpcStatus(found.status());
-      for (PaperCandidate& c : *found) {
-        if (c.id == query_id) continue;
-        if (paper.insert(c.id).second) ids.push_back(std::move(c.id));
+      for (std::string& id : *found) {
+        if (id == query_id) continue;
+        if (paper.insert(id).second) paper_ids.push_back(std::move(id));
       }
     }
-    std::sort(ids.begin(), ids.end());
-    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    for (Pool& p : pool) p.paper = paper.count(p.id) > 0;
+    std::vector<std::string> extra;  // paper candidates the graph search did not propose
+    for (std::string& id : paper_ids) {
+      if (!seen.count(id)) extra.push_back(std::move(id));
+    }
+    const std::vector<std::optional<double>> approx = index.ApproxDistances(query.features, extra);
+    std::vector<std::string> unindexed;  // e.g. an older feature layout: read exactly
+    for (std::size_t i = 0; i < extra.size(); ++i) {
+      if (approx[i]) {
+        pool.push_back({std::move(extra[i]), *approx[i], true});
+      } else {
+        unindexed.push_back(std::move(extra[i]));
+      }
+    }
+    if (!unindexed.empty()) {
+      auto features = repo.GetFeatures(settings, unindexed);
+      if (!features.ok()) return ToGrpcStatus(features.status());
+      for (std::size_t i = 0; i < unindexed.size(); ++i) {
+        if (!(*features)[i]) continue;  // deleted meanwhile
+        pool.push_back({std::move(unindexed[i]),
+                        FusedDistance(query.features, *(*features)[i], index.embedding().scales()),
+                        true});
+      }
+    }
   }
-  // Exact re-rank: the fused distance with the scales frozen in the index.
-  auto features = repo.GetFeatures(settings, ids);
-  if (!features.ok()) return ToGrpcStatus(features.status());
-  std::vector<Pool> pool;
-  pool.reserve(ids.size());
-  for (std::size_t i = 0; i < ids.size(); ++i) {
-    if (!(*features)[i]) continue;  // deleted meanwhile
-    pool.push_back({ids[i],
-                    FusedDistance(query.features, *(*features)[i], index.embedding().scales()),
-                    paper.count(ids[i]) > 0});
-  }
-  std::sort(pool.begin(), pool.end(), [](const Pool& a, const Pool& b) {
+  auto by_rank = [](const Pool& a, const Pool& b) {
     if (a.paper != b.paper) return a.paper;
     return a.fused != b.fused ? a.fused < b.fused : a.id < b.id;
-  });
-  // With the cardinality rule the index cannot answer the verdict: order the pool by it.
+  };
+  std::sort(pool.begin(), pool.end(), by_rank);
+  // With the cardinality rule the index cannot answer the verdict: order the whole pool by it.
   const bool verdict_of_pool =
       order == ResultOrder::kVerdictFirst && rule == SimilarityRule::kCardinality;
+  const std::size_t exact = static_cast<std::size_t>(limit) +
+                            std::max(kMinExactExtra, static_cast<std::size_t>(limit) / 4);
+  if (!verdict_of_pool && pool.size() > exact) pool.resize(exact);
+  {
+    // Exact re-rank: the fused distance with the scales frozen in the index, on the stored
+    // feature rows (two B-tree lookups a clip, against about seven for a whole result).
+    std::vector<std::string> ids;
+    for (const Pool& p : pool) ids.push_back(p.id);
+    auto features = repo.GetFeatures(settings, ids);
+    if (!features.ok()) return ToGrpcStatus(features.status());
+    std::vector<Pool> kept;
+    for (std::size_t i = 0; i < pool.size(); ++i) {
+      if (!(*features)[i]) continue;  // deleted meanwhile
+      pool[i].fused = FusedDistance(query.features, *(*features)[i], index.embedding().scales());
+      kept.push_back(std::move(pool[i]));
+    }
+    pool = std::move(kept);
+  }
+  std::sort(pool.begin(), pool.end(), by_rank);
   if (!verdict_of_pool && pool.size() > static_cast<std::size_t>(limit)) pool.resize(limit);
   std::vector<std::string> result_ids;
   for (const Pool& p : pool) result_ids.push_back(p.id);

@@ -1,5 +1,7 @@
 #include "storage/repository.h"
 
+#include <algorithm>
+
 namespace motiondb {
 
 namespace {
@@ -32,7 +34,6 @@ std::string SignatureSettings::Key() const {
          NormalizationKey(normalization) + ";k" + std::to_string(requested_clusters);
 }
 
-
 // Defaults of the candidate-index methods: a backend that does not provide them.
 namespace {
 Status NoIndexSupport() {
@@ -42,6 +43,12 @@ Status NoIndexSupport() {
 
 Result<std::int64_t> Repository::CountSignatures(const SignatureSettings&) {
   return NoIndexSupport();
+}
+Result<std::int64_t> Repository::CountSignaturesUpTo(const SignatureSettings& settings,
+                                                     std::int64_t at_most) {
+  Result<std::int64_t> n = CountSignatures(settings);
+  if (!n.ok()) return n;
+  return std::min(*n, at_most);
 }
 Result<std::int64_t> Repository::ForEachFeaturesWithSeq(
     const SignatureSettings&, const std::function<Status(const FeatureRow&)>&) {
@@ -57,6 +64,14 @@ Result<std::vector<std::optional<std::vector<double>>>> Repository::GetFeatures(
 }
 Result<std::vector<std::optional<StoredClip>>> Repository::GetClipsWithSignature(
     std::span<const std::string>, const SignatureSettings&) {
+  return NoIndexSupport();
+}
+Status Repository::ForEachMajor(const SignatureSettings&,
+                                const std::function<Status(const MajorRow&)>&) {
+  return NoIndexSupport();
+}
+Result<std::vector<std::optional<MajorRow>>> Repository::GetMajors(const SignatureSettings&,
+                                                                   std::span<const std::string>) {
   return NoIndexSupport();
 }
 Result<std::vector<PaperCandidate>> Repository::FindPaperSimilarTop(const Signature&, MajorMatch,

@@ -158,6 +158,16 @@ struct FeatureRow {
   std::span<const double> features;  // valid only during the callback
 };
 
+// One stored signature's row of the paper-criterion index (clip_major), for a candidate index
+// that answers the criterion from memory (server/paper_index.h).
+struct MajorRow {
+  std::string clip_id;
+  std::string major_key;      // MajorNameKey (storage/schema.h)
+  std::string canonical_key;  // MajorCanonicalKey; "" when a major joint has no canonical name
+  double ec = 0;              // EC of the major group
+  double sigma = 0;           // its spread
+};
+
 struct StoredSkeleton {
   std::string id;
   Skeleton skeleton;
@@ -242,6 +252,11 @@ class Repository {
   virtual std::string DatabasePath() const { return {}; }
   // How many signatures are stored with these settings.
   virtual Result<std::int64_t> CountSignatures(const SignatureSettings& settings);
+  // min(CountSignatures, at_most), reading at most `at_most` index entries: deciding whether a
+  // library is large costs the same at a million clips as at twenty thousand (the default
+  // counts them all).
+  virtual Result<std::int64_t> CountSignaturesUpTo(const SignatureSettings& settings,
+                                                   std::int64_t at_most);
   // ForEachFeatures, and the last feature change (FeatureChangesSince) its snapshot contains.
   virtual Result<std::int64_t> ForEachFeaturesWithSeq(
       const SignatureSettings& settings, const std::function<Status(const FeatureRow&)>& fn);
@@ -262,6 +277,12 @@ class Repository {
   // One read snapshot.
   virtual Result<std::vector<std::optional<StoredClip>>> GetClipsWithSignature(
       std::span<const std::string> ids, const SignatureSettings& settings);
+  // Every clip's paper-criterion row for these settings (any order; one read snapshot), and
+  // the rows of these clips, in order (nullopt where absent).
+  virtual Status ForEachMajor(const SignatureSettings& settings,
+                              const std::function<Status(const MajorRow&)>& fn);
+  virtual Result<std::vector<std::optional<MajorRow>>> GetMajors(const SignatureSettings& settings,
+                                                                 std::span<const std::string> ids);
   // FindPaperSimilar, at most `limit` candidates (the smallest delta_energy first): bounded
   // work however many clips share the major set.
   virtual Result<std::vector<PaperCandidate>> FindPaperSimilarTop(const Signature& query,

@@ -160,6 +160,8 @@ class SqliteRepositoryImpl final : public Repository {
   // Candidate-index support (defined at the end of the file).
   std::string DatabasePath() const override { return path_; }
   Result<std::int64_t> CountSignatures(const SignatureSettings& settings) override;
+  Result<std::int64_t> CountSignaturesUpTo(const SignatureSettings& settings,
+                                           std::int64_t at_most) override;
   Result<std::int64_t> ForEachFeaturesWithSeq(
       const SignatureSettings& settings,
       const std::function<Status(const FeatureRow&)>& fn) override;
@@ -171,6 +173,10 @@ class SqliteRepositoryImpl final : public Repository {
       std::span<const std::string> ids, const SignatureSettings& settings) override;
   Result<std::vector<PaperCandidate>> FindPaperSimilarTop(const Signature& query, MajorMatch match,
                                                           int limit) override;
+  Status ForEachMajor(const SignatureSettings& settings,
+                      const std::function<Status(const MajorRow&)>& fn) override;
+  Result<std::vector<std::optional<MajorRow>>> GetMajors(const SignatureSettings& settings,
+                                                         std::span<const std::string> ids) override;
   std::string path_;  // set once by Open
   // Copy support (defined at the end of the file).
   Result<std::vector<Signature>> GetClipSignatures(std::string_view id) override;
@@ -312,6 +318,10 @@ Result<std::unique_ptr<Repository>> SqliteRepositoryImpl::Open(const SqliteOptio
     Result<Database> r =
         Database::Open(options.path, SQLITE_OPEN_READONLY, options.busy_timeout_ms);
     if (!r.ok()) return r.status();
+    // 16 MiB of page cache per reader (SQLite's default is 2 MiB): at a million clips the
+    // interior pages of the B-trees a FindSimilar descends then stay cached, so a lookup reads
+    // about one page from the file instead of three. Bounded: 16 MiB x reader_connections.
+    MOTIONDB_RETURN_IF_ERROR(r->Exec("PRAGMA cache_size = -16384"));
     readers.push_back(std::move(*r));
   }
   auto* impl = new SqliteRepositoryImpl(std::move(w), std::move(readers), std::move(secret));
@@ -794,6 +804,10 @@ Result<Signature> SqliteRepositoryImpl::GetSignature(std::string_view id,
   Lease lease = Acquire();
   Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
   if (!tx.ok()) return tx.status();
+  // The signature first (one lookup, FindSimilar's usual case); only a miss asks whether the
+  // clip itself exists, to say which of the two is absent.
+  Result<Signature> found = LoadSignature(lease.db(), id, settings.Key());
+  if (found.ok() || found.status().code() != StatusCode::kNotFound) return found;
   Result<std::int64_t> exists = [&]() -> Result<std::int64_t> {
     Result<Statement> st = lease.db().Prepare("SELECT count(*) FROM clips WHERE id = ?1");
     if (!st.ok()) return st.status();
@@ -804,7 +818,7 @@ Result<Signature> SqliteRepositoryImpl::GetSignature(std::string_view id,
   }();
   if (!exists.ok()) return exists.status();
   if (*exists == 0) return NotFound("no clip with id " + std::string(id));
-  return LoadSignature(lease.db(), id, settings.Key());
+  return found;
 }
 
 Result<std::vector<PaperCandidate>> SqliteRepositoryImpl::FindPaperSimilar(const Signature& query,
@@ -948,6 +962,19 @@ Result<std::int64_t> SqliteRepositoryImpl::CountSignatures(const SignatureSettin
   if (!st.ok()) return st.status();
   const std::string key = settings.Key();  // bound without a copy: must outlive the step
   st->BindText(1, key);
+  Result<bool> row = st->Step();
+  if (!row.ok()) return row.status();
+  return st->Int(0);
+}
+
+Result<std::int64_t> SqliteRepositoryImpl::CountSignaturesUpTo(const SignatureSettings& settings,
+                                                               std::int64_t at_most) {
+  Lease lease = Acquire();
+  Result<Statement> st = lease.db().Prepare(
+      "SELECT count(*) FROM (SELECT 1 FROM signature_features WHERE settings = ?1 LIMIT ?2)");
+  if (!st.ok()) return st.status();
+  const std::string key = settings.Key();  // bound without a copy: must outlive the step
+  st->BindText(1, key).BindInt(2, std::max<std::int64_t>(at_most, 0));
   Result<bool> row = st->Step();
   if (!row.ok()) return row.status();
   return st->Int(0);
@@ -1126,6 +1153,61 @@ Result<std::vector<PaperCandidate>> SqliteRepositoryImpl::FindPaperSimilarTop(
     return a.delta_energy != b.delta_energy ? a.delta_energy < b.delta_energy : a.id < b.id;
   });
   if (out.size() > static_cast<std::size_t>(limit)) out.resize(limit);
+  return out;
+}
+
+namespace {
+void ReadMajorRow(const Statement& st, MajorRow& row) {
+  row.clip_id = std::string(st.Text(0));
+  row.major_key = std::string(st.Text(1));
+  row.canonical_key = st.IsNull(2) ? std::string() : std::string(st.Text(2));
+  row.ec = st.Double(3);
+  row.sigma = st.Double(4);
+}
+}  // namespace
+
+Status SqliteRepositoryImpl::ForEachMajor(const SignatureSettings& settings,
+                                          const std::function<Status(const MajorRow&)>& fn) {
+  const std::string key = settings.Key();  // bound without a copy: must outlive the steps
+  Lease lease = Acquire();
+  Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
+  if (!tx.ok()) return tx.status();
+  Result<Statement> st = lease.db().Prepare(
+      "SELECT clip_id, major_key, canonical_key, ec, sigma FROM clip_major WHERE settings = ?1");
+  if (!st.ok()) return st.status();
+  st->BindText(1, key);
+  MajorRow row;
+  for (;;) {
+    Result<bool> has = st->Step();
+    if (!has.ok()) return has.status();
+    if (!*has) return Status::Ok();
+    ReadMajorRow(*st, row);
+    MOTIONDB_RETURN_IF_ERROR(fn(row));
+  }
+}
+
+Result<std::vector<std::optional<MajorRow>>> SqliteRepositoryImpl::GetMajors(
+    const SignatureSettings& settings, std::span<const std::string> ids) {
+  std::vector<std::optional<MajorRow>> out(ids.size());
+  if (ids.empty()) return out;
+  const std::string key = settings.Key();
+  Lease lease = Acquire();
+  Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
+  if (!tx.ok()) return tx.status();
+  Result<Statement> st = lease.db().Prepare(
+      "SELECT clip_id, major_key, canonical_key, ec, sigma FROM clip_major "
+      "WHERE clip_id = ?1 AND settings = ?2");
+  if (!st.ok()) return st.status();
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    st->BindText(1, ids[i]).BindText(2, key);
+    Result<bool> row = st->Step();
+    if (!row.ok()) return row.status();
+    if (*row) {
+      out[i].emplace();
+      ReadMajorRow(*st, *out[i]);
+    }
+    st->Reset();
+  }
   return out;
 }
 

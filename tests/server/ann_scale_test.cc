@@ -90,14 +90,21 @@ Library LoadAll(Repository& repo) {
   return lib;
 }
 
-// The index's answer as FindSimilar computes it: candidates re-ranked by the fused distance.
+// The index's answer as FindSimilar computes it (server/similarity_handler.cc): candidates
+// scored by the approximate fused distance of the in-memory feature codes, the best
+// k + max(5, k / 4) re-ranked by the exact fused distance of their stored features (with k
+// alone, recall@10 drops from 0.997 to 0.980 on the 6,000 clips: the codes' rounding).
 std::vector<std::string> AnnTop(const AnnIndex& index, Repository& repo, std::span<const double> q,
                                 const std::string& self, std::size_t k,
                                 std::size_t candidates = 100) {
-  std::vector<std::string> ids;
+  std::vector<std::pair<double, std::string>> approx;
   for (auto& h : index.Search(q, candidates + 1)) {
-    if (h.id != self) ids.push_back(h.id);
+    if (h.id != self) approx.push_back({h.approx, h.id});
   }
+  std::sort(approx.begin(), approx.end());
+  approx.resize(std::min(approx.size(), k + std::max<std::size_t>(5, k / 4)));
+  std::vector<std::string> ids;
+  for (const auto& a : approx) ids.push_back(a.second);
   auto f = repo.GetFeatures(SignatureSettings{}, ids);
   EXPECT_TRUE(f.ok());
   std::vector<std::pair<double, std::string>> scored;
@@ -164,10 +171,31 @@ TEST(AnnScaleTest, CandidatePathRecallAndIndexKeptCurrent) {
   }
   recall /= queries;
   rank1 /= queries;
-  std::printf("synthetic %d clips: recall@10 %.4f, rank-1 agreement %.4f (100 candidates)\n", n,
-              recall, rank1);
+  std::printf(
+      "synthetic %d clips: recall@10 %.4f, rank-1 agreement %.4f (100 candidates, feature codes, "
+      "15 re-ranked exactly)\n",
+      n, recall, rank1);
   EXPECT_GE(recall, 0.95);
   EXPECT_GE(rank1, 0.97);
+
+  // The paper criterion from memory gives FindPaperSimilarTop's answer, by name and by
+  // canonical name.
+  int paper_hits = 0;
+  for (int q = 0; q < 50; ++q) {
+    const std::size_t i = pick(rng);
+    auto sig = repo->GetSignature(lib.ids[i], SignatureSettings{});
+    ASSERT_TRUE(sig.ok()) << sig.status().ToString();
+    for (MajorMatch m : {MajorMatch::kNames, MajorMatch::kCanonical}) {
+      auto want = repo->FindPaperSimilarTop(*sig, m, 50);
+      auto got = index.PaperTop(*sig, m, 50);
+      ASSERT_TRUE(want.ok() && got.ok());
+      std::vector<std::string> want_ids;
+      for (const auto& c : *want) want_ids.push_back(c.id);
+      EXPECT_EQ(*got, want_ids) << "query " << lib.ids[i];
+      paper_hits += static_cast<int>(got->size());
+    }
+  }
+  EXPECT_GT(paper_hits, 100);  // the criterion has neighbourhoods in this library
 
   // An upload: the new clip is found as its own nearest after CatchUp; a delete removes it.
   const std::vector<std::string> added = FillSynthetic(*repo, templates, 1, 99);
@@ -189,6 +217,16 @@ TEST(AnnScaleTest, CandidatePathRecallAndIndexKeptCurrent) {
   EXPECT_EQ(index.size(), lib.ids.size() - 1);
   for (const auto& h : index.Search(f, 50)) EXPECT_NE(h.id, added[0]);
   for (const auto& h : index.Search(lib.features[0], 50)) EXPECT_NE(h.id, lib.ids[0]);
+  {
+    auto sig0 = repo->GetSignature(lib.ids[1], SignatureSettings{});
+    ASSERT_TRUE(sig0.ok());
+    auto want = repo->FindPaperSimilarTop(*sig0, MajorMatch::kNames, 50);
+    auto got = index.PaperTop(*sig0, MajorMatch::kNames, 50);
+    ASSERT_TRUE(want.ok() && got.ok());
+    std::vector<std::string> want_ids;
+    for (const auto& c : *want) want_ids.push_back(c.id);
+    EXPECT_EQ(*got, want_ids);  // the deleted clips are gone from both
+  }
 
   // Save / Load: the same answers, the same coverage of the log; a later change is replayed.
   const std::string base = AnnIndex::BasePath((dir / "db.sqlite").string(), SignatureSettings{});
@@ -203,10 +241,52 @@ TEST(AnnScaleTest, CandidatePathRecallAndIndexKeptCurrent) {
     ASSERT_EQ(a.size(), b.size());
     for (std::size_t k = 0; k < a.size(); ++k) EXPECT_EQ(a[k].id, b[k].id);
   }
+  // The feature codes: the approximate fused distance stays close to the exact one, survives
+  // Save / Load bit for bit, and says nullopt for a clip the index does not hold.
+  {
+    const std::size_t a = 1 + pick(rng) % (lib.ids.size() - 1),
+                      b = 1 + pick(rng) % (lib.ids.size() - 1);
+    const std::vector<std::string> probe = {lib.ids[b], lib.ids[0], std::string(64, 'f')};
+    const auto got = index.ApproxDistances(lib.features[a], probe);
+    const auto again = (*loaded)->ApproxDistances(lib.features[a], probe);
+    ASSERT_EQ(got.size(), 3u);
+    ASSERT_TRUE(got[0].has_value());
+    const double exact =
+        FusedDistance(lib.features[a], lib.features[b], index.embedding().scales());
+    EXPECT_NEAR(*got[0], exact, 0.05 * exact + 1e-9);
+    EXPECT_EQ(again[0], got[0]);
+    EXPECT_FALSE(got[1].has_value());  // deleted above
+    EXPECT_FALSE(got[2].has_value());  // never stored
+  }
+  {
+    // A .codes file of another index (here: truncated) is refused, so the caller rebuilds.
+    const std::string codes = base + ".codes";
+    const auto size = fs::file_size(codes);
+    fs::copy_file(codes, codes + ".keep");
+    fs::resize_file(codes, size - 1);
+    EXPECT_EQ(AnnIndex::Load(base, SignatureSettings{}, AnnOptions{}).status().code(),
+              StatusCode::kInvalidArgument);
+    fs::remove(codes);
+    EXPECT_EQ(AnnIndex::Load(base, SignatureSettings{}, AnnOptions{}).status().code(),
+              StatusCode::kInvalidArgument);
+    fs::rename(codes + ".keep", codes);
+  }
   const std::vector<std::string> later = FillSynthetic(*repo, templates, 1, 123);
   auto later_f = repo->GetFeatures(SignatureSettings{}, later);
   ASSERT_TRUE((*loaded)->CatchUp(*repo).ok());
   EXPECT_EQ((*loaded)->Search(*(*later_f)[0], 1).front().id, later[0]);
+  {
+    // The loaded index read its paper rows at its first CatchUp, the later clip's included.
+    auto sig = repo->GetSignature(later[0], SignatureSettings{});
+    ASSERT_TRUE(sig.ok());
+    auto want = repo->FindPaperSimilarTop(*sig, MajorMatch::kNames, 50);
+    auto got = (*loaded)->PaperTop(*sig, MajorMatch::kNames, 50);
+    ASSERT_TRUE(want.ok() && got.ok());
+    std::vector<std::string> want_ids;
+    for (const auto& c : *want) want_ids.push_back(c.id);
+    EXPECT_EQ(*got, want_ids);
+    EXPECT_NE(std::find(got->begin(), got->end(), later[0]), got->end());
+  }
   // Other settings' files are refused, so the caller rebuilds.
   SignatureSettings euler;
   euler.mode = EnergyMode::kEuler;
