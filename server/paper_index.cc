@@ -14,15 +14,15 @@ std::uint32_t PaperIndex::Intern(const std::string& key) {
   return it->second;
 }
 
-void PaperIndex::Insert(List& list, double ec, std::uint32_t label) {
-  const std::pair<double, std::uint32_t> v{ec, label};
+void PaperIndex::Insert(List& list, double ec, double sigma, std::uint32_t label) {
+  const Item v{ec, sigma, label};
   list.insert(std::lower_bound(list.begin(), list.end(), v), v);
 }
 
 void PaperIndex::Erase(List& list, double ec, std::uint32_t label) {
-  const std::pair<double, std::uint32_t> v{ec, label};
+  const Item v{ec, 0, label};
   auto it = std::lower_bound(list.begin(), list.end(), v);
-  if (it != list.end() && *it == v) list.erase(it);
+  if (it != list.end() && it->ec == ec && it->label == label) list.erase(it);
 }
 
 void PaperIndex::Put(std::uint32_t label, const MajorRow& row) {
@@ -32,10 +32,10 @@ void PaperIndex::Put(std::uint32_t label, const MajorRow& row) {
   e.ec = row.ec;
   e.sigma = row.sigma;
   e.name_key = Intern(row.major_key);
-  Insert(by_name_[e.name_key], e.ec, label);
+  Insert(by_name_[e.name_key], e.ec, e.sigma, label);
   if (!row.canonical_key.empty()) {
     e.canonical_key = Intern(row.canonical_key);
-    Insert(by_canonical_[e.canonical_key], e.ec, label);
+    Insert(by_canonical_[e.canonical_key], e.ec, e.sigma, label);
   }
   ++live_;
 }
@@ -55,24 +55,23 @@ std::vector<PaperIndex::Match> PaperIndex::Top(MajorMatch match, const std::stri
   auto id = key_ids_.find(key);
   if (id == key_ids_.end() || limit <= 0) return out;
   const List& list = (match == MajorMatch::kNames ? by_name_ : by_canonical_)[id->second];
-  const auto from =
-      std::lower_bound(list.begin(), list.end(), std::pair<double, std::uint32_t>{ec, 0});
-  auto accept = [&](const std::pair<double, std::uint32_t>& v) {
-    const double delta = std::fabs(v.first - ec);
-    if (delta > std::min(sigma, entries_[v.second].sigma)) return false;
-    out.push_back({v.second, delta});
+  const auto from = std::lower_bound(list.begin(), list.end(), Item{ec, 0, 0});
+  auto accept = [&](const Item& v) {
+    const double delta = std::fabs(v.ec - ec);
+    if (delta > std::min(sigma, v.sigma)) return false;
+    out.push_back({v.label, delta});
     return true;
   };
   // Upwards: EC in [ec, ec + sigma], nearest first.
   int taken = 0;
-  for (auto it = from; it != list.end() && it->first <= ec + sigma && taken < limit; ++it) {
+  for (auto it = from; it != list.end() && it->ec <= ec + sigma && taken < limit; ++it) {
     taken += accept(*it) ? 1 : 0;
   }
   // Downwards: EC in [ec - sigma, ec), nearest first.
   taken = 0;
   for (auto it = from; it != list.begin() && taken < limit;) {
     --it;
-    if (it->first < ec - sigma) break;
+    if (it->ec < ec - sigma) break;
     taken += accept(*it) ? 1 : 0;
   }
   return out;

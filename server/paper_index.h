@@ -4,7 +4,7 @@
 // per key sorted by EC. Top() walks outwards from the query's EC as
 // Repository::FindPaperSimilarTop walks the clip_major B-tree, without reading a row.
 //
-// Entries are addressed by the candidate index's labels (dense small integers). Memory: ~56
+// Entries are addressed by the candidate index's labels (dense small integers). Memory: ~72
 // bytes a clip (the entry, one place in each of two lists) plus one copy of each distinct key.
 //
 // Not thread-safe by itself: the owner (AnnIndex) edits it under its exclusive lock and reads
@@ -48,10 +48,18 @@ class PaperIndex {
     double ec = 0;
     double sigma = 0;
   };
-  using List = std::vector<std::pair<double, std::uint32_t>>;  // (ec, label), sorted
+  // The spread rides along with the EC so that Top's walk over a large major set reads one
+  // contiguous array instead of one entry per candidate.
+  struct Item {
+    double ec;
+    double sigma;
+    std::uint32_t label;
+    bool operator<(const Item& o) const { return ec != o.ec ? ec < o.ec : label < o.label; }
+  };
+  using List = std::vector<Item>;  // sorted by (ec, label)
 
   std::uint32_t Intern(const std::string& key);
-  static void Insert(List& list, double ec, std::uint32_t label);
+  static void Insert(List& list, double ec, double sigma, std::uint32_t label);
   static void Erase(List& list, double ec, std::uint32_t label);
 
   std::vector<Entry> entries_;  // by label
