@@ -213,6 +213,9 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Build(Repository& repo,
   worker();
   for (auto& t : threads) t.join();
   if (failed) return Unavailable("cancelled");
+  // The graph holds its own copy of the embeddings: free these (160 MB at a million clips)
+  // before the label map and the paper rows are built, to keep the peak lower.
+  std::vector<float>().swap(vectors);
   graph->labels.reserve(n);
   for (std::size_t i = 0; i < n; ++i) graph->labels.emplace(keys[i], static_cast<std::uint32_t>(i));
   graph->keys = std::move(keys);
