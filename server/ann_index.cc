@@ -242,6 +242,12 @@ Status AnnIndex::FillPaperIndex(Repository& repo) {
     g.paper.Put(it->second, row);
     return Status::Ok();
   });
+  if (s.code() == StatusCode::kFailedPrecondition) {
+    // A backend without the clip_major reads: the caller asks FindPaperSimilarTop instead.
+    g.paper = PaperIndex();
+    paper_supported_ = false;
+    s = Status::Ok();
+  }
   if (s.ok()) paper_filled_ = true;
   return s;
 }
@@ -454,7 +460,9 @@ Result<std::size_t> AnnIndex::CatchUp(Repository& repo) {
   // larger seq than last_seq and is applied by the next CatchUp.
   auto rows = repo.GetFeatures(settings_, changes->clip_ids);
   if (!rows.ok()) return rows.status();
-  auto majors = repo.GetMajors(settings_, changes->clip_ids);
+  Result<std::vector<std::optional<MajorRow>>> majors =
+      std::vector<std::optional<MajorRow>>(changes->clip_ids.size());
+  if (paper_supported_) majors = repo.GetMajors(settings_, changes->clip_ids);
   if (!majors.ok()) return majors.status();
   {
     std::unique_lock lock(mu_);
@@ -474,6 +482,9 @@ Result<std::size_t> AnnIndex::CatchUp(Repository& repo) {
 
 Result<std::vector<std::string>> AnnIndex::PaperTop(const Signature& query, MajorMatch match,
                                                     int limit) const {
+  if (!paper_supported_) {
+    return FailedPrecondition("this repository backend gives no paper-criterion rows");
+  }
   if (limit < 0) return InvalidArgument("limit must be >= 0");
   if (query.grouping.clusters.empty() || query.grouping.clusters.front().joints.empty()) {
     return InvalidArgument("query signature has no major group");

@@ -77,8 +77,12 @@ class AnnIndex {
   // Repository::FindPaperSimilarTop answered from memory: ids of the indexed clips that pass
   // the paper criterion against `query` by `match`, at most `limit`, the smallest EC
   // difference first (ties by id). kInvalidArgument for a query without a finite major group.
+  // kFailedPrecondition when the repository has no ForEachMajor / GetMajors (the caller asks
+  // Repository::FindPaperSimilarTop instead): see has_paper_rows().
   Result<std::vector<std::string>> PaperTop(const Signature& query, MajorMatch match,
                                             int limit) const;
+  // Whether PaperTop answers from memory (false on a backend without the clip_major reads).
+  bool has_paper_rows() const { return paper_supported_.load(); }
   // ApproxFusedDistance of the query to each clip's feature code; nullopt for a clip the index
   // does not hold (not stored, deleted, or an older feature layout).
   std::vector<std::optional<double>> ApproxDistances(std::span<const double> features,
@@ -109,8 +113,9 @@ class AnnIndex {
   mutable std::shared_mutex mu_;  // graph edits exclusive, searches shared
   std::mutex catch_up_mu_;        // one CatchUp at a time
   std::atomic<std::int64_t> seq_{0};
-  mutable std::atomic<bool> dirty_{false};  // cleared by Save
-  bool paper_filled_ = false;               // under mu_ (set by Build, or the first CatchUp)
+  mutable std::atomic<bool> dirty_{false};   // cleared by Save
+  bool paper_filled_ = false;                // under mu_ (set by Build, or the first CatchUp)
+  std::atomic<bool> paper_supported_{true};  // false: the backend lacks ForEachMajor
 };
 
 }  // namespace motiondb::server

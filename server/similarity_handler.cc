@@ -53,11 +53,21 @@ grpc::Status AnswerFromCandidates(Repository& repo, const AnnIndex& index, const
     std::vector<std::string> paper_ids;
     std::unordered_set<std::string> paper;
     for (MajorMatch m : {MajorMatch::kNames, MajorMatch::kCanonical}) {
-      auto found = index.PaperTop(query, m, take);  // FindPaperSimilarTop, from memory
+      if (index.has_paper_rows()) {
+        auto found = index.PaperTop(query, m, take);  // FindPaperSimilarTop, from memory
+        if (!found.ok()) return ToGrpcStatus(found.status());
+        for (std::string& id : *found) {
+          if (id == query_id) continue;
+          if (paper.insert(id).second) paper_ids.push_back(std::move(id));
+        }
+        continue;
+      }
+      // A backend without the clip_major reads (ForEachMajor): ask it.
+      auto found = repo.FindPaperSimilarTop(query, m, take);
       if (!found.ok()) return ToGrpcStatus(found.status());
-      for (std::string& id : *found) {
-        if (id == query_id) continue;
-        if (paper.insert(id).second) paper_ids.push_back(std::move(id));
+      for (PaperCandidate& c : *found) {
+        if (c.id == query_id) continue;
+        if (paper.insert(c.id).second) paper_ids.push_back(std::move(c.id));
       }
     }
     for (Pool& p : pool) p.paper = paper.count(p.id) > 0;

@@ -295,6 +295,96 @@ TEST(AnnScaleTest, CandidatePathRecallAndIndexKeptCurrent) {
   fs::remove_all(dir);
 }
 
+// A backend without the clip_major reads (as PostgreSQL had none when this was written): every
+// call forwards to a real SQLite repository except ForEachMajor / GetMajors, which answer as
+// Repository's defaults do. The index still builds and catches up; PaperTop says
+// kFailedPrecondition, so FindSimilar asks FindPaperSimilarTop instead.
+class WithoutMajorRows final : public Repository {
+ public:
+  explicit WithoutMajorRows(Repository& r) : r_(r) {}
+  Result<PutResult> PutClip(const NewClip& c) override { return r_.PutClip(c); }
+  Result<StoredClip> GetClip(std::string_view id) override { return r_.GetClip(id); }
+  Result<Clip> GetClipData(std::string_view id) override { return r_.GetClipData(id); }
+  Result<std::string> GetClipSource(std::string_view id) override { return r_.GetClipSource(id); }
+  Result<std::string> ReadClipSource(std::string_view id, std::int64_t o, std::int64_t n) override {
+    return r_.ReadClipSource(id, o, n);
+  }
+  Result<ClipPage> ListClips(const ListClipsRequest& q) override { return r_.ListClips(q); }
+  Status DeleteClip(std::string_view id) override { return r_.DeleteClip(id); }
+  Status PutSignature(std::string_view id, const Signature& s) override {
+    return r_.PutSignature(id, s);
+  }
+  Result<Signature> GetSignature(std::string_view id, const SignatureSettings& s) override {
+    return r_.GetSignature(id, s);
+  }
+  Result<std::vector<PaperCandidate>> FindPaperSimilar(const Signature& q, MajorMatch m) override {
+    return r_.FindPaperSimilar(q, m);
+  }
+  Status ForEachFeatures(const SignatureSettings& s,
+                         const std::function<Status(const FeatureRow&)>& fn) override {
+    return r_.ForEachFeatures(s, fn);
+  }
+  Status ForEachSignature(
+      const SignatureSettings& s,
+      const std::function<Status(std::string_view, const Signature&)>& fn) override {
+    return r_.ForEachSignature(s, fn);
+  }
+  Result<StoredSkeleton> GetSkeleton(std::string_view id) override { return r_.GetSkeleton(id); }
+  Result<RepositoryStats> GetStats() override { return r_.GetStats(); }
+  std::string DatabasePath() const override { return r_.DatabasePath(); }
+  Result<std::int64_t> CountSignatures(const SignatureSettings& s) override {
+    return r_.CountSignatures(s);
+  }
+  Result<std::int64_t> ForEachFeaturesWithSeq(
+      const SignatureSettings& s, const std::function<Status(const FeatureRow&)>& fn) override {
+    return r_.ForEachFeaturesWithSeq(s, fn);
+  }
+  Result<FeatureChanges> FeatureChangesSince(const SignatureSettings& s, std::int64_t a) override {
+    return r_.FeatureChangesSince(s, a);
+  }
+  Result<std::vector<std::optional<std::vector<double>>>> GetFeatures(
+      const SignatureSettings& s, std::span<const std::string> ids) override {
+    return r_.GetFeatures(s, ids);
+  }
+  Result<std::vector<std::optional<StoredClip>>> GetClipsWithSignature(
+      std::span<const std::string> ids, const SignatureSettings& s) override {
+    return r_.GetClipsWithSignature(ids, s);
+  }
+  Result<std::vector<PaperCandidate>> FindPaperSimilarTop(const Signature& q, MajorMatch m,
+                                                          int limit) override {
+    return r_.FindPaperSimilarTop(q, m, limit);
+  }
+  Result<std::vector<Signature>> GetClipSignatures(std::string_view id) override {
+    return r_.GetClipSignatures(id);
+  }
+
+ private:
+  Repository& r_;
+};
+
+TEST(AnnScaleTest, BackendWithoutMajorRowsFallsBackToTheRepository) {
+  MOTIONDB_REQUIRE_CORPUS();
+  const auto templates = Templates();
+  const fs::path dir = FreshDir("nomajors");
+  auto sqlite = OpenRepo(dir / "db.sqlite");
+  ASSERT_TRUE(sqlite);
+  WithoutMajorRows repo(*sqlite);
+  const auto ids = FillSynthetic(repo, templates, 300, 5);
+  auto built = AnnIndex::Build(repo, SignatureSettings{}, AnnOptions{}, nullptr);
+  ASSERT_TRUE(built.ok()) << built.status().ToString();
+  EXPECT_FALSE((*built)->has_paper_rows());
+  auto sig = repo.GetSignature(ids[0], SignatureSettings{});
+  ASSERT_TRUE(sig.ok());
+  EXPECT_EQ((*built)->PaperTop(*sig, MajorMatch::kNames, 10).status().code(),
+            StatusCode::kFailedPrecondition);
+  FillSynthetic(repo, templates, 1, 55);
+  auto caught = (*built)->CatchUp(repo);
+  ASSERT_TRUE(caught.ok()) << caught.status().ToString();
+  EXPECT_EQ(*caught, 1u);
+  EXPECT_EQ((*built)->size(), 301u);
+  fs::remove_all(dir);
+}
+
 // The cache builds the index once, persists it, and a new cache (a restarted daemon) loads the
 // file instead of reading the signatures, then replays what changed meanwhile.
 TEST(AnnScaleTest, RestartLoadsThePersistedIndexAndReplaysChanges) {
