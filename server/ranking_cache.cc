@@ -80,7 +80,7 @@ RankingCache::~RankingCache() {
   if (!config_.persist) return;
   for (auto& [key, slot] : ann_) {
     // Best effort: an unsaved index is rebuilt or caught up from the log on the next start.
-    if (slot.state == AnnSlot::State::kReady && slot.index->dirty())
+    if (slot.state == AnnSlot::State::kReady && !slot.base.empty() && slot.index->dirty())
       (void)slot.index->Save(slot.base);
   }
 }
@@ -88,7 +88,9 @@ RankingCache::~RankingCache() {
 void RankingCache::LoadInBackground(Repository& repo, const SignatureSettings& settings,
                                     const std::string& base) {
   auto cancelled = [this] { return stopping_.load(); };
-  Result<std::unique_ptr<AnnIndex>> index = AnnIndex::Load(base, settings, config_.options);
+  Result<std::unique_ptr<AnnIndex>> index =
+      base.empty() ? Result<std::unique_ptr<AnnIndex>>(NotFound("kept in memory only"))
+                   : AnnIndex::Load(base, settings, config_.options);
   if (index.ok()) {
     ann_loads_.fetch_add(1);
   } else {
@@ -96,7 +98,8 @@ void RankingCache::LoadInBackground(Repository& repo, const SignatureSettings& s
     index = AnnIndex::Build(repo, settings, config_.options, cancelled);
     if (index.ok()) {
       ann_builds_.fetch_add(1);
-      if (config_.persist) (void)(*index)->Save(base);  // not fatal: it is rebuilt next time
+      // Not fatal: it is rebuilt next time.
+      if (config_.persist && !base.empty()) (void)(*index)->Save(base);
     }
   }
   const std::uint64_t generation = generation_.load(std::memory_order_acquire);
@@ -125,10 +128,12 @@ void RankingCache::DecideLocked(Repository& repo, const SignatureSettings& setti
   slot.decided = true;
   slot.generation = generation;
   slot.state = AnnSlot::State::kExact;
+  // A repository without a file (PostgreSQL) gets an index in memory only: each replica builds
+  // its own and catches up from the shared change log. A backend without the candidate-index
+  // methods fails the count and stays exact.
   slot.base = AnnIndex::BasePath(repo.DatabasePath(), settings);
-  if (slot.base.empty()) return;
   std::error_code ec;
-  bool large = std::filesystem::exists(slot.base + ".meta", ec);
+  bool large = !slot.base.empty() && std::filesystem::exists(slot.base + ".meta", ec);
   if (!large) {
     // Bounded: this runs before the daemon serves, and a full count of a million rows
     // takes over a second.
@@ -153,9 +158,18 @@ Result<std::shared_ptr<AnnIndex>> RankingCache::Candidates(Repository& repo,
   const std::string key = settings.Key();
   std::shared_ptr<AnnIndex> index;
   const std::uint64_t generation = generation_.load(std::memory_order_acquire);
+  auto repo_generation = repo.Generation();
+  if (!repo_generation.ok()) return repo_generation.status();
   {
     std::unique_lock lock(ann_mu_);
     AnnSlot& slot = ann_[key];
+    // A library that other replicas grow: decide again once it changed (the count is bounded
+    // by CountSignaturesUpTo).
+    if (slot.decided && slot.state == AnnSlot::State::kExact &&
+        slot.repo_generation != *repo_generation) {
+      slot.decided = false;
+      slot.repo_generation = *repo_generation;
+    }
     DecideLocked(repo, settings, slot, generation);
     const auto deadline =
         std::chrono::steady_clock::now() + std::chrono::milliseconds(config_.wait_ms);
@@ -168,7 +182,7 @@ Result<std::shared_ptr<AnnIndex>> RankingCache::Candidates(Repository& repo,
     if (slot.state == AnnSlot::State::kExact) return std::shared_ptr<AnnIndex>();
     if (slot.state == AnnSlot::State::kFailed) return slot.error;
     index = slot.index;
-    if (slot.generation == generation) return index;
+    if (slot.generation == generation && slot.repo_generation == *repo_generation) return index;
   }
   // The library changed since the index last caught up: apply the logged changes.
   Result<std::size_t> caught = index->CatchUp(repo);
@@ -176,6 +190,7 @@ Result<std::shared_ptr<AnnIndex>> RankingCache::Candidates(Repository& repo,
   std::lock_guard lock(ann_mu_);
   AnnSlot& slot = ann_[key];
   if (slot.generation < generation) slot.generation = generation;
+  if (slot.repo_generation < *repo_generation) slot.repo_generation = *repo_generation;
   return index;
 }
 

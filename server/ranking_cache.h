@@ -106,10 +106,13 @@ class RankingCache {
     enum class State { kExact, kLoading, kReady, kFailed };
     State state = State::kExact;
     std::uint64_t generation = 0;  // kExact: counted at; kReady: caught up at
+    // Repository::Generation() seen at the last decision (kExact) or catch-up (kReady): other
+    // processes' writes to a shared database (PostgreSQL replicas) move only this one.
+    std::int64_t repo_generation = -1;
     bool decided = false;
     std::shared_ptr<AnnIndex> index;
     Status error;
-    std::string base;  // file base path
+    std::string base;  // file base path; "" = in memory only (a repository without a file)
   };
   // Caller holds ann_mu_.
   void DecideLocked(Repository& repo, const SignatureSettings& settings, AnnSlot& slot,
