@@ -1,6 +1,7 @@
 #include "storage/clip_validation.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "storage/byte_io.h"
 #include "storage/content_id.h"
@@ -151,6 +152,21 @@ Result<ListClipsQuery> PlanListClips(const ListClipsRequest& request, const Page
     q.sql += " AND t.value = " + bind(v, true) + ")";
   }
   q.sql += " ORDER BY c.name, c.id LIMIT " + placeholder(static_cast<int>(q.params.size()) + 1);
+  return q;
+}
+
+Result<PaperQuery> PlanPaperQuery(const Signature& query, MajorMatch match) {
+  if (query.grouping.clusters.empty() || query.grouping.clusters.front().joints.empty()) {
+    return InvalidArgument("query signature has no major group");
+  }
+  const Cluster& major = query.grouping.clusters.front();
+  PaperQuery q;
+  q.ec = major.energy;
+  q.sigma = major.stddev;
+  if (!std::isfinite(q.ec) || !std::isfinite(q.sigma) || q.sigma < 0) {
+    return InvalidArgument("query signature's major group energy or spread is not finite");
+  }
+  q.key = match == MajorMatch::kNames ? MajorNameKey(query) : MajorCanonicalKey(query);
   return q;
 }
 

@@ -47,6 +47,16 @@ Result<ListClipsQuery> PlanListClips(const ListClipsRequest& request, const Page
                                      std::string_view columns,
                                      const std::function<std::string(int)>& placeholder);
 
+// A query of the paper criterion (METHOD.md section 4), checked: the major group's cluster
+// energy and spread, and the key its major set is stored under for this kind of match ("" when
+// nothing can match, e.g. a canonical match with an unmapped major joint).
+struct PaperQuery {
+  double ec = 0;
+  double sigma = 0;
+  std::string key;
+};
+Result<PaperQuery> PlanPaperQuery(const Signature& query, MajorMatch match);
+
 // Everything derived from a signature that is written with it (the signature row, its
 // features and its major-group index row), encoded before any I/O or lock.
 struct EncodedSignature {

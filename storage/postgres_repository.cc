@@ -366,7 +366,7 @@ Result<PutResult> PostgresRepositoryImpl::PutClip(const NewClip& in) {
     // The common repeat upload: answered without sending the bytes again.
     Result<PgResult> r = db.Exec("SELECT 1 FROM clips WHERE id = $1", PgParams().Text(id));
     if (!r.ok()) return r.status();
-    if (r->rows() > 0) return PutResult{id, false};
+    if (r->rows() > 0) return PutResult{id, false, std::nullopt};
   }
   // One transaction; re-run when it lost a race that PostgreSQL reports as an error: a
   // deadlock, or a skeleton deleted (by a concurrent DeleteClip of its last clip) between our
@@ -407,7 +407,8 @@ Result<PutResult> PostgresRepositoryImpl::PutClip(const NewClip& in) {
           "ON CONFLICT (id) DO NOTHING",
           clip);
       if (!r.ok()) return r.status();
-      if (r->Affected() == 0) return PutResult{id, false};  // rolls back: nothing changed
+      if (r->Affected() == 0)
+        return PutResult{id, false, std::nullopt};  // rolls back: nothing changed
       for (const auto& [k, v] : in.tags) {
         r = db.Exec("INSERT INTO clip_tags(clip_id, key, value) VALUES ($1, $2, $3)",
                     PgParams().Text(id).Text(k).Bytea(v));
@@ -423,7 +424,7 @@ Result<PutResult> PostgresRepositoryImpl::PutClip(const NewClip& in) {
       for (const EncodedSignature& e : extras) MOTIONDB_RETURN_IF_ERROR(InsertSignature(db, id, e));
       MOTIONDB_RETURN_IF_ERROR(db.Run(kBumpGeneration));  // last: holds the row lock briefly
       MOTIONDB_RETURN_IF_ERROR(tx->Commit());
-      return PutResult{id, true};
+      return PutResult{id, true, std::nullopt};
     };
     Result<PutResult> out = run();
     if (out.ok()) return out;
@@ -677,17 +678,11 @@ Result<std::vector<Signature>> PostgresRepositoryImpl::GetClipSignatures(std::st
 
 Result<std::vector<PaperCandidate>> PostgresRepositoryImpl::FindPaperSimilar(const Signature& query,
                                                                              MajorMatch match) {
-  if (query.grouping.clusters.empty() || query.grouping.clusters.front().joints.empty()) {
-    return InvalidArgument("query signature has no major group");
-  }
-  const Cluster& major = query.grouping.clusters.front();
-  const double ec = major.energy;
-  const double sigma = major.stddev;
-  if (!std::isfinite(ec) || !std::isfinite(sigma) || sigma < 0) {
-    return InvalidArgument("query signature's major group energy or spread is not finite");
-  }
-  const std::string key =
-      match == MajorMatch::kNames ? MajorNameKey(query) : MajorCanonicalKey(query);
+  Result<PaperQuery> q = PlanPaperQuery(query, match);
+  if (!q.ok()) return q.status();
+  const double ec = q->ec;
+  const double sigma = q->sigma;
+  const std::string& key = q->key;
   std::vector<PaperCandidate> out;
   if (key.empty()) return out;  // canonical match with an unmapped major joint: nothing matches
 
@@ -944,17 +939,11 @@ Result<std::vector<std::optional<StoredClip>>> PostgresRepositoryImpl::GetClipsW
 Result<std::vector<PaperCandidate>> PostgresRepositoryImpl::FindPaperSimilarTop(
     const Signature& query, MajorMatch match, int limit) {
   if (limit < 0) return InvalidArgument("limit must be >= 0");
-  if (query.grouping.clusters.empty() || query.grouping.clusters.front().joints.empty()) {
-    return InvalidArgument("query signature has no major group");
-  }
-  const Cluster& major = query.grouping.clusters.front();
-  const double ec = major.energy;
-  const double sigma = major.stddev;
-  if (!std::isfinite(ec) || !std::isfinite(sigma) || sigma < 0) {
-    return InvalidArgument("query signature's major group energy or spread is not finite");
-  }
-  const std::string key =
-      match == MajorMatch::kNames ? MajorNameKey(query) : MajorCanonicalKey(query);
+  Result<PaperQuery> q = PlanPaperQuery(query, match);
+  if (!q.ok()) return q.status();
+  const double ec = q->ec;
+  const double sigma = q->sigma;
+  const std::string& key = q->key;
   std::vector<PaperCandidate> out;
   if (key.empty() || limit == 0) return out;
   // Walk the (settings, key, ec) index outwards from ec in both directions with the exact

@@ -824,17 +824,11 @@ Result<Signature> SqliteRepositoryImpl::GetSignature(std::string_view id,
 
 Result<std::vector<PaperCandidate>> SqliteRepositoryImpl::FindPaperSimilar(const Signature& query,
                                                                            MajorMatch match) {
-  if (query.grouping.clusters.empty() || query.grouping.clusters.front().joints.empty()) {
-    return InvalidArgument("query signature has no major group");
-  }
-  const Cluster& major = query.grouping.clusters.front();
-  const double ec = major.energy;
-  const double sigma = major.stddev;
-  if (!std::isfinite(ec) || !std::isfinite(sigma) || sigma < 0) {
-    return InvalidArgument("query signature's major group energy or spread is not finite");
-  }
-  const std::string key =
-      match == MajorMatch::kNames ? MajorNameKey(query) : MajorCanonicalKey(query);
+  Result<PaperQuery> q = PlanPaperQuery(query, match);
+  if (!q.ok()) return q.status();
+  const double ec = q->ec;
+  const double sigma = q->sigma;
+  const std::string& key = q->key;
   std::vector<PaperCandidate> out;
   if (key.empty()) return out;  // canonical match with an unmapped major joint: nothing matches
 
@@ -1104,17 +1098,11 @@ Result<std::vector<std::optional<StoredClip>>> SqliteRepositoryImpl::GetClipsWit
 Result<std::vector<PaperCandidate>> SqliteRepositoryImpl::FindPaperSimilarTop(
     const Signature& query, MajorMatch match, int limit) {
   if (limit < 0) return InvalidArgument("limit must be >= 0");
-  if (query.grouping.clusters.empty() || query.grouping.clusters.front().joints.empty()) {
-    return InvalidArgument("query signature has no major group");
-  }
-  const Cluster& major = query.grouping.clusters.front();
-  const double ec = major.energy;
-  const double sigma = major.stddev;
-  if (!std::isfinite(ec) || !std::isfinite(sigma) || sigma < 0) {
-    return InvalidArgument("query signature's major group energy or spread is not finite");
-  }
-  const std::string key =
-      match == MajorMatch::kNames ? MajorNameKey(query) : MajorCanonicalKey(query);
+  Result<PaperQuery> q = PlanPaperQuery(query, match);
+  if (!q.ok()) return q.status();
+  const double ec = q->ec;
+  const double sigma = q->sigma;
+  const std::string& key = q->key;
   std::vector<PaperCandidate> out;
   if (key.empty() || limit == 0) return out;
   // Walk the (settings, key, ec) index outwards from ec in both directions, so the rows read
