@@ -585,42 +585,46 @@ Result<PutResult> SqliteRepositoryImpl::InsertPrepared(const PreparedPut& p) {
 }
 
 Result<ClipInfo> SqliteRepositoryImpl::LoadInfo(Database& db, std::string_view id) {
-  Result<Statement> st =
-      db.Prepare(std::string("SELECT ") + kInfoColumns + " FROM clips c WHERE c.id = ?1");
-  if (!st.ok()) return st.status();
-  st->BindText(1, id);
-  Result<bool> row = st->Step();
+  Result<CachedStatement> st_lease =
+      db.Cached(std::string("SELECT ") + kInfoColumns + " FROM clips c WHERE c.id = ?1");
+  if (!st_lease.ok()) return st_lease.status();
+  Statement& st = **st_lease;
+  st.BindText(1, id);
+  Result<bool> row = st.Step();
   if (!row.ok()) return row.status();
   if (!*row) return NotFound("no clip with id " + std::string(id));
-  ClipInfo info = ReadInfo(*st);
+  ClipInfo info = ReadInfo(st);
   MOTIONDB_RETURN_IF_ERROR(LoadTags(db, info));
   return info;
 }
 
 Status SqliteRepositoryImpl::LoadTags(Database& db, ClipInfo& info) {
-  Result<Statement> st = db.Prepare("SELECT key, value FROM clip_tags WHERE clip_id = ?1");
-  if (!st.ok()) return st.status();
-  st->BindText(1, info.id);
+  Result<CachedStatement> st_lease =
+      db.Cached("SELECT key, value FROM clip_tags WHERE clip_id = ?1");
+  if (!st_lease.ok()) return st_lease.status();
+  Statement& st = **st_lease;
+  st.BindText(1, info.id);
   for (;;) {
-    Result<bool> row = st->Step();
+    Result<bool> row = st.Step();
     if (!row.ok()) return row.status();
     if (!*row) return Status::Ok();
-    info.tags.emplace(std::string(st->Text(0)), std::string(st->Text(1)));
+    info.tags.emplace(std::string(st.Text(0)), std::string(st.Text(1)));
   }
 }
 
 Result<Signature> SqliteRepositoryImpl::LoadSignature(Database& db, std::string_view id,
                                                       const std::string& settings) {
-  Result<Statement> st =
-      db.Prepare("SELECT data FROM signatures WHERE clip_id = ?1 AND settings = ?2");
-  if (!st.ok()) return st.status();
-  st->BindText(1, id).BindText(2, settings);
-  Result<bool> row = st->Step();
+  Result<CachedStatement> st_lease =
+      db.Cached("SELECT data FROM signatures WHERE clip_id = ?1 AND settings = ?2");
+  if (!st_lease.ok()) return st_lease.status();
+  Statement& st = **st_lease;
+  st.BindText(1, id).BindText(2, settings);
+  Result<bool> row = st.Step();
   if (!row.ok()) return row.status();
   if (!*row) {
     return NotFound("clip " + std::string(id) + " has no signature for settings " + settings);
   }
-  return DecodeSignature(st->Blob(0));
+  return DecodeSignature(st.Blob(0));
 }
 
 Result<StoredClip> SqliteRepositoryImpl::GetClip(std::string_view id) {
@@ -1037,20 +1041,21 @@ Result<std::vector<std::optional<std::vector<double>>>> SqliteRepositoryImpl::Ge
   Lease lease = Acquire();
   Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
   if (!tx.ok()) return tx.status();
-  Result<Statement> st = lease.db().Prepare(
+  Result<CachedStatement> st_lease = lease.db().Cached(
       "SELECT features FROM signature_features WHERE settings = ?1 AND clip_id = ?2");
-  if (!st.ok()) return st.status();
+  if (!st_lease.ok()) return st_lease.status();
+  Statement& st = **st_lease;
   const std::string key = settings.Key();
   for (std::size_t i = 0; i < ids.size(); ++i) {
-    st->BindText(1, key).BindText(2, ids[i]);
-    Result<bool> row = st->Step();
+    st.BindText(1, key).BindText(2, ids[i]);
+    Result<bool> row = st.Step();
     if (!row.ok()) return row.status();
     if (*row) {
-      Result<std::vector<double>> f = DecodeFeatures(st->Blob(0));
+      Result<std::vector<double>> f = DecodeFeatures(st.Blob(0));
       if (!f.ok()) return f.status();
       out[i] = std::move(*f);
     }
-    st->Reset();
+    st.Reset();
   }
   return out;
 }
@@ -1063,34 +1068,38 @@ Result<std::vector<std::optional<StoredClip>>> SqliteRepositoryImpl::GetClipsWit
   Database& db = lease.db();
   Result<Transaction> tx = Transaction::Begin(db, Transaction::Mode::kDeferred);
   if (!tx.ok()) return tx.status();
-  Result<Statement> info_st = db.Prepare(std::string("SELECT ") + kInfoColumns +
-                                         ", s.data FROM clips c JOIN signatures s ON "
-                                         "s.clip_id = c.id AND s.settings = ?2 WHERE c.id = ?1");
-  if (!info_st.ok()) return info_st.status();
-  Result<Statement> tags_st = db.Prepare("SELECT key, value FROM clip_tags WHERE clip_id = ?1");
-  if (!tags_st.ok()) return tags_st.status();
+  Result<CachedStatement> info_st_lease =
+      db.Cached(std::string("SELECT ") + kInfoColumns +
+                ", s.data FROM clips c JOIN signatures s ON "
+                "s.clip_id = c.id AND s.settings = ?2 WHERE c.id = ?1");
+  if (!info_st_lease.ok()) return info_st_lease.status();
+  Statement& info_st = **info_st_lease;
+  Result<CachedStatement> tags_st_lease =
+      db.Cached("SELECT key, value FROM clip_tags WHERE clip_id = ?1");
+  if (!tags_st_lease.ok()) return tags_st_lease.status();
+  Statement& tags_st = **tags_st_lease;
   const std::string key = settings.Key();
   for (std::size_t i = 0; i < ids.size(); ++i) {
-    info_st->BindText(1, ids[i]).BindText(2, key);
-    Result<bool> row = info_st->Step();
+    info_st.BindText(1, ids[i]).BindText(2, key);
+    Result<bool> row = info_st.Step();
     if (!row.ok()) return row.status();
     if (*row) {
       StoredClip clip;
-      clip.info = ReadInfo(*info_st);
-      Result<Signature> sig = DecodeSignature(info_st->Blob(12));
+      clip.info = ReadInfo(info_st);
+      Result<Signature> sig = DecodeSignature(info_st.Blob(12));
       if (!sig.ok()) return sig.status();
       clip.signature = std::move(*sig);
-      tags_st->BindText(1, ids[i]);
+      tags_st.BindText(1, ids[i]);
       for (;;) {
-        Result<bool> t = tags_st->Step();
+        Result<bool> t = tags_st.Step();
         if (!t.ok()) return t.status();
         if (!*t) break;
-        clip.info.tags.emplace(std::string(tags_st->Text(0)), std::string(tags_st->Text(1)));
+        clip.info.tags.emplace(std::string(tags_st.Text(0)), std::string(tags_st.Text(1)));
       }
-      tags_st->Reset();
+      tags_st.Reset();
       out[i] = std::move(clip);
     }
-    info_st->Reset();
+    info_st.Reset();
   }
   return out;
 }
