@@ -170,4 +170,17 @@ Result<PaperQuery> PlanPaperQuery(const Signature& query, MajorMatch match) {
   return q;
 }
 
+std::optional<double> PaperQuery::Delta(double other_ec, double other_sigma) const {
+  const double delta = std::fabs(other_ec - ec);
+  if (delta <= std::min(sigma, other_sigma)) return delta;
+  return std::nullopt;
+}
+
+void SortByDeltaEnergy(std::vector<PaperCandidate>& candidates) {
+  std::sort(
+      candidates.begin(), candidates.end(), [](const PaperCandidate& a, const PaperCandidate& b) {
+        return a.delta_energy != b.delta_energy ? a.delta_energy < b.delta_energy : a.id < b.id;
+      });
+}
+
 }  // namespace motiondb

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -54,7 +55,13 @@ struct PaperQuery {
   double ec = 0;
   double sigma = 0;
   std::string key;
+  // The |EC difference| to a stored major group of EC `other_ec` and spread `other_sigma` when
+  // it is within both spreads, else nullopt. Tested here in C++ so that every backend (and the
+  // bounded and unbounded queries) agree to the bit.
+  std::optional<double> Delta(double other_ec, double other_sigma) const;
 };
+// The order every FindPaperSimilar answers in: nearest in EC first, ties by clip id.
+void SortByDeltaEnergy(std::vector<PaperCandidate>& candidates);
 Result<PaperQuery> PlanPaperQuery(const Signature& query, MajorMatch match);
 
 // Everything derived from a signature that is written with it (the signature row, its

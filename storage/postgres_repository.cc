@@ -696,14 +696,12 @@ Result<std::vector<PaperCandidate>> PostgresRepositoryImpl::FindPaperSimilar(con
       sql, PgParams().Text(settings).Bytea(key).Float8(ec - sigma).Float8(ec + sigma));
   if (!r.ok()) return r.status();
   for (int i = 0; i < r->rows(); ++i) {
-    const double delta = std::fabs(r->Double(i, 2) - ec);
-    if (delta <= std::min(sigma, r->Double(i, 3))) {
-      out.push_back({r->String(i, 0), r->String(i, 1), delta});
+    const std::optional<double> delta = q->Delta(r->Double(i, 2), r->Double(i, 3));
+    if (delta) {
+      out.push_back({r->String(i, 0), r->String(i, 1), *delta});
     }
   }
-  std::sort(out.begin(), out.end(), [](const PaperCandidate& a, const PaperCandidate& b) {
-    return a.delta_energy != b.delta_energy ? a.delta_energy < b.delta_energy : a.id < b.id;
-  });
+  SortByDeltaEnergy(out);
   return out;
 }
 
@@ -973,16 +971,14 @@ Result<std::vector<PaperCandidate>> PostgresRepositoryImpl::FindPaperSimilarTop(
                     .Int8(limit));
     if (!r.ok()) return r.status();
     for (int i = 0; i < r->rows(); ++i) {
-      // The same test in C++ as FindPaperSimilar, so both agree to the bit.
-      const double delta = std::fabs(r->Double(i, 2) - ec);
-      if (delta <= std::min(sigma, r->Double(i, 3))) {
-        out.push_back({r->String(i, 0), r->String(i, 1), delta});
+      // PaperQuery::Delta, as in FindPaperSimilar, so both agree to the bit.
+      const std::optional<double> delta = q->Delta(r->Double(i, 2), r->Double(i, 3));
+      if (delta) {
+        out.push_back({r->String(i, 0), r->String(i, 1), *delta});
       }
     }
   }
-  std::sort(out.begin(), out.end(), [](const PaperCandidate& a, const PaperCandidate& b) {
-    return a.delta_energy != b.delta_energy ? a.delta_energy < b.delta_energy : a.id < b.id;
-  });
+  SortByDeltaEnergy(out);
   if (out.size() > static_cast<std::size_t>(limit)) out.resize(limit);
   return out;
 }

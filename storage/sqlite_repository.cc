@@ -848,14 +848,12 @@ Result<std::vector<PaperCandidate>> SqliteRepositoryImpl::FindPaperSimilar(const
     Result<bool> row = st->Step();
     if (!row.ok()) return row.status();
     if (!*row) break;
-    const double delta = std::fabs(st->Double(2) - ec);
-    if (delta <= std::min(sigma, st->Double(3))) {
-      out.push_back({std::string(st->Text(0)), std::string(st->Text(1)), delta});
+    const std::optional<double> delta = q->Delta(st->Double(2), st->Double(3));
+    if (delta) {
+      out.push_back({std::string(st->Text(0)), std::string(st->Text(1)), *delta});
     }
   }
-  std::sort(out.begin(), out.end(), [](const PaperCandidate& a, const PaperCandidate& b) {
-    return a.delta_energy != b.delta_energy ? a.delta_energy < b.delta_energy : a.id < b.id;
-  });
+  SortByDeltaEnergy(out);
   return out;
 }
 
@@ -1140,16 +1138,14 @@ Result<std::vector<PaperCandidate>> SqliteRepositoryImpl::FindPaperSimilarTop(
       Result<bool> row = st->Step();
       if (!row.ok()) return row.status();
       if (!*row) break;
-      const double delta = std::fabs(st->Double(2) - ec);
-      if (delta <= std::min(sigma, st->Double(3))) {
-        out.push_back({std::string(st->Text(0)), std::string(st->Text(1)), delta});
+      const std::optional<double> delta = q->Delta(st->Double(2), st->Double(3));
+      if (delta) {
+        out.push_back({std::string(st->Text(0)), std::string(st->Text(1)), *delta});
         ++taken;
       }
     }
   }
-  std::sort(out.begin(), out.end(), [](const PaperCandidate& a, const PaperCandidate& b) {
-    return a.delta_energy != b.delta_energy ? a.delta_energy < b.delta_energy : a.id < b.id;
-  });
+  SortByDeltaEnergy(out);
   if (out.size() > static_cast<std::size_t>(limit)) out.resize(limit);
   return out;
 }
