@@ -5,6 +5,8 @@
 #include <cstring>
 #include <numeric>
 
+#include "engine/raw_bytes.h"
+
 namespace motiondb {
 
 namespace {
@@ -70,18 +72,8 @@ int GroupOf(int i) {
   return 0;
 }
 
-// Little-endian-agnostic raw copy: the file is read by the same build on the same machine.
-template <typename T>
-void Put(std::string& out, const T& v) {
-  out.append(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-template <typename T>
-bool Get(std::string_view& in, T& v) {
-  if (in.size() < sizeof(T)) return false;
-  std::memcpy(&v, in.data(), sizeof(T));
-  in.remove_prefix(sizeof(T));
-  return true;
-}
+using raw::Get;  // engine/raw_bytes.h: the file is read by the same build on this machine
+using raw::Put;
 
 constexpr std::uint32_t kMagic = 0x4d444345;  // "ECDM"
 constexpr std::uint32_t kFormat = 2;          // 2: the feature code's ranges

@@ -24,6 +24,7 @@
 #include <thread>
 #include <unordered_map>
 
+#include "engine/raw_bytes.h"
 #include "server/paper_index.h"
 #include "storage/schema.h"
 
@@ -72,17 +73,8 @@ constexpr std::uint32_t kMetaFormat = 2;           // 2: with the .codes file
 constexpr std::uint32_t kCodesMagic = 0x53444f43;  // "CODS"
 constexpr std::uint32_t kCodesFormat = 1;
 
-template <typename T>
-void Put(std::string& out, const T& v) {
-  out.append(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-template <typename T>
-bool Get(std::string_view& in, T& v) {
-  if (in.size() < sizeof(T)) return false;
-  std::memcpy(&v, in.data(), sizeof(T));
-  in.remove_prefix(sizeof(T));
-  return true;
-}
+using raw::Get;  // engine/raw_bytes.h: the file is read by the same build on this machine
+using raw::Put;
 
 Result<std::string> ReadWholeFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
