@@ -60,32 +60,36 @@ std::string Store(Repository& repo, Clip clip, const std::string& name) {
   return put->id;
 }
 
+// One harness per process, built on first use (the stored clips take a few seconds).
+std::unique_ptr<Harness> MakeHarness() {
+  auto hp = std::make_unique<Harness>();
+  Harness& h = *hp;
+  h.dir = fs::temp_directory_path() / ("motiondb_blend_bench_" + std::to_string(getpid()));
+  fs::create_directories(h.dir);
+  SqliteOptions o;
+  o.path = (h.dir / "db.sqlite").string();
+  auto repo = SqliteRepository::Open(o);
+  if (!repo.ok()) Fail(repo.status().ToString());
+  h.repo = std::move(repo).value();
+  const Clip src = LoadCorpusClip(kSixtyJointClip);
+  h.a_id = Store(*h.repo, LongClip(src, 10000, 0), "long_a");
+  h.b_id = Store(*h.repo, LongClip(src, 10000, 100), "long_b");
+  auto sink = std::make_shared<spdlog::sinks::null_sink_mt>();
+  h.log = std::make_unique<server::Log>(std::make_shared<spdlog::logger>("bench", sink), false);
+  h.service = std::make_unique<server::MotionDbService>(*h.repo, *h.log, server::ServiceLimits{});
+  grpc::ServerBuilder builder;
+  builder.RegisterService(h.service.get());
+  h.server = builder.BuildAndStart();
+  if (!h.server) Fail("could not start the in-process server");
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(-1);
+  h.stub = v1::MotionDb::NewStub(h.server->InProcessChannel(args));
+  return hp;
+}
+
 Harness& Get() {
-  static Harness h = [] {
-    Harness h;
-    h.dir = fs::temp_directory_path() / ("motiondb_blend_bench_" + std::to_string(getpid()));
-    fs::create_directories(h.dir);
-    SqliteOptions o;
-    o.path = (h.dir / "db.sqlite").string();
-    auto repo = SqliteRepository::Open(o);
-    if (!repo.ok()) Fail(repo.status().ToString());
-    h.repo = std::move(repo).value();
-    const Clip src = LoadCorpusClip(kSixtyJointClip);
-    h.a_id = Store(*h.repo, LongClip(src, 10000, 0), "long_a");
-    h.b_id = Store(*h.repo, LongClip(src, 10000, 100), "long_b");
-    auto sink = std::make_shared<spdlog::sinks::null_sink_mt>();
-    h.log = std::make_unique<server::Log>(std::make_shared<spdlog::logger>("bench", sink), false);
-    h.service = std::make_unique<server::MotionDbService>(*h.repo, *h.log, server::ServiceLimits{});
-    grpc::ServerBuilder builder;
-    builder.RegisterService(h.service.get());
-    h.server = builder.BuildAndStart();
-    if (!h.server) Fail("could not start the in-process server");
-    grpc::ChannelArguments args;
-    args.SetMaxReceiveMessageSize(-1);
-    h.stub = v1::MotionDb::NewStub(h.server->InProcessChannel(args));
-    return h;
-  }();
-  return h;
+  static const std::unique_ptr<Harness> h = MakeHarness();
+  return *h;
 }
 
 v1::BlendRequest Request(const Harness& h, bool omit_bvh) {
