@@ -155,7 +155,9 @@ Result<ListClipsQuery> PlanListClips(const ListClipsRequest& request, const Page
   return q;
 }
 
-Result<PaperQuery> PlanPaperQuery(const Signature& query, MajorMatch match) {
+Result<PaperQuery> PlanPaperQuery(const Signature& query, MajorMatch match,
+                                  std::optional<int> limit) {
+  if (limit && *limit < 0) return InvalidArgument("limit must be >= 0");
   if (query.grouping.clusters.empty() || query.grouping.clusters.front().joints.empty()) {
     return InvalidArgument("query signature has no major group");
   }
@@ -166,7 +168,10 @@ Result<PaperQuery> PlanPaperQuery(const Signature& query, MajorMatch match) {
   if (!std::isfinite(q.ec) || !std::isfinite(q.sigma) || q.sigma < 0) {
     return InvalidArgument("query signature's major group energy or spread is not finite");
   }
-  q.key = match == MajorMatch::kNames ? MajorNameKey(query) : MajorCanonicalKey(query);
+  q.limit = limit;
+  if (limit != 0) {  // nullopt or positive
+    q.key = match == MajorMatch::kNames ? MajorNameKey(query) : MajorCanonicalKey(query);
+  }
   return q;
 }
 
@@ -176,11 +181,21 @@ std::optional<double> PaperQuery::Delta(double other_ec, double other_sigma) con
   return std::nullopt;
 }
 
-void SortByDeltaEnergy(std::vector<PaperCandidate>& candidates) {
+bool PaperQuery::Keep(std::string clip_id, std::string name, double other_ec, double other_sigma,
+                      std::vector<PaperCandidate>& out) const {
+  const std::optional<double> delta = Delta(other_ec, other_sigma);
+  if (delta) out.push_back({std::move(clip_id), std::move(name), *delta});
+  return delta.has_value();
+}
+
+void PaperQuery::Finish(std::vector<PaperCandidate>& candidates) const {
   std::sort(
       candidates.begin(), candidates.end(), [](const PaperCandidate& a, const PaperCandidate& b) {
         return a.delta_energy != b.delta_energy ? a.delta_energy < b.delta_energy : a.id < b.id;
       });
+  if (limit && candidates.size() > static_cast<std::size_t>(*limit)) {
+    candidates.resize(*limit);
+  }
 }
 
 }  // namespace motiondb

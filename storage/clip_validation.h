@@ -49,20 +49,29 @@ Result<ListClipsQuery> PlanListClips(const ListClipsRequest& request, const Page
                                      const std::function<std::string(int)>& placeholder);
 
 // A query of the paper criterion (METHOD.md section 4), checked: the major group's cluster
-// energy and spread, and the key its major set is stored under for this kind of match ("" when
-// nothing can match, e.g. a canonical match with an unmapped major joint).
+// energy and spread, the key its major set is stored under for this kind of match ("" when
+// nothing can match, e.g. a canonical match with an unmapped major joint, or a limit of 0), and
+// how many answers are wanted.
 struct PaperQuery {
   double ec = 0;
   double sigma = 0;
   std::string key;
+  std::optional<int> limit;  // nullopt: every match
   // The |EC difference| to a stored major group of EC `other_ec` and spread `other_sigma` when
   // it is within both spreads, else nullopt. Tested here in C++ so that every backend (and the
   // bounded and unbounded queries) agree to the bit.
   std::optional<double> Delta(double other_ec, double other_sigma) const;
+  // Appends the stored row (clip id, name, EC, spread) to `out` when it passes Delta; returns
+  // whether it did.
+  bool Keep(std::string clip_id, std::string name, double other_ec, double other_sigma,
+            std::vector<PaperCandidate>& out) const;
+  // Puts `candidates` in the order every FindPaperSimilar answers in (nearest in EC first, ties
+  // by clip id) and keeps the first `limit`.
+  void Finish(std::vector<PaperCandidate>& candidates) const;
 };
-// The order every FindPaperSimilar answers in: nearest in EC first, ties by clip id.
-void SortByDeltaEnergy(std::vector<PaperCandidate>& candidates);
-Result<PaperQuery> PlanPaperQuery(const Signature& query, MajorMatch match);
+// kInvalidArgument for a query without a finite major group or a negative limit.
+Result<PaperQuery> PlanPaperQuery(const Signature& query, MajorMatch match,
+                                  std::optional<int> limit = std::nullopt);
 
 // Everything derived from a signature that is written with it (the signature row, its
 // features and its major-group index row), encoded before any I/O or lock.

@@ -680,11 +680,8 @@ Result<std::vector<PaperCandidate>> PostgresRepositoryImpl::FindPaperSimilar(con
                                                                              MajorMatch match) {
   Result<PaperQuery> q = PlanPaperQuery(query, match);
   if (!q.ok()) return q.status();
-  const double ec = q->ec;
-  const double sigma = q->sigma;
-  const std::string& key = q->key;
   std::vector<PaperCandidate> out;
-  if (key.empty()) return out;  // canonical match with an unmapped major joint: nothing matches
+  if (q->key.empty()) return out;  // nothing can match
 
   // The index (settings, key, ec) narrows to |ec diff| <= sigma_query; the exact criterion
   // (<= min of both spreads) is applied to that small range below.
@@ -693,15 +690,13 @@ Result<std::vector<PaperCandidate>> PostgresRepositoryImpl::FindPaperSimilar(con
   Result<std::unique_ptr<Lease>> lease = Acquire();
   if (!lease.ok()) return lease.status();
   Result<PgResult> r = (*lease)->db().Exec(
-      sql, PgParams().Text(settings).Bytea(key).Float8(ec - sigma).Float8(ec + sigma));
+      sql,
+      PgParams().Text(settings).Bytea(q->key).Float8(q->ec - q->sigma).Float8(q->ec + q->sigma));
   if (!r.ok()) return r.status();
   for (int i = 0; i < r->rows(); ++i) {
-    const std::optional<double> delta = q->Delta(r->Double(i, 2), r->Double(i, 3));
-    if (delta) {
-      out.push_back({r->String(i, 0), r->String(i, 1), *delta});
-    }
+    q->Keep(r->String(i, 0), r->String(i, 1), r->Double(i, 2), r->Double(i, 3), out);
   }
-  SortByDeltaEnergy(out);
+  q->Finish(out);
   return out;
 }
 
@@ -936,14 +931,10 @@ Result<std::vector<std::optional<StoredClip>>> PostgresRepositoryImpl::GetClipsW
 
 Result<std::vector<PaperCandidate>> PostgresRepositoryImpl::FindPaperSimilarTop(
     const Signature& query, MajorMatch match, int limit) {
-  if (limit < 0) return InvalidArgument("limit must be >= 0");
-  Result<PaperQuery> q = PlanPaperQuery(query, match);
+  Result<PaperQuery> q = PlanPaperQuery(query, match, limit);
   if (!q.ok()) return q.status();
-  const double ec = q->ec;
-  const double sigma = q->sigma;
-  const std::string& key = q->key;
   std::vector<PaperCandidate> out;
-  if (key.empty() || limit == 0) return out;
+  if (q->key.empty()) return out;  // nothing can match, or nothing wanted
   // Walk the (settings, key, ec) index outwards from ec in both directions with the exact
   // criterion as a filter, so each side stops after `limit` matches (the union of both sides'
   // first `limit` holds the overall first `limit`).
@@ -964,22 +955,18 @@ Result<std::vector<PaperCandidate>> PostgresRepositoryImpl::FindPaperSimilarTop(
                                   : "m.ec < $3 AND m.ec >= $4 ORDER BY m.ec DESC LIMIT $6"),
                 PgParams()
                     .Text(settings)
-                    .Bytea(key)
-                    .Float8(ec)
-                    .Float8(side == 0 ? ec + sigma : ec - sigma)
-                    .Float8(sigma)
+                    .Bytea(q->key)
+                    .Float8(q->ec)
+                    .Float8(side == 0 ? q->ec + q->sigma : q->ec - q->sigma)
+                    .Float8(q->sigma)
                     .Int8(limit));
     if (!r.ok()) return r.status();
     for (int i = 0; i < r->rows(); ++i) {
-      // PaperQuery::Delta, as in FindPaperSimilar, so both agree to the bit.
-      const std::optional<double> delta = q->Delta(r->Double(i, 2), r->Double(i, 3));
-      if (delta) {
-        out.push_back({r->String(i, 0), r->String(i, 1), *delta});
-      }
+      // PaperQuery::Keep, as in FindPaperSimilar, so both agree to the bit.
+      q->Keep(r->String(i, 0), r->String(i, 1), r->Double(i, 2), r->Double(i, 3), out);
     }
   }
-  SortByDeltaEnergy(out);
-  if (out.size() > static_cast<std::size_t>(limit)) out.resize(limit);
+  q->Finish(out);
   return out;
 }
 

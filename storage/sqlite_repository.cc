@@ -830,11 +830,8 @@ Result<std::vector<PaperCandidate>> SqliteRepositoryImpl::FindPaperSimilar(const
                                                                            MajorMatch match) {
   Result<PaperQuery> q = PlanPaperQuery(query, match);
   if (!q.ok()) return q.status();
-  const double ec = q->ec;
-  const double sigma = q->sigma;
-  const std::string& key = q->key;
   std::vector<PaperCandidate> out;
-  if (key.empty()) return out;  // canonical match with an unmapped major joint: nothing matches
+  if (q->key.empty()) return out;  // nothing can match
 
   // The index (settings, key, ec) narrows to |ec diff| <= sigma_query; the exact criterion
   // (<= min of both spreads) is applied to that small range below.
@@ -843,17 +840,17 @@ Result<std::vector<PaperCandidate>> SqliteRepositoryImpl::FindPaperSimilar(const
   Lease lease = Acquire();
   Result<Statement> st = lease.db().Prepare(sql);
   if (!st.ok()) return st.status();
-  st->BindText(1, settings).BindText(2, key).BindDouble(3, ec - sigma).BindDouble(4, ec + sigma);
+  st->BindText(1, settings)
+      .BindText(2, q->key)
+      .BindDouble(3, q->ec - q->sigma)
+      .BindDouble(4, q->ec + q->sigma);
   for (;;) {
     Result<bool> row = st->Step();
     if (!row.ok()) return row.status();
     if (!*row) break;
-    const std::optional<double> delta = q->Delta(st->Double(2), st->Double(3));
-    if (delta) {
-      out.push_back({std::string(st->Text(0)), std::string(st->Text(1)), *delta});
-    }
+    q->Keep(std::string(st->Text(0)), std::string(st->Text(1)), st->Double(2), st->Double(3), out);
   }
-  SortByDeltaEnergy(out);
+  q->Finish(out);
   return out;
 }
 
@@ -1104,14 +1101,10 @@ Result<std::vector<std::optional<StoredClip>>> SqliteRepositoryImpl::GetClipsWit
 
 Result<std::vector<PaperCandidate>> SqliteRepositoryImpl::FindPaperSimilarTop(
     const Signature& query, MajorMatch match, int limit) {
-  if (limit < 0) return InvalidArgument("limit must be >= 0");
-  Result<PaperQuery> q = PlanPaperQuery(query, match);
+  Result<PaperQuery> q = PlanPaperQuery(query, match, limit);
   if (!q.ok()) return q.status();
-  const double ec = q->ec;
-  const double sigma = q->sigma;
-  const std::string& key = q->key;
   std::vector<PaperCandidate> out;
-  if (key.empty() || limit == 0) return out;
+  if (q->key.empty()) return out;  // nothing can match, or nothing wanted
   // Walk the (settings, key, ec) index outwards from ec in both directions, so the rows read
   // are the nearest in EC; stop each side once `limit` rows passed the criterion there (the
   // union of both sides' first `limit` holds the overall first `limit`).
@@ -1130,23 +1123,19 @@ Result<std::vector<PaperCandidate>> SqliteRepositoryImpl::FindPaperSimilarTop(
                                              : "m.ec < ?3 AND m.ec >= ?4 ORDER BY m.ec DESC"));
     if (!st.ok()) return st.status();
     st->BindText(1, settings)
-        .BindText(2, key)
-        .BindDouble(3, ec)
-        .BindDouble(4, side == 0 ? ec + sigma : ec - sigma);
+        .BindText(2, q->key)
+        .BindDouble(3, q->ec)
+        .BindDouble(4, side == 0 ? q->ec + q->sigma : q->ec - q->sigma);
     int taken = 0;
     while (taken < limit) {
       Result<bool> row = st->Step();
       if (!row.ok()) return row.status();
       if (!*row) break;
-      const std::optional<double> delta = q->Delta(st->Double(2), st->Double(3));
-      if (delta) {
-        out.push_back({std::string(st->Text(0)), std::string(st->Text(1)), *delta});
-        ++taken;
-      }
+      taken += q->Keep(std::string(st->Text(0)), std::string(st->Text(1)), st->Double(2),
+                       st->Double(3), out);
     }
   }
-  SortByDeltaEnergy(out);
-  if (out.size() > static_cast<std::size_t>(limit)) out.resize(limit);
+  q->Finish(out);
   return out;
 }
 
