@@ -1,4 +1,8 @@
 cmake_minimum_required(VERSION 3.25)
+# RelWithDebInfo (the default below) with line tables only (-g1): file:line in sanitizer reports,
+# backtraces and perf, at about a third less compile time than full -g on this code's gRPC and
+# protobuf headers (CI builds the tree twice). Set CMAKE_CXX_FLAGS_RELWITHDEBINFO for full -g.
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1 -DNDEBUG" CACHE STRING "Flags for RelWithDebInfo builds")
 project(motiondb VERSION 0.1.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
