@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <set>
 #include <string>
 
 #include "engine/ranking.h"
@@ -21,61 +20,93 @@ const char* SimilarityRuleName(SimilarityRule r) {
 
 namespace {
 
-// The key each joint is matched by: its name, or its canonical name ("" = cannot match).
-std::vector<std::string> Keys(const Signature& s, bool by_name) {
-  return by_name ? s.joint_names : s.mapping.canonical;
+using Keys = std::vector<std::string_view>;  // sorted, unique
+
+Keys SortedUnique(std::span<const std::string> v) {
+  Keys out(v.begin(), v.end());
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
 }
 
-std::set<std::string> MajorKeys(const Signature& s, const std::vector<std::string>& keys,
-                                const std::set<std::string>& shared) {
-  std::set<std::string> out;
-  if (s.grouping.clusters.empty()) return out;
-  for (int j : s.grouping.major().joints) {
-    if (shared.count(keys[j])) out.insert(keys[j]);
+bool Has(const Keys& keys, std::string_view k) {
+  return std::binary_search(keys.begin(), keys.end(), k);
+}
+
+// The keys of the major joints that are in `shared`, sorted and unique.
+Keys MajorKeys(const CompareSide& s, std::span<const std::string> keys, const Keys& shared) {
+  Keys out;
+  for (int j : s.major_joints) {
+    if (Has(shared, keys[j])) out.push_back(keys[j]);
   }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
   return out;
 }
 
 }  // namespace
 
+CompareSide SideOf(const Signature& s) {
+  CompareSide side;
+  side.joint_names = s.joint_names;
+  side.canonical = s.mapping.canonical;
+  side.rig = s.mapping.rig;
+  side.has_major = !s.grouping.clusters.empty();
+  if (side.has_major) {
+    const Cluster& m = s.grouping.major();
+    side.major_joints = m.joints;
+    side.major_energy = m.energy;
+    side.major_stddev = m.stddev;
+  }
+  return side;
+}
+
 Comparison Compare(const Signature& a, const Signature& b, SimilarityRule rule) {
-  Comparison c;
+  Comparison c = CompareSides(SideOf(a), SideOf(b), rule);
   c.distance = SignatureDistance(a, b);
-  if (a.grouping.clusters.empty() || b.grouping.clusters.empty()) return c;
+  return c;
+}
+
+// Sorted vectors of views instead of std::set<std::string>: the same sets, no string copies.
+Comparison CompareSides(const CompareSide& a, const CompareSide& b, SimilarityRule rule) {
+  Comparison c;
+  if (!a.has_major || !b.has_major) return c;
 
   // Same rig family (at least half of the smaller skeleton's names shared): match by name.
-  const std::set<std::string> names_b(b.joint_names.begin(), b.joint_names.end());
+  const Keys names_b = SortedUnique(b.joint_names);
   std::size_t shared_names = 0;
-  for (const std::string& n : a.joint_names) shared_names += names_b.count(n);
+  for (const std::string& n : a.joint_names) shared_names += Has(names_b, n) ? 1 : 0;
   const std::size_t smaller = std::min(a.joint_names.size(), b.joint_names.size());
   const bool by_name = shared_names > 0 && 2 * shared_names >= smaller;
   c.cross_rig = !by_name;
-  c.mapping = by_name ? "name" : "canonical:" + a.mapping.rig + "->" + b.mapping.rig;
+  if (by_name) {
+    c.mapping = "name";
+  } else {
+    c.mapping.reserve(12 + a.rig.size() + b.rig.size());
+    c.mapping.append("canonical:").append(a.rig).append("->").append(b.rig);
+  }
 
-  const std::vector<std::string> ka = Keys(a, by_name);
-  const std::vector<std::string> kb = Keys(b, by_name);
-  const std::set<std::string> set_a(ka.begin(), ka.end());
-  const std::set<std::string> set_b(kb.begin(), kb.end());
-  std::set<std::string> shared;
-  for (const std::string& k : set_a) {
-    if (!k.empty() && set_b.count(k)) shared.insert(k);
+  const std::span<const std::string> ka = by_name ? a.joint_names : a.canonical;
+  const std::span<const std::string> kb = by_name ? b.joint_names : b.canonical;
+  const Keys set_b = by_name ? names_b : SortedUnique(kb);
+  Keys shared;
+  for (std::string_view key : SortedUnique(ka)) {
+    if (!key.empty() && Has(set_b, key)) shared.push_back(key);
   }
   for (std::size_t i = 0; i < ka.size(); ++i) {
-    if (!shared.count(ka[i])) c.unmatched_joints.push_back("a:" + a.joint_names[i]);
+    if (!Has(shared, ka[i])) c.unmatched_joints.push_back("a:" + a.joint_names[i]);
   }
   for (std::size_t i = 0; i < kb.size(); ++i) {
-    if (!shared.count(kb[i])) c.unmatched_joints.push_back("b:" + b.joint_names[i]);
+    if (!Has(shared, kb[i])) c.unmatched_joints.push_back("b:" + b.joint_names[i]);
   }
 
-  const Cluster& ma = a.grouping.major();
-  const Cluster& mb = b.grouping.major();
-  c.delta_energy = std::abs(ma.energy - mb.energy);
-  const bool close = c.delta_energy <= std::min(ma.stddev, mb.stddev);
+  c.delta_energy = std::abs(a.major_energy - b.major_energy);
+  const bool close = c.delta_energy <= std::min(a.major_stddev, b.major_stddev);
   if (rule == SimilarityRule::kCardinality) {
-    c.similar = close && ma.joints.size() == mb.joints.size();
+    c.similar = close && a.major_joints.size() == b.major_joints.size();
   } else {
-    const std::set<std::string> major_a = MajorKeys(a, ka, shared);
-    const std::set<std::string> major_b = MajorKeys(b, kb, shared);
+    const Keys major_a = MajorKeys(a, ka, shared);
+    const Keys major_b = MajorKeys(b, kb, shared);
     c.similar = close && !major_a.empty() && major_a == major_b;
   }
   return c;

@@ -8,7 +8,9 @@
 // then by SignatureDistance ascending.
 #pragma once
 
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "engine/signature.h"
@@ -36,6 +38,24 @@ struct Comparison {
 
 Comparison Compare(const Signature& a, const Signature& b,
                    SimilarityRule rule = SimilarityRule::kJoints);
+
+// What Compare reads of one signature besides its features, as views: a caller that keeps
+// these fields in another form (the server's in-memory clip store) compares without building
+// a Signature. The pointed-to data must outlive the call.
+struct CompareSide {
+  std::span<const std::string> joint_names;
+  std::span<const std::string> canonical;  // JointMapping::canonical, per joint
+  std::string_view rig;                    // JointMapping::rig
+  bool has_major = false;                  // grouping.clusters not empty
+  std::span<const int> major_joints;       // grouping.major().joints
+  double major_energy = 0;
+  double major_stddev = 0;
+};
+CompareSide SideOf(const Signature& s);
+// Compare without the distance (left 0; the caller knows its own): the same verdict,
+// delta_energy, mapping and unmatched joints as Compare(a, b, rule).
+Comparison CompareSides(const CompareSide& a, const CompareSide& b,
+                        SimilarityRule rule = SimilarityRule::kJoints);
 
 // Distance for ranking, pairwise: FusedDistance (ranking.h) of the signatures' feature vectors
 // with DefaultRankingScales() (a group missing from a shorter, older vector counts 0).

@@ -15,16 +15,20 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <optional>
+#include <random>
 #include <thread>
-#include <unordered_map>
 
 #include "engine/raw_bytes.h"
+#include "server/clip_store.h"
+#include "server/feature_file.h"
 #include "server/paper_index.h"
 #include "storage/schema.h"
 
@@ -68,8 +72,12 @@ std::string ToId(const Key& key) {
   return id;
 }
 
-constexpr std::uint32_t kMetaMagic = 0x4d414e4e;   // "NNAM"
-constexpr std::uint32_t kMetaFormat = 2;           // 2: with the .codes file
+constexpr std::uint32_t kMetaMagic = 0x4d414e4e;  // "NNAM"
+constexpr std::uint32_t kMetaFormat =
+    3;  // 2: with the .codes file; 3: token, store, paper, features
+constexpr std::uint32_t kMetaFormatCodes = 2;      // still read: the other files are derived
+constexpr std::uint32_t kSideMagic = 0x45444953;   // "SIDE": the header of .store and .paper
+constexpr std::size_t kStoreBatch = 512;           // clips read per GetClipsWithSignature
 constexpr std::uint32_t kCodesMagic = 0x53444f43;  // "CODS"
 constexpr std::uint32_t kCodesFormat = 1;
 
@@ -88,6 +96,66 @@ Result<std::string> ReadWholeFile(const std::string& path) {
   return data;
 }
 
+std::uint64_t NewToken() {
+  std::random_device rd;
+  return (std::uint64_t{rd()} << 32) ^ rd() ^
+         static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
+}
+
+// The label of every clip id, by open addressing over the labels (4 bytes a slot, at most half
+// full): the keys themselves stay in Graph::keys. At a million clips 8 MB instead of the ~70
+// MB of an unordered_map of 32-byte keys.
+class LabelTable {
+ public:
+  static constexpr std::uint32_t kEmpty = 0xffffffffu;
+  std::optional<std::uint32_t> Find(const Key& k, const std::vector<Key>& keys) const {
+    if (slots_.empty()) return std::nullopt;
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t i = KeyHash()(k) & mask;; i = (i + 1) & mask) {
+      const std::uint32_t l = slots_[i];
+      if (l == kEmpty) return std::nullopt;
+      if (keys[l] == k) return l;
+    }
+  }
+  // `label` is new and keys[label] == k.
+  void Insert(std::uint32_t label, const std::vector<Key>& keys) {
+    if (2 * (used_ + 1) > slots_.size()) Grow(keys, std::max<std::size_t>(1024, 4 * (used_ + 1)));
+    Place(label, keys);
+    ++used_;
+  }
+  void Reserve(std::size_t n, const std::vector<Key>& keys) {
+    if (2 * n > slots_.size()) Grow(keys, 2 * n);
+  }
+
+ private:
+  void Place(std::uint32_t label, const std::vector<Key>& keys) {
+    const std::size_t mask = slots_.size() - 1;
+    std::size_t i = KeyHash()(keys[label]) & mask;
+    while (slots_[i] != kEmpty) i = (i + 1) & mask;
+    slots_[i] = label;
+  }
+  void Grow(const std::vector<Key>& keys, std::size_t at_least) {
+    std::size_t cap = 1024;
+    while (cap < at_least) cap *= 2;
+    std::vector<std::uint32_t> old(cap, kEmpty);
+    old.swap(slots_);
+    for (std::uint32_t l : old) {
+      if (l != kEmpty) Place(l, keys);
+    }
+  }
+  std::vector<std::uint32_t> slots_;
+  std::size_t used_ = 0;
+};
+
+// The .store and .paper files start with the index's token and label count, so a file left
+// by another index or a crash between Save's renames is not taken for this one's.
+struct SideHeader {
+  std::uint32_t magic = kSideMagic;
+  std::uint32_t reserved = 0;
+  std::uint64_t token = 0;
+  std::uint64_t count = 0;
+};
+
 }  // namespace
 
 // The HNSW graph and the clip id of every label (labels are dense: 0, 1, 2, ... in insertion
@@ -99,9 +167,14 @@ struct AnnIndex::Graph {
   std::vector<Key> keys;            // by label
   std::vector<std::uint8_t> codes;  // by label, code_size bytes each
   std::size_t code_size = 0;
-  PaperIndex paper;                                        // by label
-  std::unordered_map<Key, std::uint32_t, KeyHash> labels;  // by key
+  PaperIndex paper;      // by label
+  ClipStore store;       // by label
+  FeatureFile features;  // by label; not open: no file (the caller reads the repository)
+  LabelTable labels;     // by key
   std::size_t live = 0;
+  bool IsLive(std::uint32_t label) const {
+    return label < keys.size() && !hnsw->isMarkedDeleted(hnsw->label_lookup_.at(label));
+  }
 };
 
 AnnIndex::AnnIndex() = default;
@@ -125,10 +198,23 @@ bool AnnIndex::dirty() const { return dirty_.load(); }
 Result<std::unique_ptr<AnnIndex>> AnnIndex::Build(Repository& repo,
                                                   const SignatureSettings& settings,
                                                   const AnnOptions& options,
-                                                  const std::function<bool()>& cancelled) {
+                                                  const std::function<bool()>& cancelled,
+                                                  const std::string& base) {
   std::unique_ptr<AnnIndex> index(new AnnIndex());
   index->settings_ = settings;
   index->options_ = options;
+  index->base_ = base;
+  index->token_ = NewToken();
+  // The exact rows go to a file of this build's own (Save renames it into place).
+  std::unique_ptr<FeatureFile::Writer> rows;
+  if (!base.empty() && options.keep_answers) {
+    char suffix[48];
+    std::snprintf(suffix, sizeof suffix, ".features.build-%016llx",
+                  static_cast<unsigned long long>(index->token_));
+    auto w = FeatureFile::Writer::Create(base + suffix, FlatFeatureSize(), index->token_);
+    if (!w.ok()) return w.status();
+    rows = std::move(*w);
+  }
   // One pass over the snapshot: the first fit_sample rows (ids are SHA-256, so the first by id
   // are a random sample) fit the embedding; every row is projected as it streams.
   std::vector<std::vector<double>> sample;
@@ -151,6 +237,7 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Build(Repository& repo,
     if (static_cast<int>(row.features.size()) != FlatFeatureSize()) {
       return Status::Ok();  // an older layout (v1 signature): not ranked by this index
     }
+    if (rows) MOTIONDB_RETURN_IF_ERROR(rows->Write(keys.size(), row.features));
     keys.push_back(key);
     if (!fitted) {
       sample.emplace_back(row.features.begin(), row.features.end());
@@ -208,9 +295,10 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Build(Repository& repo,
   // The graph holds its own copy of the embeddings: free these (160 MB at a million clips)
   // before the label map and the paper rows are built, to keep the peak lower.
   std::vector<float>().swap(vectors);
-  graph->labels.reserve(n);
-  for (std::size_t i = 0; i < n; ++i) graph->labels.emplace(keys[i], static_cast<std::uint32_t>(i));
   graph->keys = std::move(keys);
+  graph->labels.Reserve(n, graph->keys);
+  for (std::size_t i = 0; i < n; ++i)
+    graph->labels.Insert(static_cast<std::uint32_t>(i), graph->keys);
   graph->codes = std::move(codes);
   graph->code_size = index->embedding_.code_size();
   graph->live = n;
@@ -219,19 +307,92 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Build(Repository& repo,
   index->dirty_ = true;
   // A later snapshot than the features': a clip changed in between is in the feature_changes
   // log after seq, so CatchUp re-reads both its features and its row.
+  if (rows) {
+    auto file = rows->Finish(n);
+    if (!file.ok()) return file.status();
+    index->graph_->features = std::move(*file);
+  }
+  index->features_filled_ = true;
   MOTIONDB_RETURN_IF_ERROR(index->FillPaperIndex(repo));
+  if (options.keep_answers) MOTIONDB_RETURN_IF_ERROR(index->FillStore(repo));
+  index->store_filled_ = true;
   return index;
+}
+
+std::optional<std::uint32_t> AnnIndex::LiveLabel(const std::string& id) const {
+  Key key;
+  if (!ToKey(id, key)) return std::nullopt;
+  const Graph& g = *graph_;
+  const std::optional<std::uint32_t> label = g.labels.Find(key, g.keys);
+  if (!label || !g.IsLive(*label)) return std::nullopt;
+  return label;
+}
+
+Status AnnIndex::FillStore(Repository& repo) {
+  Graph& g = *graph_;
+  std::vector<std::string> ids;
+  std::vector<std::uint32_t> labels;
+  bool reserved = false;
+  auto flush = [&]() -> Status {
+    if (ids.empty()) return Status::Ok();
+    auto clips = repo.GetClipsWithSignature(ids, settings_);
+    if (!clips.ok()) return clips.status();
+    std::size_t name_bytes = 0;
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      if (!(*clips)[i]) continue;  // deleted meanwhile
+      g.store.Put(labels[i], *(*clips)[i]);
+      name_bytes += (*clips)[i]->info.name.size();
+    }
+    if (!reserved) {
+      // From the first batch: the names of all, with 10 % to spare.
+      g.store.Reserve(g.keys.size(),
+                      name_bytes * g.live / std::max<std::size_t>(ids.size(), 1) * 11 / 10);
+      reserved = true;
+    }
+    ids.clear();
+    labels.clear();
+    return Status::Ok();
+  };
+  for (std::uint32_t label = 0; label < g.keys.size(); ++label) {
+    if (!g.IsLive(label)) continue;
+    ids.push_back(ToId(g.keys[label]));
+    labels.push_back(label);
+    if (ids.size() == kStoreBatch) MOTIONDB_RETURN_IF_ERROR(flush());
+  }
+  MOTIONDB_RETURN_IF_ERROR(flush());
+  store_filled_ = true;
+  return Status::Ok();
+}
+
+Status AnnIndex::FillFeatures(Repository& repo) {
+  Graph& g = *graph_;
+  features_filled_ = true;
+  if (base_.empty()) return Status::Ok();  // no file: the caller reads the repository
+  char suffix[48];
+  std::snprintf(suffix, sizeof suffix, ".features.derive-%016llx",
+                static_cast<unsigned long long>(token_));
+  auto w = FeatureFile::Writer::Create(base_ + suffix, FlatFeatureSize(), token_);
+  if (!w.ok()) return w.status();
+  Status s = repo.ForEachFeatures(settings_, [&](const FeatureRow& row) -> Status {
+    Key key;
+    if (!ToKey(row.clip_id, key)) return Status::Ok();
+    const std::optional<std::uint32_t> label = g.labels.Find(key, g.keys);
+    if (!label || static_cast<int>(row.features.size()) != FlatFeatureSize()) return Status::Ok();
+    return (*w)->Write(*label, row.features);
+  });
+  if (!s.ok()) return s;
+  auto file = (*w)->Finish(g.keys.size());
+  if (!file.ok()) return file.status();
+  g.features = std::move(*file);
+  return Status::Ok();
 }
 
 Status AnnIndex::FillPaperIndex(Repository& repo) {
   Graph& g = *graph_;
   Status s = repo.ForEachMajor(settings_, [&](const MajorRow& row) -> Status {
-    Key key;
-    if (!ToKey(row.clip_id, key)) return Status::Ok();
-    auto it = g.labels.find(key);
-    if (it == g.labels.end()) return Status::Ok();  // not indexed (yet)
-    if (g.hnsw->isMarkedDeleted(g.hnsw->label_lookup_.at(it->second))) return Status::Ok();
-    g.paper.Put(it->second, row);
+    const std::optional<std::uint32_t> label = LiveLabel(row.clip_id);
+    if (!label) return Status::Ok();  // not indexed (yet), or deleted
+    g.paper.Put(*label, row);
     return Status::Ok();
   });
   if (s.code() == StatusCode::kFailedPrecondition) {
@@ -244,8 +405,39 @@ Status AnnIndex::FillPaperIndex(Repository& repo) {
   return s;
 }
 
-Status AnnIndex::Save(const std::string& base) const {
-  std::shared_lock lock(mu_);
+namespace {
+
+Status WriteSideFile(const std::string& path, std::uint64_t token, std::uint64_t count,
+                     const std::function<Status(std::ostream&)>& body) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  SideHeader h;
+  h.token = token;
+  h.count = count;
+  out.write(reinterpret_cast<const char*>(&h), sizeof h);
+  MOTIONDB_RETURN_IF_ERROR(body(out));
+  out.close();
+  if (!out) return Unavailable("writing " + path + " failed");
+  return Status::Ok();
+}
+
+// The stream positioned after a matching header, or an error (the part is derived again).
+Result<std::unique_ptr<std::ifstream>> OpenSideFile(const std::string& path, std::uint64_t token,
+                                                    std::uint64_t count) {
+  auto in = std::make_unique<std::ifstream>(path, std::ios::binary);
+  if (!*in) return NotFound("no file " + path);
+  SideHeader h;
+  in->read(reinterpret_cast<char*>(&h), sizeof h);
+  if (!*in || h.magic != kSideMagic || h.token != token || h.count != count) {
+    return InvalidArgument(path + ": not of this index");
+  }
+  return in;
+}
+
+}  // namespace
+
+Status AnnIndex::Save(const std::string& base) {
+  std::unique_lock lock(mu_);
+  const std::uint64_t count = graph_->keys.size();
   std::string meta;
   Put(meta, kMetaMagic);
   Put(meta, kMetaFormat);
@@ -253,13 +445,15 @@ Status AnnIndex::Save(const std::string& base) const {
   Put(meta, static_cast<std::uint32_t>(key.size()));
   meta += key;
   Put(meta, seq_.load());
+  Put(meta, token_);
   const std::string emb = embedding_.Serialize();
   Put(meta, static_cast<std::uint64_t>(emb.size()));
   meta += emb;
-  Put(meta, static_cast<std::uint64_t>(graph_->keys.size()));
+  Put(meta, count);
   for (const Key& k : graph_->keys) meta.append(reinterpret_cast<const char*>(k.data()), 32);
   const std::string hnsw_tmp = base + ".hnsw.tmp", meta_tmp = base + ".meta.tmp",
-                    codes_tmp = base + ".codes.tmp";
+                    codes_tmp = base + ".codes.tmp", store_tmp = base + ".store.tmp",
+                    paper_tmp = base + ".paper.tmp";
   try {
     graph_->hnsw->saveIndex(hnsw_tmp);
   } catch (const std::exception& e) {
@@ -269,7 +463,7 @@ Status AnnIndex::Save(const std::string& base) const {
     std::string header;
     Put(header, kCodesMagic);
     Put(header, kCodesFormat);
-    Put(header, static_cast<std::uint64_t>(graph_->keys.size()));
+    Put(header, count);
     Put(header, static_cast<std::uint32_t>(graph_->code_size));
     std::ofstream out(codes_tmp, std::ios::binary | std::ios::trunc);
     out.write(header.data(), static_cast<std::streamsize>(header.size()));
@@ -278,6 +472,20 @@ Status AnnIndex::Save(const std::string& base) const {
     out.close();
     if (!out) return Unavailable("writing " + codes_tmp + " failed");
   }
+  // A part not filled (yet) is not written: Load then derives it again.
+  const bool store = store_filled_ && options_.keep_answers,
+             paper = paper_filled_ && paper_supported_;
+  if (store) {
+    MOTIONDB_RETURN_IF_ERROR(WriteSideFile(
+        store_tmp, token_, count, [&](std::ostream& out) { return graph_->store.Write(out); }));
+  }
+  if (paper) {
+    MOTIONDB_RETURN_IF_ERROR(WriteSideFile(paper_tmp, token_, count, [&](std::ostream& out) {
+      const std::string bytes = graph_->paper.Serialize();
+      out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+      return Status::Ok();
+    }));
+  }
   {
     std::ofstream out(meta_tmp, std::ios::binary | std::ios::trunc);
     out.write(meta.data(), static_cast<std::streamsize>(meta.size()));
@@ -285,12 +493,25 @@ Status AnnIndex::Save(const std::string& base) const {
     if (!out) return Unavailable("writing " + meta_tmp + " failed");
   }
   std::error_code ec;
-  // The graph and codes first: a crash between the renames leaves the old meta with newer
-  // files, which Load refuses when the label counts differ (the caller rebuilds); with equal
-  // counts the old meta's seq only makes CatchUp replay changes again, which is idempotent.
+  // The meta last: a crash between the renames leaves the old meta with newer files, which
+  // Load refuses when the label counts (or the token) differ (the graph and codes: the caller
+  // rebuilds; the other parts: derived again); with equal counts the old meta's seq only makes
+  // CatchUp replay changes again, which is idempotent.
   std::filesystem::rename(hnsw_tmp, base + ".hnsw", ec);
   if (!ec) std::filesystem::rename(codes_tmp, base + ".codes", ec);
-  if (!ec) std::filesystem::rename(meta_tmp, base + ".meta", ec);
+  if (!ec && store) std::filesystem::rename(store_tmp, base + ".store", ec);
+  if (!ec && paper) std::filesystem::rename(paper_tmp, base + ".paper", ec);
+  if (ec) return Unavailable("renaming the candidate index into " + base + ": " + ec.message());
+  if (graph_->features.is_open()) {
+    MOTIONDB_RETURN_IF_ERROR(graph_->features.SaveTo(base + ".features", count, token_));
+  }
+  // A part not written must not outlive this save: an older file of the same token and count
+  // would be taken for this state.
+  if (!store) std::filesystem::remove(base + ".store", ec);
+  if (!paper) std::filesystem::remove(base + ".paper", ec);
+  if (!graph_->features.is_open()) std::filesystem::remove(base + ".features", ec);
+  ec.clear();
+  std::filesystem::rename(meta_tmp, base + ".meta", ec);
   if (ec) return Unavailable("renaming the candidate index into " + base + ": " + ec.message());
   dirty_ = false;
   return Status::Ok();
@@ -304,8 +525,9 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
   if (!std::filesystem::exists(base + ".hnsw")) return NotFound("no file " + base + ".hnsw");
   std::string_view in = *meta_bytes;
   std::uint32_t magic = 0, format = 0, key_size = 0;
-  if (!Get(in, magic) || magic != kMetaMagic || !Get(in, format) || format != kMetaFormat ||
-      !Get(in, key_size) || in.size() < key_size) {
+  if (!Get(in, magic) || magic != kMetaMagic || !Get(in, format) ||
+      (format != kMetaFormat && format != kMetaFormatCodes) || !Get(in, key_size) ||
+      in.size() < key_size) {
     return InvalidArgument(base + ".meta: not a candidate index of this format");
   }
   if (in.substr(0, key_size) != settings.Key()) {
@@ -315,9 +537,13 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
   std::unique_ptr<AnnIndex> index(new AnnIndex());
   index->settings_ = settings;
   index->options_ = options;
+  index->base_ = base;
   std::int64_t seq = 0;
   std::uint64_t emb_size = 0, count = 0;
-  if (!Get(in, seq) || !Get(in, emb_size) || in.size() < emb_size) {
+  // Format 2 (no token): a new token, and the other parts are derived from the database.
+  index->token_ = NewToken();
+  if (!Get(in, seq) || (format == kMetaFormat && !Get(in, index->token_)) || !Get(in, emb_size) ||
+      in.size() < emb_size) {
     return InvalidArgument(base + ".meta: truncated");
   }
   auto emb = CandidateEmbedding::Deserialize(in.substr(0, emb_size));
@@ -363,9 +589,38 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
       return InvalidArgument(base + ".codes: truncated or too long");
     }
   }
-  graph->labels.reserve(count);
+  graph->labels.Reserve(count, graph->keys);
   for (std::uint64_t i = 0; i < count; ++i)
-    graph->labels.emplace(graph->keys[i], static_cast<std::uint32_t>(i));
+    graph->labels.Insert(static_cast<std::uint32_t>(i), graph->keys);
+  if (!options.keep_answers) {
+    index->store_filled_ = index->features_filled_ = true;  // not kept: nothing to derive
+  }
+  // The parts that fail to open or do not match are derived again by the first CatchUp.
+  if (format == kMetaFormat) {
+    if (auto in_paper = OpenSideFile(base + ".paper", index->token_, count); in_paper.ok()) {
+      std::string bytes((std::istreambuf_iterator<char>(**in_paper)),
+                        std::istreambuf_iterator<char>());
+      auto paper = PaperIndex::Deserialize(bytes);
+      if (paper.ok()) {
+        graph->paper = std::move(*paper);
+        index->paper_filled_ = true;
+      }
+    }
+  }
+  if (format == kMetaFormat && options.keep_answers) {
+    if (auto in_store = OpenSideFile(base + ".store", index->token_, count); in_store.ok()) {
+      auto store = ClipStore::Read(**in_store);
+      if (store.ok()) {
+        graph->store = std::move(*store);
+        index->store_filled_ = true;
+      }
+    }
+    auto rows = FeatureFile::Open(base + ".features", FlatFeatureSize(), count, index->token_);
+    if (rows.ok()) {
+      graph->features = std::move(*rows);
+      index->features_filled_ = true;
+    }
+  }
   // hnswlib 0.6.2's loadIndex leaves num_deleted_ unset; the marks themselves are in the file.
   std::size_t deleted = 0;
   for (std::uint64_t i = 0; i < count; ++i) deleted += graph->hnsw->isMarkedDeleted(i) ? 1 : 0;
@@ -377,7 +632,8 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
 }
 
 Status AnnIndex::Upsert(const std::string& id, std::span<const double> features,
-                        const std::optional<MajorRow>& major) {
+                        const std::optional<MajorRow>& major,
+                        const std::optional<StoredClip>& clip) {
   Key key;
   if (!ToKey(id, key)) return Internal("clip id is not hex: " + id);
   if (static_cast<int>(features.size()) != FlatFeatureSize()) {
@@ -386,20 +642,30 @@ Status AnnIndex::Upsert(const std::string& id, std::span<const double> features,
   }
   const std::vector<float> v = embedding_.Project(features);
   Graph& g = *graph_;
-  auto it = g.labels.find(key);
+  const std::optional<std::uint32_t> found = g.labels.Find(key, g.keys);
+  auto keep_rest = [&](std::uint32_t label) {
+    if (g.features.is_open()) g.features.Set(label, features);
+    if (clip) {
+      g.store.Put(label, *clip);
+    } else {
+      g.store.Remove(label);  // not readable: the caller reads it from the repository
+    }
+  };
   try {
-    if (it != g.labels.end()) {
-      const auto internal = g.hnsw->label_lookup_.at(it->second);
+    if (found) {
+      const std::uint32_t label = *found;
+      const auto internal = g.hnsw->label_lookup_.at(label);
       const bool was_deleted = g.hnsw->isMarkedDeleted(internal);
-      g.hnsw->addPoint(v.data(), it->second);  // updates the vector, clears the deleted mark
+      g.hnsw->addPoint(v.data(), label);  // updates the vector, clears the deleted mark
       embedding_.Encode(
-          features, std::span<std::uint8_t>(g.codes.data() + std::size_t{it->second} * g.code_size,
-                                            g.code_size));
+          features,
+          std::span<std::uint8_t>(g.codes.data() + std::size_t{label} * g.code_size, g.code_size));
       if (major) {
-        g.paper.Put(it->second, *major);
+        g.paper.Put(label, *major);
       } else {
-        g.paper.Remove(it->second);
+        g.paper.Remove(label);
       }
+      keep_rest(label);
       if (was_deleted) ++g.live;
       return Status::Ok();
     }
@@ -413,8 +679,9 @@ Status AnnIndex::Upsert(const std::string& id, std::span<const double> features,
         features,
         std::span<std::uint8_t>(g.codes.data() + std::size_t{label} * g.code_size, g.code_size));
     g.keys.push_back(key);
-    g.labels.emplace(key, label);
+    g.labels.Insert(label, g.keys);
     if (major) g.paper.Put(label, *major);
+    keep_rest(label);
     ++g.live;
   } catch (const std::exception& e) {
     return ResourceExhausted(std::string("candidate index insert: ") + e.what());
@@ -426,21 +693,25 @@ void AnnIndex::Remove(const std::string& id) {
   Key key;
   if (!ToKey(id, key)) return;
   Graph& g = *graph_;
-  auto it = g.labels.find(key);
-  if (it == g.labels.end()) return;
-  const auto internal = g.hnsw->label_lookup_.at(it->second);
-  if (g.hnsw->isMarkedDeleted(internal)) return;
-  g.hnsw->markDelete(it->second);
-  g.paper.Remove(it->second);
+  const std::optional<std::uint32_t> label = g.labels.Find(key, g.keys);
+  if (!label || !g.IsLive(*label)) return;
+  g.hnsw->markDelete(*label);
+  g.paper.Remove(*label);
+  g.store.Remove(*label);
   --g.live;
 }
 
 Result<std::size_t> AnnIndex::CatchUp(Repository& repo) {
   std::lock_guard serial(catch_up_mu_);
   {
-    // After Load: the paper-criterion rows are not persisted; read them once.
+    // After Load: the parts the files did not hold (an older format, a damaged or missing
+    // file) are read once. The index is not handed out yet, so holding the lock is free.
     std::unique_lock lock(mu_);
+    const bool derive = !paper_filled_ || !store_filled_ || !features_filled_;
     if (!paper_filled_) MOTIONDB_RETURN_IF_ERROR(FillPaperIndex(repo));
+    if (!store_filled_) MOTIONDB_RETURN_IF_ERROR(FillStore(repo));
+    if (!features_filled_) MOTIONDB_RETURN_IF_ERROR(FillFeatures(repo));
+    if (derive) dirty_ = true;  // saved with the parts next time
   }
   Result<Repository::FeatureChanges> changes = repo.FeatureChangesSince(settings_, seq_.load());
   if (!changes.ok()) return changes.status();
@@ -456,12 +727,16 @@ Result<std::size_t> AnnIndex::CatchUp(Repository& repo) {
       std::vector<std::optional<MajorRow>>(changes->clip_ids.size());
   if (paper_supported_) majors = repo.GetMajors(settings_, changes->clip_ids);
   if (!majors.ok()) return majors.status();
+  Result<std::vector<std::optional<StoredClip>>> clips =
+      std::vector<std::optional<StoredClip>>(changes->clip_ids.size());
+  if (options_.keep_answers) clips = repo.GetClipsWithSignature(changes->clip_ids, settings_);
+  if (!clips.ok()) return clips.status();
   {
     std::unique_lock lock(mu_);
     for (std::size_t i = 0; i < changes->clip_ids.size(); ++i) {
       const std::string& id = changes->clip_ids[i];
       if ((*rows)[i]) {
-        MOTIONDB_RETURN_IF_ERROR(Upsert(id, *(*rows)[i], (*majors)[i]));
+        MOTIONDB_RETURN_IF_ERROR(Upsert(id, *(*rows)[i], (*majors)[i], (*clips)[i]));
       } else {
         Remove(id);
       }
@@ -534,16 +809,67 @@ std::vector<std::optional<double>> AnnIndex::ApproxDistances(
   std::shared_lock lock(mu_);
   const Graph& g = *graph_;
   for (std::size_t i = 0; i < ids.size(); ++i) {
-    Key key;
-    if (!ToKey(ids[i], key)) continue;
-    auto it = g.labels.find(key);
-    if (it == g.labels.end()) continue;
-    if (g.hnsw->isMarkedDeleted(g.hnsw->label_lookup_.at(it->second))) continue;
+    const std::optional<std::uint32_t> label = LiveLabel(ids[i]);
+    if (!label) continue;
     out[i] = embedding_.ApproxFusedDistance(
-        features, std::span<const std::uint8_t>(
-                      g.codes.data() + std::size_t{it->second} * g.code_size, g.code_size));
+        features, std::span<const std::uint8_t>(g.codes.data() + std::size_t{*label} * g.code_size,
+                                                g.code_size));
   }
   return out;
+}
+
+std::optional<Signature> AnnIndex::QuerySignature(const std::string& id) const {
+  std::shared_lock lock(mu_);
+  const Graph& g = *graph_;
+  const std::optional<std::uint32_t> label = LiveLabel(id);
+  if (!label || !g.store.Has(*label)) return std::nullopt;
+  std::vector<double> features(FlatFeatureSize());
+  if (!g.features.Read(*label, features)) return std::nullopt;
+  Signature s = g.store.QuerySignature(*label);
+  s.features = std::move(features);
+  return s;
+}
+
+std::vector<std::optional<double>> AnnIndex::ExactDistances(
+    std::span<const double> features, std::span<const std::string> ids) const {
+  std::vector<std::optional<double>> out(ids.size());
+  std::vector<double> row(FlatFeatureSize());
+  std::shared_lock lock(mu_);
+  const Graph& g = *graph_;
+  if (!g.features.is_open()) return out;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const std::optional<std::uint32_t> label = LiveLabel(ids[i]);
+    if (!label || !g.features.Read(*label, row)) continue;
+    out[i] = FusedDistance(features, row, embedding_.scales());
+  }
+  return out;
+}
+
+std::vector<std::optional<AnnIndex::Described>> AnnIndex::Describe(const Signature& query,
+                                                                   std::span<const std::string> ids,
+                                                                   SimilarityRule rule) const {
+  std::vector<std::optional<Described>> out(ids.size());
+  const CompareSide q = SideOf(query);
+  std::shared_lock lock(mu_);
+  const Graph& g = *graph_;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const std::optional<std::uint32_t> label = LiveLabel(ids[i]);
+    if (!label || !g.store.Has(*label)) continue;
+    Described d{g.store.Info(*label), CompareSides(q, g.store.Side(*label), rule)};
+    d.info.id = ids[i];
+    out[i] = std::move(d);
+  }
+  return out;
+}
+
+std::size_t AnnIndex::stored_clips() const {
+  std::shared_lock lock(mu_);
+  return graph_->store.size();
+}
+
+bool AnnIndex::has_feature_rows() const {
+  std::shared_lock lock(mu_);
+  return graph_->features.is_open();
 }
 
 }  // namespace motiondb::server

@@ -9,11 +9,22 @@
 // feature, 208 bytes a clip), so Search scores its candidates by an approximate fused distance
 // without reading their features from the database; callers re-rank the best few exactly.
 //
+// It also keeps what a query's answer needs, so that a large library's FindSimilar reads
+// nothing from the database when the query is a stored clip: every clip's ClipInfo and the
+// fields Compare reads (clip_store.h, ~72 bytes + the name a clip), and every clip's exact
+// feature row in a file beside the database (feature_file.h; the exact re-rank reads 15 rows
+// with one pread each). A clip missing from either (a backend without a file, a clip caught
+// up from the log whose rows were not readable) is read from the repository by the caller.
+//
 // Persistence: Save writes <base>.meta (embedding, clip ids by label, the last feature change
-// covered), <base>.hnsw (the graph) and <base>.codes (the feature codes by label) next to the
-// database; Load reads them back without
-// touching the signatures. The database's feature_changes log (schema v4) says what changed
-// since: CatchUp re-reads those clips' features and inserts, replaces or marks deleted.
+// covered, the index's token), <base>.hnsw (the graph), <base>.codes (the feature codes by
+// label), <base>.store (clip_store.h), <base>.paper (paper_index.h) and <base>.features
+// (feature_file.h) next to the database; Load reads them back without touching the
+// signatures. The last four carry the meta's token and label count: one that does not match
+// (damaged, older, or left by a crash between the renames) is derived again from the database
+// at the first CatchUp, as are those of a format-2 index (session 3's files). The database's
+// feature_changes log (schema v4) says what changed since: CatchUp re-reads those clips' features
+// and inserts, replaces or marks deleted.
 //
 // Thread-safe: Search runs concurrently with other searches; CatchUp serialises with itself
 // and takes an exclusive lock only while it edits the graph.
@@ -31,6 +42,7 @@
 #include <vector>
 
 #include "engine/candidate_embedding.h"
+#include "engine/similarity.h"
 #include "engine/status.h"
 #include "storage/repository.h"
 
@@ -43,6 +55,10 @@ struct AnnOptions {
   int ef_search = 160;        // HNSW query beam (>= the candidates asked for)
   int fit_sample = 4096;      // clips the embedding is fitted on (the first by id: random)
   int build_threads = 2;      // insertion threads for Build (hnswlib locks per node)
+  // Keep the clip store and the feature rows (the answers from memory). false: every answer
+  // reads its results from the repository, as before they existed (for comparisons and
+  // tests; RankingCache sets it from MOTIONDB_ANN_CLIP_STORE=0).
+  bool keep_answers = true;
 };
 
 class AnnIndex {
@@ -52,19 +68,27 @@ class AnnIndex {
   AnnIndex& operator=(const AnnIndex&) = delete;
 
   // Builds over every signature with `settings` (one snapshot); `cancelled` is polled.
+  // With a `base` path (AnnIndex::BasePath) the exact feature rows are written beside the
+  // database as they stream (under a temporary name until Save); without one they are not
+  // kept and the caller reads them from the repository.
   static Result<std::unique_ptr<AnnIndex>> Build(Repository& repo,
                                                  const SignatureSettings& settings,
                                                  const AnnOptions& options,
-                                                 const std::function<bool()>& cancelled);
+                                                 const std::function<bool()>& cancelled,
+                                                 const std::string& base = "");
   // Reads what Save wrote. kNotFound when the files are absent, kInvalidArgument when they are
   // damaged or made for other settings or another layout (the caller rebuilds).
   static Result<std::unique_ptr<AnnIndex>> Load(const std::string& base,
                                                 const SignatureSettings& settings,
                                                 const AnnOptions& options);
-  // Writes both files under temporary names, then renames them into place.
-  Status Save(const std::string& base) const;
+  // Writes every file under a temporary name, then renames them into place, the meta last.
+  // Holds the exclusive lock: when rows changed since the feature file was written, it is
+  // copied anew (1.6 GB at a million clips).
+  Status Save(const std::string& base);
 
-  // Applies every feature change logged after seq(); returns how many clips it synced.
+  // Applies every feature change logged after seq(); returns how many clips it synced. The
+  // first call after Load derives the parts the files lacked (paper rows, clip store, feature
+  // rows) from the repository.
   Result<std::size_t> CatchUp(Repository& repo);
 
   struct Hit {
@@ -88,6 +112,27 @@ class AnnIndex {
   std::vector<std::optional<double>> ApproxDistances(std::span<const double> features,
                                                      std::span<const std::string> ids) const;
 
+  // The stored query clip as FindSimilar reads it, from memory: its exact features and the
+  // fields ClipStore::QuerySignature holds. nullopt when the index lacks either (the caller
+  // reads the signature from the repository).
+  std::optional<Signature> QuerySignature(const std::string& id) const;
+  // FusedDistance (the embedding's scales) of the query to each clip's exact feature row from
+  // the feature file; nullopt where the index has no row (the caller reads those).
+  std::vector<std::optional<double>> ExactDistances(std::span<const double> features,
+                                                    std::span<const std::string> ids) const;
+  // Each clip's ClipInfo and its Compare against `query` (distance left 0), from the clip
+  // store; nullopt where the store has no entry (the caller reads those).
+  struct Described {
+    ClipInfo info;
+    Comparison comparison;
+  };
+  std::vector<std::optional<Described>> Describe(const Signature& query,
+                                                 std::span<const std::string> ids,
+                                                 SimilarityRule rule) const;
+  // Entries in the clip store and rows in the feature file (for tests and the memory figures).
+  std::size_t stored_clips() const;
+  bool has_feature_rows() const;
+
   const CandidateEmbedding& embedding() const { return embedding_; }
   std::size_t size() const;  // live entries
   std::int64_t seq() const;  // last feature change covered
@@ -102,9 +147,12 @@ class AnnIndex {
   AnnIndex();
   // mu_ held exclusively for these three.
   Status Upsert(const std::string& id, std::span<const double> features,
-                const std::optional<MajorRow>& major);
+                const std::optional<MajorRow>& major, const std::optional<StoredClip>& clip);
   void Remove(const std::string& id);
   Status FillPaperIndex(Repository& repo);  // every clip_major row of the indexed clips
+  Status FillStore(Repository& repo);       // every indexed clip's ClipInfo and signature
+  Status FillFeatures(Repository& repo);    // every indexed clip's feature row, into a file
+  std::optional<std::uint32_t> LiveLabel(const std::string& id) const;  // mu_ held
 
   SignatureSettings settings_;
   AnnOptions options_;
@@ -115,6 +163,10 @@ class AnnIndex {
   std::atomic<std::int64_t> seq_{0};
   mutable std::atomic<bool> dirty_{false};   // cleared by Save
   bool paper_filled_ = false;                // under mu_ (set by Build, or the first CatchUp)
+  bool store_filled_ = false;                // likewise for the clip store
+  bool features_filled_ = false;             // likewise for the feature file
+  std::string base_;                         // where the feature file goes ("": none)
+  std::uint64_t token_ = 0;                  // ties the files of one index together
   std::atomic<bool> paper_supported_{true};  // false: the backend lacks ForEachMajor
 };
 

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+
+#include "engine/raw_bytes.h"
 
 namespace motiondb::server {
 
@@ -75,6 +78,66 @@ std::vector<PaperIndex::Match> PaperIndex::Top(MajorMatch match, const std::stri
     taken += accept(*it) ? 1 : 0;
   }
   return out;
+}
+
+namespace {
+constexpr std::uint32_t kMagic = 0x52505041;  // "APPR"
+constexpr std::uint32_t kFormat = 1;
+}  // namespace
+
+std::string PaperIndex::Serialize() const {
+  std::string out;
+  raw::Put(out, kMagic);
+  raw::Put(out, kFormat);
+  std::vector<const std::string*> keys(key_ids_.size());
+  for (const auto& [key, id] : key_ids_) keys[id] = &key;
+  raw::Put(out, static_cast<std::uint64_t>(keys.size()));
+  for (const std::string* k : keys) {
+    raw::Put(out, static_cast<std::uint32_t>(k->size()));
+    out += *k;
+  }
+  raw::Put(out, static_cast<std::uint64_t>(entries_.size()));
+  out.append(reinterpret_cast<const char*>(entries_.data()), entries_.size() * sizeof(Entry));
+  return out;
+}
+
+Result<PaperIndex> PaperIndex::Deserialize(std::string_view in) {
+  std::uint32_t magic = 0, format = 0;
+  std::uint64_t n = 0;
+  if (!raw::Get(in, magic) || magic != kMagic || !raw::Get(in, format) || format != kFormat ||
+      !raw::Get(in, n) || n > in.size() / 4) {
+    return InvalidArgument("paper rows: not of this format");
+  }
+  PaperIndex p;
+  for (std::uint64_t i = 0; i < n; ++i) {
+    std::uint32_t size = 0;
+    if (!raw::Get(in, size) || in.size() < size) return InvalidArgument("paper rows: truncated");
+    if (p.Intern(std::string(in.substr(0, size))) != i) {
+      return InvalidArgument("paper rows: a key twice");
+    }
+    in.remove_prefix(size);
+  }
+  if (!raw::Get(in, n) || in.size() != n * sizeof(Entry)) {
+    return InvalidArgument("paper rows: truncated entries");
+  }
+  p.entries_.resize(n);
+  std::memcpy(p.entries_.data(), in.data(), in.size());
+  const std::size_t keys = p.key_ids_.size();
+  for (std::uint32_t label = 0; label < p.entries_.size(); ++label) {
+    const Entry& e = p.entries_[label];
+    if (e.name_key == kNone) continue;
+    if (e.name_key >= keys || (e.canonical_key != kNone && e.canonical_key >= keys)) {
+      return InvalidArgument("paper rows: a key id out of range");
+    }
+    p.by_name_[e.name_key].push_back({e.ec, e.sigma, label});
+    if (e.canonical_key != kNone)
+      p.by_canonical_[e.canonical_key].push_back({e.ec, e.sigma, label});
+    ++p.live_;
+  }
+  // One sort per list instead of a sorted insert per entry.
+  for (List& l : p.by_name_) std::sort(l.begin(), l.end());
+  for (List& l : p.by_canonical_) std::sort(l.begin(), l.end());
+  return p;
 }
 
 }  // namespace motiondb::server

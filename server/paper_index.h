@@ -13,10 +13,12 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <unordered_map>
 #include <utility>
 #include <vector>
 
+#include "engine/status.h"
 #include "storage/repository.h"
 
 namespace motiondb::server {
@@ -39,6 +41,11 @@ class PaperIndex {
                          int limit) const;
 
   std::size_t size() const { return live_; }
+
+  // A byte image of every entry and key (the sorted lists are rebuilt from them), and the
+  // index read back from one: kInvalidArgument when damaged or of another format.
+  std::string Serialize() const;
+  static Result<PaperIndex> Deserialize(std::string_view bytes);
 
  private:
   static constexpr std::uint32_t kNone = 0xffffffffu;

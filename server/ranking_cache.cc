@@ -1,5 +1,7 @@
 #include "server/ranking_cache.h"
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -64,6 +66,9 @@ AnnConfig AnnConfig::FromEnvironment() {
     const long long n = std::strtoll(v, &end, 10);
     if (end != v && *end == '\0' && n >= 0) c.min_clips = n;
   }
+  if (const char* v = std::getenv("MOTIONDB_ANN_CLIP_STORE")) {
+    if (std::string(v) == "0") c.options.keep_answers = false;
+  }
   return c;
 }
 
@@ -95,7 +100,8 @@ void RankingCache::LoadInBackground(Repository& repo, const SignatureSettings& s
     ann_loads_.fetch_add(1);
   } else {
     // Absent, damaged or made for another layout: build it from the signatures.
-    index = AnnIndex::Build(repo, settings, config_.options, cancelled);
+    index = AnnIndex::Build(repo, settings, config_.options, cancelled,
+                            config_.persist ? base : std::string());
     if (index.ok()) {
       ann_builds_.fetch_add(1);
       // Not fatal: it is rebuilt next time.
@@ -107,7 +113,15 @@ void RankingCache::LoadInBackground(Repository& repo, const SignatureSettings& s
   if (index.ok()) {
     Result<std::size_t> caught = (*index)->CatchUp(repo);
     if (!caught.ok()) status = caught.status();
+    // A loaded index whose files lacked parts (an older format, a damaged file) derived them
+    // in that catch-up: save them now, so the next start answers from the files at once.
+    if (caught.ok() && config_.persist && !base.empty() && (*index)->dirty()) {
+      (void)(*index)->Save(base);
+    }
   }
+  // The scans above freed hundreds of MB of row buffers at a million clips, which the heap
+  // keeps (main.cc raises M_TRIM_THRESHOLD for uploads): hand them back once.
+  malloc_trim(0);
   std::lock_guard lock(ann_mu_);
   AnnSlot& slot = ann_[settings.Key()];
   if (status.ok()) {

@@ -58,7 +58,9 @@ struct AnnConfig {
   // How long a query waits for an index that is still loading before UNAVAILABLE.
   int wait_ms = 5000;
   // Defaults, with min_clips from MOTIONDB_ANN_MIN_CLIPS when that is set (tests force the
-  // index on small libraries with it; an unparsable value is ignored).
+  // index on small libraries with it; an unparsable value is ignored), and
+  // options.keep_answers false when MOTIONDB_ANN_CLIP_STORE=0 (answers read from the database,
+  // to compare with the answers from memory).
   static AnnConfig FromEnvironment();
 };
 

@@ -107,16 +107,29 @@ grpc::Status AnswerFromCandidates(Repository& repo, const AnnIndex& index, const
                             std::max(kMinExactExtra, static_cast<std::size_t>(limit) / 4);
   if (!verdict_of_pool && pool.size() > exact) pool.resize(exact);
   {
-    // Exact re-rank: the fused distance with the scales frozen in the index, on the stored
-    // feature rows (two B-tree lookups a clip, against about seven for a whole result).
+    // Exact re-rank: the fused distance with the scales frozen in the index, on the exact
+    // feature rows the index keeps beside the database (one pread a clip); rows it lacks are
+    // read from the repository (two B-tree lookups a clip).
     std::vector<std::string> ids;
     for (const Pool& p : pool) ids.push_back(p.id);
-    auto features = repo.GetFeatures(settings, ids);
-    if (!features.ok()) return ToGrpcStatus(features.status());
+    std::vector<std::optional<double>> exact_fused = index.ExactDistances(query.features, ids);
+    std::vector<std::string> missing;
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      if (!exact_fused[i]) missing.push_back(ids[i]);
+    }
+    if (!missing.empty()) {
+      auto features = repo.GetFeatures(settings, missing);
+      if (!features.ok()) return ToGrpcStatus(features.status());
+      for (std::size_t i = 0, m = 0; i < ids.size(); ++i) {
+        if (exact_fused[i]) continue;
+        const auto& f = (*features)[m++];
+        if (f) exact_fused[i] = FusedDistance(query.features, *f, index.embedding().scales());
+      }
+    }
     std::vector<Pool> kept;
     for (std::size_t i = 0; i < pool.size(); ++i) {
-      if (!(*features)[i]) continue;  // deleted meanwhile
-      pool[i].fused = FusedDistance(query.features, *(*features)[i], index.embedding().scales());
+      if (!exact_fused[i]) continue;  // deleted meanwhile
+      pool[i].fused = *exact_fused[i];
       kept.push_back(std::move(pool[i]));
     }
     pool = std::move(kept);
@@ -125,18 +138,35 @@ grpc::Status AnswerFromCandidates(Repository& repo, const AnnIndex& index, const
   if (!verdict_of_pool && pool.size() > static_cast<std::size_t>(limit)) pool.resize(limit);
   std::vector<std::string> result_ids;
   for (const Pool& p : pool) result_ids.push_back(p.id);
-  auto clips = repo.GetClipsWithSignature(result_ids, settings);
-  if (!clips.ok()) return ToGrpcStatus(clips.status());
+  // ClipInfo and Compare from the index's clip store; clips it lacks from the repository.
+  std::vector<std::optional<AnnIndex::Described>> described =
+      index.Describe(query, result_ids, rule);
+  std::vector<std::string> missing;
+  for (std::size_t i = 0; i < result_ids.size(); ++i) {
+    if (!described[i]) missing.push_back(result_ids[i]);
+  }
+  if (!missing.empty()) {
+    auto clips = repo.GetClipsWithSignature(missing, settings);
+    if (!clips.ok()) return ToGrpcStatus(clips.status());
+    const CompareSide q = SideOf(query);
+    for (std::size_t i = 0, m = 0; i < result_ids.size(); ++i) {
+      if (described[i]) continue;
+      auto& c = (*clips)[m++];
+      if (!c) continue;  // deleted meanwhile
+      described[i] =
+          AnnIndex::Described{std::move(c->info), CompareSides(q, SideOf(c->signature), rule)};
+    }
+  }
   struct Result1 {
-    const StoredClip* clip;
+    ClipInfo info;
     Comparison cmp;
   };
   std::vector<Result1> results;
   for (std::size_t i = 0; i < pool.size(); ++i) {
-    if (!(*clips)[i]) continue;  // deleted meanwhile
-    Comparison cmp = Compare(query, (*clips)[i]->signature, rule);
-    cmp.distance = pool[i].fused;
-    results.push_back({&*(*clips)[i], std::move(cmp)});
+    if (!described[i]) continue;  // deleted meanwhile
+    Result1 r{std::move(described[i]->info), std::move(described[i]->comparison)};
+    r.cmp.distance = pool[i].fused;
+    results.push_back(std::move(r));
   }
   if (order == ResultOrder::kVerdictFirst) {
     // The reported verdict is Compare's; keep it first even where the index's criterion and
@@ -149,7 +179,7 @@ grpc::Status AnswerFromCandidates(Repository& repo, const AnnIndex& index, const
   for (const Result1& res : results) {
     const Comparison& cmp = res.cmp;
     auto* r = response->add_results();
-    ToProto(res.clip->info, r->mutable_clip());
+    ToProto(res.info, r->mutable_clip());
     r->set_similar(cmp.similar);
     r->set_delta_energy(cmp.delta_energy);
     r->set_distance(cmp.distance);
@@ -175,38 +205,6 @@ grpc::Status MotionDbService::FindSimilar(Ctx* ctx, const v1::FindSimilarRequest
     if (!options.ok()) return ToGrpcStatus(options.status());
     const SignatureSettings settings = SettingsOf(*options);
 
-    std::optional<Signature> query;
-    std::string query_id;
-    switch (request->query_case()) {
-      case v1::FindSimilarRequest::kClipId: {
-        query_id = request->clip_id();
-        auto sig = repo_.GetSignature(query_id, settings);
-        if (!sig.ok() && sig.status().code() == StatusCode::kNotFound) {
-          // The clip may be stored without a signature for these settings: compute it.
-          auto clip = repo_.GetClipData(query_id);
-          if (!clip.ok()) return ToGrpcStatus(clip.status());
-          auto computed = motiondb::Analyze(*clip, *options);
-          if (!computed.ok()) return ToGrpcStatus(computed.status());
-          query = std::move(computed).value();
-        } else if (!sig.ok()) {
-          return ToGrpcStatus(sig.status());
-        } else {
-          query = std::move(sig).value();
-        }
-        break;
-      }
-      case v1::FindSimilarRequest::kBvh: {
-        auto clip = ReadBvh(request->bvh(), ReaderLimits());
-        if (!clip.ok()) return ToGrpcStatus(clip.status());
-        auto computed = motiondb::Analyze(*clip, *options);
-        if (!computed.ok()) return ToGrpcStatus(computed.status());
-        query = std::move(computed).value();
-        break;
-      }
-      default:
-        return GrpcError(grpc::StatusCode::INVALID_ARGUMENT, "set clip_id or bvh");
-    }
-
     ResultOrder order = ResultOrder::kVerdictFirst;
     switch (request->order()) {
       case v1::SIMILAR_ORDER_VERDICT_FIRST:
@@ -219,12 +217,56 @@ grpc::Status MotionDbService::FindSimilar(Ctx* ctx, const v1::FindSimilarRequest
                          "order must be VERDICT_FIRST or DISTANCE");
     }
 
+    std::optional<Signature> query;
+    std::string query_id;
+    switch (request->query_case()) {
+      case v1::FindSimilarRequest::kClipId:
+        query_id = request->clip_id();
+        break;  // read below: from the candidate index's memory when it holds the clip
+      case v1::FindSimilarRequest::kBvh: {
+        auto clip = ReadBvh(request->bvh(), ReaderLimits());
+        if (!clip.ok()) return ToGrpcStatus(clip.status());
+        auto computed = motiondb::Analyze(*clip, *options);
+        if (!computed.ok()) return ToGrpcStatus(computed.status());
+        query = std::move(computed).value();
+        break;
+      }
+      default:
+        return GrpcError(grpc::StatusCode::INVALID_ARGUMENT, "set clip_id or bvh");
+    }
+    // A stored query clip's signature from the repository.
+    auto read_query = [&]() -> grpc::Status {
+      auto sig = repo_.GetSignature(query_id, settings);
+      if (!sig.ok() && sig.status().code() == StatusCode::kNotFound) {
+        // The clip may be stored without a signature for these settings: compute it.
+        auto clip = repo_.GetClipData(query_id);
+        if (!clip.ok()) return ToGrpcStatus(clip.status());
+        auto computed = motiondb::Analyze(*clip, *options);
+        if (!computed.ok()) return ToGrpcStatus(computed.status());
+        query = std::move(computed).value();
+      } else if (!sig.ok()) {
+        return ToGrpcStatus(sig.status());
+      } else {
+        query = std::move(sig).value();
+      }
+      return grpc::Status::OK;
+    };
+
     auto candidates = ranking_.Candidates(repo_, settings, [ctx] { return ctx->IsCancelled(); });
     if (ctx->IsCancelled()) return Cancelled(ctx);
     if (!candidates.ok()) return ToGrpcStatus(candidates.status());
     if (*candidates) {
+      if (!query) query = (*candidates)->QuerySignature(query_id);
+      if (!query) {
+        grpc::Status read = read_query();
+        if (!read.ok()) return read;
+      }
       return AnswerFromCandidates(repo_, **candidates, *query, query_id, settings, *rule, order,
                                   limit, response);
+    }
+    if (!query) {
+      grpc::Status read = read_query();
+      if (!read.ok()) return read;
     }
 
     auto library = ranking_.Get(repo_, settings, [ctx] { return ctx->IsCancelled(); });
