@@ -172,9 +172,10 @@ struct AnnIndex::Graph {
   FeatureFile features;  // by label; not open: no file (the caller reads the repository)
   LabelTable labels;     // by key
   std::size_t live = 0;
-  bool IsLive(std::uint32_t label) const {
-    return label < keys.size() && !hnsw->isMarkedDeleted(hnsw->label_lookup_.at(label));
-  }
+  // hnswlib's delete marks by label, kept here too: asking hnswlib costs a hash lookup of
+  // its label map per candidate.
+  std::vector<bool> deleted;  // by label
+  bool IsLive(std::uint32_t label) const { return label < deleted.size() && !deleted[label]; }
 };
 
 AnnIndex::AnnIndex() = default;
@@ -301,6 +302,7 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Build(Repository& repo,
     graph->labels.Insert(static_cast<std::uint32_t>(i), graph->keys);
   graph->codes = std::move(codes);
   graph->code_size = index->embedding_.code_size();
+  graph->deleted.assign(n, false);
   graph->live = n;
   index->graph_ = std::move(graph);
   index->seq_ = *seq;
@@ -623,7 +625,14 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
   }
   // hnswlib 0.6.2's loadIndex leaves num_deleted_ unset; the marks themselves are in the file.
   std::size_t deleted = 0;
-  for (std::uint64_t i = 0; i < count; ++i) deleted += graph->hnsw->isMarkedDeleted(i) ? 1 : 0;
+  graph->deleted.assign(count, false);
+  for (std::uint64_t i = 0; i < count; ++i) {
+    if (!graph->hnsw->isMarkedDeleted(i)) continue;
+    ++deleted;
+    const auto label = graph->hnsw->getExternalLabel(static_cast<hnswlib::tableint>(i));
+    if (label >= count) return InvalidArgument(base + ".hnsw: a label beyond the id table");
+    graph->deleted[label] = true;
+  }
   graph->hnsw->num_deleted_ = deleted;
   graph->live = count - deleted;
   index->graph_ = std::move(graph);
@@ -657,6 +666,7 @@ Status AnnIndex::Upsert(const std::string& id, std::span<const double> features,
       const auto internal = g.hnsw->label_lookup_.at(label);
       const bool was_deleted = g.hnsw->isMarkedDeleted(internal);
       g.hnsw->addPoint(v.data(), label);  // updates the vector, clears the deleted mark
+      g.deleted[label] = false;
       embedding_.Encode(
           features,
           std::span<std::uint8_t>(g.codes.data() + std::size_t{label} * g.code_size, g.code_size));
@@ -679,6 +689,7 @@ Status AnnIndex::Upsert(const std::string& id, std::span<const double> features,
         features,
         std::span<std::uint8_t>(g.codes.data() + std::size_t{label} * g.code_size, g.code_size));
     g.keys.push_back(key);
+    g.deleted.push_back(false);
     g.labels.Insert(label, g.keys);
     if (major) g.paper.Put(label, *major);
     keep_rest(label);
@@ -696,6 +707,7 @@ void AnnIndex::Remove(const std::string& id) {
   const std::optional<std::uint32_t> label = g.labels.Find(key, g.keys);
   if (!label || !g.IsLive(*label)) return;
   g.hnsw->markDelete(*label);
+  g.deleted[*label] = true;
   g.paper.Remove(*label);
   g.store.Remove(*label);
   --g.live;
