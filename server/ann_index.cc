@@ -451,8 +451,7 @@ Status AnnIndex::Save(const std::string& base) {
   const std::string emb = embedding_.Serialize();
   Put(meta, static_cast<std::uint64_t>(emb.size()));
   meta += emb;
-  Put(meta, count);
-  for (const Key& k : graph_->keys) meta.append(reinterpret_cast<const char*>(k.data()), 32);
+  Put(meta, count);  // the ids follow, written straight from graph_->keys (32 MB at 1M)
   const std::string hnsw_tmp = base + ".hnsw.tmp", meta_tmp = base + ".meta.tmp",
                     codes_tmp = base + ".codes.tmp", store_tmp = base + ".store.tmp",
                     paper_tmp = base + ".paper.tmp";
@@ -483,14 +482,16 @@ Status AnnIndex::Save(const std::string& base) {
   }
   if (paper) {
     MOTIONDB_RETURN_IF_ERROR(WriteSideFile(paper_tmp, token_, count, [&](std::ostream& out) {
-      const std::string bytes = graph_->paper.Serialize();
-      out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+      graph_->paper.Write(out);
       return Status::Ok();
     }));
   }
   {
     std::ofstream out(meta_tmp, std::ios::binary | std::ios::trunc);
     out.write(meta.data(), static_cast<std::streamsize>(meta.size()));
+    static_assert(sizeof(Key) == 32);
+    out.write(reinterpret_cast<const char*>(graph_->keys.data()),
+              static_cast<std::streamsize>(graph_->keys.size() * sizeof(Key)));
     out.close();
     if (!out) return Unavailable("writing " + meta_tmp + " failed");
   }

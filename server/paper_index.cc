@@ -85,20 +85,21 @@ constexpr std::uint32_t kMagic = 0x52505041;  // "APPR"
 constexpr std::uint32_t kFormat = 1;
 }  // namespace
 
-std::string PaperIndex::Serialize() const {
-  std::string out;
-  raw::Put(out, kMagic);
-  raw::Put(out, kFormat);
+void PaperIndex::Write(std::ostream& out) const {
+  std::string head;
+  raw::Put(head, kMagic);
+  raw::Put(head, kFormat);
   std::vector<const std::string*> keys(key_ids_.size());
   for (const auto& [key, id] : key_ids_) keys[id] = &key;
-  raw::Put(out, static_cast<std::uint64_t>(keys.size()));
+  raw::Put(head, static_cast<std::uint64_t>(keys.size()));
   for (const std::string* k : keys) {
-    raw::Put(out, static_cast<std::uint32_t>(k->size()));
-    out += *k;
+    raw::Put(head, static_cast<std::uint32_t>(k->size()));
+    head += *k;
   }
-  raw::Put(out, static_cast<std::uint64_t>(entries_.size()));
-  out.append(reinterpret_cast<const char*>(entries_.data()), entries_.size() * sizeof(Entry));
-  return out;
+  raw::Put(head, static_cast<std::uint64_t>(entries_.size()));
+  out.write(head.data(), static_cast<std::streamsize>(head.size()));
+  out.write(reinterpret_cast<const char*>(entries_.data()),
+            static_cast<std::streamsize>(entries_.size() * sizeof(Entry)));
 }
 
 Result<PaperIndex> PaperIndex::Deserialize(std::string_view in) {

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <ostream>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -42,9 +43,9 @@ class PaperIndex {
 
   std::size_t size() const { return live_; }
 
-  // A byte image of every entry and key (the sorted lists are rebuilt from them), and the
-  // index read back from one: kInvalidArgument when damaged or of another format.
-  std::string Serialize() const;
+  // Writes every entry and key (the sorted lists are rebuilt from them), and reads the index
+  // back from those bytes: kInvalidArgument when damaged or of another format.
+  void Write(std::ostream& out) const;
   static Result<PaperIndex> Deserialize(std::string_view bytes);
 
  private:

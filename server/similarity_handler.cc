@@ -20,13 +20,15 @@ constexpr std::size_t kMinCandidates = 100;
 constexpr int kMinPaperCandidates = 50;
 // The pool is first ordered by the approximate fused distance of the index's feature codes;
 // the best limit + max(kMinExactExtra, limit / 4) have their stored features read and are
-// re-ranked by the exact fused distance; only the `limit` returned are read whole.
+// re-ranked by the exact fused distance; only the `limit` returned are described.
 constexpr std::size_t kMinExactExtra = 5;
 
 // A large library's answer: candidates from the index, scored by the approximate fused
 // distance of their in-memory feature codes; with the verdict-first order, the strictly
 // similar set from the clip_major index joins them. The best few are re-ranked exactly from
-// their stored signatures; Compare runs only on the results returned.
+// their feature rows (the index's feature file, else the repository); Compare runs only on the
+// results returned, on the index's clip store (else on the signatures read from the
+// repository): a stored query on a SQLite library reads nothing from the database.
 grpc::Status AnswerFromCandidates(Repository& repo, const AnnIndex& index, const Signature& query,
                                   const std::string& query_id, const SignatureSettings& settings,
                                   SimilarityRule rule, ResultOrder order, int limit,
