@@ -96,6 +96,23 @@ Result<std::string> ReadWholeFile(const std::string& path) {
   return data;
 }
 
+// Feature files a build or a derivation left under a temporary name when the process died
+// before Save renamed them (1.6 GB at a million clips): removed before writing a new one.
+void RemoveStaleFeatureTemporaries(const std::string& base) {
+  const std::filesystem::path b(base);
+  const std::string prefix = b.filename().string() + ".features.";
+  std::error_code ec;
+  const std::filesystem::path dir = b.has_parent_path() ? b.parent_path() : ".";
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind(prefix, 0) != 0) continue;
+    const std::string rest = name.substr(prefix.size());
+    if (rest.rfind("build-", 0) == 0 || rest.rfind("derive-", 0) == 0 || rest == "tmp") {
+      std::filesystem::remove(e.path(), ec);
+    }
+  }
+}
+
 std::uint64_t NewToken() {
   std::random_device rd;
   return (std::uint64_t{rd()} << 32) ^ rd() ^
@@ -209,6 +226,7 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Build(Repository& repo,
   // The exact rows go to a file of this build's own (Save renames it into place).
   std::unique_ptr<FeatureFile::Writer> rows;
   if (!base.empty() && options.keep_answers) {
+    RemoveStaleFeatureTemporaries(base);
     char suffix[48];
     std::snprintf(suffix, sizeof suffix, ".features.build-%016llx",
                   static_cast<unsigned long long>(index->token_));
@@ -370,6 +388,7 @@ Status AnnIndex::FillFeatures(Repository& repo) {
   Graph& g = *graph_;
   features_filled_ = true;
   if (base_.empty()) return Status::Ok();  // no file: the caller reads the repository
+  RemoveStaleFeatureTemporaries(base_);
   char suffix[48];
   std::snprintf(suffix, sizeof suffix, ".features.derive-%016llx",
                 static_cast<unsigned long long>(token_));

@@ -238,12 +238,15 @@ TEST(AnnAnswerTest, AnswersFromMemoryEqualTheDatabaseReadOnes) {
     std::ofstream(base + ".meta", std::ios::binary | std::ios::trunc) << meta;
     fs::remove(base + ".store");
     fs::remove(base + ".features");
+    // A feature file a killed daemon left under its temporary name is removed, not kept.
+    std::ofstream(base + ".features.build-00000000deadbeef") << "left by a killed build";
     Running d(db, true);
     ASSERT_TRUE(d.ok());
     ExpectEqualAnswers(Answers(d, ids), want, "format-2 index files");
   }
   EXPECT_TRUE(fs::exists(base + ".store"));
   EXPECT_TRUE(fs::exists(base + ".features"));
+  EXPECT_FALSE(fs::exists(base + ".features.build-00000000deadbeef"));
   fs::remove_all(dir);
 }
 
