@@ -12,11 +12,14 @@
 #pragma once
 
 #include <cstdint>
+#include <ostream>
 #include <string>
+#include <string_view>
 #include <unordered_map>
 #include <utility>
 #include <vector>
 
+#include "engine/status.h"
 #include "storage/repository.h"
 
 namespace motiondb::server {
@@ -39,6 +42,11 @@ class PaperIndex {
                          int limit) const;
 
   std::size_t size() const { return live_; }
+
+  // Writes every entry and key (the sorted lists are rebuilt from them), and reads the index
+  // back from those bytes: kInvalidArgument when damaged or of another format.
+  void Write(std::ostream& out) const;
+  static Result<PaperIndex> Deserialize(std::string_view bytes);
 
  private:
   static constexpr std::uint32_t kNone = 0xffffffffu;
