@@ -1,8 +1,11 @@
 // motiondb bench-upload (DIR... | --synthetic N --from FILE [--frames F]) [--streams S]
-//                       [--repeat R] [--first-copy K] [--name-prefix P] [--json]
+//                       [--repeat R] [--first-copy K] [--name-prefix P] [--batch B] [--json]
 //
-// The ingest benchmark (#6): uploads clips through UploadClip with S parallel streams and
-// prints clips/s, MB/s and the per-upload latency percentiles (p50, p99, max, in ms).
+// The ingest benchmark (#6): uploads clips with S parallel streams and prints clips/s, MB/s
+// and the per-clip latency percentiles (p50, p99, max, in ms). --batch B (default 64): each
+// stream sends B clips per UploadClips call (a clip's latency runs from the start of its
+// sending to its answer, which comes after its group's commit); --batch 1: one UploadClip
+// call per clip.
 //   DIR...        every .bvh under the folders (recursively) or the files given; with
 //                 --repeat R each file is sent R times, copy r > 0 translated (below).
 //   --synthetic N N distinct small clips made from FILE (its first F frames, all if F = 0):
@@ -26,6 +29,7 @@
 #include <thread>
 
 #include "client/commands.h"
+#include "client/rpc_batch_upload.h"
 #include "client/rpc_client.h"
 
 namespace motiondb::cli {
@@ -40,6 +44,7 @@ struct BenchUploadArgs {
   int frames = 0;
   int streams = 4;
   int repeat = 1;
+  int batch = 64;
   std::string name_prefix = "bench";
   long long first_copy = 0;  // copy numbers start here (another run on the same database)
 };
@@ -128,6 +133,7 @@ double Percentile(std::vector<double> v, double p) {
 int RunBenchUpload(const BenchUploadArgs& args, const GlobalOptions& global) {
   if (args.streams < 1 || args.streams > 256) return ReportUsageError("--streams must be 1..256");
   if (args.repeat < 1) return ReportUsageError("--repeat must be >= 1");
+  if (args.batch < 1 || args.batch > 100000) return ReportUsageError("--batch must be 1..100000");
   if (args.frames < 0) return ReportUsageError("--frames must be >= 0");
   const bool synthetic = args.synthetic > 0;
   if (synthetic == !args.paths.empty()) {
@@ -176,34 +182,87 @@ int RunBenchUpload(const BenchUploadArgs& args, const GlobalOptions& global) {
   std::vector<double> latencies_ms;  // GUARDED_BY(mu)
   latencies_ms.reserve(static_cast<std::size_t>(total));
   std::string first_error;  // GUARDED_BY(mu)
+  // Upload k's name and BVH text.
+  auto make = [&](long long k, v1::UploadHeader* header, std::string* text) {
+    const SplitClip& src = sources[static_cast<std::size_t>(k % sources.size())];
+    const long long copy =
+        args.first_copy + (synthetic ? k + 1 : k / static_cast<long long>(sources.size()));
+    if (!synthetic && copy == 0) {
+      ReadFile(files[static_cast<std::size_t>(k % sources.size())], text);
+    } else {
+      *text = Render(src, 0.001 * static_cast<double>(copy));
+    }
+    header->set_name(args.name_prefix + "-" + std::to_string(k) + "-" + src.name);
+  };
+  auto fail = [&](const std::string& what) {
+    ++failed;
+    std::lock_guard lock(mu);
+    if (first_error.empty()) first_error = what;
+  };
+  const long long batch = args.batch;
   auto worker = [&] {
     std::vector<double> mine;
-    for (long long k = next++; k < total; k = next++) {
-      const SplitClip& src = sources[static_cast<std::size_t>(k % sources.size())];
-      const long long copy =
-          args.first_copy + (synthetic ? k + 1 : k / static_cast<long long>(sources.size()));
-      std::string text;
-      if (!synthetic && copy == 0) {
-        ReadFile(files[static_cast<std::size_t>(k % sources.size())], &text);
-      } else {
-        text = Render(src, 0.001 * static_cast<double>(copy));
+    for (long long first = next.fetch_add(batch); first < total; first = next.fetch_add(batch)) {
+      const long long count = std::min(batch, total - first);
+      if (batch == 1) {
+        v1::UploadHeader header;
+        std::string text;
+        make(first, &header, &text);
+        v1::UploadClipResponse response;
+        const auto t0 = std::chrono::steady_clock::now();
+        grpc::Status st = UploadClip(*stub, header, text, &response);
+        mine.push_back(
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count());
+        bytes += static_cast<long long>(text.size());
+        if (!st.ok()) {
+          fail(header.name() + ": " + DescribeRpcError(st, global));
+        } else if (response.created()) {
+          ++created;
+        } else {
+          ++exists;
+        }
+        continue;
       }
-      v1::UploadHeader header;
-      header.set_name(args.name_prefix + "-" + std::to_string(k) + "-" + src.name);
-      v1::UploadClipResponse response;
-      const auto t0 = std::chrono::steady_clock::now();
-      grpc::Status st = UploadClip(*stub, header, text, &response);
-      mine.push_back(
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-      bytes += static_cast<long long>(text.size());
-      if (!st.ok()) {
-        ++failed;
-        std::lock_guard lock(mu);
-        if (first_error.empty()) first_error = header.name() + ": " + DescribeRpcError(st, global);
-      } else if (response.created()) {
-        ++created;
-      } else {
-        ++exists;
+      // One UploadClips call for uploads first .. first + count - 1.
+      std::mutex sent_mu;
+      std::vector<std::chrono::steady_clock::time_point> sent_at;  // GUARDED_BY(sent_mu)
+      sent_at.reserve(static_cast<std::size_t>(count));
+      long long k = first, answers = 0;
+      auto produce = [&](BatchClip* clip) {
+        if (k >= first + count) return false;
+        make(k++, &clip->header, &clip->bytes);
+        bytes += static_cast<long long>(clip->bytes.size());
+        std::lock_guard lock(sent_mu);
+        sent_at.push_back(std::chrono::steady_clock::now());
+        return true;
+      };
+      auto on_answer = [&](const v1::UploadClipsResponse& r) {
+        const auto now = std::chrono::steady_clock::now();
+        ++answers;
+        {
+          std::lock_guard lock(sent_mu);
+          if (r.index() >= 0 && static_cast<std::size_t>(r.index()) < sent_at.size()) {
+            mine.push_back(
+                std::chrono::duration<double, std::milli>(now - sent_at[r.index()]).count());
+          }
+        }
+        if (r.has_error()) {
+          fail(r.name() + ": " +
+               std::string(GrpcCodeName(static_cast<grpc::StatusCode>(r.error().code()))) + ": " +
+               r.error().message());
+        } else if (r.created()) {
+          ++created;
+        } else {
+          ++exists;
+        }
+      };
+      const grpc::Status st = UploadClipsCall(*stub, produce, on_answer);
+      if (!st.ok() || answers < count) {
+        for (long long m = answers; m < count; ++m) {
+          fail("UploadClips: " +
+               (st.ok() ? std::string("a clip got no answer") : DescribeRpcError(st, global)));
+        }
       }
     }
     std::lock_guard lock(mu);
@@ -211,7 +270,8 @@ int RunBenchUpload(const BenchUploadArgs& args, const GlobalOptions& global) {
   };
   const auto start = std::chrono::steady_clock::now();
   std::vector<std::thread> pool;
-  const int threads = static_cast<int>(std::min<long long>(args.streams, total));
+  const int threads =
+      static_cast<int>(std::min<long long>(args.streams, (total + batch - 1) / batch));
   for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
   const double seconds =
@@ -229,6 +289,7 @@ int RunBenchUpload(const BenchUploadArgs& args, const GlobalOptions& global) {
                         {"clips_per_s", clips_per_s},
                         {"mb_per_s", mb_per_s},
                         {"streams", threads},
+                        {"batch", batch},
                         {"created", created.load()},
                         {"exists", exists.load()},
                         {"failed", failed.load()},
@@ -238,10 +299,11 @@ int RunBenchUpload(const BenchUploadArgs& args, const GlobalOptions& global) {
     std::printf("%s\n", j.dump().c_str());
   } else {
     std::printf(
-        "%lld clips, %.1f MB in %.2f s with %d streams: %.0f clips/s, %.1f MB/s; per upload "
+        "%lld clips, %.1f MB in %.2f s with %d streams, batch %lld: %.0f clips/s, %.1f MB/s; "
+        "per clip "
         "p50 %.2f ms, p99 %.2f ms, max %.2f ms; %lld created, %lld already stored, %lld failed\n",
-        total, static_cast<double>(bytes.load()) / 1e6, seconds, threads, clips_per_s, mb_per_s,
-        p50, p99, max, created.load(), exists.load(), failed.load());
+        total, static_cast<double>(bytes.load()) / 1e6, seconds, threads, batch, clips_per_s,
+        mb_per_s, p50, p99, max, created.load(), exists.load(), failed.load());
   }
   if (failed > 0) {
     std::fprintf(stderr, "error: %lld uploads failed; first: %s\n", failed.load(),
@@ -264,6 +326,8 @@ void RegisterBenchUploadCommand(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--frames", args->frames, "Keep the first F frames of --from (0: all)");
   cmd->add_option("-s,--streams", args->streams, "Parallel upload streams (default 4)");
   cmd->add_option("--repeat", args->repeat, "Send each file R times, as distinct copies");
+  cmd->add_option("--batch", args->batch,
+                  "Clips per UploadClips call (default 64; 1: one UploadClip call per clip)");
   cmd->add_option("--name-prefix", args->name_prefix, "Clip names are PREFIX-k-FILE");
   cmd->add_option("--first-copy", args->first_copy,
                   "Start copy numbers (shifts) at K, for distinct clips in another run");

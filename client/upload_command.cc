@@ -1,10 +1,11 @@
-// motiondb upload PATH... [--recursive] [--tag K=V]... [--jobs N]
+// motiondb upload PATH... [--recursive] [--tag K=V]... [--jobs N] [--batch N]
 //
 // Uploads BVH files (a folder contributes its *.bvh files; with --recursive also those of its
-// subfolders) in parallel. A bad file is reported and the rest continue. Human output: one line
-// per failure on stderr and a summary on stdout, with a progress line on stderr only when it is a
-// terminal. --json: one JSON object per file and line, in input order:
-// {path, id, name, status: created|exists|error, error}. Exit 1 if any file failed.
+// subfolders) in parallel: --jobs calls at a time, each an UploadClips call carrying up to
+// --batch files (default 64; --batch 1, or a single file, uses UploadClip). A bad file is reported
+// and the rest continue. Human output: one line per failure on stderr and a summary on stdout, with
+// a progress line on stderr only when it is a terminal. --json: one JSON object per file and line,
+// in input order: {path, id, name, status: created|exists|error, error}. Exit 1 if any file failed.
 #include <unistd.h>
 
 #include <algorithm>
@@ -18,6 +19,7 @@
 #include <thread>
 
 #include "client/commands.h"
+#include "client/rpc_batch_upload.h"
 #include "client/rpc_client.h"
 
 namespace motiondb::cli {
@@ -30,6 +32,7 @@ struct UploadArgs {
   bool recursive = false;
   std::vector<std::string> tags;
   int jobs = 4;
+  int batch = 64;
 };
 
 struct Outcome {
@@ -101,6 +104,65 @@ Outcome UploadOne(v1::MotionDb::Stub& stub, const fs::path& path,
   return o;
 }
 
+bool ReadWhole(const fs::path& path, std::string* bytes) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  *bytes = ss.str();
+  return true;
+}
+
+// files[first, first + n) through one UploadClips call, into outcomes[first, first + n).
+void UploadBatch(v1::MotionDb::Stub& stub, const std::vector<fs::path>& files, std::size_t first,
+                 std::size_t n, const std::map<std::string, std::string>& tags,
+                 const GlobalOptions& global, std::vector<Outcome>& outcomes) {
+  // Unreadable files are answered here and not sent; sent[k] is the file of the call's clip k.
+  std::vector<std::size_t> sent;
+  std::size_t at = first;
+  auto next = [&](BatchClip* clip) {
+    for (; at < first + n; ++at) {
+      Outcome& o = outcomes[at];
+      o.path = files[at].string();
+      o.name = files[at].filename().string();
+      if (!ReadWhole(files[at], &clip->bytes)) {
+        o.status = "error";
+        o.error = "cannot open file";
+        continue;
+      }
+      clip->header.set_name(o.name);
+      for (const auto& [k, v] : tags) (*clip->header.mutable_tags())[k] = v;
+      sent.push_back(at++);
+      return true;
+    }
+    return false;
+  };
+  std::vector<bool> answered(n, false);
+  auto on_answer = [&](const v1::UploadClipsResponse& r) {
+    if (r.index() < 0 || static_cast<std::size_t>(r.index()) >= sent.size()) return;
+    const std::size_t i = sent[static_cast<std::size_t>(r.index())];
+    answered[i - first] = true;
+    Outcome& o = outcomes[i];
+    if (r.has_error()) {
+      o.status = "error";
+      o.error = DescribeRpcError(
+          grpc::Status(static_cast<grpc::StatusCode>(r.error().code()), r.error().message()),
+          global);
+      return;
+    }
+    o.id = r.id();
+    o.name = r.clip().name();
+    o.status = r.created() ? "created" : "exists";
+  };
+  const grpc::Status st = UploadClipsCall(stub, next, on_answer);
+  for (std::size_t i : sent) {
+    if (answered[i - first]) continue;
+    outcomes[i].status = "error";
+    outcomes[i].error =
+        st.ok() ? std::string("no answer from the server") : DescribeRpcError(st, global);
+  }
+}
+
 int RunUpload(const UploadArgs& args, const GlobalOptions& global) {
   std::map<std::string, std::string> tags;
   std::string bad;
@@ -108,6 +170,7 @@ int RunUpload(const UploadArgs& args, const GlobalOptions& global) {
     return ReportUsageError("--tag expects K=V, got \"" + bad + "\"");
   }
   if (args.jobs < 1 || args.jobs > 64) return ReportUsageError("--jobs must be 1..64");
+  if (args.batch < 1 || args.batch > 100000) return ReportUsageError("--batch must be 1..100000");
   const std::vector<fs::path> files = CollectFiles(args);
   if (files.empty()) return ReportUsageError("no .bvh files found");
 
@@ -117,15 +180,24 @@ int RunUpload(const UploadArgs& args, const GlobalOptions& global) {
   std::atomic<std::size_t> done{0};
   std::mutex print_mu;
   const bool progress = !global.json && isatty(STDERR_FILENO);
+  const std::size_t batch = files.size() == 1 ? 1 : static_cast<std::size_t>(args.batch);
   auto worker = [&] {
-    for (std::size_t i = next++; i < files.size(); i = next++) {
-      outcomes[i] = UploadOne(*stub, files[i], tags, global);
-      const std::size_t n = ++done;
+    for (std::size_t first = next.fetch_add(batch); first < files.size();
+         first = next.fetch_add(batch)) {
+      const std::size_t count = std::min(batch, files.size() - first);
+      if (batch == 1) {
+        outcomes[first] = UploadOne(*stub, files[first], tags, global);
+      } else {
+        UploadBatch(*stub, files, first, count, tags, global, outcomes);
+      }
+      const std::size_t n = done += count;
       std::lock_guard<std::mutex> lock(print_mu);
-      if (!global.json && outcomes[i].status == "error") {
-        if (progress) std::fprintf(stderr, "\r\033[K");
-        std::fprintf(stderr, "%s: error: %s\n", outcomes[i].path.c_str(),
-                     outcomes[i].error.c_str());
+      for (std::size_t i = first; i < first + count; ++i) {
+        if (!global.json && outcomes[i].status == "error") {
+          if (progress) std::fprintf(stderr, "\r\033[K");
+          std::fprintf(stderr, "%s: error: %s\n", outcomes[i].path.c_str(),
+                       outcomes[i].error.c_str());
+        }
       }
       if (progress) {
         const int width = 30;
@@ -136,7 +208,8 @@ int RunUpload(const UploadArgs& args, const GlobalOptions& global) {
       }
     }
   };
-  const int threads = std::min<int>(args.jobs, static_cast<int>(files.size()));
+  const int threads =
+      static_cast<int>(std::min<std::size_t>(args.jobs, (files.size() + batch - 1) / batch));
   std::vector<std::thread> pool;
   for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
@@ -172,6 +245,8 @@ void RegisterUploadCommand(CLI::App& app, GlobalOptions& global) {
   cmd->add_flag("-r,--recursive", args->recursive, "Descend into subfolders");
   cmd->add_option("--tag", args->tags, "Tag K=V for every uploaded clip (repeatable)");
   cmd->add_option("-j,--jobs", args->jobs, "Parallel uploads (default 4)");
+  cmd->add_option("--batch", args->batch,
+                  "Files per UploadClips call (default 64; 1: one UploadClip per file)");
   cmd->callback([args, &global] { global.exit_code = RunUpload(*args, global); });
 }
 

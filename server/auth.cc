@@ -62,10 +62,9 @@ bool IsNameChar(char c) {
 // The rows of the role table, in the proto's order.
 const std::map<std::string_view, Role>& RoleTable() {
   static const std::map<std::string_view, Role> table = {
-      {"UploadClip", Role::kWrite},    {"GetClip", Role::kRead},
-      {"ListClips", Role::kRead},      {"DeleteClip", Role::kWrite},
-      {"DownloadClip", Role::kRead},   {"Analyze", Role::kRead},
-      {"RecommendEdits", Role::kRead}, {"FindSimilar", Role::kRead},
+      {"UploadClip", Role::kWrite}, {"UploadClips", Role::kWrite},   {"GetClip", Role::kRead},
+      {"ListClips", Role::kRead},   {"DeleteClip", Role::kWrite},    {"DownloadClip", Role::kRead},
+      {"Analyze", Role::kRead},     {"RecommendEdits", Role::kRead}, {"FindSimilar", Role::kRead},
       {"Blend", Role::kWrite},  // see RequiredRoleForBlend
       {"GetStats", Role::kAdmin},
   };

@@ -8,8 +8,8 @@
 // A client sends the secret as gRPC metadata `authorization: Bearer <secret>`.
 //
 // The role table (RequiredRole): read may GetClip, ListClips, DownloadClip, FindSimilar,
-// Analyze, RecommendEdits and Blend without store; write adds UploadClip, Blend with store and
-// DeleteClip; admin adds GetStats and every method the table does not name (new RPCs are
+// Analyze, RecommendEdits and Blend without store; write adds UploadClip, UploadClips, Blend with
+// store and DeleteClip; admin adds GetStats and every method the table does not name (new RPCs are
 // admin-only until placed in the table). The gRPC health service and server reflection are not
 // MotionDb methods and stay open: health must answer load balancers, and reflection only
 // describes the public proto.

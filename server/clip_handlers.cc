@@ -12,26 +12,7 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
     NewClip clip;
     grpc::Status read = ReadClipStream(ctx, reader, limits_.max_clip_bytes, &header, &clip.source);
     if (!read.ok()) return read;
-    if (auto bad = ValidateClipName("name", header.name()); !bad.ok()) return bad;
-    if (auto bad = ValidateTagValues(header.tags()); !bad.ok()) return bad;
-    auto options = FromProto(header.settings());
-    if (!options.ok()) return ToGrpcStatus(options.status());
-    auto parsed = ReadBvh(clip.source, ReaderLimits());
-    if (!parsed.ok()) return ToGrpcStatus(parsed.status());
-    clip.clip = std::move(parsed).value();
-    // The stored signature always uses the default settings (the one similarity search
-    // compares by default); other settings are stored beside it.
-    auto signature = motiondb::Analyze(clip.clip, AnalysisOptions{});
-    if (!signature.ok()) return ToGrpcStatus(signature.status());
-    clip.signature = std::move(signature).value();
-    clip.name = header.name();
-    for (const auto& [k, v] : header.tags()) clip.tags[k] = v;
-    if (!IsDefault(*options)) {
-      // Stored in the same transaction as the clip, so the upload stays all or nothing.
-      auto extra = motiondb::Analyze(clip.clip, *options);
-      if (!extra.ok()) return ToGrpcStatus(extra.status());
-      clip.extra_signatures.push_back(std::move(extra).value());
-    }
+    if (grpc::Status bad = PrepareUpload(header, clip); !bad.ok()) return bad;
     auto put = repo_.PutClip(clip);
     if (!put.ok()) return ToGrpcStatus(put.status());
     if (put->created) ranking_.Invalidate();
@@ -47,6 +28,30 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
     ToProto(stored->info, response->mutable_clip());
     return grpc::Status::OK;
   });
+}
+
+grpc::Status MotionDbService::PrepareUpload(const v1::UploadHeader& header, NewClip& clip) const {
+  if (auto bad = ValidateClipName("name", header.name()); !bad.ok()) return bad;
+  if (auto bad = ValidateTagValues(header.tags()); !bad.ok()) return bad;
+  auto options = FromProto(header.settings());
+  if (!options.ok()) return ToGrpcStatus(options.status());
+  auto parsed = ReadBvh(clip.source, ReaderLimits());
+  if (!parsed.ok()) return ToGrpcStatus(parsed.status());
+  clip.clip = std::move(parsed).value();
+  // The stored signature always uses the default settings (the one similarity search
+  // compares by default); other settings are stored beside it.
+  auto signature = motiondb::Analyze(clip.clip, AnalysisOptions{});
+  if (!signature.ok()) return ToGrpcStatus(signature.status());
+  clip.signature = std::move(signature).value();
+  clip.name = header.name();
+  for (const auto& [k, v] : header.tags()) clip.tags[k] = v;
+  if (!IsDefault(*options)) {
+    // Stored in the same transaction as the clip, so the upload stays all or nothing.
+    auto extra = motiondb::Analyze(clip.clip, *options);
+    if (!extra.ok()) return ToGrpcStatus(extra.status());
+    clip.extra_signatures.push_back(std::move(extra).value());
+  }
+  return grpc::Status::OK;
 }
 
 grpc::Status MotionDbService::GetClip(Ctx* ctx, const v1::GetClipRequest* request,

@@ -80,6 +80,12 @@ Status Apply(ServerConfig& c, const std::string& key, const std::string& v) {
     return set_int(c.max_clip_bytes, 1, std::int64_t{1} << 40);
   } else if (key == "max_frames") {
     return set_int(c.max_frames, 1, 1'000'000'000);
+  } else if (key == "max_batch_clips") {
+    return set_int(c.max_batch_clips, 1, 4096);
+  } else if (key == "max_batch_bytes") {
+    return set_int(c.max_batch_bytes, 1, std::int64_t{1} << 40);
+  } else if (key == "upload_threads") {
+    return set_int(c.upload_threads, 0, 256);
   } else if (key == "shutdown_grace_seconds") {
     return set_int(c.shutdown_grace_seconds, 0, 3600);
   } else if (key == "sqlite_synchronous") {
@@ -119,6 +125,9 @@ const std::vector<std::string>& ConfigKeys() {
                                                 "max_message_bytes",
                                                 "max_clip_bytes",
                                                 "max_frames",
+                                                "max_batch_clips",
+                                                "max_batch_bytes",
+                                                "upload_threads",
                                                 "shutdown_grace_seconds",
                                                 "sqlite_synchronous",
                                                 "reader_connections",

@@ -28,6 +28,12 @@ struct ServerConfig {
   std::int64_t max_message_bytes = 64ll << 20;  // largest gRPC message received or sent, bytes
   std::int64_t max_clip_bytes = 512ll << 20;    // largest BVH upload (all chunks), bytes
   std::int64_t max_frames = 1'000'000;          // largest frame count of a clip
+  // UploadClips: clips and bytes gathered into one group (parsed in parallel, stored in one
+  // transaction; a call holds at most one group in memory), and the threads that parse and
+  // analyze them (0 = one per core).
+  int max_batch_clips = 64;
+  std::int64_t max_batch_bytes = 64ll << 20;
+  int upload_threads = 0;
   int shutdown_grace_seconds = 10;            // in-flight calls get this long to finish on SIGTERM
   std::string sqlite_synchronous = "normal";  // off | normal | full | extra
   int reader_connections = 4;                 // SQLite reader pool size, >= 1

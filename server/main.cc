@@ -201,7 +201,9 @@ int main(int argc, char** argv) {
                             {"version", MOTIONDB_VERSION},
                             {"max_clip_bytes", config->max_clip_bytes},
                             {"max_message_bytes", config->max_message_bytes},
-                            {"max_frames", config->max_frames}});
+                            {"max_frames", config->max_frames},
+                            {"max_batch_clips", config->max_batch_clips},
+                            {"max_batch_bytes", config->max_batch_bytes}});
 
   int sig = 0;
   while (sigwait(&signals, &sig) != 0) {

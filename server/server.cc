@@ -38,6 +38,9 @@ Result<std::unique_ptr<Daemon>> Daemon::Start(const ServerConfig& config, Log& l
   limits.max_message_bytes = config.max_message_bytes;
   limits.max_clip_bytes = config.max_clip_bytes;
   limits.max_frames = config.max_frames;
+  limits.max_batch_clips = config.max_batch_clips;
+  limits.max_batch_bytes = config.max_batch_bytes;
+  limits.upload_threads = config.upload_threads;
   d->service_ = std::make_unique<MotionDbService>(*d->repo_, log, limits);
   d->authorizer_ = std::move(authorizer);
   d->service_->set_authorizer(d->authorizer_.get());

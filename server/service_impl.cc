@@ -1,5 +1,8 @@
 #include "server/service_impl.h"
 
+#include <algorithm>
+#include <thread>
+
 #include "server/service_support.h"
 
 namespace motiondb::server {
@@ -9,6 +12,10 @@ MotionDbService::MotionDbService(Repository& repo, Log& log, ServiceLimits limit
       log_(log),
       limits_(limits),
       started_(std::chrono::steady_clock::now()),
+      upload_pool_(limits.upload_threads > 0
+                       ? limits.upload_threads
+                       // The calling gRPC thread works too: cores - 1 workers fill the cores.
+                       : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) - 1)),
       backfill_(repo, log, [this] { ranking_.Invalidate(); }) {
   // A large library's candidate index loads in the background while the daemon serves.
   ranking_.Warm(repo_);

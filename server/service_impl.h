@@ -17,6 +17,7 @@
 #include "server/metrics.h"
 #include "server/ranking_cache.h"
 #include "server/signature_backfill.h"
+#include "server/work_pool.h"
 #include "storage/repository.h"
 
 namespace motiondb::server {
@@ -25,6 +26,10 @@ struct ServiceLimits {
   std::int64_t max_message_bytes = 64ll << 20;  // also bounds every chunk and BVH reply
   std::int64_t max_clip_bytes = 512ll << 20;    // whole upload
   std::int64_t max_frames = 1'000'000;
+  // UploadClips (batch_upload_handler.cc): a group holds at most this many clips and bytes.
+  int max_batch_clips = 64;
+  std::int64_t max_batch_bytes = 64ll << 20;
+  int upload_threads = 0;  // workers parsing and analyzing a group; 0 = one per core
 };
 
 class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
@@ -35,6 +40,9 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   using Ctx = grpc::ServerContext;
   grpc::Status UploadClip(Ctx* ctx, grpc::ServerReader<v1::UploadClipRequest>* reader,
                           v1::UploadClipResponse* response) override;
+  grpc::Status UploadClips(
+      Ctx* ctx,
+      grpc::ServerReaderWriter<v1::UploadClipsResponse, v1::UploadClipsRequest>* stream) override;
   grpc::Status GetClip(Ctx* ctx, const v1::GetClipRequest* request,
                        v1::GetClipResponse* response) override;
   grpc::Status ListClips(Ctx* ctx, const v1::ListClipsRequest* request,
@@ -68,6 +76,9 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   template <typename Body>
   grpc::Status Call(const char* method, Ctx* ctx, Role needed, Body&& body);
   BvhLimits ReaderLimits() const;
+  // UploadClip's steps after the bytes are read: validate the header, parse, analyze (stored
+  // signature and, for non-default settings, the extra one). Fills clip; thread-safe.
+  grpc::Status PrepareUpload(const v1::UploadHeader& header, NewClip& clip) const;
 
   Repository& repo_;
   Log& log_;
@@ -76,6 +87,7 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   std::atomic<std::uint64_t> next_request_id_{1};
   RankingCache ranking_;        // the library's RankingIndex per settings, for FindSimilar
   BlendCache blend_cache_;      // decoded clips and output buffers for Blend (blend_cache.h)
+  WorkPool upload_pool_;        // parses and analyzes the clips of an UploadClips group
   Metrics* metrics_ = nullptr;  // not owned; null when metrics are off
   const Authorizer* authorizer_ = nullptr;  // not owned; null: no token checks
   // Last member: its thread stops (and joins) before everything above is destroyed.

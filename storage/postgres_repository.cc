@@ -130,6 +130,7 @@ class PostgresRepositoryImpl final : public Repository {
   static Result<std::unique_ptr<Repository>> Open(const PostgresOptions& options);
 
   Result<PutResult> PutClip(const NewClip& clip) override;
+  std::vector<Result<PutResult>> PutClips(std::span<const NewClip> clips) override;
   Result<StoredClip> GetClip(std::string_view id) override;
   Result<Clip> GetClipData(std::string_view id) override;
   Result<std::string> GetClipSource(std::string_view id) override;
@@ -314,8 +315,21 @@ Result<std::unique_ptr<Repository>> PostgresRepositoryImpl::Open(const PostgresO
       new PostgresRepositoryImpl(options, std::move(pool), std::move(secret)));
 }
 
-Result<PutResult> PostgresRepositoryImpl::PutClip(const NewClip& in) {
-  // Validate and encode everything before borrowing a connection.
+// A clip validated and encoded for insertion (before any connection is borrowed).
+struct PgPreparedPut {
+  const NewClip* in;  // the caller's, alive until its put returns
+  std::string id;
+  std::string hierarchy;
+  std::string skeleton_id;
+  std::string canonical;
+  std::string parent_ids;
+  std::string motion_blob;
+  EncodedSignature sig;
+  std::vector<EncodedSignature> extras;
+  std::int64_t created_ms = 0;
+};
+
+Result<PgPreparedPut> PreparePgPut(const NewClip& in) {
   MOTIONDB_RETURN_IF_ERROR(ValidateClipName(in.name));
   MOTIONDB_RETURN_IF_ERROR(ValidateTags(in.tags));
   const Skeleton& skeleton = in.clip.skeleton;
@@ -327,46 +341,112 @@ Result<PutResult> PostgresRepositoryImpl::PutClip(const NewClip& in) {
   }
   const int joints = static_cast<int>(skeleton.joints.size());
   MOTIONDB_RETURN_IF_ERROR(ValidateSignatureFor(in.signature, joints, motion.frames));
-  std::string parent_ids;
+  PgPreparedPut p;
+  p.in = &in;
   if (in.provenance) {
-    for (const std::string& p : in.provenance->parent_ids) {
-      MOTIONDB_RETURN_IF_ERROR(ValidateClipId(p));
-      if (!parent_ids.empty()) parent_ids += ',';
-      parent_ids += p;
+    for (const std::string& parent : in.provenance->parent_ids) {
+      MOTIONDB_RETURN_IF_ERROR(ValidateClipId(parent));
+      if (!p.parent_ids.empty()) p.parent_ids += ',';
+      p.parent_ids += parent;
     }
   }
   Result<std::string> motion_blob = EncodeMotion(motion);
   if (!motion_blob.ok()) return motion_blob.status();
-  const std::string id = ContentId(in.source);
-  if (id.empty()) return Internal("SHA-256 failed");
-  const std::string hierarchy = EncodeHierarchy(skeleton);
-  const std::string skeleton_id = ContentId(hierarchy);
-  const std::string canonical = EncodeNameList(in.signature.mapping.canonical);
-  const EncodedSignature sig = EncodeForStorage(in.signature);
-  std::vector<EncodedSignature> extras;
+  p.motion_blob = std::move(motion_blob).value();
+  p.id = ContentId(in.source);
+  if (p.id.empty()) return Internal("SHA-256 failed");
+  p.hierarchy = EncodeHierarchy(skeleton);
+  p.skeleton_id = ContentId(p.hierarchy);
+  p.canonical = EncodeNameList(in.signature.mapping.canonical);
+  p.sig = EncodeForStorage(in.signature);
   for (const Signature& extra : in.extra_signatures) {
     MOTIONDB_RETURN_IF_ERROR(ValidateSignatureFor(extra, joints, motion.frames));
-    extras.push_back(EncodeForStorage(extra));
-    for (std::size_t k = 0; k + 1 < extras.size(); ++k) {
-      if (extras[k].settings == extras.back().settings) {
-        return InvalidArgument("two extra signatures with settings " + extras.back().settings);
+    p.extras.push_back(EncodeForStorage(extra));
+    for (std::size_t k = 0; k + 1 < p.extras.size(); ++k) {
+      if (p.extras[k].settings == p.extras.back().settings) {
+        return InvalidArgument("two extra signatures with settings " + p.extras.back().settings);
       }
     }
-    if (extras.back().settings == sig.settings) {
+    if (p.extras.back().settings == p.sig.settings) {
       return InvalidArgument("an extra signature repeats the main signature's settings " +
-                             sig.settings);
+                             p.sig.settings);
     }
   }
-  const std::int64_t created_ms = in.created_unix_ms > 0 ? in.created_unix_ms : NowUnixMs();
+  p.created_ms = in.created_unix_ms > 0 ? in.created_unix_ms : NowUnixMs();
+  return p;
+}
+
+// Inserts one prepared clip inside the caller's open transaction. {id, created=false} when
+// the clip row already exists (committed, in flight elsewhere: this waits for it, or written
+// earlier in this transaction); the caller then undoes the skeleton insert (rollback or
+// savepoint) so nothing is changed.
+Result<PutResult> InsertPgPut(PgConnection& db, const PgPreparedPut& p) {
+  const NewClip& in = *p.in;
+  const Skeleton& skeleton = in.clip.skeleton;
+  const Motion& motion = in.clip.motion;
+  const int joints = static_cast<int>(skeleton.joints.size());
+  Result<PgResult> r = db.Exec(
+      "INSERT INTO skeletons(id, hierarchy, joint_count, channel_count, rig, canonical) "
+      "VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT (id) DO NOTHING",
+      PgParams()
+          .Text(p.skeleton_id)
+          .Bytea(p.hierarchy)
+          .Int4(joints)
+          .Int4(skeleton.channel_count)
+          .Bytea(in.signature.mapping.rig)
+          .Bytea(p.canonical));
+  if (!r.ok()) return r.status();
+  PgParams clip;
+  clip.Text(p.id).Bytea(in.name).Text(p.skeleton_id).Int4(motion.frames).Float8(motion.frame_time);
+  clip.Int4(joints).Int4(motion.channels).Int8(static_cast<std::int64_t>(in.source.size()));
+  clip.Int8(p.created_ms).Text(p.sig.settings);
+  if (in.provenance) {
+    clip.Text(p.parent_ids).Bytea(in.provenance->parameters_json);
+  } else {
+    clip.Null().Null();
+  }
+  clip.Int4(in.reader_version);
+  // Another upload of the same bytes that committed first (or is in flight: this waits for
+  // it) wins; then nothing is changed here.
+  r = db.Exec(
+      "INSERT INTO clips(id, name, skeleton_id, frames, frame_time, joint_count, "
+      "channel_count, byte_size, created_unix_ms, signature_settings, parent_ids, "
+      "parameters_json, reader_version) "
+      "VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13) "
+      "ON CONFLICT (id) DO NOTHING",
+      clip);
+  if (!r.ok()) return r.status();
+  if (r->Affected() == 0) return PutResult{p.id, false, std::nullopt};
+  for (const auto& [k, v] : in.tags) {
+    r = db.Exec("INSERT INTO clip_tags(clip_id, key, value) VALUES ($1, $2, $3)",
+                PgParams().Text(p.id).Text(k).Bytea(v));
+    if (!r.ok()) return r.status();
+  }
+  r = db.Exec("INSERT INTO clip_sources(clip_id, bytes) VALUES ($1, $2)",
+              PgParams().Text(p.id).Bytea(in.source));
+  if (!r.ok()) return r.status();
+  r = db.Exec("INSERT INTO clip_motion(clip_id, data) VALUES ($1, $2)",
+              PgParams().Text(p.id).Bytea(p.motion_blob));
+  if (!r.ok()) return r.status();
+  MOTIONDB_RETURN_IF_ERROR(InsertSignature(db, p.id, p.sig));
+  for (const EncodedSignature& e : p.extras) MOTIONDB_RETURN_IF_ERROR(InsertSignature(db, p.id, e));
+  return PutResult{p.id, true, std::nullopt};
+}
+
+Result<PutResult> PostgresRepositoryImpl::PutClip(const NewClip& in) {
+  // Validate and encode everything before borrowing a connection.
+  Result<PgPreparedPut> prepared = PreparePgPut(in);
+  if (!prepared.ok()) return prepared.status();
+  const PgPreparedPut& p = *prepared;
 
   Result<std::unique_ptr<Lease>> lease = Acquire();
   if (!lease.ok()) return lease.status();
   PgConnection& db = (*lease)->db();
   {
     // The common repeat upload: answered without sending the bytes again.
-    Result<PgResult> r = db.Exec("SELECT 1 FROM clips WHERE id = $1", PgParams().Text(id));
+    Result<PgResult> r = db.Exec("SELECT 1 FROM clips WHERE id = $1", PgParams().Text(p.id));
     if (!r.ok()) return r.status();
-    if (r->rows() > 0) return PutResult{id, false, std::nullopt};
+    if (r->rows() > 0) return PutResult{p.id, false, std::nullopt};
   }
   // One transaction; re-run when it lost a race that PostgreSQL reports as an error: a
   // deadlock, or a skeleton deleted (by a concurrent DeleteClip of its last clip) between our
@@ -376,55 +456,11 @@ Result<PutResult> PostgresRepositoryImpl::PutClip(const NewClip& in) {
     auto run = [&]() -> Result<PutResult> {
       Result<PgTransaction> tx = PgTransaction::Begin(db);
       if (!tx.ok()) return tx.status();
-      Result<PgResult> r = db.Exec(
-          "INSERT INTO skeletons(id, hierarchy, joint_count, channel_count, rig, canonical) "
-          "VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT (id) DO NOTHING",
-          PgParams()
-              .Text(skeleton_id)
-              .Bytea(hierarchy)
-              .Int4(joints)
-              .Int4(skeleton.channel_count)
-              .Bytea(in.signature.mapping.rig)
-              .Bytea(canonical));
-      if (!r.ok()) return r.status();
-      PgParams clip;
-      clip.Text(id).Bytea(in.name).Text(skeleton_id).Int4(motion.frames).Float8(motion.frame_time);
-      clip.Int4(joints).Int4(motion.channels).Int8(static_cast<std::int64_t>(in.source.size()));
-      clip.Int8(created_ms).Text(sig.settings);
-      if (in.provenance) {
-        clip.Text(parent_ids).Bytea(in.provenance->parameters_json);
-      } else {
-        clip.Null().Null();
-      }
-      clip.Int4(in.reader_version);
-      // Another upload of the same bytes that committed first (or is in flight: this waits
-      // for it) wins; then nothing is changed here.
-      r = db.Exec(
-          "INSERT INTO clips(id, name, skeleton_id, frames, frame_time, joint_count, "
-          "channel_count, byte_size, created_unix_ms, signature_settings, parent_ids, "
-          "parameters_json, reader_version) "
-          "VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13) "
-          "ON CONFLICT (id) DO NOTHING",
-          clip);
-      if (!r.ok()) return r.status();
-      if (r->Affected() == 0)
-        return PutResult{id, false, std::nullopt};  // rolls back: nothing changed
-      for (const auto& [k, v] : in.tags) {
-        r = db.Exec("INSERT INTO clip_tags(clip_id, key, value) VALUES ($1, $2, $3)",
-                    PgParams().Text(id).Text(k).Bytea(v));
-        if (!r.ok()) return r.status();
-      }
-      r = db.Exec("INSERT INTO clip_sources(clip_id, bytes) VALUES ($1, $2)",
-                  PgParams().Text(id).Bytea(in.source));
-      if (!r.ok()) return r.status();
-      r = db.Exec("INSERT INTO clip_motion(clip_id, data) VALUES ($1, $2)",
-                  PgParams().Text(id).Bytea(*motion_blob));
-      if (!r.ok()) return r.status();
-      MOTIONDB_RETURN_IF_ERROR(InsertSignature(db, id, sig));
-      for (const EncodedSignature& e : extras) MOTIONDB_RETURN_IF_ERROR(InsertSignature(db, id, e));
+      Result<PutResult> put = InsertPgPut(db, p);
+      if (!put.ok() || !put->created) return put;         // rolls back: nothing changed
       MOTIONDB_RETURN_IF_ERROR(db.Run(kBumpGeneration));  // last: holds the row lock briefly
       MOTIONDB_RETURN_IF_ERROR(tx->Commit());
-      return PutResult{id, true, std::nullopt};
+      return put;
     };
     Result<PutResult> out = run();
     if (out.ok()) return out;
@@ -433,6 +469,73 @@ Result<PutResult> PostgresRepositoryImpl::PutClip(const NewClip& in) {
     last = out.status();
   }
   return Unavailable("upload kept conflicting with concurrent writes: " + last.message());
+}
+
+std::vector<Result<PutResult>> PostgresRepositoryImpl::PutClips(std::span<const NewClip> clips) {
+  std::vector<Result<PgPreparedPut>> prepared;
+  prepared.reserve(clips.size());
+  for (const NewClip& clip : clips) prepared.push_back(PreparePgPut(clip));
+  std::vector<Result<PutResult>> out;
+  out.reserve(clips.size());
+  for (const auto& p : prepared) {
+    out.push_back(p.ok() ? Result<PutResult>(Internal("clip not written")) : p.status());
+  }
+  auto fail_pending = [&](const Status& s) {
+    for (std::size_t i = 0; i < prepared.size(); ++i) {
+      if (prepared[i].ok()) out[i] = s;
+    }
+  };
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) {
+    fail_pending(lease.status());
+    return out;
+  }
+  PgConnection& db = (*lease)->db();
+  // One transaction for the batch, a SAVEPOINT per clip so a failing clip is undone alone.
+  // Re-run whole when it lost a race PostgreSQL reports as an error (deadlock, a skeleton
+  // deleted under it), as PutClip does.
+  Status last;
+  for (int attempt = 0; attempt < kWriteAttempts; ++attempt) {
+    bool retry = false;
+    auto run = [&]() -> Status {
+      Result<PgTransaction> tx = PgTransaction::Begin(db);
+      if (!tx.ok()) return tx.status();
+      bool any_created = false;
+      for (std::size_t i = 0; i < prepared.size(); ++i) {
+        if (!prepared[i].ok()) continue;
+        MOTIONDB_RETURN_IF_ERROR(db.Run("SAVEPOINT put_clip"));
+        out[i] = InsertPgPut(db, *prepared[i]);
+        if (!out[i].ok()) {
+          const std::string state = db.last_sqlstate();
+          if (db.Broken()) return out[i].status();
+          if (PgRetryable(state) || state == "23503") {
+            retry = true;
+            return out[i].status();
+          }
+          MOTIONDB_RETURN_IF_ERROR(db.Run("ROLLBACK TO SAVEPOINT put_clip"));
+        } else if (!out[i]->created) {
+          // Undo the skeleton insert of a clip that was already there.
+          MOTIONDB_RETURN_IF_ERROR(db.Run("ROLLBACK TO SAVEPOINT put_clip"));
+        } else {
+          any_created = true;
+        }
+        MOTIONDB_RETURN_IF_ERROR(db.Run("RELEASE SAVEPOINT put_clip"));
+      }
+      if (!any_created) return Status::Ok();              // rolls back: nothing changed
+      MOTIONDB_RETURN_IF_ERROR(db.Run(kBumpGeneration));  // once per batch, last
+      return tx->Commit();
+    };
+    Status s = run();
+    if (s.ok()) return out;
+    if (!retry && !PgRetryable(db.last_sqlstate())) {
+      fail_pending(s);
+      return out;
+    }
+    last = s;
+  }
+  fail_pending(
+      Unavailable("batch upload kept conflicting with concurrent writes: " + last.message()));
+  return out;
 }
 
 Result<ClipInfo> PostgresRepositoryImpl::LoadInfo(PgConnection& db, std::string_view id) {

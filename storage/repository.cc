@@ -41,6 +41,13 @@ Status NoIndexSupport() {
 }
 }  // namespace
 
+std::vector<Result<PutResult>> Repository::PutClips(std::span<const NewClip> clips) {
+  std::vector<Result<PutResult>> out;
+  out.reserve(clips.size());
+  for (const NewClip& clip : clips) out.push_back(PutClip(clip));
+  return out;
+}
+
 Result<std::int64_t> Repository::CountSignatures(const SignatureSettings&) {
   return NoIndexSupport();
 }

@@ -197,6 +197,16 @@ class Repository {
   // {id, created=false} and changes nothing (not even name or tags).
   virtual Result<PutResult> PutClip(const NewClip& clip) = 0;
 
+  // Stores many clips in one transaction (a batch upload), answering each as PutClip would,
+  // in order: out[i] is clips[i]'s result. Each clip stays all or nothing: one that fails
+  // validation or its inserts is undone alone (nothing of it stored) and the others are kept.
+  // A clip whose bytes are already stored, or appear earlier in the same batch, gets
+  // {id, created=false} and changes nothing. An ok result means committed. When the
+  // transaction itself fails (begin or commit, disk full, connection lost) nothing of the batch
+  // is stored and every clip that had no error of its own gets that error. The default runs
+  // PutClip per clip (one transaction each).
+  virtual std::vector<Result<PutResult>> PutClips(std::span<const NewClip> clips);
+
   // Metadata and the signature PutClip stored. kNotFound if absent.
   virtual Result<StoredClip> GetClip(std::string_view id) = 0;
 

@@ -140,6 +140,7 @@ class SqliteRepositoryImpl final : public Repository {
   static Result<std::unique_ptr<Repository>> Open(const SqliteOptions& options);
 
   Result<PutResult> PutClip(const NewClip& clip) override;
+  std::vector<Result<PutResult>> PutClips(std::span<const NewClip> clips) override;
   Result<StoredClip> GetClip(std::string_view id) override;
   Result<Clip> GetClipData(std::string_view id) override;
   Result<std::string> GetClipSource(std::string_view id) override;
@@ -392,6 +393,39 @@ Result<PutResult> SqliteRepositoryImpl::PutClip(const NewClip& in) {
     group_cv_.notify_all();
   }
   return std::move(me.result);
+}
+
+std::vector<Result<PutResult>> SqliteRepositoryImpl::PutClips(std::span<const NewClip> clips) {
+  // Validated and encoded on this thread; the ones that pass are written as one group (one
+  // transaction, a SAVEPOINT each), serialised with the group-commit leaders by write_mu_.
+  std::vector<Result<PutResult>> out;
+  out.reserve(clips.size());
+  std::vector<Result<PreparedPut>> prepared;
+  prepared.reserve(clips.size());
+  std::vector<PendingPut> pending;
+  pending.reserve(clips.size());
+  for (const NewClip& clip : clips) {
+    prepared.push_back(PreparePut(clip));
+    if (prepared.back().ok()) pending.push_back(PendingPut{&*prepared.back()});
+  }
+  if (!pending.empty()) {
+    std::vector<PendingPut*> group;
+    for (PendingPut& p : pending) group.push_back(&p);
+    try {
+      WriteGroup(group);
+    } catch (const std::exception& e) {
+      for (PendingPut* p : group) p->result = Internal(std::string("writing clips: ") + e.what());
+    }
+  }
+  std::size_t next = 0;
+  for (Result<PreparedPut>& p : prepared) {
+    if (!p.ok()) {
+      out.push_back(p.status());
+    } else {
+      out.push_back(std::move(pending[next++].result));
+    }
+  }
+  return out;
 }
 
 void SqliteRepositoryImpl::WriteGroup(const std::vector<PendingPut*>& group) {

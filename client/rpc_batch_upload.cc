@@ -1,0 +1,40 @@
+#include "client/rpc_batch_upload.h"
+
+#include <thread>
+
+namespace motiondb::cli {
+
+grpc::Status UploadClipsCall(v1::MotionDb::Stub& stub,
+                             const std::function<bool(BatchClip* clip)>& next,
+                             const std::function<void(const v1::UploadClipsResponse&)>& on_answer) {
+  auto ctx = MakeContext();
+  auto stream = stub.UploadClips(ctx.get());
+  // The server answers each group while later clips are still being sent: read concurrently,
+  // or both sides could wait on full flow-control windows.
+  std::thread reader([&] {
+    v1::UploadClipsResponse answer;
+    while (stream->Read(&answer)) on_answer(answer);
+  });
+  bool open = true;
+  BatchClip clip;
+  v1::UploadClipsRequest msg;
+  while (open && next(&clip)) {
+    *msg.mutable_header() = std::move(clip.header);
+    open = stream->Write(msg);
+    for (std::size_t off = 0; open && off < clip.bytes.size(); off += kChunkBytes) {
+      if (off == 0 && clip.bytes.size() <= kChunkBytes) {
+        msg.set_chunk(std::move(clip.bytes));  // a small clip: one chunk, no copy
+      } else {
+        msg.set_chunk(clip.bytes.substr(off, kChunkBytes));
+      }
+      open = stream->Write(msg);
+    }
+    clip = BatchClip{};
+  }
+  // A failed write means the call has ended (its status comes from Finish).
+  stream->WritesDone();
+  reader.join();
+  return stream->Finish();
+}
+
+}  // namespace motiondb::cli

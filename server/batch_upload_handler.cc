@@ -1,0 +1,140 @@
+// UploadClips: many clips in one call (proto: UploadClipsRequest). Clips are read into groups
+// (max_batch_clips / max_batch_bytes), each group parsed and analyzed in parallel on the
+// service's WorkPool, stored by one Repository::PutClips (one transaction), and answered clip
+// by clip in request order after its commit.
+#include <string>
+#include <vector>
+
+#include "server/service_support.h"
+
+namespace motiondb::server {
+namespace {
+
+// One clip of the group being read: its header and, until it is stored, its own error.
+struct Slot {
+  v1::UploadHeader header;
+  grpc::Status error;  // OK while the clip is still good
+};
+
+void SetError(const grpc::Status& s, v1::UploadClipsResponse* out) {
+  out->mutable_error()->set_code(static_cast<int>(s.error_code()));
+  out->mutable_error()->set_message(s.error_message());
+}
+
+}  // namespace
+
+grpc::Status MotionDbService::UploadClips(
+    Ctx* ctx, grpc::ServerReaderWriter<v1::UploadClipsResponse, v1::UploadClipsRequest>* stream) {
+  return Call("UploadClips", ctx, [&]() -> grpc::Status {
+    v1::UploadClipsRequest msg;
+    if (!stream->Read(&msg)) {
+      if (ctx->IsCancelled()) return Cancelled(ctx);
+      return grpc::Status::OK;  // no clips: nothing to answer
+    }
+    if (!msg.has_header()) {
+      return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
+                       "the first message must be a header, not a chunk");
+    }
+    const std::size_t max_clips = static_cast<std::size_t>(std::max(1, limits_.max_batch_clips));
+    std::vector<Slot> slots;
+    std::vector<NewClip> clips;  // clips[i] belongs to slots[i]
+    std::int64_t group_bytes = 0;
+    int next_index = 0;  // request-stream index of slots[0]
+    bool more = true;    // msg holds the header of the next clip
+    while (more) {
+      Slot& slot = slots.emplace_back();
+      NewClip& clip = clips.emplace_back();
+      slot.header = std::move(*msg.mutable_header());
+      more = false;
+      while (stream->Read(&msg)) {
+        if (msg.has_header()) {
+          more = true;
+          break;
+        }
+        if (!msg.has_chunk()) {
+          return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
+                           "a message with neither header nor chunk");
+        }
+        if (!slot.error.ok()) continue;  // past the cap: read and dropped
+        const std::string& chunk = msg.chunk();
+        if (static_cast<std::int64_t>(clip.source.size() + chunk.size()) > limits_.max_clip_bytes) {
+          slot.error = GrpcError(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                                 "clip larger than the server's max_clip_bytes (" +
+                                     std::to_string(limits_.max_clip_bytes) + " bytes)");
+          group_bytes -= static_cast<std::int64_t>(clip.source.size());
+          std::string().swap(clip.source);
+          continue;
+        }
+        group_bytes += static_cast<std::int64_t>(chunk.size());
+        if (clip.source.empty()) {
+          clip.source.swap(*msg.mutable_chunk());  // a small clip is one chunk: no copy
+        } else {
+          clip.source.append(chunk);
+        }
+      }
+      // Read() also ends on cancellation: the group is a prefix, never stored.
+      if (ctx->IsCancelled()) return Cancelled(ctx);
+      if (slot.error.ok() && clip.source.empty()) {
+        slot.error =
+            GrpcError(grpc::StatusCode::INVALID_ARGUMENT, "no clip bytes after the header");
+      }
+      if (more && slots.size() < max_clips && group_bytes < limits_.max_batch_bytes) continue;
+
+      // Parse and analyze the group in parallel; then store its good clips in one transaction.
+      upload_pool_.RunAll(slots.size(), [&](std::size_t i) {
+        if (!slots[i].error.ok()) return;
+        try {
+          slots[i].error = PrepareUpload(slots[i].header, clips[i]);
+        } catch (const std::exception& e) {
+          slots[i].error =
+              GrpcError(grpc::StatusCode::INTERNAL, std::string("internal error: ") + e.what());
+        }
+      });
+      if (ctx->IsCancelled()) return Cancelled(ctx);
+      std::vector<NewClip> good;
+      std::vector<std::size_t> good_slot;
+      for (std::size_t i = 0; i < slots.size(); ++i) {
+        if (!slots[i].error.ok()) continue;
+        good.push_back(std::move(clips[i]));
+        good_slot.push_back(i);
+      }
+      clips.clear();  // the bad ones' bytes
+      std::vector<Result<PutResult>> put = repo_.PutClips(good);
+      good.clear();  // the stored bytes: only the answers are kept from here
+      bool created = false;
+      std::vector<v1::UploadClipsResponse> answers(slots.size());
+      for (std::size_t k = 0; k < put.size(); ++k) {
+        v1::UploadClipsResponse& out = answers[good_slot[k]];
+        if (!put[k].ok()) {
+          slots[good_slot[k]].error = ToGrpcStatus(put[k].status());
+          continue;
+        }
+        created = created || put[k]->created;
+        out.set_id(put[k]->id);
+        out.set_created(put[k]->created);
+        if (put[k]->info) {
+          ToProto(*put[k]->info, out.mutable_clip());
+        } else {
+          // A backend that does not return the metadata with the put: read it back.
+          auto stored = repo_.GetClip(put[k]->id);
+          if (!stored.ok()) return ToGrpcStatus(stored.status());
+          ToProto(stored->info, out.mutable_clip());
+        }
+      }
+      if (created) ranking_.Invalidate();  // once per group
+      for (std::size_t i = 0; i < slots.size(); ++i) {
+        v1::UploadClipsResponse& out = answers[i];
+        out.set_index(next_index + static_cast<int>(i));
+        out.set_name(slots[i].header.name());
+        if (!slots[i].error.ok()) SetError(slots[i].error, &out);
+        if (!stream->Write(out)) return Cancelled(ctx);
+      }
+      next_index += static_cast<int>(slots.size());
+      slots.clear();
+      group_bytes = 0;
+    }
+    return grpc::Status::OK;
+  });
+}
+
+}  // namespace motiondb::server
