@@ -89,17 +89,20 @@ if [[ -z "$only" || "$only" == ingest ]]; then
 import json, sys
 j = json.loads(sys.argv[1]); cpu = (float(sys.argv[3]) - float(sys.argv[2])) / 100.0
 n, mb, st, cps, mbps = j["clips"], j["bytes"] / 1e6, j["streams"], j["clips_per_s"], j["mb_per_s"]
-p50, p99, created, failed = j["p50_ms"], j["p99_ms"], j["created"], j["failed"]
-print(f"{n} clips, {mb:.1f} MB, {st} streams: {cps:.0f} clips/s, {mbps:.1f} MB/s wall; "
+p50, p99, created, failed, b = j["p50_ms"], j["p99_ms"], j["created"], j["failed"], j["batch"]
+print(f"{n} clips, {mb:.1f} MB, {st} streams, batch {b}: {cps:.0f} clips/s, {mbps:.1f} MB/s wall; "
       f"p50 {p50:.1f} ms, p99 {p99:.1f} ms; daemon CPU {cpu:.2f} s = {cpu * 1000 / n:.2f} ms/clip, "
       f"{mb / max(cpu, 1e-9):.1f} MB per CPU-second; created {created}, failed {failed}")' "$json" "$c0" "$c1"
   }
   echo "-- whole corpus, 1 stream"; run "$corpus" --streams 1 --name-prefix c1
   echo "-- whole corpus, new copies, 4 streams"; run "$corpus" --streams 4 --first-copy 1 --name-prefix c4
+  # Large clips one per UploadClip call (--batch 1); small ones through UploadClips (--batch,
+  # default 64 clips per call).
   echo "-- large/ files x $repeat distinct copies, 1 stream"
-  run "$corpus/large" --streams 1 --repeat "$repeat" --first-copy 10 --name-prefix l1
+  run "$corpus/large" --streams 1 --repeat "$repeat" --first-copy 10 --name-prefix l1 --batch 1
   echo "-- large/ files x $repeat distinct copies, 4 streams"
-  run "$corpus/large" --streams 4 --repeat "$repeat" --first-copy $(( 10 + repeat )) --name-prefix l4
+  run "$corpus/large" --streams 4 --repeat "$repeat" --first-copy $(( 10 + repeat )) --name-prefix l4 \
+    --batch 1
   from="$corpus/labelled/bandai-namco-1/dataset-1_walk_normal_001.bvh"
   for s in 1 4 8; do
     n=$(( s == 8 ? small : small / 10 ))
@@ -107,6 +110,9 @@ print(f"{n} clips, {mb:.1f} MB, {st} streams: {cps:.0f} clips/s, {mbps:.1f} MB/s
     run --synthetic "$n" --from "$from" --frames 30 --streams "$s" --first-copy $(( s * 1000000 )) \
       --name-prefix "s$s"
   done
+  echo "-- $(( small / 10 )) synthetic small clips, 4 streams, one UploadClip call per clip (--batch 1)"
+  run --synthetic $(( small / 10 )) --from "$from" --frames 30 --streams 4 --first-copy 5000000 \
+    --name-prefix u4 --batch 1
   # Re-sent bytes: parse + analyze + the id lookup, nothing inserted (created 0).
   echo "-- the same $(( small / 10 )) small clips as the 4-stream run again, 4 streams (already stored)"
   run --synthetic $(( small / 10 )) --from "$from" --frames 30 --streams 4 --first-copy 4000000 \

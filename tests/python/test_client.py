@@ -116,6 +116,18 @@ class ClientTest(unittest.TestCase):
         r = self.db.upload_bytes(read(fixture("chain_sway.bvh")), "sway-bytes")
         self.assertEqual(r.id, self.ids["chain_sway.bvh"])
 
+    def test_upload_many_in_one_call(self):
+        good = read(fixture("chain_sway.bvh"))
+        rs = self.db.upload_many([("many-sway", good), ("many-bad", read(fixture("bad_channel.bvh"))),
+                                  ("many-sway-again", good)])
+        self.assertEqual(len(rs), 3)
+        self.assertEqual(rs[0].id, self.ids["chain_sway.bvh"])
+        self.assertFalse(rs[0].created)
+        self.assertIsInstance(rs[1].error, motiondb.InvalidArgument)
+        self.assertEqual(rs[1].error.line, 9)
+        self.assertFalse(rs[1].id)
+        self.assertEqual(rs[2].id, rs[0].id)
+
     def test_upload_progress_reports_every_chunk(self):
         events = []
         data = b"".join([read(fixture("chain_walk.bvh")).rstrip(b"\n"), b"\n"])

@@ -35,6 +35,7 @@ _RULE = {None: pb.SIMILARITY_RULE_UNSPECIFIED, "joints": pb.SIMILARITY_RULE_JOIN
          "cardinality": pb.SIMILARITY_RULE_CARDINALITY}
 _ORDER = {"verdict_first": pb.SIMILAR_ORDER_VERDICT_FIRST, "distance": pb.SIMILAR_ORDER_DISTANCE}
 _ENERGY_NAME = {v: k for k, v in _ENERGY.items()}
+_CODE_NAME = {c.value[0]: c.name for c in grpc.StatusCode}
 _NORM_NAME = {v: k for k, v in _NORM.items()}
 
 
@@ -290,6 +291,36 @@ class Client:
         resp = self._call("UploadClip", self._chunks(
             header, data, lambda c: pb.UploadClipRequest(chunk=c)), timeout)
         return t.UploadResult(path="", id=resp.id, created=resp.created, clip=_clip(resp.clip))
+
+    def upload_many(self, clips, tags=None, settings=None, timeout=None):
+        """Uploads many clips held in memory through one UploadClips call (the server stores
+        them in batched transactions, each clip all or nothing). clips: an iterable of
+        (name, bytes). Returns one UploadResult per clip, in order; a clip the server refused
+        has .error set (a MotionDbError with its code, and line/column for BVH errors) and
+        nothing of it is stored. A failure of the call itself raises its MotionDbError."""
+        names = []
+
+        def requests():
+            for name, data in clips:
+                names.append(name)
+                yield from self._chunks(
+                    pb.UploadClipsRequest(header=pb.UploadHeader(
+                        name=name, tags=dict(tags or {}), settings=_settings_pb(settings))),
+                    data, lambda c: pb.UploadClipsRequest(chunk=c))
+
+        results = []
+        for r in self._stream("UploadClips", requests(), timeout):
+            if r.HasField("error"):
+                err = errors.error_for(_CODE_NAME.get(r.error.code, "UNKNOWN"), r.error.message,
+                                       {"method": "UploadClips", "name": r.name})
+                results.append(t.UploadResult(path="", error=err))
+            else:
+                results.append(t.UploadResult(path="", id=r.id, created=r.created,
+                                              clip=_clip(r.clip)))
+        if len(results) != len(names):
+            raise errors.error_for("INTERNAL", "UploadClips answered %d of %d clips"
+                                   % (len(results), len(names)), {"method": "UploadClips"})
+        return results
 
     def get(self, clip, signature=False, timeout=None):
         """A stored clip's ClipInfo; with signature=True its .signature is filled in too."""
