@@ -3,8 +3,17 @@
 //
 // Motion blob, little-endian:
 //   u8  format version (kMotionCodecVersion = 1)
-//   u8  value encoding (0 = IEEE-754 float64; the only one so far, exact round trip)
-//   u32 frames, u32 channels, f64 frame_time, then frames * channels f64 values, row-major.
+//   u8  value encoding, both exact round trips of every double:
+//       0 = IEEE-754 float64 (written before session 4; still read)
+//       1 = XOR-packed (written since): each value's bits XOR the same channel's one frame
+//           earlier (frame 0: XOR 0), stored without its high zero bytes
+//   u32 frames, u32 channels, f64 frame_time, then
+//   encoding 0: frames * channels f64 values, row-major;
+//   encoding 1: ceil(n / 2) control bytes (value i's byte count 0..8 in the low nibble for
+//               even i, the high nibble for odd i; an unused last nibble is 0), then each
+//               value's count low-order bytes of its XOR, row-major (n = frames * channels).
+//   A constant channel costs half a byte per frame instead of eight (about half of a Bandai
+//   clip's values repeat the previous frame's). A build older than encoding 1 cannot read it.
 // Hierarchy blob, little-endian:
 //   u8  format version (kHierarchyCodecVersion = 1)
 //   u32 joint count, then per joint in file order:

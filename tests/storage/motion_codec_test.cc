@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include "tests/storage/storage_fixtures.h"
 
@@ -22,7 +24,10 @@ TEST(MotionCodecTest, RoundTripsValuesBitExactly) {
   clip.motion.values[3] = 0.1 + 0.2;
   Result<std::string> blob = EncodeMotion(clip.motion);
   ASSERT_TRUE(blob.ok()) << blob.status().ToString();
-  EXPECT_EQ(blob->size(), 2 + 4 + 4 + 8 + clip.motion.values.size() * 8);
+  // Random values: half a control byte plus (almost always) eight bytes each, at most.
+  EXPECT_LE(blob->size(),
+            2 + 4 + 4 + 8 + clip.motion.values.size() * 8 + (clip.motion.values.size() + 1) / 2);
+  EXPECT_EQ((*blob)[1], 1) << "value encoding 1 (XOR-packed)";
   EXPECT_EQ((*blob)[0], kMotionCodecVersion);
   Result<Motion> back = DecodeMotion(*blob);
   ASSERT_TRUE(back.ok()) << back.status().ToString();
@@ -31,6 +36,84 @@ TEST(MotionCodecTest, RoundTripsValuesBitExactly) {
   decoded.motion = std::move(*back);
   ExpectSameClip(clip, decoded);
   EXPECT_TRUE(std::signbit(decoded.motion.values[0]));
+}
+
+// Raw 64-bit patterns (NaN payloads, infinities, signed zeros, denormals), constant and
+// changing channels: every bit comes back; constant channels cost half a byte per frame.
+TEST(MotionCodecTest, PackedEncodingRoundTripsEveryBitPattern) {
+  Motion m;
+  m.frames = 50;
+  m.channels = 7;
+  m.frame_time = 1.0 / 30;
+  std::mt19937_64 rng(11);
+  const std::uint64_t specials[] = {0,
+                                    0x8000000000000000ull,
+                                    0x7ff0000000000000ull,
+                                    0xfff0000000000000ull,
+                                    0x7ff8000000000001ull,
+                                    0x0000000000000001ull,
+                                    0xffffffffffffffffull};
+  for (int f = 0; f < m.frames; ++f) {
+    for (int c = 0; c < m.channels; ++c) {
+      std::uint64_t bits = 0;
+      if (c == 0) bits = std::bit_cast<std::uint64_t>(12.5);  // constant
+      if (c == 1) bits = specials[f % 7];
+      if (c == 2) bits = rng();
+      if (c == 3) bits = std::bit_cast<std::uint64_t>(f < 25 ? 1.0 : -90.25);  // a step
+      if (c >= 4) bits = std::bit_cast<std::uint64_t>(std::sin(0.1 * f + c) * 180.0);
+      m.values.push_back(std::bit_cast<double>(bits));
+    }
+  }
+  Result<std::string> blob = EncodeMotion(m);
+  ASSERT_TRUE(blob.ok());
+  Result<Motion> back = DecodeMotion(*blob);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  ASSERT_EQ(back->values.size(), m.values.size());
+  for (std::size_t i = 0; i < m.values.size(); ++i) {
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(back->values[i]),
+              std::bit_cast<std::uint64_t>(m.values[i]))
+        << i;
+  }
+  // One constant channel alone.
+  Motion constant;
+  constant.frames = 1000;
+  constant.channels = 1;
+  constant.values.assign(1000, 7.0);
+  EXPECT_LE(EncodeMotion(constant)->size(), 2 + 4 + 4 + 8 + 8 + 500u);
+}
+
+// Blobs written before encoding 1 (value encoding 0: plain float64) still decode.
+TEST(MotionCodecTest, ReadsTheFloat64EncodingOfEarlierBuilds) {
+  const double values[] = {1.5, -0.0, 90.0, 1e-300, 3.25, 7.0};
+  std::string blob;
+  auto put = [&](std::uint64_t v, int bytes) {
+    for (int b = 0; b < bytes; ++b) blob.push_back(static_cast<char>(v >> (8 * b)));
+  };
+  put(1, 1);  // version
+  put(0, 1);  // value encoding 0
+  put(2, 4);  // frames
+  put(3, 4);  // channels
+  put(std::bit_cast<std::uint64_t>(0.125), 8);
+  for (double v : values) put(std::bit_cast<std::uint64_t>(v), 8);
+  Result<Motion> m = DecodeMotion(blob);
+  ASSERT_TRUE(m.ok()) << m.status().ToString();
+  EXPECT_EQ(m->frames, 2);
+  EXPECT_EQ(m->channels, 3);
+  EXPECT_EQ(m->frame_time, 0.125);
+  ASSERT_EQ(m->values.size(), 6u);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(m->values[i]), std::bit_cast<std::uint64_t>(values[i]));
+  }
+}
+
+TEST(MotionCodecTest, CorruptPackedControlsAreRejected) {
+  const std::string blob = *EncodeMotion(MakeClip(2, 3, 1).motion);
+  std::string bad = blob;
+  bad[18] = '\x09';  // a byte count of 9
+  EXPECT_EQ(DecodeMotion(bad).status().code(), StatusCode::kInternal);
+  bad = blob;
+  bad[1] = '\x02';  // an unknown value encoding
+  EXPECT_EQ(DecodeMotion(bad).status().code(), StatusCode::kInternal);
 }
 
 TEST(MotionCodecTest, ZeroFramesRoundTrip) {
