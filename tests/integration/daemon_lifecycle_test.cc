@@ -50,7 +50,8 @@ TEST(DaemonLifecycle, UploadRestartKeepsEverythingAndSigtermExitsZero) {
   // The JSON log has one object per line: per call (method, code, latency) and lifecycle.
   bool saw_upload = false, saw_stopped = false;
   for (const json& l : JsonLines(d.LogText())) {
-    if (l.value("event", "") == "call" && l.value("method", "") == "UploadClip") {
+    // Two files in one `motiondb upload` go as one UploadClips (batch) call.
+    if (l.value("event", "") == "call" && l.value("method", "") == "UploadClips") {
       saw_upload = true;
       EXPECT_EQ(l["code"], "OK");
       EXPECT_TRUE(l["latency_ms"].is_number());

@@ -103,7 +103,8 @@ TEST(Metrics, ScrapeCountsMatchTheCallsMade) {
   const auto req = [&](const std::string& method, const std::string& code) {
     return m["motiondb_requests_total{method=\"" + method + "\",code=\"" + code + "\"}"];
   };
-  EXPECT_EQ(req("UploadClip", "OK"), 2) << text;
+  // Two files in one `motiondb upload` go as one UploadClips call; one file as UploadClip.
+  EXPECT_EQ(req("UploadClips", "OK"), 1) << text;
   EXPECT_EQ(req("UploadClip", "INVALID_ARGUMENT"), 1) << text;
   EXPECT_EQ(req("GetClip", "NOT_FOUND"), 1) << text;
   EXPECT_EQ(m["motiondb_request_errors_total{method=\"UploadClip\",code=\"INVALID_ARGUMENT\"}"], 1);
