@@ -30,7 +30,7 @@ struct ServerConfig {
   std::int64_t max_frames = 1'000'000;          // largest frame count of a clip
   // UploadClips: clips and bytes gathered into one group (parsed in parallel, stored in one
   // transaction; a call holds at most one group in memory), and the threads that parse and
-  // analyze them (0 = one per core).
+  // analyze them beside the call's own thread (0 = cores - 1, at least 1).
   int max_batch_clips = 64;
   std::int64_t max_batch_bytes = 64ll << 20;
   int upload_threads = 0;

@@ -29,7 +29,7 @@ struct ServiceLimits {
   // UploadClips (batch_upload_handler.cc): a group holds at most this many clips and bytes.
   int max_batch_clips = 64;
   std::int64_t max_batch_bytes = 64ll << 20;
-  int upload_threads = 0;  // workers parsing and analyzing a group; 0 = one per core
+  int upload_threads = 0;  // workers beside the calling thread; 0 = cores - 1, at least 1
 };
 
 class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
