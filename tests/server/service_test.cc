@@ -205,6 +205,55 @@ TEST_F(ServiceTest, ClipLargerThanTheCapIsResourceExhausted) {
   EXPECT_EQ(ClipCount(), 0);
 }
 
+// UploadClips in process (so the sanitizer builds run its handler and WorkPool): groups of
+// two, a bad clip and a too-large one answered with their own errors, the others stored.
+TEST_F(ServiceTest, UploadClipsAnswersEveryClipInOrder) {
+  ServerConfig config;
+  config.max_batch_clips = 2;
+  config.max_clip_bytes = 4096;
+  StartDaemon(config);
+  const std::string walk = Fixture("chain_walk.bvh");
+  ASSERT_LE(walk.size(), 4096u);
+  std::string big = walk;
+  while (big.size() <= 4096) big += walk;
+  const std::vector<std::pair<std::string, std::string>> clips = {
+      {"walk", walk},
+      {"bad", Fixture("bad_channel.bvh")},
+      {"big", big},
+      {"walk-again", walk},
+      {"sway", Fixture("chain_sway.bvh")}};
+  grpc::ClientContext ctx;
+  auto stream = stub_->UploadClips(&ctx);
+  for (const auto& [name, bytes] : clips) {
+    v1::UploadClipsRequest m;
+    m.mutable_header()->set_name(name);
+    ASSERT_TRUE(stream->Write(m));
+    for (std::size_t off = 0; off < bytes.size(); off += 100) {
+      m.set_chunk(bytes.substr(off, 100));
+      ASSERT_TRUE(stream->Write(m));
+    }
+  }
+  stream->WritesDone();
+  std::vector<v1::UploadClipsResponse> answers;
+  v1::UploadClipsResponse r;
+  while (stream->Read(&r)) answers.push_back(r);
+  ASSERT_TRUE(stream->Finish().ok());
+  ASSERT_EQ(answers.size(), clips.size());
+  for (std::size_t i = 0; i < answers.size(); ++i) {
+    EXPECT_EQ(answers[i].index(), static_cast<int>(i));
+    EXPECT_EQ(answers[i].name(), clips[i].first);
+  }
+  EXPECT_TRUE(answers[0].created()) << answers[0].error().message();
+  EXPECT_EQ(answers[1].error().code(), static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
+  EXPECT_TRUE(std::regex_search(answers[1].error().message(), std::regex("^9:\\d+: ")))
+      << answers[1].error().message();
+  EXPECT_EQ(answers[2].error().code(), static_cast<int>(grpc::StatusCode::RESOURCE_EXHAUSTED));
+  EXPECT_FALSE(answers[3].created());
+  EXPECT_EQ(answers[3].id(), answers[0].id());
+  EXPECT_TRUE(answers[4].created()) << answers[4].error().message();
+  EXPECT_EQ(ClipCount(), 2);
+}
+
 TEST_F(ServiceTest, TooManyFramesIsResourceExhausted) {
   ServerConfig config;
   config.max_frames = 5;
