@@ -140,6 +140,11 @@ CREATE CONSTRAINT TRIGGER feature_changes_log
   FOR EACH ROW EXECUTE FUNCTION motiondb_log_feature_change();
 )sql";
 
+// How each clip_sources row is stored (source_codec.h); rows written before stay raw (0).
+constexpr const char* kSchemaV3 = R"sql(
+ALTER TABLE clip_sources ADD COLUMN codec smallint NOT NULL DEFAULT 0 CHECK (codec IN (0, 1));
+)sql";
+
 struct Migration {
   int version;      // the version the database has after this migration
   const char* sql;  // constant DDL
@@ -148,6 +153,7 @@ struct Migration {
 constexpr Migration kMigrations[] = {
     {1, kSchemaV1},
     {2, kSchemaV2},
+    {3, kSchemaV3},
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kPgSchemaVersion);
 

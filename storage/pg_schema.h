@@ -6,7 +6,7 @@
 // leaves the previous version intact (PostgreSQL DDL is transactional). A database whose
 // version is newer than kPgSchemaVersion is refused (kFailedPrecondition).
 //
-// Semantics are those of the SQLite schema (storage/schema.h) at its version 4, with two
+// Semantics are those of the SQLite schema (storage/schema.h) at its version 5, with two
 // PostgreSQL-specific choices:
 // - Names, tag values, provenance parameters, rig names and major keys are bytea, because the
 //   repository accepts any bytes but NUL there and a UTF8 database rejects invalid UTF-8 in
@@ -23,13 +23,15 @@
 //   2  feature_changes(seq, settings, clip_id), appended at commit by a deferred trigger on
 //      signature_features, with seq values in commit order (pg_schema.cc says how), for the
 //      candidate index (server/ann_index.h) of each replica to catch up from.
+//   3  clip_sources.codec (storage/source_codec.h: 0 raw, 1 zstd), as SQLite's version 5;
+//      existing rows stay raw.
 #pragma once
 
 #include "storage/pg_connection.h"
 
 namespace motiondb {
 
-inline constexpr int kPgSchemaVersion = 2;
+inline constexpr int kPgSchemaVersion = 3;
 
 // The paper-criterion candidate queries ($1 settings, $2 key, $3 ec - sigma, $4 ec + sigma).
 // postgres_schema_test.cc checks their plans can use the clip_major indexes.

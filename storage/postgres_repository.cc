@@ -17,6 +17,7 @@
 #include "storage/pg_schema.h"
 #include "storage/schema.h"
 #include "storage/signature_codec.h"
+#include "storage/source_codec.h"
 
 #ifndef MOTIONDB_VERSION
 #define MOTIONDB_VERSION "unknown"
@@ -324,6 +325,7 @@ struct PgPreparedPut {
   std::string canonical;
   std::string parent_ids;
   std::string motion_blob;
+  EncodedSource source;  // compressed here, before a connection is borrowed (raw: in->source)
   EncodedSignature sig;
   std::vector<EncodedSignature> extras;
   std::int64_t created_ms = 0;
@@ -353,6 +355,7 @@ Result<PgPreparedPut> PreparePgPut(const NewClip& in) {
   Result<std::string> motion_blob = EncodeMotion(motion);
   if (!motion_blob.ok()) return motion_blob.status();
   p.motion_blob = std::move(motion_blob).value();
+  p.source = EncodeSource(in.source);
   p.id = ContentId(in.source);
   if (p.id.empty()) return Internal("SHA-256 failed");
   p.hierarchy = EncodeHierarchy(skeleton);
@@ -422,8 +425,12 @@ Result<PutResult> InsertPgPut(PgConnection& db, const PgPreparedPut& p) {
                 PgParams().Text(p.id).Text(k).Bytea(v));
     if (!r.ok()) return r.status();
   }
-  r = db.Exec("INSERT INTO clip_sources(clip_id, bytes) VALUES ($1, $2)",
-              PgParams().Text(p.id).Bytea(in.source));
+  const bool raw = p.source.codec == SourceCodec::kRaw;
+  r = db.Exec("INSERT INTO clip_sources(clip_id, bytes, codec) VALUES ($1, $2, $3)",
+              PgParams()
+                  .Text(p.id)
+                  .Bytea(raw ? std::string_view(in.source) : p.source.bytes)
+                  .Int4(static_cast<std::int32_t>(p.source.codec)));
   if (!r.ok()) return r.status();
   r = db.Exec("INSERT INTO clip_motion(clip_id, data) VALUES ($1, $2)",
               PgParams().Text(p.id).Bytea(p.motion_blob));
@@ -616,26 +623,31 @@ Result<std::string> PostgresRepositoryImpl::ReadSource(std::string_view id, std:
   Result<std::unique_ptr<Lease>> lease = Acquire();
   if (!lease.ok()) return lease.status();
   PgConnection& db = (*lease)->db();
-  if (whole) {
-    Result<PgResult> r =
-        db.Exec("SELECT bytes FROM clip_sources WHERE clip_id = $1", PgParams().Text(id));
-    if (!r.ok()) return r.status();
-    if (r->rows() == 0) return NotFound("no clip with id " + std::string(id));
-    return r->String(0, 0);
-  }
-  // bytea holds at most 1 GB, so an offset past INT_MAX is past the end. substring() on an
-  // uncompressed (STORAGE EXTERNAL) value reads only the TOAST chunks it needs.
-  const std::int64_t from = std::min<std::int64_t>(offset, INT_MAX - 1) + 1;
-  const std::int64_t count = std::min<std::int64_t>(max_bytes, INT_MAX);
-  Result<PgResult> r =
-      db.Exec("SELECT substring(bytes FROM $2 FOR $3) FROM clip_sources WHERE clip_id = $1",
-              PgParams()
-                  .Text(id)
-                  .Int4(static_cast<std::int32_t>(from))
-                  .Int4(static_cast<std::int32_t>(count)));
+  // bytea holds at most 1 GB, so an offset past INT_MAX is past the end. substring() on a raw
+  // (STORAGE EXTERNAL) value reads only the TOAST chunks it needs; a zstd row (at most
+  // kMaxCompressedSourceBytes decoded) is fetched whole, decoded, then cut here.
+  const std::int64_t from = whole ? 1 : std::min<std::int64_t>(offset, INT_MAX - 1) + 1;
+  const std::int64_t count = whole ? INT_MAX : std::min<std::int64_t>(max_bytes, INT_MAX);
+  Result<PgResult> r = db.Exec(
+      "SELECT s.codec, c.byte_size, "
+      "CASE WHEN s.codec = 0 OR $3 = 0 THEN substring(s.bytes FROM $2 FOR $3) ELSE s.bytes END "
+      "FROM clip_sources s JOIN clips c ON c.id = s.clip_id WHERE s.clip_id = $1",
+      PgParams()
+          .Text(id)
+          .Int4(static_cast<std::int32_t>(from))
+          .Int4(static_cast<std::int32_t>(count)));
   if (!r.ok()) return r.status();
   if (r->rows() == 0) return NotFound("no clip with id " + std::string(id));
-  return r->String(0, 0);
+  const std::int64_t codec = r->Int(0, 0);
+  MOTIONDB_RETURN_IF_ERROR(CheckSourceCodec(codec, id));
+  // Raw, or an empty range (the blend cache's "still stored?" probe): nothing to decode.
+  if (codec == static_cast<std::int64_t>(SourceCodec::kRaw) || count == 0) return r->String(0, 2);
+  Result<std::string> source = DecodeSource(r->Bytes(0, 2), r->Int(0, 1), id);
+  if (!source.ok() || whole) return source;
+  const std::int64_t size = static_cast<std::int64_t>(source->size());
+  const std::int64_t begin = std::min(offset, size);
+  const std::int64_t n = std::min(max_bytes, size - begin);
+  return source->substr(static_cast<std::size_t>(begin), static_cast<std::size_t>(n));
 }
 
 Result<std::string> PostgresRepositoryImpl::GetClipSource(std::string_view id) {

@@ -154,16 +154,20 @@ END;
 )sql");
 }
 
+// How each clip_sources row is stored (source_codec.h). Rows written before stay raw (0).
+Status MigrateToV5(Database& db) {
+  return db.Exec(
+      "ALTER TABLE clip_sources ADD COLUMN codec INTEGER NOT NULL DEFAULT 0 "
+      "CHECK(codec IN (0, 1))");
+}
+
 struct Migration {
   int version;  // the version the database has after this migration
   Status (*apply)(Database&);
 };
 
 constexpr Migration kMigrations[] = {
-    {1, MigrateToV1},
-    {2, MigrateToV2},
-    {3, MigrateToV3},
-    {4, MigrateToV4},
+    {1, MigrateToV1}, {2, MigrateToV2}, {3, MigrateToV3}, {4, MigrateToV4}, {5, MigrateToV5},
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion);
 

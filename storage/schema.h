@@ -15,6 +15,7 @@
 //   4  feature_changes(seq, settings, clip_id), appended by triggers on every insert, update
 //      and delete of signature_features (also the ON DELETE CASCADE of a clip), so an index
 //      kept outside the database can catch up without scanning.
+//   5  clip_sources.codec (storage/source_codec.h: 0 raw, 1 zstd); existing rows stay raw.
 #pragma once
 
 #include <string>
@@ -25,7 +26,7 @@
 
 namespace motiondb {
 
-inline constexpr int kSchemaVersion = 4;
+inline constexpr int kSchemaVersion = 5;
 
 // The paper-criterion candidate queries the clip_major indexes exist for (parameters: settings
 // key, major key, ec - sigma, ec + sigma). schema_test.cc checks their plans use the indexes.

@@ -16,6 +16,7 @@
 #include "storage/page_token.h"
 #include "storage/schema.h"
 #include "storage/signature_codec.h"
+#include "storage/source_codec.h"
 #include "storage/sqlite_checkpointer.h"
 #include "storage/sqlite_handle.h"
 
@@ -235,6 +236,7 @@ class SqliteRepositoryImpl final : public Repository {
   struct PendingPut;
   static constexpr std::size_t kMaxGroup = 64;
   Result<PreparedPut> PreparePut(const NewClip& in);
+  bool StoredAlready(std::string_view id);  // on a reader; may be stale (a hint only)
   Result<PutResult> InsertPrepared(const PreparedPut& p);  // inside the open transaction
   void WriteGroup(const std::vector<PendingPut*>& group);
 
@@ -351,6 +353,7 @@ struct SqliteRepositoryImpl::PreparedPut {
   std::string canonical;
   std::string parent_ids;
   std::string motion_blob;
+  EncodedSource source;  // compressed here, before the write lock (raw: store in->source)
   EncodedSignature sig;
   std::vector<EncodedSignature> extras;
 };
@@ -480,6 +483,10 @@ Result<SqliteRepositoryImpl::PreparedPut> SqliteRepositoryImpl::PreparePut(const
   if (!motion_blob.ok()) return motion_blob.status();
   const std::string id = ContentId(in.source);
   if (id.empty()) return Internal("SHA-256 failed");
+  // A clip stored already is written as nothing (InsertPrepared finds it): spare a re-sent clip
+  // the compression. The hint may be stale either way; the row written is valid both ways.
+  EncodedSource source;
+  if (!StoredAlready(id)) source = EncodeSource(in.source);
   const std::string hierarchy = EncodeHierarchy(skeleton);
   const std::string skeleton_id = ContentId(hierarchy);
   const std::string canonical = EncodeNameList(in.signature.mapping.canonical);
@@ -507,8 +514,19 @@ Result<SqliteRepositoryImpl::PreparedPut> SqliteRepositoryImpl::PreparePut(const
                      canonical,
                      parent_ids,
                      std::move(motion_blob).value(),
+                     std::move(source),
                      sig,
                      std::move(extras)};
+}
+
+bool SqliteRepositoryImpl::StoredAlready(std::string_view id) {
+  Lease lease = Acquire();
+  Result<CachedStatement> cached = lease.db().Cached("SELECT 1 FROM clips WHERE id = ?1");
+  if (!cached.ok()) return false;
+  Statement& st = **cached;
+  st.BindText(1, id);
+  Result<bool> row = st.Step();
+  return row.ok() && *row;
 }
 
 Result<PutResult> SqliteRepositoryImpl::InsertPrepared(const PreparedPut& p) {
@@ -584,10 +602,12 @@ Result<PutResult> SqliteRepositoryImpl::InsertPrepared(const PreparedPut& p) {
   }
   {
     Result<CachedStatement> cached =
-        writer_.Cached("INSERT INTO clip_sources(clip_id, bytes) VALUES(?1, ?2)");
+        writer_.Cached("INSERT INTO clip_sources(clip_id, bytes, codec) VALUES(?1, ?2, ?3)");
     if (!cached.ok()) return cached.status();
     Statement& st = **cached;
-    st.BindText(1, id).BindBlob(2, in.source);
+    const bool raw = p.source.codec == SourceCodec::kRaw;
+    st.BindText(1, id).BindBlob(2, raw ? std::string_view(in.source) : p.source.bytes);
+    st.BindInt(3, static_cast<std::int64_t>(p.source.codec));
     MOTIONDB_RETURN_IF_ERROR(st.Run());
   }
   {
@@ -715,14 +735,34 @@ Result<std::string> SqliteRepositoryImpl::ReadSource(std::string_view id, std::i
   Lease lease = Acquire();
   Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);
   if (!tx.ok()) return tx.status();
-  Result<Statement> st = lease.db().Prepare("SELECT rowid FROM clip_sources WHERE clip_id = ?1");
+  Result<Statement> st = lease.db().Prepare(
+      "SELECT s.rowid, s.codec, c.byte_size FROM clip_sources s JOIN clips c ON c.id = s.clip_id "
+      "WHERE s.clip_id = ?1");
   if (!st.ok()) return st.status();
   st->BindText(1, id);
   Result<bool> row = st->Step();
   if (!row.ok()) return row.status();
   if (!*row) return NotFound("no clip with id " + std::string(id));
+  const std::int64_t codec = st->Int(1);
+  const std::int64_t byte_size = st->Int(2);
+  MOTIONDB_RETURN_IF_ERROR(CheckSourceCodec(codec, id));
   Result<Blob> blob = Blob::Open(lease.db(), "clip_sources", "bytes", st->Int(0));
   if (!blob.ok()) return blob.status();
+  if (codec == static_cast<std::int64_t>(SourceCodec::kZstd)) {
+    // An empty range (the blend cache's "still stored?" probe) decodes nothing.
+    if (!whole && (max_bytes == 0 || offset >= byte_size)) return std::string();
+    // At most kMaxCompressedSourceBytes once decoded: the whole clip, then the range.
+    std::string stored(static_cast<std::size_t>(blob->size()), '\0');
+    if (!stored.empty()) MOTIONDB_RETURN_IF_ERROR(blob->Read(0, stored));
+    Result<std::string> source = DecodeSource(stored, byte_size, id);
+    if (!source.ok()) return source.status();
+    const std::int64_t size = static_cast<std::int64_t>(source->size());
+    if (whole) return std::move(source).value();
+    const std::int64_t begin = std::min(offset, size);
+    const std::int64_t n = std::min(max_bytes, size - begin);
+    if (begin == 0 && n == size) return std::move(source).value();
+    return source->substr(static_cast<std::size_t>(begin), static_cast<std::size_t>(n));
+  }
   const std::int64_t size = blob->size();
   if (whole) max_bytes = size;
   const std::int64_t begin = std::min(offset, size);

@@ -89,6 +89,7 @@ TEST(PostgresSchemaTest, VersionOneLibraryGetsTheChangeLog) {
   // Back to version 1: what version 2 added, removed.
   ASSERT_TRUE(c->Run("DROP TRIGGER feature_changes_log ON signature_features; "
                      "DROP FUNCTION motiondb_log_feature_change(); DROP TABLE feature_changes; "
+                     "ALTER TABLE clip_sources DROP COLUMN codec; "
                      "UPDATE schema_version SET version = 1")
                   .ok());
   EXPECT_EQ(*PgSchemaVersion(*c), 1);
@@ -106,6 +107,53 @@ TEST(PostgresSchemaTest, VersionOneLibraryGetsTheChangeLog) {
   Result<Repository::FeatureChanges> changes = (*repo)->FeatureChangesSince({}, 0);
   ASSERT_TRUE(changes.ok()) << changes.status().ToString();
   EXPECT_EQ(changes->clip_ids.size(), 1u);
+}
+
+// A library at schema version 2 (before clip_sources.codec) holds raw sources; after migration
+// 3 they read byte-exact, whole and in ranges, and new clips are stored compressed.
+TEST(PostgresSchemaTest, VersionTwoLibraryKeepsRawSourcesReadable) {
+  TestLibrary lib(Backend::kPostgres);
+  MOTIONDB_REQUIRE_BACKEND(lib);
+  std::string source = "HIERARCHY\n";
+  while (source.size() < 5000) source += "0.25 1.5 -3.75 90.0 0.0 0.0\n";
+  NewClip old_clip;
+  old_clip.name = "written by version 2";
+  old_clip.source = source;
+  old_clip.clip = testing::MakeClip(4, 10, 3);
+  old_clip.signature = testing::MakeSignature(old_clip.clip, {0}, 2.0, 0.5);
+  std::string old_id;
+  {
+    Result<std::unique_ptr<Repository>> repo = lib.Open();
+    ASSERT_TRUE(repo.ok()) << repo.status().ToString();
+    Result<PutResult> put = (*repo)->PutClip(old_clip);
+    ASSERT_TRUE(put.ok()) << put.status().ToString();
+    old_id = put->id;
+  }
+  Result<PgConnection> c = lib.Connect();
+  ASSERT_TRUE(c.ok());
+  // The row as version 2 wrote it: the raw bytes, no codec column.
+  Result<PgResult> raw = c->Exec("UPDATE clip_sources SET bytes = $2 WHERE clip_id = $1",
+                                 PgParams().Text(old_id).Bytea(source));
+  ASSERT_TRUE(raw.ok()) << raw.status().ToString();
+  ASSERT_TRUE(c->Run("ALTER TABLE clip_sources DROP COLUMN codec; "
+                     "UPDATE schema_version SET version = 2")
+                  .ok());
+  Result<std::unique_ptr<Repository>> repo = lib.Open();
+  ASSERT_TRUE(repo.ok()) << repo.status().ToString();
+  EXPECT_EQ(*PgSchemaVersion(*c), kPgSchemaVersion);
+  EXPECT_EQ(QueryInt(*c, "SELECT codec FROM clip_sources"), 0);
+  EXPECT_EQ(*(*repo)->GetClipSource(old_id), source);
+  EXPECT_EQ(*(*repo)->ReadClipSource(old_id, 4000, 2000), source.substr(4000));
+  NewClip fresh;
+  fresh.name = "written by version 3";
+  fresh.source = source + "1 2 3\n";
+  fresh.clip = testing::MakeClip(4, 10, 3);
+  fresh.signature = testing::MakeSignature(fresh.clip, {0}, 2.0, 0.5);
+  Result<PutResult> put = (*repo)->PutClip(fresh);
+  ASSERT_TRUE(put.ok()) << put.status().ToString();
+  EXPECT_EQ(QueryInt(*c, "SELECT count(*) FROM clip_sources WHERE codec = 1"), 1);
+  EXPECT_EQ(*(*repo)->GetClipSource(put->id), fresh.source);
+  EXPECT_EQ(*(*repo)->ReadClipSource(put->id, 10, 20), fresh.source.substr(10, 20));
 }
 
 // The candidate queries can run from the B-tree (settings, key, ec) indexes. Sequential scans

@@ -116,6 +116,55 @@ TEST(SchemaTest, MigratesPinnedVersion1Database) {
   EXPECT_EQ(repo.FindPaperSimilar(q, MajorMatch::kCanonical)->size(), 3u);
 }
 
+// A version-4 database (before clip_sources.codec): its raw source row reads byte-exact after
+// migration 5, whole and in ranges, and new clips in the same file are stored compressed.
+TEST(SchemaTest, MigratesPinnedVersion4DatabaseWithRawSources) {
+  TempDir dir;
+  const std::string path = dir.File("v4.sqlite");
+  ExecFile(path, testing::ReadFile(testing::TestDataDir() / "storage" / "schema_v4.sql"));
+  ASSERT_EQ(VersionOf(path), 4);
+  const std::string bvh =
+      testing::ReadFile(testing::TestDataDir() / "storage" / "schema_v4_clip.bvh");
+  const std::string id = ContentId(bvh);
+  ASSERT_EQ(id, "bce179510f60ba1f2102fe8ba17fd201760e446e001ea31f5b8117dd836345c5");
+
+  SqliteOptions o;
+  o.path = path;
+  Result<std::unique_ptr<Repository>> opened = SqliteRepository::Open(o);
+  ASSERT_TRUE(opened.ok()) << opened.status().ToString();
+  Repository& repo = **opened;
+  EXPECT_EQ(VersionOf(path), kSchemaVersion);
+  Result<std::string> source = repo.GetClipSource(id);
+  ASSERT_TRUE(source.ok()) << source.status().ToString();
+  EXPECT_EQ(*source, bvh);
+  EXPECT_EQ(*repo.ReadClipSource(id, 100, 50), bvh.substr(100, 50));
+  Result<StoredClip> c = repo.GetClip(id);
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_EQ(c->info.byte_size, static_cast<std::int64_t>(bvh.size()));
+  EXPECT_EQ(c->info.tags, (Tags{{"set", "v4"}}));
+  ASSERT_TRUE(repo.GetClipData(id).ok());
+
+  // A new clip of the same size class is stored with codec 1, the old row keeps codec 0.
+  NewClip n;
+  n.name = "after_migration_5";
+  n.source = bvh + "\n# a different clip\n";
+  n.clip = testing::MakeClip(5, 3, 1);
+  n.signature = testing::MakeSignature(n.clip, {0, 1}, 2.05, 0.5);
+  Result<PutResult> put = repo.PutClip(n);
+  ASSERT_TRUE(put.ok()) << put.status().ToString();
+  EXPECT_EQ(*repo.GetClipSource(put->id), n.source);
+  Result<Database> db = Database::Open(path, SQLITE_OPEN_READONLY, 1000);
+  ASSERT_TRUE(db.ok());
+  Result<Statement> st = db->Prepare("SELECT clip_id, codec FROM clip_sources ORDER BY codec");
+  ASSERT_TRUE(st.ok());
+  ASSERT_TRUE(*st->Step());
+  EXPECT_EQ(st->Text(0), id);
+  EXPECT_EQ(st->Int(1), 0);
+  ASSERT_TRUE(*st->Step());
+  EXPECT_EQ(st->Text(0), put->id);
+  EXPECT_EQ(st->Int(1), 1);
+}
+
 TEST(SchemaTest, RefusesNewerSchema) {
   TempDir dir;
   const std::string path = dir.File("future.sqlite");
