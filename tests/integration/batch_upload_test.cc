@@ -26,8 +26,9 @@ const char* kCountSql =
 // Every clip row with all its parts, and no part without its clip.
 const char* kWholeSql =
     "SELECT count(*) FROM clips c WHERE NOT EXISTS (SELECT 1 FROM clip_sources s WHERE "
-    "s.clip_id = c.id AND (s.codec = 1 OR length(s.bytes) = c.byte_size)) OR NOT EXISTS (SELECT 1 FROM "
-    "clip_motion m WHERE m.clip_id = c.id) OR NOT EXISTS (SELECT 1 FROM signatures g WHERE "
+    "s.clip_id = c.id AND (s.codec = 1 OR length(s.bytes) = c.byte_size)) OR NOT EXISTS "
+    "(SELECT 1 FROM clip_motion m WHERE m.clip_id = c.id) OR NOT EXISTS (SELECT 1 FROM "
+    "signatures g WHERE "
     "g.clip_id = c.id) OR NOT EXISTS (SELECT 1 FROM skeletons k WHERE k.id = c.skeleton_id);\n"
     "SELECT (SELECT count(*) FROM clip_sources WHERE clip_id NOT IN (SELECT id FROM clips)) + "
     "(SELECT count(*) FROM clip_motion WHERE clip_id NOT IN (SELECT id FROM clips)) + "
