@@ -214,6 +214,88 @@ double CandidateEmbedding::ApproxFusedDistance(std::span<const double> query,
   return FusedDistance(query, decoded, scales_);
 }
 
+CandidateEmbedding::ApproxQuery CandidateEmbedding::PrepareApprox(
+    std::span<const double> query) const {
+  ApproxQuery q;
+  q.embedding_ = this;
+  q.query_.assign(query.begin(), query.end());
+  if (static_cast<int>(query.size()) != size_ || size_ != FlatFeatureSize()) {
+    return q;
+  }
+  q.offset_.resize(size_);
+  q.step_.resize(size_);
+  for (int g = 0; g < kFeatureGroupCount; ++g) {
+    const int off = GroupOffset(static_cast<FeatureGroup>(g));
+    const double inv = 1.0 / scales_.group[g];  // as FusedDistance divides
+    for (int k = off; k < off + kGroupSizes[g]; ++k) {
+      q.offset_[k] = static_cast<float>((query[k] - code_lo_[k]) * inv);
+      q.step_[k] = static_cast<float>(code_step_[k] * inv);
+    }
+  }
+  return q;
+}
+
+namespace {
+
+// Sums with eight independent lanes: no loop-carried dependency on one accumulator, and a
+// shape gcc and clang vectorise without -ffast-math.
+constexpr int kLanes = 8;
+float SumAbs(const float* x, int n) {
+  float lane[kLanes] = {};
+  int i = 0;
+  for (; i + kLanes <= n; i += kLanes) {
+    for (int j = 0; j < kLanes; ++j) lane[j] += std::fabs(x[i + j]);
+  }
+  float s = 0;
+  for (; i < n; ++i) s += std::fabs(x[i]);
+  for (int j = 0; j < kLanes; ++j) s += lane[j];
+  return s;
+}
+float SumSquares(const float* x, int n) {
+  float lane[kLanes] = {};
+  int i = 0;
+  for (; i + kLanes <= n; i += kLanes) {
+    for (int j = 0; j < kLanes; ++j) lane[j] += x[i + j] * x[i + j];
+  }
+  float s = 0;
+  for (; i < n; ++i) s += x[i] * x[i];
+  for (int j = 0; j < kLanes; ++j) s += lane[j];
+  return s;
+}
+
+}  // namespace
+
+double CandidateEmbedding::ApproxQuery::Distance(std::span<const std::uint8_t> code) const {
+  const int n = static_cast<int>(offset_.size());
+  if (n == 0 || static_cast<int>(code.size()) < n) {
+    return embedding_ ? embedding_->ApproxFusedDistance(query_, code) : 0.0;
+  }
+  // The scaled difference of every feature, then each group's L1 (kEnergy) or L2 norm; the
+  // scales are folded in, so the fused sum is the plain sum of the norms.
+  float diff[256];
+  std::vector<float> heap;
+  float* d = diff;
+  if (n > 256) {
+    heap.resize(n);
+    d = heap.data();
+  }
+  const float* off = offset_.data();
+  const float* step = step_.data();
+  const std::uint8_t* c = code.data();
+  for (int k = 0; k < n; ++k) d[k] = off[k] - step[k] * static_cast<float>(c[k]);
+  float total = 0;
+  int at = 0;  // the group's offset (GroupOffset)
+  for (int g = 0; g < kFeatureGroupCount; ++g) {
+    if (g == static_cast<int>(FeatureGroup::kEnergy)) {
+      total += SumAbs(d + at, kGroupSizes[g]);
+    } else {
+      total += std::sqrt(SumSquares(d + at, kGroupSizes[g]));
+    }
+    at += kGroupSizes[g];
+  }
+  return total;
+}
+
 std::string CandidateEmbedding::Serialize() const {
   std::string out;
   Put(out, kMagic);

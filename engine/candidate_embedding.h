@@ -52,9 +52,30 @@ class CandidateEmbedding {
   // The features a code stands for (each within half a code step of the original unless it
   // was clamped); out has code_size() values.
   void Decode(std::span<const std::uint8_t> code, std::span<double> out) const;
-  // FusedDistance(query, Decode(code), scales()).
+  // FusedDistance(query, Decode(code), scales()), in double (the reference for ApproxQuery).
   double ApproxFusedDistance(std::span<const double> query,
                              std::span<const std::uint8_t> code) const;
+
+  // The same approximate distance for many codes against one query: what can be is computed
+  // once per query (the query minus each feature's code_lo, the code steps, both divided by
+  // their group's scale), then each code is scored in float32 with independent accumulators
+  // that the compiler vectorises. It agrees with ApproxFusedDistance to float rounding (within
+  // 1e-4 relative on corpus features, engine test CandidateEmbeddingTest.ApproxQuery*); it only
+  // chooses what is re-ranked exactly, so float suffices. A query of another feature layout
+  // falls back to ApproxFusedDistance. Immutable, thread-safe; valid while the embedding lives.
+  class ApproxQuery {
+   public:
+    double Distance(std::span<const std::uint8_t> code) const;
+
+   private:
+    friend class CandidateEmbedding;
+    const CandidateEmbedding* embedding_ = nullptr;
+    std::vector<double> query_;  // for the fallback (another layout, a short code)
+    std::vector<float>
+        offset_;               // (query - code_lo) / scale of the feature's group; empty: fall back
+    std::vector<float> step_;  // code_step / scale of the feature's group
+  };
+  ApproxQuery PrepareApprox(std::span<const double> query) const;
 
   int dims() const { return dims_; }
   const RankingScales& scales() const { return scales_; }
