@@ -823,13 +823,14 @@ std::vector<AnnIndex::Hit> AnnIndex::Search(std::span<const double> features, st
   const Graph& g = *graph_;
   if (g.live == 0) return out;
   auto heap = g.hnsw->searchKnn(q.data(), std::min(k, g.live));
+  const CandidateEmbedding::ApproxQuery approx = embedding_.PrepareApprox(features);
   out.resize(heap.size());
   for (std::size_t i = heap.size(); i-- > 0;) {  // the heap pops farthest first
     const std::size_t label = heap.top().second;
     out[i].distance = heap.top().first;
     out[i].id = ToId(g.keys[label]);
-    out[i].approx = embedding_.ApproxFusedDistance(
-        features, std::span<const std::uint8_t>(g.codes.data() + label * g.code_size, g.code_size));
+    out[i].approx = approx.Distance(
+        std::span<const std::uint8_t>(g.codes.data() + label * g.code_size, g.code_size));
     heap.pop();
   }
   return out;
@@ -838,14 +839,15 @@ std::vector<AnnIndex::Hit> AnnIndex::Search(std::span<const double> features, st
 std::vector<std::optional<double>> AnnIndex::ApproxDistances(
     std::span<const double> features, std::span<const std::string> ids) const {
   std::vector<std::optional<double>> out(ids.size());
+  if (ids.empty()) return out;
+  const CandidateEmbedding::ApproxQuery approx = embedding_.PrepareApprox(features);
   std::shared_lock lock(mu_);
   const Graph& g = *graph_;
   for (std::size_t i = 0; i < ids.size(); ++i) {
     const std::optional<std::uint32_t> label = LiveLabel(ids[i]);
     if (!label) continue;
-    out[i] = embedding_.ApproxFusedDistance(
-        features, std::span<const std::uint8_t>(g.codes.data() + std::size_t{*label} * g.code_size,
-                                                g.code_size));
+    out[i] = approx.Distance(std::span<const std::uint8_t>(
+        g.codes.data() + std::size_t{*label} * g.code_size, g.code_size));
   }
   return out;
 }
@@ -889,6 +891,125 @@ std::vector<std::optional<AnnIndex::Described>> AnnIndex::Describe(const Signatu
     if (!label || !g.store.Has(*label)) continue;
     Described d{g.store.Info(*label), CompareSides(q, g.store.Side(*label), rule)};
     d.info.id = ids[i];
+    out[i] = std::move(d);
+  }
+  return out;
+}
+
+std::vector<AnnIndex::LabelHit> AnnIndex::SearchLabels(std::span<const double> features,
+                                                       std::size_t k) const {
+  std::vector<LabelHit> out;
+  if (k == 0) return out;
+  const std::vector<float> q = embedding_.Project(features);
+  const CandidateEmbedding::ApproxQuery approx = embedding_.PrepareApprox(features);
+  std::shared_lock lock(mu_);
+  const Graph& g = *graph_;
+  if (g.live == 0) return out;
+  auto heap = g.hnsw->searchKnn(q.data(), std::min(k, g.live));
+  out.resize(heap.size());
+  for (std::size_t i = heap.size(); i-- > 0;) {  // the heap pops farthest first
+    const std::size_t label = heap.top().second;
+    out[i].label = static_cast<Label>(label);
+    out[i].approx = approx.Distance(
+        std::span<const std::uint8_t>(g.codes.data() + label * g.code_size, g.code_size));
+    heap.pop();
+  }
+  return out;
+}
+
+Result<std::vector<AnnIndex::Label>> AnnIndex::PaperTopLabels(const Signature& query,
+                                                              MajorMatch match, int limit) const {
+  if (!paper_supported_) {
+    return FailedPrecondition("this repository backend gives no paper-criterion rows");
+  }
+  if (limit < 0) return InvalidArgument("limit must be >= 0");
+  if (query.grouping.clusters.empty() || query.grouping.clusters.front().joints.empty()) {
+    return InvalidArgument("query signature has no major group");
+  }
+  const Cluster& major = query.grouping.clusters.front();
+  if (!std::isfinite(major.energy) || !std::isfinite(major.stddev) || major.stddev < 0) {
+    return InvalidArgument("query signature's major group energy or spread is not finite");
+  }
+  const std::string key =
+      match == MajorMatch::kNames ? MajorNameKey(query) : MajorCanonicalKey(query);
+  std::vector<Label> out;
+  if (key.empty() || limit == 0) return out;
+  std::vector<PaperIndex::Match> found;
+  std::shared_lock lock(mu_);
+  const Graph& g = *graph_;
+  found = g.paper.Top(match, key, major.energy, major.stddev, limit);
+  // Ties by id, as PaperTop: the key bytes sort as the hex ids do.
+  std::sort(found.begin(), found.end(), [&](const auto& a, const auto& b) {
+    return a.delta_energy != b.delta_energy ? a.delta_energy < b.delta_energy
+                                            : g.keys[a.label] < g.keys[b.label];
+  });
+  if (found.size() > static_cast<std::size_t>(limit)) found.resize(limit);
+  out.reserve(found.size());
+  for (const PaperIndex::Match& m : found) out.push_back(static_cast<Label>(m.label));
+  return out;
+}
+
+std::optional<AnnIndex::Label> AnnIndex::LabelOf(const std::string& id) const {
+  std::shared_lock lock(mu_);
+  return LiveLabel(id);
+}
+
+std::string AnnIndex::IdOf(Label label) const {
+  std::shared_lock lock(mu_);
+  return label < graph_->keys.size() ? ToId(graph_->keys[label]) : std::string();
+}
+
+std::vector<AnnIndex::ClipKey> AnnIndex::KeysOf(std::span<const Label> labels) const {
+  std::vector<ClipKey> out(labels.size());
+  std::shared_lock lock(mu_);
+  const Graph& g = *graph_;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (labels[i] < g.keys.size()) out[i] = g.keys[labels[i]];
+  }
+  return out;
+}
+
+bool AnnIndex::ParseKey(std::string_view id, ClipKey& key) { return ToKey(id, key); }
+
+std::vector<std::optional<double>> AnnIndex::ApproxByLabel(std::span<const double> features,
+                                                           std::span<const Label> labels) const {
+  std::vector<std::optional<double>> out(labels.size());
+  if (labels.empty()) return out;
+  const CandidateEmbedding::ApproxQuery approx = embedding_.PrepareApprox(features);
+  std::shared_lock lock(mu_);
+  const Graph& g = *graph_;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (!g.IsLive(labels[i])) continue;
+    out[i] = approx.Distance(std::span<const std::uint8_t>(
+        g.codes.data() + std::size_t{labels[i]} * g.code_size, g.code_size));
+  }
+  return out;
+}
+
+std::vector<std::optional<double>> AnnIndex::ExactByLabel(std::span<const double> features,
+                                                          std::span<const Label> labels) const {
+  std::vector<std::optional<double>> out(labels.size());
+  std::vector<double> row(FlatFeatureSize());
+  std::shared_lock lock(mu_);
+  const Graph& g = *graph_;
+  if (!g.features.is_open()) return out;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (!g.IsLive(labels[i]) || !g.features.Read(labels[i], row)) continue;
+    out[i] = FusedDistance(features, row, embedding_.scales());
+  }
+  return out;
+}
+
+std::vector<std::optional<AnnIndex::Described>> AnnIndex::DescribeByLabel(
+    const Signature& query, std::span<const Label> labels, SimilarityRule rule) const {
+  std::vector<std::optional<Described>> out(labels.size());
+  const CompareSide q = SideOf(query);
+  std::shared_lock lock(mu_);
+  const Graph& g = *graph_;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (!g.IsLive(labels[i]) || !g.store.Has(labels[i])) continue;
+    Described d{g.store.Info(labels[i]), CompareSides(q, g.store.Side(labels[i]), rule)};
+    d.info.id = ToId(g.keys[labels[i]]);
     out[i] = std::move(d);
   }
   return out;

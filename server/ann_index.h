@@ -30,6 +30,7 @@
 // and takes an exclusive lock only while it edits the graph.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -39,6 +40,7 @@
 #include <shared_mutex>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "engine/candidate_embedding.h"
@@ -94,7 +96,8 @@ class AnnIndex {
   struct Hit {
     std::string id;
     float distance = 0;  // squared Euclidean distance of the embeddings
-    double approx = 0;   // ApproxFusedDistance of the query to this clip's feature code
+    double approx =
+        0;  // approximate fused distance of the query to this clip's feature code (ApproxQuery)
   };
   // Up to k live entries nearest to the features' embedding, nearest first.
   std::vector<Hit> Search(std::span<const double> features, std::size_t k) const;
@@ -107,8 +110,8 @@ class AnnIndex {
                                             int limit) const;
   // Whether PaperTop answers from memory (false on a backend without the clip_major reads).
   bool has_paper_rows() const { return paper_supported_.load(); }
-  // ApproxFusedDistance of the query to each clip's feature code; nullopt for a clip the index
-  // does not hold (not stored, deleted, or an older feature layout).
+  // The approximate fused distance (ApproxQuery) to each clip's feature code; nullopt for a clip
+  // the index does not hold (not stored, deleted, or an older feature layout).
   std::vector<std::optional<double>> ApproxDistances(std::span<const double> features,
                                                      std::span<const std::string> ids) const;
 
@@ -129,6 +132,32 @@ class AnnIndex {
   std::vector<std::optional<Described>> Describe(const Signature& query,
                                                  std::span<const std::string> ids,
                                                  SimilarityRule rule) const;
+  // The same calls by label, for one query's answer (server/similarity_handler.cc): a label
+  // names an indexed clip without its 64-digit hex id, which is made only for the results
+  // returned. A clip keeps its label for the index's life (replaced, deleted, uploaded again).
+  // A label whose clip is deleted meanwhile gives nullopt, as its id would.
+  using Label = std::uint32_t;
+  using ClipKey = std::array<std::uint8_t, 32>;  // an id's bytes: they sort as the hex ids do
+  struct LabelHit {
+    Label label = 0;
+    double approx = 0;  // as Hit::approx
+  };
+  std::vector<LabelHit> SearchLabels(std::span<const double> features, std::size_t k) const;
+  Result<std::vector<Label>> PaperTopLabels(const Signature& query, MajorMatch match,
+                                            int limit) const;
+  std::optional<Label> LabelOf(const std::string& id) const;  // a live clip's label
+  std::string IdOf(Label label) const;
+  std::vector<ClipKey> KeysOf(std::span<const Label> labels) const;
+  static bool ParseKey(std::string_view id, ClipKey& key);  // false: not 64 hex digits
+  std::vector<std::optional<double>> ApproxByLabel(std::span<const double> features,
+                                                   std::span<const Label> labels) const;
+  std::vector<std::optional<double>> ExactByLabel(std::span<const double> features,
+                                                  std::span<const Label> labels) const;
+  // Described::info.id is filled.
+  std::vector<std::optional<Described>> DescribeByLabel(const Signature& query,
+                                                        std::span<const Label> labels,
+                                                        SimilarityRule rule) const;
+
   // Entries in the clip store and rows in the feature file (for tests and the memory figures).
   std::size_t stored_clips() const;
   bool has_feature_rows() const;

@@ -1,6 +1,7 @@
 // FindSimilar: the ranked list from the cached RankingIndex (small libraries) or from the
 // candidate index re-ranked exactly (large ones), with the paper verdict per result.
 #include <algorithm>
+#include <limits>
 #include <optional>
 #include <unordered_set>
 
@@ -33,34 +34,44 @@ grpc::Status AnswerFromCandidates(Repository& repo, const AnnIndex& index, const
                                   const std::string& query_id, const SignatureSettings& settings,
                                   SimilarityRule rule, ResultOrder order, int limit,
                                   v1::FindSimilarResponse* response) {
+  using Label = AnnIndex::Label;
+  // The pool names indexed clips by label (no hex id strings until the response); a clip the
+  // index does not hold (only from the repository's paper rows) by its id.
   struct Pool {
-    std::string id;
-    double fused = 0;    // approximate, then exact for the ones re-ranked
-    bool paper = false;  // passes the paper criterion by the clip_major index
+    std::optional<Label> label;
+    std::string id;           // when !label
+    AnnIndex::ClipKey key{};  // the id's bytes: ties go in id order
+    double fused = 0;         // approximate, then exact for the ones re-ranked
+    bool paper = false;       // passes the paper criterion by the clip_major index
   };
+  constexpr Label kNoLabel = std::numeric_limits<Label>::max();  // no clip has it
+  const Label query_label =
+      query_id.empty() ? kNoLabel : index.LabelOf(query_id).value_or(kNoLabel);
   const std::size_t want =
       std::max(kMinCandidates, kCandidatesPerResult * static_cast<std::size_t>(limit));
   std::vector<Pool> pool;
-  std::unordered_set<std::string> seen;
-  for (AnnIndex::Hit& h : index.Search(query.features, want + 1)) {
-    if (h.id == query_id) continue;
-    seen.insert(h.id);
-    pool.push_back({std::move(h.id), h.approx, false});
+  std::unordered_set<Label> seen;
+  for (const AnnIndex::LabelHit& h : index.SearchLabels(query.features, want + 1)) {
+    if (h.label == query_label) continue;
+    seen.insert(h.label);
+    pool.push_back({h.label, {}, {}, h.approx, false});
   }
   if (order == ResultOrder::kVerdictFirst && rule == SimilarityRule::kJoints) {
     // The strictly similar set from the index (same major set by name, or by canonical name
     // across rigs, and |EC difference| within both spreads), nearest in EC first: bounded work
     // however many clips share the major set.
     const int take = std::max(kMinPaperCandidates, 2 * limit);
-    std::vector<std::string> paper_ids;
-    std::unordered_set<std::string> paper;
+    std::vector<Label> paper_labels;
+    std::unordered_set<Label> paper;
+    std::vector<std::string> unindexed;  // not in the index: read exactly
+    std::unordered_set<std::string> unindexed_seen;
     for (MajorMatch m : {MajorMatch::kNames, MajorMatch::kCanonical}) {
       if (index.has_paper_rows()) {
-        auto found = index.PaperTop(query, m, take);  // FindPaperSimilarTop, from memory
+        auto found = index.PaperTopLabels(query, m, take);  // FindPaperSimilarTop, from memory
         if (!found.ok()) return ToGrpcStatus(found.status());
-        for (std::string& id : *found) {
-          if (id == query_id) continue;
-          if (paper.insert(id).second) paper_ids.push_back(std::move(id));
+        for (Label l : *found) {
+          if (l == query_label) continue;
+          if (paper.insert(l).second) paper_labels.push_back(l);
         }
         continue;
       }
@@ -69,21 +80,24 @@ grpc::Status AnswerFromCandidates(Repository& repo, const AnnIndex& index, const
       if (!found.ok()) return ToGrpcStatus(found.status());
       for (PaperCandidate& c : *found) {
         if (c.id == query_id) continue;
-        if (paper.insert(c.id).second) paper_ids.push_back(std::move(c.id));
+        if (const std::optional<Label> l = index.LabelOf(c.id)) {
+          if (paper.insert(*l).second) paper_labels.push_back(*l);
+        } else if (unindexed_seen.insert(c.id).second) {
+          unindexed.push_back(std::move(c.id));
+        }
       }
     }
-    for (Pool& p : pool) p.paper = paper.count(p.id) > 0;
-    std::vector<std::string> extra;  // paper candidates the graph search did not propose
-    for (std::string& id : paper_ids) {
-      if (!seen.count(id)) extra.push_back(std::move(id));
+    for (Pool& p : pool) p.paper = paper.count(*p.label) > 0;
+    std::vector<Label> extra;  // paper candidates the graph search did not propose
+    for (Label l : paper_labels) {
+      if (!seen.count(l)) extra.push_back(l);
     }
-    const std::vector<std::optional<double>> approx = index.ApproxDistances(query.features, extra);
-    std::vector<std::string> unindexed;  // e.g. an older feature layout: read exactly
+    const std::vector<std::optional<double>> approx = index.ApproxByLabel(query.features, extra);
     for (std::size_t i = 0; i < extra.size(); ++i) {
       if (approx[i]) {
-        pool.push_back({std::move(extra[i]), *approx[i], true});
+        pool.push_back({extra[i], {}, {}, *approx[i], true});
       } else {
-        unindexed.push_back(std::move(extra[i]));
+        unindexed.push_back(index.IdOf(extra[i]));  // deleted meanwhile: the repository says
       }
     }
     if (!unindexed.empty()) {
@@ -91,16 +105,31 @@ grpc::Status AnswerFromCandidates(Repository& repo, const AnnIndex& index, const
       if (!features.ok()) return ToGrpcStatus(features.status());
       for (std::size_t i = 0; i < unindexed.size(); ++i) {
         if (!(*features)[i]) continue;  // deleted meanwhile
-        pool.push_back({std::move(unindexed[i]),
-                        FusedDistance(query.features, *(*features)[i], index.embedding().scales()),
-                        true});
+        Pool p{std::nullopt,
+               std::move(unindexed[i]),
+               {},
+               FusedDistance(query.features, *(*features)[i], index.embedding().scales()),
+               true};
+        AnnIndex::ParseKey(p.id, p.key);
+        pool.push_back(std::move(p));
       }
+    }
+  }
+  {
+    std::vector<Label> labels;
+    for (const Pool& p : pool) {
+      if (p.label) labels.push_back(*p.label);
+    }
+    const std::vector<AnnIndex::ClipKey> keys = index.KeysOf(labels);
+    for (std::size_t i = 0, k = 0; i < pool.size(); ++i) {
+      if (pool[i].label) pool[i].key = keys[k++];
     }
   }
   auto by_rank = [](const Pool& a, const Pool& b) {
     if (a.paper != b.paper) return a.paper;
-    return a.fused != b.fused ? a.fused < b.fused : a.id < b.id;
+    return a.fused != b.fused ? a.fused < b.fused : a.key < b.key;
   };
+  auto id_of = [&](const Pool& p) { return p.label ? index.IdOf(*p.label) : p.id; };
   std::sort(pool.begin(), pool.end(), by_rank);
   // With the cardinality rule the index cannot answer the verdict: order the whole pool by it.
   const bool verdict_of_pool =
@@ -112,17 +141,18 @@ grpc::Status AnswerFromCandidates(Repository& repo, const AnnIndex& index, const
     // Exact re-rank: the fused distance with the scales frozen in the index, on the exact
     // feature rows the index keeps beside the database (one pread a clip); rows it lacks are
     // read from the repository (two B-tree lookups a clip).
-    std::vector<std::string> ids;
-    for (const Pool& p : pool) ids.push_back(p.id);
-    std::vector<std::optional<double>> exact_fused = index.ExactDistances(query.features, ids);
+    std::vector<Label> labels;
+    for (const Pool& p : pool) labels.push_back(p.label.value_or(0));
+    std::vector<std::optional<double>> exact_fused = index.ExactByLabel(query.features, labels);
     std::vector<std::string> missing;
-    for (std::size_t i = 0; i < ids.size(); ++i) {
-      if (!exact_fused[i]) missing.push_back(ids[i]);
+    for (std::size_t i = 0; i < pool.size(); ++i) {
+      if (!pool[i].label) exact_fused[i].reset();  // label 0 stood in: not this clip
+      if (!exact_fused[i]) missing.push_back(id_of(pool[i]));
     }
     if (!missing.empty()) {
       auto features = repo.GetFeatures(settings, missing);
       if (!features.ok()) return ToGrpcStatus(features.status());
-      for (std::size_t i = 0, m = 0; i < ids.size(); ++i) {
+      for (std::size_t i = 0, m = 0; i < pool.size(); ++i) {
         if (exact_fused[i]) continue;
         const auto& f = (*features)[m++];
         if (f) exact_fused[i] = FusedDistance(query.features, *f, index.embedding().scales());
@@ -138,20 +168,21 @@ grpc::Status AnswerFromCandidates(Repository& repo, const AnnIndex& index, const
   }
   std::sort(pool.begin(), pool.end(), by_rank);
   if (!verdict_of_pool && pool.size() > static_cast<std::size_t>(limit)) pool.resize(limit);
-  std::vector<std::string> result_ids;
-  for (const Pool& p : pool) result_ids.push_back(p.id);
   // ClipInfo and Compare from the index's clip store; clips it lacks from the repository.
+  std::vector<Label> result_labels;
+  for (const Pool& p : pool) result_labels.push_back(p.label.value_or(0));
   std::vector<std::optional<AnnIndex::Described>> described =
-      index.Describe(query, result_ids, rule);
+      index.DescribeByLabel(query, result_labels, rule);
   std::vector<std::string> missing;
-  for (std::size_t i = 0; i < result_ids.size(); ++i) {
-    if (!described[i]) missing.push_back(result_ids[i]);
+  for (std::size_t i = 0; i < pool.size(); ++i) {
+    if (!pool[i].label) described[i].reset();
+    if (!described[i]) missing.push_back(id_of(pool[i]));
   }
   if (!missing.empty()) {
     auto clips = repo.GetClipsWithSignature(missing, settings);
     if (!clips.ok()) return ToGrpcStatus(clips.status());
     const CompareSide q = SideOf(query);
-    for (std::size_t i = 0, m = 0; i < result_ids.size(); ++i) {
+    for (std::size_t i = 0, m = 0; i < pool.size(); ++i) {
       if (described[i]) continue;
       auto& c = (*clips)[m++];
       if (!c) continue;  // deleted meanwhile
