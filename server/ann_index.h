@@ -30,8 +30,10 @@
 // and takes an exclusive lock only while it edits the graph.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <atomic>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -54,14 +56,31 @@ struct AnnOptions {
   int dims = 40;              // embedding size
   int m = 16;                 // HNSW links per node
   int ef_construction = 100;  // HNSW build beam
-  int ef_search = 160;        // HNSW query beam (>= the candidates asked for)
-  int fit_sample = 4096;      // clips the embedding is fitted on (the first by id: random)
-  int build_threads = 2;      // insertion threads for Build (hnswlib locks per node)
+  // HNSW query beam; hnswlib searches with max(ef_search, k), so 100 means "the k asked for"
+  // (101 for limit 10). 160 gave the same recall@10 at 1M (AnnScaleTest.RecallOnAPersistedLibrary:
+  // the exact neighbours the candidates miss are far in the embedding, not lost by the walk).
+  int ef_search = 100;
+  int fit_sample = 4096;  // clips the embedding is fitted on (the first by id: random)
+  int build_threads = 2;  // insertion threads for Build (hnswlib locks per node)
   // Keep the clip store and the feature rows (the answers from memory). false: every answer
   // reads its results from the repository, as before they existed (for comparisons and
   // tests; RankingCache sets it from MOTIONDB_ANN_CLIP_STORE=0).
   bool keep_answers = true;
 };
+
+// How FindSimilar's large-library answer uses the index (server/similarity_handler.cc; the
+// recall tests take the same counts): candidates from the graph per result returned, at least
+// kAnnMinCandidates; the best limit + max(kAnnMinExactExtra, limit / 4) of them by the
+// approximate distance are re-ranked exactly.
+inline constexpr std::size_t kAnnCandidatesPerResult = 4;
+inline constexpr std::size_t kAnnMinCandidates = 100;
+inline constexpr std::size_t kAnnMinExactExtra = 5;
+constexpr std::size_t AnnCandidates(std::size_t limit) {
+  return std::max(kAnnMinCandidates, kAnnCandidatesPerResult * limit);
+}
+constexpr std::size_t AnnExact(std::size_t limit) {
+  return limit + std::max(kAnnMinExactExtra, limit / 4);
+}
 
 class AnnIndex {
  public:

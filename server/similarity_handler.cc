@@ -13,16 +13,13 @@ namespace motiondb::server {
 
 namespace {
 
-// Candidates asked of the index per result returned (at least kMinCandidates): the embedding
-// only approximates the fused distance, the re-rank sorts them out.
-constexpr std::size_t kCandidatesPerResult = 4;
-constexpr std::size_t kMinCandidates = 100;
 // Paper-criterion rows read from the clip_major index for the verdict-first order.
 constexpr int kMinPaperCandidates = 50;
-// The pool is first ordered by the approximate fused distance of the index's feature codes;
-// the best limit + max(kMinExactExtra, limit / 4) have their stored features read and are
-// re-ranked by the exact fused distance; only the `limit` returned are described.
-constexpr std::size_t kMinExactExtra = 5;
+// Candidates asked of the index: AnnCandidates(limit) (server/ann_index.h; the embedding only
+// approximates the fused distance, the re-rank sorts them out). The pool is first ordered by
+// the approximate fused distance of the index's feature codes; the best AnnExact(limit) have
+// their stored features read and are re-ranked by the exact fused distance; only the `limit`
+// returned are described.
 
 // A large library's answer: candidates from the index, scored by the approximate fused
 // distance of their in-memory feature codes; with the verdict-first order, the strictly
@@ -47,8 +44,7 @@ grpc::Status AnswerFromCandidates(Repository& repo, const AnnIndex& index, const
   constexpr Label kNoLabel = std::numeric_limits<Label>::max();  // no clip has it
   const Label query_label =
       query_id.empty() ? kNoLabel : index.LabelOf(query_id).value_or(kNoLabel);
-  const std::size_t want =
-      std::max(kMinCandidates, kCandidatesPerResult * static_cast<std::size_t>(limit));
+  const std::size_t want = AnnCandidates(static_cast<std::size_t>(limit));
   std::vector<Pool> pool;
   std::unordered_set<Label> seen;
   for (const AnnIndex::LabelHit& h : index.SearchLabels(query.features, want + 1)) {
@@ -134,8 +130,7 @@ grpc::Status AnswerFromCandidates(Repository& repo, const AnnIndex& index, const
   // With the cardinality rule the index cannot answer the verdict: order the whole pool by it.
   const bool verdict_of_pool =
       order == ResultOrder::kVerdictFirst && rule == SimilarityRule::kCardinality;
-  const std::size_t exact = static_cast<std::size_t>(limit) +
-                            std::max(kMinExactExtra, static_cast<std::size_t>(limit) / 4);
+  const std::size_t exact = AnnExact(static_cast<std::size_t>(limit));
   if (!verdict_of_pool && pool.size() > exact) pool.resize(exact);
   {
     // Exact re-rank: the fused distance with the scales frozen in the index, on the exact

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <numeric>
 #include <random>
 #include <set>
 #include <thread>
@@ -95,14 +96,13 @@ Library LoadAll(Repository& repo) {
 // k + max(5, k / 4) re-ranked by the exact fused distance of their stored features (with k
 // alone, recall@10 drops from 0.997 to 0.980 on the 6,000 clips: the codes' rounding).
 std::vector<std::string> AnnTop(const AnnIndex& index, Repository& repo, std::span<const double> q,
-                                const std::string& self, std::size_t k,
-                                std::size_t candidates = 100) {
+                                const std::string& self, std::size_t k) {
   std::vector<std::pair<double, std::string>> approx;
-  for (auto& h : index.Search(q, candidates + 1)) {
+  for (auto& h : index.Search(q, AnnCandidates(k) + 1)) {
     if (h.id != self) approx.push_back({h.approx, h.id});
   }
   std::sort(approx.begin(), approx.end());
-  approx.resize(std::min(approx.size(), k + std::max<std::size_t>(5, k / 4)));
+  approx.resize(std::min(approx.size(), AnnExact(k)));
   std::vector<std::string> ids;
   for (const auto& a : approx) ids.push_back(a.second);
   auto f = repo.GetFeatures(SignatureSettings{}, ids);
@@ -172,9 +172,9 @@ TEST(AnnScaleTest, CandidatePathRecallAndIndexKeptCurrent) {
   recall /= queries;
   rank1 /= queries;
   std::printf(
-      "synthetic %d clips: recall@10 %.4f, rank-1 agreement %.4f (100 candidates, feature codes, "
-      "15 re-ranked exactly)\n",
-      n, recall, rank1);
+      "synthetic %d clips: recall@10 %.4f, rank-1 agreement %.4f (%zu candidates, feature codes, "
+      "%zu re-ranked exactly)\n",
+      n, recall, rank1, AnnCandidates(10), AnnExact(10));
   EXPECT_GE(recall, 0.95);
   EXPECT_GE(rank1, 0.97);
 
@@ -192,6 +192,11 @@ TEST(AnnScaleTest, CandidatePathRecallAndIndexKeptCurrent) {
       std::vector<std::string> want_ids;
       for (const auto& c : *want) want_ids.push_back(c.id);
       EXPECT_EQ(*got, want_ids) << "query " << lib.ids[i];
+      auto labels = index.PaperTopLabels(*sig, m, 50);  // the same, by label
+      ASSERT_TRUE(labels.ok());
+      std::vector<std::string> label_ids;
+      for (AnnIndex::Label l : *labels) label_ids.push_back(index.IdOf(l));
+      EXPECT_EQ(label_ids, want_ids) << "query " << lib.ids[i];
       paper_hits += static_cast<int>(got->size());
     }
   }
@@ -361,6 +366,92 @@ class WithoutMajorRows final : public Repository {
  private:
   Repository& r_;
 };
+
+// Long form on a filled library's persisted index (BENCHMARKS.md "Similarity at scale"):
+// MOTIONDB_ANN_RECALL_BASE=<db>.ann-<settings> (e.g. the 1M library's), optionally
+// MOTIONDB_ANN_RECALL_QUERIES (default 20) and MOTIONDB_ANN_RECALL_EF (comma-separated ef_search
+// values, default the AnnOptions one). The exact top 10 of each query is a scan of every
+// feature row (~2 s a query at 1M); the candidate path is the handler's, by label.
+TEST(AnnScaleTest, RecallOnAPersistedLibrary) {
+  const char* base = std::getenv("MOTIONDB_ANN_RECALL_BASE");
+  if (!base) GTEST_SKIP() << "set MOTIONDB_ANN_RECALL_BASE to measure a persisted library";
+  int queries = 20;
+  if (const char* v = std::getenv("MOTIONDB_ANN_RECALL_QUERIES")) queries = std::atoi(v);
+  std::vector<int> efs;
+  if (const char* v = std::getenv("MOTIONDB_ANN_RECALL_EF")) {
+    for (std::string_view rest = v; !rest.empty();) {
+      const std::size_t comma = rest.find(',');
+      efs.push_back(std::atoi(std::string(rest.substr(0, comma)).c_str()));
+      rest = comma == std::string_view::npos ? "" : rest.substr(comma + 1);
+    }
+  } else {
+    efs.push_back(AnnOptions{}.ef_search);
+  }
+  using Label = AnnIndex::Label;
+  std::vector<Label> query_labels;
+  std::vector<std::vector<double>> query_features;
+  std::vector<std::vector<Label>> exact_top;
+  for (int ef : efs) {
+    AnnOptions options;
+    options.ef_search = ef;
+    auto loaded = AnnIndex::Load(base, SignatureSettings{}, options);
+    ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+    const AnnIndex& index = **loaded;
+    ASSERT_TRUE(index.has_feature_rows());
+    const std::size_t n = index.size();
+    if (exact_top.empty()) {
+      std::vector<Label> all(n);
+      std::iota(all.begin(), all.end(), Label{0});
+      std::mt19937 rng(5);
+      std::uniform_int_distribution<Label> pick(0, static_cast<Label>(n - 1));
+      for (int q = 0; q < queries; ++q) {
+        const Label self = pick(rng);
+        auto sig = index.QuerySignature(index.IdOf(self));
+        ASSERT_TRUE(sig);
+        const std::vector<std::optional<double>> d = index.ExactByLabel(sig->features, all);
+        std::vector<std::pair<double, Label>> scored;
+        for (Label l = 0; l < n; ++l) {
+          if (l != self && d[l]) scored.push_back({*d[l], l});
+        }
+        std::partial_sort(scored.begin(), scored.begin() + 10, scored.end());
+        std::vector<Label> top;
+        for (int i = 0; i < 10; ++i) top.push_back(scored[i].second);
+        query_labels.push_back(self);
+        query_features.push_back(std::move(sig->features));
+        exact_top.push_back(std::move(top));
+      }
+    }
+    double recall = 0, rank1 = 0;
+    for (std::size_t q = 0; q < query_labels.size(); ++q) {
+      std::vector<std::pair<double, Label>> approx;
+      for (const auto& h : index.SearchLabels(query_features[q], AnnCandidates(10) + 1)) {
+        if (h.label != query_labels[q]) approx.push_back({h.approx, h.label});
+      }
+      std::sort(approx.begin(), approx.end());
+      approx.resize(std::min(approx.size(), AnnExact(10)));
+      std::vector<Label> labels;
+      for (const auto& a : approx) labels.push_back(a.second);
+      const auto d = index.ExactByLabel(query_features[q], labels);
+      std::vector<std::pair<double, Label>> scored;
+      for (std::size_t i = 0; i < labels.size(); ++i) {
+        if (d[i]) scored.push_back({*d[i], labels[i]});
+      }
+      std::sort(scored.begin(), scored.end());
+      const std::set<Label> want(exact_top[q].begin(), exact_top[q].end());
+      int hit = 0;
+      for (std::size_t i = 0; i < std::min<std::size_t>(10, scored.size()); ++i) {
+        hit += want.count(scored[i].second);
+      }
+      recall += hit / 10.0;
+      rank1 += !scored.empty() && scored.front().second == exact_top[q].front();
+    }
+    std::printf(
+        "%s: %zu clips, %zu queries, ef_search %d, %zu candidates, %zu re-ranked: "
+        "recall@10 %.4f, rank-1 agreement %.4f\n",
+        base, n, query_labels.size(), ef, AnnCandidates(10), AnnExact(10),
+        recall / query_labels.size(), rank1 / query_labels.size());
+  }
+}
 
 TEST(AnnScaleTest, BackendWithoutMajorRowsFallsBackToTheRepository) {
   MOTIONDB_REQUIRE_CORPUS();
