@@ -30,7 +30,10 @@
 // and takes an exclusive lock only while it edits the graph.
 #pragma once
 
+#include <algorithm>
+#include <array>
 #include <atomic>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -39,6 +42,7 @@
 #include <shared_mutex>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "engine/candidate_embedding.h"
@@ -52,14 +56,31 @@ struct AnnOptions {
   int dims = 40;              // embedding size
   int m = 16;                 // HNSW links per node
   int ef_construction = 100;  // HNSW build beam
-  int ef_search = 160;        // HNSW query beam (>= the candidates asked for)
-  int fit_sample = 4096;      // clips the embedding is fitted on (the first by id: random)
-  int build_threads = 2;      // insertion threads for Build (hnswlib locks per node)
+  // HNSW query beam; hnswlib searches with max(ef_search, k), so 100 means "the k asked for"
+  // (101 for limit 10). 160 gave the same recall@10 at 1M (AnnScaleTest.RecallOnAPersistedLibrary:
+  // the exact neighbours the candidates miss are far in the embedding, not lost by the walk).
+  int ef_search = 100;
+  int fit_sample = 4096;  // clips the embedding is fitted on (the first by id: random)
+  int build_threads = 2;  // insertion threads for Build (hnswlib locks per node)
   // Keep the clip store and the feature rows (the answers from memory). false: every answer
   // reads its results from the repository, as before they existed (for comparisons and
   // tests; RankingCache sets it from MOTIONDB_ANN_CLIP_STORE=0).
   bool keep_answers = true;
 };
+
+// How FindSimilar's large-library answer uses the index (server/similarity_handler.cc; the
+// recall tests take the same counts): candidates from the graph per result returned, at least
+// kAnnMinCandidates; the best limit + max(kAnnMinExactExtra, limit / 4) of them by the
+// approximate distance are re-ranked exactly.
+inline constexpr std::size_t kAnnCandidatesPerResult = 4;
+inline constexpr std::size_t kAnnMinCandidates = 100;
+inline constexpr std::size_t kAnnMinExactExtra = 5;
+constexpr std::size_t AnnCandidates(std::size_t limit) {
+  return std::max(kAnnMinCandidates, kAnnCandidatesPerResult * limit);
+}
+constexpr std::size_t AnnExact(std::size_t limit) {
+  return limit + std::max(kAnnMinExactExtra, limit / 4);
+}
 
 class AnnIndex {
  public:
@@ -94,7 +115,8 @@ class AnnIndex {
   struct Hit {
     std::string id;
     float distance = 0;  // squared Euclidean distance of the embeddings
-    double approx = 0;   // ApproxFusedDistance of the query to this clip's feature code
+    double approx =
+        0;  // approximate fused distance of the query to this clip's feature code (ApproxQuery)
   };
   // Up to k live entries nearest to the features' embedding, nearest first.
   std::vector<Hit> Search(std::span<const double> features, std::size_t k) const;
@@ -107,8 +129,8 @@ class AnnIndex {
                                             int limit) const;
   // Whether PaperTop answers from memory (false on a backend without the clip_major reads).
   bool has_paper_rows() const { return paper_supported_.load(); }
-  // ApproxFusedDistance of the query to each clip's feature code; nullopt for a clip the index
-  // does not hold (not stored, deleted, or an older feature layout).
+  // The approximate fused distance (ApproxQuery) to each clip's feature code; nullopt for a clip
+  // the index does not hold (not stored, deleted, or an older feature layout).
   std::vector<std::optional<double>> ApproxDistances(std::span<const double> features,
                                                      std::span<const std::string> ids) const;
 
@@ -129,6 +151,32 @@ class AnnIndex {
   std::vector<std::optional<Described>> Describe(const Signature& query,
                                                  std::span<const std::string> ids,
                                                  SimilarityRule rule) const;
+  // The same calls by label, for one query's answer (server/similarity_handler.cc): a label
+  // names an indexed clip without its 64-digit hex id, which is made only for the results
+  // returned. A clip keeps its label for the index's life (replaced, deleted, uploaded again).
+  // A label whose clip is deleted meanwhile gives nullopt, as its id would.
+  using Label = std::uint32_t;
+  using ClipKey = std::array<std::uint8_t, 32>;  // an id's bytes: they sort as the hex ids do
+  struct LabelHit {
+    Label label = 0;
+    double approx = 0;  // as Hit::approx
+  };
+  std::vector<LabelHit> SearchLabels(std::span<const double> features, std::size_t k) const;
+  Result<std::vector<Label>> PaperTopLabels(const Signature& query, MajorMatch match,
+                                            int limit) const;
+  std::optional<Label> LabelOf(const std::string& id) const;  // a live clip's label
+  std::string IdOf(Label label) const;
+  std::vector<ClipKey> KeysOf(std::span<const Label> labels) const;
+  static bool ParseKey(std::string_view id, ClipKey& key);  // false: not 64 hex digits
+  std::vector<std::optional<double>> ApproxByLabel(std::span<const double> features,
+                                                   std::span<const Label> labels) const;
+  std::vector<std::optional<double>> ExactByLabel(std::span<const double> features,
+                                                  std::span<const Label> labels) const;
+  // Described::info.id is filled.
+  std::vector<std::optional<Described>> DescribeByLabel(const Signature& query,
+                                                        std::span<const Label> labels,
+                                                        SimilarityRule rule) const;
+
   // Entries in the clip store and rows in the feature file (for tests and the memory figures).
   std::size_t stored_clips() const;
   bool has_feature_rows() const;
