@@ -30,6 +30,7 @@
 #include "server/clip_store.h"
 #include "server/feature_file.h"
 #include "server/paper_index.h"
+#include "storage/clip_validation.h"
 #include "storage/schema.h"
 
 namespace motiondb::server {
@@ -781,37 +782,12 @@ Result<std::size_t> AnnIndex::CatchUp(Repository& repo) {
 
 Result<std::vector<std::string>> AnnIndex::PaperTop(const Signature& query, MajorMatch match,
                                                     int limit) const {
-  if (!paper_supported_) {
-    return FailedPrecondition("this repository backend gives no paper-criterion rows");
-  }
-  if (limit < 0) return InvalidArgument("limit must be >= 0");
-  if (query.grouping.clusters.empty() || query.grouping.clusters.front().joints.empty()) {
-    return InvalidArgument("query signature has no major group");
-  }
-  const Cluster& major = query.grouping.clusters.front();
-  if (!std::isfinite(major.energy) || !std::isfinite(major.stddev) || major.stddev < 0) {
-    return InvalidArgument("query signature's major group energy or spread is not finite");
-  }
-  const std::string key =
-      match == MajorMatch::kNames ? MajorNameKey(query) : MajorCanonicalKey(query);
+  Result<std::vector<Label>> labels = PaperTopLabels(query, match, limit);
+  if (!labels.ok()) return labels.status();
   std::vector<std::string> out;
-  if (key.empty() || limit == 0) return out;
-  std::vector<std::pair<PaperIndex::Match, Key>> found;
-  {
-    std::shared_lock lock(mu_);
-    for (const PaperIndex::Match& m :
-         graph_->paper.Top(match, key, major.energy, major.stddev, limit)) {
-      found.push_back({m, graph_->keys[m.label]});
-    }
-  }
-  // The key bytes sort as the hex ids do.
-  std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) {
-    return a.first.delta_energy != b.first.delta_energy
-               ? a.first.delta_energy < b.first.delta_energy
-               : a.second < b.second;
-  });
-  if (found.size() > static_cast<std::size_t>(limit)) found.resize(limit);
-  for (const auto& f : found) out.push_back(ToId(f.second));
+  out.reserve(labels->size());
+  std::shared_lock lock(mu_);
+  for (Label label : *labels) out.push_back(ToId(graph_->keys[label]));
   return out;
 }
 
@@ -922,23 +898,15 @@ Result<std::vector<AnnIndex::Label>> AnnIndex::PaperTopLabels(const Signature& q
   if (!paper_supported_) {
     return FailedPrecondition("this repository backend gives no paper-criterion rows");
   }
-  if (limit < 0) return InvalidArgument("limit must be >= 0");
-  if (query.grouping.clusters.empty() || query.grouping.clusters.front().joints.empty()) {
-    return InvalidArgument("query signature has no major group");
-  }
-  const Cluster& major = query.grouping.clusters.front();
-  if (!std::isfinite(major.energy) || !std::isfinite(major.stddev) || major.stddev < 0) {
-    return InvalidArgument("query signature's major group energy or spread is not finite");
-  }
-  const std::string key =
-      match == MajorMatch::kNames ? MajorNameKey(query) : MajorCanonicalKey(query);
+  // The same checks and key as the repositories' FindPaperSimilarTop.
+  Result<PaperQuery> q = PlanPaperQuery(query, match, limit);
+  if (!q.ok()) return q.status();
   std::vector<Label> out;
-  if (key.empty() || limit == 0) return out;
-  std::vector<PaperIndex::Match> found;
+  if (q->key.empty()) return out;  // nothing can match, or nothing wanted
   std::shared_lock lock(mu_);
   const Graph& g = *graph_;
-  found = g.paper.Top(match, key, major.energy, major.stddev, limit);
-  // Ties by id, as PaperTop: the key bytes sort as the hex ids do.
+  std::vector<PaperIndex::Match> found = g.paper.Top(match, q->key, q->ec, q->sigma, limit);
+  // Ties by id: the key bytes sort as the hex ids do.
   std::sort(found.begin(), found.end(), [&](const auto& a, const auto& b) {
     return a.delta_energy != b.delta_energy ? a.delta_energy < b.delta_energy
                                             : g.keys[a.label] < g.keys[b.label];
