@@ -141,8 +141,10 @@ CREATE CONSTRAINT TRIGGER feature_changes_log
 )sql";
 
 // How each clip_sources row is stored (source_codec.h); rows written before stay raw (0).
+// No CHECK: PostgreSQL would scan the whole table to validate it; the reader checks the value
+// (CheckSourceCodec), and a constant default makes this ALTER a catalog change only.
 constexpr const char* kSchemaV3 = R"sql(
-ALTER TABLE clip_sources ADD COLUMN codec smallint NOT NULL DEFAULT 0 CHECK (codec IN (0, 1));
+ALTER TABLE clip_sources ADD COLUMN codec smallint NOT NULL DEFAULT 0;
 )sql";
 
 struct Migration {

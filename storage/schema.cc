@@ -155,10 +155,11 @@ END;
 }
 
 // How each clip_sources row is stored (source_codec.h). Rows written before stay raw (0).
+// No CHECK: SQLite tests an added column's CHECK against every existing row, which reads every
+// stored source (minutes on a large library, before the daemon serves); the reader checks the
+// value instead (CheckSourceCodec).
 Status MigrateToV5(Database& db) {
-  return db.Exec(
-      "ALTER TABLE clip_sources ADD COLUMN codec INTEGER NOT NULL DEFAULT 0 "
-      "CHECK(codec IN (0, 1))");
+  return db.Exec("ALTER TABLE clip_sources ADD COLUMN codec INTEGER NOT NULL DEFAULT 0");
 }
 
 struct Migration {
