@@ -14,6 +14,7 @@
 #include "engine/status.h"
 #include "storage/page_token.h"
 #include "storage/repository.h"
+#include "storage/source_codec.h"
 
 namespace motiondb {
 
@@ -87,5 +88,25 @@ struct EncodedSignature {
 };
 // s must have a major group (ValidateSignatureFor).
 EncodedSignature EncodeForStorage(const Signature& s);
+
+// A clip validated and encoded for insertion, before any lock or connection is taken: what
+// both backends' PutClip and PutClips write.
+struct PreparedClip {
+  const NewClip* in = nullptr;  // the caller's, alive until its put returns
+  std::string id;               // ContentId of the source
+  std::string hierarchy;
+  std::string skeleton_id;
+  std::string canonical;
+  std::string parent_ids;  // comma-separated
+  std::string motion_blob;
+  EncodedSource source;  // compressed here (raw: store in->source)
+  EncodedSignature sig;
+  std::vector<EncodedSignature> extras;
+};
+// Validates and encodes `in`. `encode_source(id)` says whether to compress the source: false
+// for a clip the backend stores already (it is written as nothing), which spares a re-sent clip
+// the compression; a stale answer is harmless either way.
+Result<PreparedClip> PrepareClip(const NewClip& in,
+                                 const std::function<bool(const std::string&)>& encode_source);
 
 }  // namespace motiondb

@@ -316,65 +316,17 @@ Result<std::unique_ptr<Repository>> PostgresRepositoryImpl::Open(const PostgresO
       new PostgresRepositoryImpl(options, std::move(pool), std::move(secret)));
 }
 
-// A clip validated and encoded for insertion (before any connection is borrowed).
-struct PgPreparedPut {
-  const NewClip* in;  // the caller's, alive until its put returns
-  std::string id;
-  std::string hierarchy;
-  std::string skeleton_id;
-  std::string canonical;
-  std::string parent_ids;
-  std::string motion_blob;
-  EncodedSource source;  // compressed here, before a connection is borrowed (raw: in->source)
-  EncodedSignature sig;
-  std::vector<EncodedSignature> extras;
+// A clip validated and encoded for insertion (before any connection is borrowed), with the
+// creation time it is stored under.
+struct PgPreparedPut : PreparedClip {
   std::int64_t created_ms = 0;
 };
 
 Result<PgPreparedPut> PreparePgPut(const NewClip& in) {
-  MOTIONDB_RETURN_IF_ERROR(ValidateClipName(in.name));
-  MOTIONDB_RETURN_IF_ERROR(ValidateTags(in.tags));
-  const Skeleton& skeleton = in.clip.skeleton;
-  const Motion& motion = in.clip.motion;
-  if (skeleton.joints.empty()) return InvalidArgument("clip has no joints");
-  if (motion.channels != skeleton.channel_count) {
-    return InvalidArgument("motion has " + std::to_string(motion.channels) +
-                           " channels, the skeleton " + std::to_string(skeleton.channel_count));
-  }
-  const int joints = static_cast<int>(skeleton.joints.size());
-  MOTIONDB_RETURN_IF_ERROR(ValidateSignatureFor(in.signature, joints, motion.frames));
+  Result<PreparedClip> clip = PrepareClip(in, [](const std::string&) { return true; });
+  if (!clip.ok()) return clip.status();
   PgPreparedPut p;
-  p.in = &in;
-  if (in.provenance) {
-    for (const std::string& parent : in.provenance->parent_ids) {
-      MOTIONDB_RETURN_IF_ERROR(ValidateClipId(parent));
-      if (!p.parent_ids.empty()) p.parent_ids += ',';
-      p.parent_ids += parent;
-    }
-  }
-  Result<std::string> motion_blob = EncodeMotion(motion);
-  if (!motion_blob.ok()) return motion_blob.status();
-  p.motion_blob = std::move(motion_blob).value();
-  p.source = EncodeSource(in.source);
-  p.id = ContentId(in.source);
-  if (p.id.empty()) return Internal("SHA-256 failed");
-  p.hierarchy = EncodeHierarchy(skeleton);
-  p.skeleton_id = ContentId(p.hierarchy);
-  p.canonical = EncodeNameList(in.signature.mapping.canonical);
-  p.sig = EncodeForStorage(in.signature);
-  for (const Signature& extra : in.extra_signatures) {
-    MOTIONDB_RETURN_IF_ERROR(ValidateSignatureFor(extra, joints, motion.frames));
-    p.extras.push_back(EncodeForStorage(extra));
-    for (std::size_t k = 0; k + 1 < p.extras.size(); ++k) {
-      if (p.extras[k].settings == p.extras.back().settings) {
-        return InvalidArgument("two extra signatures with settings " + p.extras.back().settings);
-      }
-    }
-    if (p.extras.back().settings == p.sig.settings) {
-      return InvalidArgument("an extra signature repeats the main signature's settings " +
-                             p.sig.settings);
-    }
-  }
+  static_cast<PreparedClip&>(p) = std::move(clip).value();
   p.created_ms = in.created_unix_ms > 0 ? in.created_unix_ms : NowUnixMs();
   return p;
 }

@@ -345,18 +345,7 @@ Result<std::unique_ptr<Repository>> SqliteRepositoryImpl::Open(const SqliteOptio
   return std::unique_ptr<Repository>(std::move(impl));
 }
 
-struct SqliteRepositoryImpl::PreparedPut {
-  const NewClip* in;  // the caller's, alive until its PutClip returns
-  std::string id;
-  std::string hierarchy;
-  std::string skeleton_id;
-  std::string canonical;
-  std::string parent_ids;
-  std::string motion_blob;
-  EncodedSource source;  // compressed here, before the write lock (raw: store in->source)
-  EncodedSignature sig;
-  std::vector<EncodedSignature> extras;
-};
+struct SqliteRepositoryImpl::PreparedPut : PreparedClip {};
 
 // One caller's clip waiting in the group-commit queue; lives on that caller's stack.
 struct SqliteRepositoryImpl::PendingPut {
@@ -459,64 +448,14 @@ void SqliteRepositoryImpl::WriteGroup(const std::vector<PendingPut*>& group) {
 }
 
 Result<SqliteRepositoryImpl::PreparedPut> SqliteRepositoryImpl::PreparePut(const NewClip& in) {
-  // Validate and encode everything before queueing for the writer.
-  MOTIONDB_RETURN_IF_ERROR(ValidateClipName(in.name));
-  MOTIONDB_RETURN_IF_ERROR(ValidateTags(in.tags));
-  const Skeleton& skeleton = in.clip.skeleton;
-  const Motion& motion = in.clip.motion;
-  if (skeleton.joints.empty()) return InvalidArgument("clip has no joints");
-  if (motion.channels != skeleton.channel_count) {
-    return InvalidArgument("motion has " + std::to_string(motion.channels) +
-                           " channels, the skeleton " + std::to_string(skeleton.channel_count));
-  }
-  MOTIONDB_RETURN_IF_ERROR(
-      ValidateSignatureFor(in.signature, static_cast<int>(skeleton.joints.size()), motion.frames));
-  std::string parent_ids;
-  if (in.provenance) {
-    for (const std::string& p : in.provenance->parent_ids) {
-      MOTIONDB_RETURN_IF_ERROR(ValidateClipId(p));
-      if (!parent_ids.empty()) parent_ids += ',';
-      parent_ids += p;
-    }
-  }
-  Result<std::string> motion_blob = EncodeMotion(motion);
-  if (!motion_blob.ok()) return motion_blob.status();
-  const std::string id = ContentId(in.source);
-  if (id.empty()) return Internal("SHA-256 failed");
-  // A clip stored already is written as nothing (InsertPrepared finds it): spare a re-sent clip
-  // the compression. The hint may be stale either way; the row written is valid both ways.
-  EncodedSource source;
-  if (!StoredAlready(id)) source = EncodeSource(in.source);
-  const std::string hierarchy = EncodeHierarchy(skeleton);
-  const std::string skeleton_id = ContentId(hierarchy);
-  const std::string canonical = EncodeNameList(in.signature.mapping.canonical);
-  const EncodedSignature sig = EncodeForStorage(in.signature);
-  std::vector<EncodedSignature> extras;
-  for (const Signature& extra : in.extra_signatures) {
-    MOTIONDB_RETURN_IF_ERROR(
-        ValidateSignatureFor(extra, static_cast<int>(skeleton.joints.size()), motion.frames));
-    extras.push_back(EncodeForStorage(extra));
-    for (std::size_t k = 0; k + 1 < extras.size(); ++k) {
-      if (extras[k].settings == extras.back().settings) {
-        return InvalidArgument("two extra signatures with settings " + extras.back().settings);
-      }
-    }
-    if (extras.back().settings == sig.settings) {
-      return InvalidArgument("an extra signature repeats the main signature's settings " +
-                             sig.settings);
-    }
-  }
-
-  return PreparedPut{&in,
-                     id,
-                     std::move(hierarchy),
-                     skeleton_id,
-                     canonical,
-                     parent_ids,
-                     std::move(motion_blob).value(),
-                     std::move(source),
-                     sig,
-                     std::move(extras)};
+  // Validate and encode everything before queueing for the writer. A clip stored already is
+  // written as nothing (InsertPrepared finds it): spare a re-sent clip the compression.
+  Result<PreparedClip> clip =
+      PrepareClip(in, [this](const std::string& id) { return !StoredAlready(id); });
+  if (!clip.ok()) return clip.status();
+  PreparedPut p;
+  static_cast<PreparedClip&>(p) = std::move(clip).value();
+  return p;
 }
 
 bool SqliteRepositoryImpl::StoredAlready(std::string_view id) {
