@@ -17,7 +17,9 @@
 // centres of the dots).
 // Exit codes: 0 written, 1 server error or the PNG could not be written, 2 bad input
 // ("error: FILE:LINE:COL: message", "error: --frame ...", "error: CODE: message").
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -64,7 +66,7 @@ int LoadClip(const std::string& src, const GlobalOptions& global, Clip* clip, st
   // Not a file: a clip id. A path-looking argument is a missing file, not an id.
   if (src.empty() || src.find('/') != std::string::npos || src.ends_with(".bvh") ||
       src.ends_with(".BVH")) {
-    return Fail(src + ": no such file (and not a stored clip id)");
+    return Fail(src + ": " + std::strerror(ENOENT) + " (and not a stored clip id)");
   }
   auto stub = MakeStub(global);
   std::string bytes;

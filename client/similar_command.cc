@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "client/commands.h"
+#include "client/input_file.h"
 #include "client/rpc_client.h"
 
 namespace motiondb::cli {
@@ -45,11 +46,9 @@ int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
   }
   std::string query = args.id;
   if (!args.file.empty()) {
-    std::ifstream in(args.file, std::ios::binary);
-    if (!in) return ReportUsageError("cannot open " + args.file);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    req.set_bvh(ss.str());
+    std::string bytes, error;
+    if (!ReadInputFile(args.file, &bytes, &error)) return ReportUsageError(error);
+    req.set_bvh(std::move(bytes));
     query = args.file;
   } else {
     req.set_clip_id(args.id);

@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "client/commands.h"
+#include "client/input_file.h"
 #include "client/rpc_batch_upload.h"
 #include "client/rpc_client.h"
 
@@ -80,19 +81,16 @@ Outcome UploadOne(v1::MotionDb::Stub& stub, const fs::path& path,
   Outcome o;
   o.path = path.string();
   o.name = path.filename().string();
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
+  std::string bytes;
+  if (!ReadInputFile(path.string(), &bytes, &o.error)) {
     o.status = "error";
-    o.error = "cannot open file";
     return o;
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
   v1::UploadHeader header;
   header.set_name(o.name);
   for (const auto& [k, v] : tags) (*header.mutable_tags())[k] = v;
   v1::UploadClipResponse response;
-  grpc::Status st = UploadClip(stub, header, ss.str(), &response);
+  grpc::Status st = UploadClip(stub, header, bytes, &response);
   if (!st.ok()) {
     o.status = "error";
     o.error = DescribeRpcError(st, global);
@@ -102,15 +100,6 @@ Outcome UploadOne(v1::MotionDb::Stub& stub, const fs::path& path,
   o.name = response.clip().name();
   o.status = response.created() ? "created" : "exists";
   return o;
-}
-
-bool ReadWhole(const fs::path& path, std::string* bytes) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  *bytes = ss.str();
-  return true;
 }
 
 // files[first, first + n) through one UploadClips call, into outcomes[first, first + n).
@@ -125,9 +114,8 @@ void UploadBatch(v1::MotionDb::Stub& stub, const std::vector<fs::path>& files, s
       Outcome& o = outcomes[at];
       o.path = files[at].string();
       o.name = files[at].filename().string();
-      if (!ReadWhole(files[at], &clip->bytes)) {
+      if (!ReadInputFile(files[at].string(), &clip->bytes, &o.error)) {
         o.status = "error";
-        o.error = "cannot open file";
         continue;
       }
       clip->header.set_name(o.name);
@@ -171,6 +159,13 @@ int RunUpload(const UploadArgs& args, const GlobalOptions& global) {
   }
   if (args.jobs < 1 || args.jobs > 64) return ReportUsageError("--jobs must be 1..64");
   if (args.batch < 1 || args.batch > 100000) return ReportUsageError("--batch must be 1..100000");
+  // A file named on the command line that cannot be read is bad input (exit 2, the system's
+  // reason), found before anything is uploaded; a file found in a folder is reported on its own.
+  for (const auto& p : args.paths) {
+    std::error_code ec;
+    std::string error;
+    if (!fs::is_directory(p, ec) && !CanReadInputFile(p, &error)) return ReportUsageError(error);
+  }
   const std::vector<fs::path> files = CollectFiles(args);
   if (files.empty()) return ReportUsageError("no .bvh files found");
 

@@ -1,8 +1,10 @@
 #include "engine/bvh_reader.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <climits>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <new>
 #include <string>
@@ -492,7 +494,7 @@ Result<Clip> ReadBvhFile(const std::filesystem::path& path, const BvhLimits& lim
   const auto size = std::filesystem::file_size(path, ec);
   if (ec) {
     if (ec == std::errc::no_such_file_or_directory) {
-      return NotFound(path.string() + ": no such file");
+      return NotFound(path.string() + ": " + ec.message());
     }
     return InvalidArgument(path.string() + ": " + ec.message());
   }
@@ -501,7 +503,7 @@ Result<Clip> ReadBvhFile(const std::filesystem::path& path, const BvhLimits& lim
                              " bytes, the limit is " + std::to_string(limits.max_bytes));
   }
   FilePtr f(std::fopen(path.c_str(), "rb"));
-  if (!f) return InvalidArgument(path.string() + ": cannot open for reading");
+  if (!f) return InvalidArgument(path.string() + ": " + std::strerror(errno));
   std::string text(static_cast<std::size_t>(size), '\0');
   const std::size_t got = std::fread(text.data(), 1, text.size(), f.get());
   if (got != text.size() || std::ferror(f.get())) {

@@ -14,7 +14,7 @@ PACKAGES=(
   libcairo2-dev libcpp-httplib-dev python3-yaml
   libhnswlib-dev
   libpq-dev postgresql nginx
-  libfast-float-dev
+  libfast-float-dev systemd
 )
 
 # Optional extras, only for the tool checks (tests/tools: BVH imported into Blender and into

@@ -16,7 +16,9 @@ fi
 jobs=$(nproc)
 cmake -S . -B "$build" "${extra[@]}" >/dev/null
 cmake --build "$build" -j "$jobs"
-ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 600
+# Label "tools" (BVH imported into Blender and three.js) needs `install-deps.sh --with-tools`; it
+# is left out here and run as `ctest --test-dir build -L tools`.
+ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 600 -LE '^tools$'
 # The PostgreSQL pass on a throw-away server (scripts/with-postgres.sh sets
 # MOTIONDB_TEST_POSTGRES): the PostgreSQL variants of the storage suite (ctest names
 # parametrised tests "Suite.Test/postgres  # GetParam() = ...", hence the "( |$)"), then the

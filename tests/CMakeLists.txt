@@ -57,6 +57,12 @@ if(INTEGRATION_SOURCES AND TARGET motiondbd)
     # Exit code 77 means "skipped" (python3-grpcio or the corpus missing).
     set_tests_properties(python_client PROPERTIES LABELS integration SKIP_RETURN_CODE 77
       TIMEOUT 120 ENVIRONMENT "${python_env}")
+    # README.md's worked example, extracted from README.md and run against a real daemon
+    # (tests/readme/readme_example_test.py), so the README and the program cannot drift apart.
+    add_test(NAME readme_example
+      COMMAND ${MOTIONDB_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/readme/readme_example_test.py)
+    set_tests_properties(readme_example PROPERTIES LABELS integration SKIP_RETURN_CODE 77
+      TIMEOUT 900 ENVIRONMENT "${python_env}")
     # Optional: BVH files made by motiondb imported into Blender and into three.js (Node), the
     # joints, frames and world positions compared with the engine's (tests/tools). Each skips
     # (77, with a message) when its tool is not installed. Label "tools".

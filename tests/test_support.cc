@@ -19,6 +19,11 @@ std::filesystem::path CorpusDir() {
   return std::filesystem::weakly_canonical(dir, ec);
 }
 
+bool MissingToolsAreFailures() {
+  const char* env = std::getenv("MOTIONDB_REQUIRE_TOOLS");
+  return env != nullptr && std::string(env) == "1";
+}
+
 std::filesystem::path TestDataDir() { return MOTIONDB_TEST_DATA_DIR; }
 
 std::filesystem::path BinDir() { return MOTIONDB_BIN_DIR; }

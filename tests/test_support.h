@@ -20,13 +20,27 @@ std::filesystem::path BinDir();
 std::vector<std::filesystem::path> CorpusFiles(const std::string& subdir = "");
 // The whole file as bytes.
 std::string ReadFile(const std::filesystem::path& path);
+// True when MOTIONDB_REQUIRE_TOOLS=1 (.ci/run sets it): a test whose corpus or external tool
+// (openssl, sqlite3, nginx, python3, ...) is missing then fails instead of skipping, so that a
+// package scripts/install-deps.sh forgot cannot hide behind a skipped test.
+bool MissingToolsAreFailures();
 
 }  // namespace motiondb::testing
 
+// Skips the current test with `message` (a stream expression) because something it needs is not
+// on this machine, or fails it when MissingToolsAreFailures().
+#define MOTIONDB_SKIP_MISSING(message)                                               \
+  do {                                                                               \
+    if (::motiondb::testing::MissingToolsAreFailures())                              \
+      FAIL() << message << " (MOTIONDB_REQUIRE_TOOLS=1: missing is a failure here)"; \
+    GTEST_SKIP() << message;                                                         \
+  } while (0)
+
 // Skip the current test, saying why, when the shared corpus is absent.
-#define MOTIONDB_REQUIRE_CORPUS()                                                        \
-  do {                                                                                   \
-    if (::motiondb::testing::CorpusDir().empty())                                        \
-      GTEST_SKIP() << "shared corpus not found (looked in ../shared/corpus and "         \
-                      "$MOTIONDB_CORPUS); this test needs the real BVH clips";           \
+#define MOTIONDB_REQUIRE_CORPUS()                                    \
+  do {                                                               \
+    if (::motiondb::testing::CorpusDir().empty())                    \
+      MOTIONDB_SKIP_MISSING(                                         \
+          "shared corpus not found (looked in ../shared/corpus and " \
+          "$MOTIONDB_CORPUS); this test needs the real BVH clips");  \
   } while (0)

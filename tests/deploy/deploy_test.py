@@ -377,6 +377,8 @@ def main():
             import yaml  # noqa: F401
             cm_text = check_k8s(a.source)
         except ImportError:
+            if os.environ.get("MOTIONDB_REQUIRE_TOOLS") == "1":
+                raise SystemExit("FAIL: python3-yaml not installed (MOTIONDB_REQUIRE_TOOLS=1)")
             print("SKIP: python3-yaml not installed; k8s manifests not parsed")
             cm_text = None
         check_configs(a.source, a.bin_dir, tmp, cm_text)

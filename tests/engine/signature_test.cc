@@ -198,7 +198,7 @@ const char* kReferenceFiles[] = {
 
 TEST(SignatureTest, AgreesWithIndependentReference) {
   MOTIONDB_REQUIRE_CORPUS();
-  if (Python().empty()) GTEST_SKIP() << "python3 not found; the reference check needs it";
+  if (Python().empty()) MOTIONDB_SKIP_MISSING("python3 not found; the reference check needs it");
   for (const char* rel : kReferenceFiles) {
     CompareWithReference(testing::CorpusDir() / rel, 0);  // automatic K
   }
@@ -208,7 +208,7 @@ TEST(SignatureTest, AgreesWithIndependentReference) {
 }
 
 TEST(SignatureTest, FixtureAgreesWithReferenceIncludingLimits) {
-  if (Python().empty()) GTEST_SKIP() << "python3 not found; the reference check needs it";
+  if (Python().empty()) MOTIONDB_SKIP_MISSING("python3 not found; the reference check needs it");
   const fs::path f = testing::TestDataDir() / "energy/two_joint.bvh";
   CompareWithReference(f, 0);
   CompareWithReference(f, 2, (testing::TestDataDir() / "energy/two_joint_limits.txt").string());

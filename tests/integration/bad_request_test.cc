@@ -21,7 +21,7 @@ struct Case {
 class BadRequest : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (CorpusDir().empty()) GTEST_SKIP() << "shared corpus not found; this test needs real clips";
+    if (CorpusDir().empty()) MOTIONDB_SKIP_MISSING("shared corpus not found; this test needs real clips");
     ASSERT_TRUE(daemon_.Start());
     rpc_ = std::make_unique<Rpc>(daemon_.address());
     a_text_ = ReadFile(CorpusDir() / "labelled/bandai-namco-1/dataset-1_bow_active_001.bvh");

@@ -72,7 +72,7 @@ TEST(CrashRestart, SigkillDuringParallelUploadsLosesNothingAcknowledged) {
   const fs::path db = dir.path() / "db.sqlite";
   Daemon d(db, dir.path() / "daemon.log");
   if (!d.on_postgres() && !HaveSqliteShell()) {
-    GTEST_SKIP() << "the sqlite3 shell (Debian package sqlite3) is missing";
+    MOTIONDB_SKIP_MISSING("the sqlite3 shell (Debian package sqlite3) is missing");
   }
   // The library is read beside the daemon with the backend's own shell (sqlite3 or psql).
   auto query = [&](const std::string& sql) {

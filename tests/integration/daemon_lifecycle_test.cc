@@ -119,6 +119,33 @@ TEST(DaemonLifecycle, UnreachableServerIsExitOne) {
   EXPECT_EQ(r.err.rfind("error: UNAVAILABLE: ", 0), 0u) << r.err;
 }
 
+// A file named on the command line that cannot be read is bad input: exit 2 and the operating
+// system's reason, for every command that takes a file, before anything reaches the server.
+TEST(DaemonLifecycle, UnreadableInputFileIsExitTwoWithTheSystemsReason) {
+  TempDir dir("unreadable_input");
+  const std::string missing = (dir.path() / "missing.bvh").string();
+  const std::string folder = dir.path().string();
+  const std::vector<std::vector<std::string>> commands = {
+      {"upload", missing},
+      {"similar", "--file", missing},
+      {"analyze", missing},
+      {"blend", "--local", missing, missing, "--cut-a", "1", "--cut-b", "1", "-o",
+       (dir.path() / "out.bvh").string()},
+      {"plot", "energy", missing, "-o", (dir.path() / "out.png").string()},
+  };
+  // Port 1: nothing listens, so a command that tried the server would fail another way.
+  for (const auto& args : commands) {
+    CliResult r = RunCli("127.0.0.1:1", args, dir.path());
+    EXPECT_EQ(r.exit_code, 2) << args[0] << ": " << r.err;
+    EXPECT_NE(r.err.find("missing.bvh: No such file or directory"), std::string::npos)
+        << args[0] << ": " << r.err;
+  }
+  CliResult similar_folder = RunCli("127.0.0.1:1", {"similar", "--file", folder}, dir.path());
+  EXPECT_EQ(similar_folder.exit_code, 2) << similar_folder.err;
+  EXPECT_NE(similar_folder.err.find(folder + ": Is a directory"), std::string::npos)
+      << similar_folder.err;
+}
+
 // A synthetic clip far past gRPC's default 4 MB message size goes up in 1 MiB chunks and comes
 // back byte for byte; past --max-clip-bytes the upload is RESOURCE_EXHAUSTED.
 TEST(DaemonLifecycle, FiftyMegabyteClipStreamsThroughAndCapsApply) {

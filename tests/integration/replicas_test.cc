@@ -122,7 +122,7 @@ class ReplicasTest : public ::testing::Test {
     if (!uri || !*uri) {
       GTEST_SKIP() << "MOTIONDB_TEST_POSTGRES is not set (scripts/with-postgres.sh sets it)";
     }
-    if (!fs::exists("/usr/sbin/nginx")) GTEST_SKIP() << "nginx is not installed";
+    if (!fs::exists("/usr/sbin/nginx")) MOTIONDB_SKIP_MISSING("nginx is not installed");
     MOTIONDB_REQUIRE_CORPUS();
     uri_ = uri;
     schema_ = "replicas_" + std::to_string(::getpid()) + "_" +

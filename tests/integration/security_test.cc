@@ -89,7 +89,7 @@ class SecureDaemon : public ::testing::Test {
  protected:
   void SetUp() override {
     ClearClientEnvironment();
-    if (!HaveOpenssl()) GTEST_SKIP() << "the openssl command is not installed";
+    if (!HaveOpenssl()) MOTIONDB_SKIP_MISSING("the openssl command is not installed");
     ASSERT_TRUE(env().pki.ok()) << env().pki.error;
     ASSERT_FALSE(env().admin.secret.empty());
     daemon_ = std::make_unique<Daemon>(dir_.path() / "db.sqlite", dir_.path() / "daemon.log");
@@ -305,7 +305,7 @@ TEST_F(SecureDaemon, TransportIsEnforced) {
 TEST(TokensOnLoopback, PlaintextChannelCarriesTheToken) {
   ClearClientEnvironment();
   SecurityEnv& env = SecurityEnv::Get();
-  if (!HaveOpenssl()) GTEST_SKIP() << "the openssl command is not installed";
+  if (!HaveOpenssl()) MOTIONDB_SKIP_MISSING("the openssl command is not installed");
   ASSERT_FALSE(env.reader.secret.empty());
   TempDir dir("security_plain");
   Daemon d(dir.path() / "db.sqlite", dir.path() / "daemon.log");
@@ -321,7 +321,7 @@ TEST(TokensOnLoopback, PlaintextChannelCarriesTheToken) {
 TEST(ListenPolicy, NonLoopbackRefusedWithoutTlsAndTokensUnlessInsecure) {
   ClearClientEnvironment();
   SecurityEnv& env = SecurityEnv::Get();
-  if (!HaveOpenssl()) GTEST_SKIP() << "the openssl command is not installed";
+  if (!HaveOpenssl()) MOTIONDB_SKIP_MISSING("the openssl command is not installed");
   ASSERT_TRUE(env.pki.ok()) << env.pki.error;
   TempDir dir("security_listen");
   const fs::path db = dir.path() / "db.sqlite";

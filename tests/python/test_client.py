@@ -29,6 +29,9 @@ except ImportError as e:  # reported, and the suite is skipped (77)
     IMPORT_ERROR = e
 
 ENV = environment()
+# 77 tells ctest "skipped"; with MOTIONDB_REQUIRE_TOOLS=1 (.ci/run) a missing module or corpus
+# is a failure instead, so a package the install script forgot cannot hide behind a skip.
+MISSING = 1 if os.environ.get("MOTIONDB_REQUIRE_TOOLS") == "1" else 77
 BANDAI = os.path.join(ENV["corpus"], "labelled", "bandai-namco-1")
 HAVE_CORPUS = os.path.isdir(BANDAI)
 needs_corpus = unittest.skipUnless(HAVE_CORPUS, "corpus not found at %s" % ENV["corpus"])
@@ -516,13 +519,13 @@ def main():
     if motiondb is None:
         print("SKIPPED: cannot import grpc/motiondb (%s); python3-grpcio and the built package "
               "(PYTHONPATH=build/python) are needed" % IMPORT_ERROR)
-        return 77
+        return MISSING
     result = unittest.main(exit=False, verbosity=2).result
     if not result.wasSuccessful():
         return 1
     if not HAVE_CORPUS:
         print("SKIPPED: corpus not found at %s; the corpus tests did not run" % ENV["corpus"])
-        return 77
+        return MISSING
     return 0
 
 

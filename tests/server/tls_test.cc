@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "tests/integration/security_support.h"
+#include "tests/test_support.h"
 
 namespace motiondb::server {
 namespace {
@@ -87,7 +88,7 @@ class TlsFilesTest : public ::testing::Test {
     pki_ = nullptr;
   }
   void SetUp() override {
-    if (pki_ == nullptr) GTEST_SKIP() << "the openssl command is not installed";
+    if (pki_ == nullptr) MOTIONDB_SKIP_MISSING("the openssl command is not installed");
     ASSERT_TRUE(pki_->ok()) << pki_->error;
   }
   static std::string Error(const ServerConfig& c) {
