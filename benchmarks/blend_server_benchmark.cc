@@ -16,7 +16,7 @@
 #include "engine/bvh_writer.h"
 #include "engine/signature.h"
 #include "server/service_impl.h"
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 
 namespace motiondb::bench {
 namespace {

@@ -35,10 +35,10 @@
 #include "storage/byte_io.h"
 #include "storage/content_id.h"
 #include "storage/motion_codec.h"
-#include "storage/schema.h"
+#include "storage/sqlite/schema.h"
 #include "storage/signature_codec.h"
-#include "storage/sqlite_handle.h"
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_handle.h"
+#include "storage/sqlite/sqlite_repository.h"
 
 namespace motiondb {
 namespace {

@@ -28,7 +28,7 @@
 #include "fuzz/request_framing.h"
 #include "server/logging.h"
 #include "server/service_impl.h"
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 
 namespace {
 

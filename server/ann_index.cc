@@ -31,7 +31,7 @@
 #include "server/feature_file.h"
 #include "server/paper_index.h"
 #include "storage/clip_validation.h"
-#include "storage/schema.h"
+#include "storage/sqlite/schema.h"
 
 namespace motiondb::server {
 

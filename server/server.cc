@@ -5,7 +5,7 @@
 
 #include "server/tls.h"
 #include "storage/open_repository.h"
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 
 namespace motiondb::server {
 

@@ -6,7 +6,7 @@
 #include "storage/byte_io.h"
 #include "storage/content_id.h"
 #include "storage/motion_codec.h"
-#include "storage/schema.h"
+#include "storage/sqlite/schema.h"
 #include "storage/signature_codec.h"
 
 namespace motiondb {

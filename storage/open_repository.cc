@@ -1,7 +1,7 @@
 #include "storage/open_repository.h"
 
-#include "storage/postgres_repository.h"
-#include "storage/sqlite_repository.h"
+#include "storage/postgres/postgres_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 
 namespace motiondb {
 

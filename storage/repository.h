@@ -1,7 +1,7 @@
 // The repository: where clips, their motion data, skeletons and signatures live.
 //
 // A small abstract interface in the LevelDB style: the server codes against Repository only;
-// the SQLite implementation (storage/sqlite_repository.h, SqliteRepository::Open) is one backend
+// the SQLite implementation (storage/sqlite/sqlite_repository.h, SqliteRepository::Open) is one backend
 // and a second one can slot in behind the same interface.
 //
 // Conventions for every method:
@@ -166,7 +166,7 @@ struct FeatureRow {
 // that answers the criterion from memory (server/paper_index.h).
 struct MajorRow {
   std::string clip_id;
-  std::string major_key;      // MajorNameKey (storage/schema.h)
+  std::string major_key;      // MajorNameKey (storage/sqlite/schema.h)
   std::string canonical_key;  // MajorCanonicalKey; "" when a major joint has no canonical name
   double ec = 0;              // EC of the major group
   double sigma = 0;           // its spread

@@ -15,7 +15,7 @@
 
 #include "storage/library_copy.h"
 #include "storage/open_repository.h"
-#include "storage/postgres_repository.h"
+#include "storage/postgres/postgres_repository.h"
 
 namespace {
 

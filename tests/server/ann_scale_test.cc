@@ -22,7 +22,7 @@
 #include "server/ann_index.h"
 #include "server/ranking_cache.h"
 #include "server/server.h"
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 #include "tests/test_support.h"
 
 namespace motiondb::server {

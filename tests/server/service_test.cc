@@ -14,7 +14,7 @@
 #include "server/ranking_cache.h"
 #include "server/server.h"
 #include "server/service_impl.h"
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 #include "tests/test_support.h"
 
 namespace motiondb::server {

@@ -13,7 +13,7 @@
 #include "engine/bvh_reader.h"
 #include "engine/signature.h"
 #include "server/server.h"
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 #include "tests/test_support.h"
 
 namespace motiondb::server {

@@ -9,7 +9,7 @@
 #include <set>
 #include <thread>
 
-#include "storage/postgres_repository.h"
+#include "storage/postgres/postgres_repository.h"
 #include "tests/storage/storage_fixtures.h"
 
 namespace motiondb {

@@ -5,8 +5,8 @@
 
 #include <map>
 
-#include "storage/schema.h"
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/schema.h"
+#include "storage/sqlite/sqlite_repository.h"
 #include "tests/storage/storage_fixtures.h"
 
 namespace motiondb {

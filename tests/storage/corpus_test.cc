@@ -10,7 +10,7 @@
 #include "engine/signature.h"
 #include "engine/similarity.h"
 #include "storage/content_id.h"
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 #include "tests/storage/storage_fixtures.h"
 #include "tests/test_support.h"
 

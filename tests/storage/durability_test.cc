@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "storage/content_id.h"
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 #include "tests/storage/storage_fixtures.h"
 
 namespace motiondb {

@@ -9,8 +9,8 @@
 #include <thread>
 
 #include "storage/content_id.h"
-#include "storage/sqlite_handle.h"
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_handle.h"
+#include "storage/sqlite/sqlite_repository.h"
 #include "tests/storage/storage_fixtures.h"
 
 namespace motiondb {

@@ -5,8 +5,8 @@
 
 #include <thread>
 
-#include "storage/pg_schema.h"
-#include "storage/postgres_repository.h"
+#include "storage/postgres/pg_schema.h"
+#include "storage/postgres/postgres_repository.h"
 #include "tests/storage/storage_fixtures.h"
 
 namespace motiondb {

@@ -7,8 +7,8 @@
 #include <thread>
 
 #include "storage/content_id.h"
-#include "storage/postgres_repository.h"
-#include "storage/sqlite_repository.h"
+#include "storage/postgres/postgres_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 #include "tests/storage/storage_fixtures.h"
 
 namespace motiondb {

@@ -1,9 +1,9 @@
-#include "storage/schema.h"
+#include "storage/sqlite/schema.h"
 
 #include <gtest/gtest.h>
 
 #include "storage/content_id.h"
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 #include "tests/storage/storage_fixtures.h"
 #include "tests/test_support.h"
 

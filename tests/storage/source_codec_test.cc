@@ -8,7 +8,7 @@
 #include <random>
 
 #include "storage/content_id.h"
-#include "storage/sqlite_handle.h"
+#include "storage/sqlite/sqlite_handle.h"
 #include "tests/storage/storage_fixtures.h"
 #include "tests/test_support.h"
 

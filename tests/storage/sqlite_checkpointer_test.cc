@@ -1,7 +1,7 @@
-// WalCheckpointer (storage/sqlite_checkpointer.h): checkpoints move from the committing writer to
+// WalCheckpointer (storage/sqlite/sqlite_checkpointer.h): checkpoints move from the committing writer to
 // a background thread, the WAL stays bounded when that thread cannot keep up, and what was
 // committed is in the database file afterwards.
-#include "storage/sqlite_checkpointer.h"
+#include "storage/sqlite/sqlite_checkpointer.h"
 
 #include <gtest/gtest.h>
 

@@ -3,7 +3,7 @@
 // tags and provenance) and for bytes that were already stored under another name.
 #include <gtest/gtest.h>
 
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 #include "tests/storage/storage_fixtures.h"
 
 namespace motiondb {

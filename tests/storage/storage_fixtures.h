@@ -18,10 +18,10 @@
 
 #include "engine/clip.h"
 #include "engine/signature.h"
-#include "storage/pg_connection.h"
-#include "storage/postgres_repository.h"
-#include "storage/sqlite_handle.h"
-#include "storage/sqlite_repository.h"
+#include "storage/postgres/pg_connection.h"
+#include "storage/postgres/postgres_repository.h"
+#include "storage/sqlite/sqlite_handle.h"
+#include "storage/sqlite/sqlite_repository.h"
 
 namespace motiondb::testing {
 

@@ -1,4 +1,4 @@
-#include "storage/pg_schema.h"
+#include "storage/postgres/pg_schema.h"
 
 #include <string>
 

@@ -24,7 +24,7 @@
 #include <string>
 #include <thread>
 
-#include "storage/sqlite_handle.h"
+#include "storage/sqlite/sqlite_handle.h"
 
 namespace motiondb {
 

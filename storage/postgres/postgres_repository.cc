@@ -1,4 +1,4 @@
-#include "storage/postgres_repository.h"
+#include "storage/postgres/postgres_repository.h"
 
 #include <openssl/rand.h>
 
@@ -13,9 +13,9 @@
 #include "storage/content_id.h"
 #include "storage/motion_codec.h"
 #include "storage/page_token.h"
-#include "storage/pg_connection.h"
-#include "storage/pg_schema.h"
-#include "storage/schema.h"
+#include "storage/postgres/pg_connection.h"
+#include "storage/postgres/pg_schema.h"
+#include "storage/sqlite/schema.h"
 #include "storage/signature_codec.h"
 #include "storage/source_codec.h"
 

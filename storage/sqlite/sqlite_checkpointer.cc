@@ -1,4 +1,4 @@
-#include "storage/sqlite_checkpointer.h"
+#include "storage/sqlite/sqlite_checkpointer.h"
 
 namespace motiondb {
 

@@ -6,7 +6,7 @@
 // leaves the previous version intact (PostgreSQL DDL is transactional). A database whose
 // version is newer than kPgSchemaVersion is refused (kFailedPrecondition).
 //
-// Semantics are those of the SQLite schema (storage/schema.h) at its version 5, with two
+// Semantics are those of the SQLite schema (storage/sqlite/schema.h) at its version 5, with two
 // PostgreSQL-specific choices:
 // - Names, tag values, provenance parameters, rig names and major keys are bytea, because the
 //   repository accepts any bytes but NUL there and a UTF8 database rejects invalid UTF-8 in
@@ -27,7 +27,7 @@
 //      existing rows stay raw.
 #pragma once
 
-#include "storage/pg_connection.h"
+#include "storage/postgres/pg_connection.h"
 
 namespace motiondb {
 

@@ -1,4 +1,4 @@
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 
 #include <openssl/rand.h>
 
@@ -14,11 +14,11 @@
 #include "storage/content_id.h"
 #include "storage/motion_codec.h"
 #include "storage/page_token.h"
-#include "storage/schema.h"
+#include "storage/sqlite/schema.h"
 #include "storage/signature_codec.h"
 #include "storage/source_codec.h"
-#include "storage/sqlite_checkpointer.h"
-#include "storage/sqlite_handle.h"
+#include "storage/sqlite/sqlite_checkpointer.h"
+#include "storage/sqlite/sqlite_handle.h"
 
 #ifndef MOTIONDB_VERSION
 #define MOTIONDB_VERSION "unknown"

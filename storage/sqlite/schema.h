@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "engine/signature.h"
-#include "storage/sqlite_handle.h"
+#include "storage/sqlite/sqlite_handle.h"
 
 namespace motiondb {
 

@@ -1,4 +1,4 @@
-#include "storage/pg_connection.h"
+#include "storage/postgres/pg_connection.h"
 
 #include <cstring>
 
