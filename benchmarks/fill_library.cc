@@ -32,6 +32,7 @@
 #include "engine/bvh_writer.h"
 #include "engine/motion_features.h"
 #include "engine/signature.h"
+#include "storage/paper_query.h"
 #include "storage/byte_io.h"
 #include "storage/content_id.h"
 #include "storage/motion_codec.h"

@@ -81,7 +81,7 @@ inline Status Internal(std::string m) { return Status(StatusCode::kInternal, std
 template <typename T>
 class Result {
  public:
-  Result(T value) : value_(std::move(value)) {}  // NOLINT: implicit by design
+  Result(T value) : value_(std::move(value)) {}         // NOLINT: implicit by design
   Result(Status status) : status_(std::move(status)) {  // NOLINT: implicit by design
     assert(!status_.ok() && "Result constructed from an ok Status without a value");
     if (status_.ok()) status_ = Internal("Result constructed from ok Status without a value");
@@ -115,8 +115,22 @@ class Result {
 }  // namespace motiondb
 
 // Propagate a non-ok Status from an expression returning Status.
-#define MOTIONDB_RETURN_IF_ERROR(expr)          \
-  do {                                          \
-    ::motiondb::Status motiondb_status_ = (expr); \
+#define MOTIONDB_RETURN_IF_ERROR(expr)                   \
+  do {                                                   \
+    ::motiondb::Status motiondb_status_ = (expr);        \
     if (!motiondb_status_.ok()) return motiondb_status_; \
   } while (0)
+
+// Evaluates `expr` (a Result<T>); on error returns its Status from the enclosing function, else
+// moves the value into `lhs`, which may be a declaration:
+//   MOTIONDB_ASSIGN_OR_RETURN(Statement st, db.Prepare(sql));
+//   MOTIONDB_ASSIGN_OR_RETURN(info.frames, ReadFrames(row));
+// Expands to more than one statement: do not use it as the body of an unbraced if or loop.
+#define MOTIONDB_ASSIGN_OR_RETURN(lhs, expr) \
+  MOTIONDB_ASSIGN_OR_RETURN_IMPL_(MOTIONDB_STATUS_CONCAT_(motiondb_result_, __LINE__), lhs, expr)
+#define MOTIONDB_ASSIGN_OR_RETURN_IMPL_(result, lhs, expr) \
+  auto result = (expr);                                    \
+  if (!result.ok()) return result.status();                \
+  lhs = std::move(result).value()
+#define MOTIONDB_STATUS_CONCAT_(a, b) MOTIONDB_STATUS_CONCAT_INNER_(a, b)
+#define MOTIONDB_STATUS_CONCAT_INNER_(a, b) a##b

@@ -30,8 +30,7 @@
 #include "server/clip_store.h"
 #include "server/feature_file.h"
 #include "server/paper_index.h"
-#include "storage/clip_validation.h"
-#include "storage/sqlite/schema.h"
+#include "storage/paper_query.h"
 
 namespace motiondb::server {
 

@@ -1,5 +1,5 @@
-# The repository: an interface the server uses, with a SQLite (sqlite/) and a PostgreSQL
-# (postgres/) implementation.
+# The repository: the interface the server uses (repository.h), the code both backends share,
+# and the SQLite (sqlite/) and PostgreSQL (postgres/) backends.
 find_package(SQLite3 REQUIRED)
 find_package(OpenSSL REQUIRED)
 # libpq (Debian libpq-dev) for the PostgreSQL backend (postgres/).
@@ -8,15 +8,21 @@ pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 # libzstd (Debian libzstd-dev) for stored clip sources (source_codec).
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 add_library(motiondb_storage STATIC
+  clip_encoding.cc
   clip_validation.cc
   content_id.cc
   library_copy.cc
+  list_query.cc
   motion_codec.cc
+  name_list.cc
   open_repository.cc
   page_token.cc
+  paper_query.cc
   repository.cc
+  row_codec.cc
   signature_codec.cc
   source_codec.cc
+  sql_repository.cc
   postgres/pg_connection.cc
   postgres/pg_schema.cc
   postgres/postgres_repository.cc

@@ -4,9 +4,9 @@
 // Motion blob, little-endian:
 //   u8  format version (kMotionCodecVersion = 1)
 //   u8  value encoding, both exact round trips of every double:
-//       0 = IEEE-754 float64 (written before session 4; still read)
-//       1 = XOR-packed (written since): each value's bits XOR the same channel's one frame
-//           earlier (frame 0: XOR 0), stored without its high zero bytes
+//       0 = IEEE-754 float64 (read, never written: libraries stored by older builds)
+//       1 = XOR-packed (what EncodeMotion writes): each value's bits XOR the same channel's
+//           one frame earlier (frame 0: XOR 0), stored without its high zero bytes
 //   u32 frames, u32 channels, f64 frame_time, then
 //   encoding 0: frames * channels f64 values, row-major;
 //   encoding 1: ceil(n / 2) control bytes (value i's byte count 0..8 in the low nibble for

@@ -1,6 +1,6 @@
 // One place that turns the --db setting into a Repository: a "postgresql://" or "postgres://"
-// URI opens the PostgreSQL backend (storage/postgres/postgres_repository.h), anything else is a SQLite
-// database file path (storage/sqlite/sqlite_repository.h).
+// URI opens the PostgreSQL backend (storage/postgres/postgres_repository.h), anything else is a
+// SQLite database file path (storage/sqlite/sqlite_repository.h).
 #pragma once
 
 #include <memory>

@@ -1,8 +1,9 @@
 // The repository: where clips, their motion data, skeletons and signatures live.
 //
-// A small abstract interface in the LevelDB style: the server codes against Repository only;
-// the SQLite implementation (storage/sqlite/sqlite_repository.h, SqliteRepository::Open) is one backend
-// and a second one can slot in behind the same interface.
+// A small abstract interface in the LevelDB style: the server codes against Repository only.
+// Two backends implement it over one shared core (storage/sql_repository.h): SQLite
+// (storage/sqlite/, SqliteRepository::Open) and PostgreSQL (storage/postgres/,
+// PostgresRepository::Open); storage/open_repository.h picks one from the --db setting.
 //
 // Conventions for every method:
 // - Errors are values. kInvalidArgument for bad input (names, tags, ids, page tokens),
@@ -142,7 +143,7 @@ struct ClipPage {
   std::string next_page_token;  // "" when this is the last page
 };
 
-// A candidate of the paper's similarity criterion (METHOD.md §4).
+// A candidate of the paper's similarity criterion (docs/method.md §4).
 struct PaperCandidate {
   std::string id;
   std::string name;

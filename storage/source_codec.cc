@@ -9,7 +9,7 @@ namespace motiondb {
 namespace {
 
 // Level 1: on the corpus ~3.9x at ~425 MB/s; levels 2-3 compress less on small clips and
-// are 1.3-1.6x slower (BENCHMARKS.md, ingest session 4).
+// are 1.3-1.6x slower (BENCHMARKS.md).
 constexpr int kZstdLevel = 1;
 
 struct CCtxFree {

@@ -23,9 +23,26 @@ function(motiondb_test_suite name dir)
 endfunction()
 
 motiondb_test_suite(engine_tests engine motiondb_engine nlohmann_json::nlohmann_json)
-if(TARGET motiondb_storage)
-  motiondb_test_suite(storage_tests storage motiondb_storage)
-endif()
+# tests/storage mirrors storage/: the shared core at the top, each backend's own in sqlite/ and
+# postgres/. Suites parametrised over Backend (storage_fixtures.h) run on both.
+add_executable(storage_tests
+  storage/candidate_index_test.cc
+  storage/corpus_test.cc
+  storage/durability_test.cc
+  storage/library_copy_test.cc
+  storage/motion_codec_test.cc
+  storage/repository_put_clips_test.cc
+  storage/repository_test.cc
+  storage/signature_codec_test.cc
+  storage/source_codec_test.cc
+  storage/postgres/pg_schema_test.cc
+  storage/sqlite/schema_test.cc
+  storage/sqlite/sqlite_checkpointer_test.cc
+  storage/sqlite/sqlite_handle_test.cc
+  storage/sqlite/sqlite_repository_test.cc)
+target_link_libraries(storage_tests PRIVATE motiondb_test_support GTest::gtest_main
+  motiondb_storage)
+gtest_discover_tests(storage_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS storage)
 if(TARGET motiondb_server)
   motiondb_test_suite(server_tests server motiondb_server)
 endif()

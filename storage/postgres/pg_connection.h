@@ -36,6 +36,8 @@ namespace motiondb {
 // The Status for a failed statement or connection (res may be null: then conn's message).
 Status PgStatus(const PGresult* res, PGconn* conn, std::string_view what);
 
+class PgRow;
+
 class PgResult {
  public:
   PgResult() = default;
@@ -59,10 +61,28 @@ class PgResult {
   double Double(int row, int col) const;
   // Rows affected by INSERT/UPDATE/DELETE (PQcmdTuples).
   std::int64_t Affected() const;
+  // Row `row` as a PgRow (valid while this result is).
+  PgRow Row(int row) const;
 
  private:
   PGresult* res_ = nullptr;
 };
+
+// One row of a PgResult, read through the accessors storage/row_codec.h expects.
+class PgRow {
+ public:
+  PgRow(const PgResult& result, int row) : result_(result), row_(row) {}
+  std::string_view Text(int col) const { return result_.Bytes(row_, col); }
+  std::int64_t Int(int col) const { return result_.Int(row_, col); }
+  double Double(int col) const { return result_.Double(row_, col); }
+  bool IsNull(int col) const { return result_.IsNull(row_, col); }
+
+ private:
+  const PgResult& result_;
+  int row_;
+};
+
+inline PgRow PgResult::Row(int row) const { return PgRow(*this, row); }
 
 // Bound parameters of one statement, numbered $1, $2, ... in the order added.
 class PgParams {

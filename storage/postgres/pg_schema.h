@@ -33,17 +33,6 @@ namespace motiondb {
 
 inline constexpr int kPgSchemaVersion = 3;
 
-// The paper-criterion candidate queries ($1 settings, $2 key, $3 ec - sigma, $4 ec + sigma).
-// postgres_schema_test.cc checks their plans can use the clip_major indexes.
-inline constexpr const char* kPgPaperByNameSql =
-    "SELECT m.clip_id, c.name, m.ec, m.sigma FROM clip_major m "
-    "JOIN clips c ON c.id = m.clip_id "
-    "WHERE m.settings = $1 AND m.major_key = $2 AND m.ec BETWEEN $3 AND $4";
-inline constexpr const char* kPgPaperByCanonicalSql =
-    "SELECT m.clip_id, c.name, m.ec, m.sigma FROM clip_major m "
-    "JOIN clips c ON c.id = m.clip_id "
-    "WHERE m.settings = $1 AND m.canonical_key = $2 AND m.ec BETWEEN $3 AND $4";
-
 // The schema version of the current search_path's library (0 = no motiondb tables yet).
 Result<int> PgSchemaVersion(PgConnection& conn);
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "storage/paper_query.h"
 #include "storage/signature_codec.h"
 
 namespace motiondb {
@@ -172,16 +173,6 @@ constexpr Migration kMigrations[] = {
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion);
 
-std::string JoinSorted(std::vector<std::string> names) {
-  std::sort(names.begin(), names.end());
-  std::string key;
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    if (i) key += '\n';
-    key += names[i];
-  }
-  return key;
-}
-
 }  // namespace
 
 Result<int> SchemaVersion(Database& db) {
@@ -220,28 +211,6 @@ Status Migrate(Database& db) {
     MOTIONDB_RETURN_IF_ERROR(tx->Commit());
   }
   return Status::Ok();
-}
-
-std::string MajorNameKey(const Signature& s) {
-  std::vector<std::string> names;
-  if (s.grouping.clusters.empty()) return {};
-  for (int j : s.grouping.clusters.front().joints) {
-    if (j >= 0 && j < static_cast<int>(s.joint_names.size())) names.push_back(s.joint_names[j]);
-  }
-  return JoinSorted(std::move(names));
-}
-
-std::string MajorCanonicalKey(const Signature& s) {
-  std::vector<std::string> names;
-  if (s.grouping.clusters.empty()) return {};
-  for (int j : s.grouping.clusters.front().joints) {
-    if (j < 0 || j >= static_cast<int>(s.mapping.canonical.size()) ||
-        s.mapping.canonical[j].empty()) {
-      return {};
-    }
-    names.push_back(s.mapping.canonical[j]);
-  }
-  return JoinSorted(std::move(names));
 }
 
 }  // namespace motiondb

@@ -28,27 +28,10 @@ namespace motiondb {
 
 inline constexpr int kSchemaVersion = 5;
 
-// The paper-criterion candidate queries the clip_major indexes exist for (parameters: settings
-// key, major key, ec - sigma, ec + sigma). schema_test.cc checks their plans use the indexes.
-inline constexpr const char* kPaperByNameSql =
-    "SELECT m.clip_id, c.name, m.ec, m.sigma FROM clip_major m "
-    "JOIN clips c ON c.id = m.clip_id "
-    "WHERE m.settings = ?1 AND m.major_key = ?2 AND m.ec BETWEEN ?3 AND ?4";
-inline constexpr const char* kPaperByCanonicalSql =
-    "SELECT m.clip_id, c.name, m.ec, m.sigma FROM clip_major m "
-    "JOIN clips c ON c.id = m.clip_id "
-    "WHERE m.settings = ?1 AND m.canonical_key = ?2 AND m.ec BETWEEN ?3 AND ?4";
-
 // Reads PRAGMA user_version.
 Result<int> SchemaVersion(Database& db);
 
 // Applies every migration above the database's version up to kSchemaVersion.
 Status Migrate(Database& db);
-
-// The keys clip_major is indexed by: the major group's joint names (or canonical names),
-// sorted byte-wise and joined by '\n' (BVH names cannot hold whitespace). The canonical key is
-// empty when some major joint has no canonical name.
-std::string MajorNameKey(const Signature& signature);
-std::string MajorCanonicalKey(const Signature& signature);
 
 }  // namespace motiondb

@@ -29,7 +29,7 @@ TEST(SignatureBackfillTest, ClipsWithOnlyOlderSignaturesBecomeRankable) {
   fs::create_directories(dir);
   const std::string db = (dir / "old.sqlite").string();
 
-  // Store 6 Bandai clips as an older daemon would have: signature version one below today's.
+  // Store 6 Bandai clips as an older daemon would have: signature version one below the current one.
   std::vector<std::string> ids;
   {
     auto repo = SqliteRepository::Open(SqliteOptions{db});

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "storage/content_id.h"
+#include "storage/paper_query.h"
 #include "storage/sqlite/sqlite_repository.h"
 #include "tests/storage/storage_fixtures.h"
 #include "tests/test_support.h"
@@ -215,9 +216,10 @@ TEST(SchemaTest, PaperQueriesUseTheIndex) {
   ASSERT_TRUE(SqliteRepository::Open(o).ok());
   Result<Database> db = Database::Open(path, SQLITE_OPEN_READONLY, 1000);
   ASSERT_TRUE(db.ok());
-  const std::pair<const char*, const char*> cases[] = {
-      {kPaperByNameSql, "clip_major_lookup"}, {kPaperByCanonicalSql, "clip_major_canonical"}};
-  for (const auto& [sql, index] : cases) {
+  const std::pair<MajorMatch, const char*> cases[] = {
+      {MajorMatch::kNames, "clip_major_lookup"}, {MajorMatch::kCanonical, "clip_major_canonical"}};
+  for (const auto& [match, index] : cases) {
+    const std::string sql = PaperRangeSql(match, "?");
     Result<Statement> st = db->Prepare(std::string("EXPLAIN QUERY PLAN ") + sql);
     ASSERT_TRUE(st.ok()) << st.status().ToString();
     std::string plan;

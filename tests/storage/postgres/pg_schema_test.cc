@@ -5,6 +5,7 @@
 
 #include <thread>
 
+#include "storage/paper_query.h"
 #include "storage/postgres/pg_schema.h"
 #include "storage/postgres/postgres_repository.h"
 #include "tests/storage/storage_fixtures.h"
@@ -165,8 +166,9 @@ TEST(PostgresSchemaTest, PaperQueriesUseTheIndexes) {
   Result<PgConnection> c = lib.Connect();
   ASSERT_TRUE(c.ok());
   ASSERT_TRUE(c->Run("SET enable_seqscan = off; SET enable_bitmapscan = off").ok());
-  for (auto [sql, index] : {std::pair{kPgPaperByNameSql, "clip_major_lookup"},
-                            std::pair{kPgPaperByCanonicalSql, "clip_major_canonical"}}) {
+  for (auto [match, index] : {std::pair{MajorMatch::kNames, "clip_major_lookup"},
+                              std::pair{MajorMatch::kCanonical, "clip_major_canonical"}}) {
+    const std::string sql = PaperRangeSql(match, "$");
     Result<PgResult> plan =
         c->Exec(std::string("EXPLAIN ") + sql,
                 PgParams().Text("v2;rotvec;per-second;k0").Bytea("Hips").Float8(1).Float8(2));

@@ -1,0 +1,89 @@
+#include "storage/sql_repository.h"
+
+#include <algorithm>
+
+#include "storage/clip_validation.h"
+#include "storage/content_id.h"
+#include "storage/row_codec.h"
+
+namespace motiondb {
+
+Result<Clip> SqlRepository::GetClipData(std::string_view id) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
+  Result<Clip> clip = Internal("clip data not read");
+  MOTIONDB_RETURN_IF_ERROR(
+      ReadClipData(id, [&](std::string_view motion, std::string_view hierarchy) {
+        clip = DecodeClipData(id, motion, hierarchy);
+        return Status::Ok();
+      }));
+  return clip;
+}
+
+Result<std::string> SqlRepository::GetClipSource(std::string_view id) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
+  return ReadSource(id, 0, 0, /*whole=*/true);
+}
+
+Result<std::string> SqlRepository::ReadClipSource(std::string_view id, std::int64_t offset,
+                                                  std::int64_t max_bytes) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
+  if (offset < 0 || max_bytes < 0) return InvalidArgument("offset and length must be >= 0");
+  return ReadSource(id, offset, std::min(max_bytes, kMaxSourceChunk), /*whole=*/false);
+}
+
+Result<ClipPage> SqlRepository::ListClips(const ListClipsRequest& request) {
+  MOTIONDB_ASSIGN_OR_RETURN(
+      const ListClipsQuery q,
+      PlanListClips(request, tokens_, kInfoColumns, [this](int n) { return Placeholder(n); }));
+  ClipPage page;
+  bool more = false;
+  MOTIONDB_RETURN_IF_ERROR(ReadClipPage(q, page.clips, more));
+  if (more && !page.clips.empty()) {
+    page.next_page_token =
+        tokens_.Issue({page.clips.back().name, page.clips.back().id}, request.filter);
+  }
+  return page;
+}
+
+Result<std::vector<PaperCandidate>> SqlRepository::FindPaper(const Signature& query,
+                                                             MajorMatch match,
+                                                             std::optional<int> limit) {
+  MOTIONDB_ASSIGN_OR_RETURN(const PaperQuery q, PlanPaperQuery(query, match, limit));
+  std::vector<PaperCandidate> out;
+  if (q.key.empty()) return out;  // nothing can match, or nothing wanted
+  MOTIONDB_RETURN_IF_ERROR(ReadPaperCandidates(q, SignatureSettings::Of(query).Key(), match, out));
+  q.Finish(out);
+  return out;
+}
+
+Result<std::vector<PaperCandidate>> SqlRepository::FindPaperSimilar(const Signature& query,
+                                                                    MajorMatch match) {
+  return FindPaper(query, match, std::nullopt);
+}
+
+Result<std::vector<PaperCandidate>> SqlRepository::FindPaperSimilarTop(const Signature& query,
+                                                                       MajorMatch match,
+                                                                       int limit) {
+  return FindPaper(query, match, limit);
+}
+
+Status SqlRepository::ForEachFeatures(const SignatureSettings& settings,
+                                      const std::function<Status(const FeatureRow&)>& fn) {
+  return ForEachFeaturesWithSeq(settings, fn).status();
+}
+
+Result<StoredSkeleton> SqlRepository::GetSkeleton(std::string_view skeleton_id) {
+  if (!IsWellFormedId(skeleton_id)) {
+    return InvalidArgument("skeleton id must be 64 lowercase hex digits");
+  }
+  Result<StoredSkeleton> out = Internal("skeleton not read");
+  MOTIONDB_RETURN_IF_ERROR(ReadSkeleton(
+      skeleton_id,
+      [&](std::string_view hierarchy, std::string_view rig, std::string_view canonical) {
+        out = DecodeSkeleton(skeleton_id, hierarchy, rig, canonical);
+        return Status::Ok();
+      }));
+  return out;
+}
+
+}  // namespace motiondb

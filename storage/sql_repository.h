@@ -1,0 +1,85 @@
+// The core both SQL backends share: everything a Repository method does above its SQL
+// (checking arguments, planning the query, decoding rows, assembling the answer), written
+// once. A backend (storage/sqlite/, storage/postgres/) derives from SqlRepository, implements
+// the remaining Repository methods and the hooks below with its own statements and
+// connections, and decodes rows with storage/row_codec.h.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "storage/list_query.h"
+#include "storage/page_token.h"
+#include "storage/paper_query.h"
+#include "storage/repository.h"
+
+#ifndef MOTIONDB_VERSION
+#define MOTIONDB_VERSION "unknown"
+#endif
+
+namespace motiondb {
+
+// The meta row holding the page-token secret, made once per library.
+inline constexpr const char* kPageTokenSecretKey = "page_token_secret";
+// ReadClipSource returns at most this many bytes per call.
+inline constexpr std::int64_t kMaxSourceChunk = std::int64_t{64} << 20;
+
+class SqlRepository : public Repository {
+ public:
+  Result<Clip> GetClipData(std::string_view id) override;
+  Result<std::string> GetClipSource(std::string_view id) override;
+  Result<std::string> ReadClipSource(std::string_view id, std::int64_t offset,
+                                     std::int64_t max_bytes) override;
+  Result<ClipPage> ListClips(const ListClipsRequest& request) override;
+  Result<std::vector<PaperCandidate>> FindPaperSimilar(const Signature& query,
+                                                       MajorMatch match) override;
+  Result<std::vector<PaperCandidate>> FindPaperSimilarTop(const Signature& query, MajorMatch match,
+                                                          int limit) override;
+  Status ForEachFeatures(const SignatureSettings& settings,
+                         const std::function<Status(const FeatureRow&)>& fn) override;
+  Result<StoredSkeleton> GetSkeleton(std::string_view skeleton_id) override;
+
+ protected:
+  // `page_token_secret`: the library's secret (kPageTokenSecretKey) that signs ListClips tokens.
+  explicit SqlRepository(std::string page_token_secret) : tokens_(std::move(page_token_secret)) {}
+
+  // The hooks: each runs its statements on one read snapshot. `id` is well-formed.
+
+  // Calls fn with the clip's clip_motion.data and skeletons.hierarchy; kNotFound if absent.
+  virtual Status ReadClipData(
+      std::string_view id,
+      const std::function<Status(std::string_view motion, std::string_view hierarchy)>& fn) = 0;
+  // Calls fn with the skeleton's hierarchy, rig and canonical columns; kNotFound if absent.
+  virtual Status ReadSkeleton(
+      std::string_view skeleton_id,
+      const std::function<Status(std::string_view hierarchy, std::string_view rig,
+                                 std::string_view canonical)>& fn) = 0;
+  // The original bytes [offset, offset + max_bytes) of the clip's source (clipped to its end),
+  // or all of them when `whole`; offset and max_bytes are >= 0. kNotFound if absent.
+  virtual Result<std::string> ReadSource(std::string_view id, std::int64_t offset,
+                                         std::int64_t max_bytes, bool whole) = 0;
+  // Runs q (its params, then LIMIT q.page_size + 1) and fills `clips` with at most
+  // q.page_size rows, tags included; `more` says whether a further row came.
+  virtual Status ReadClipPage(const ListClipsQuery& q, std::vector<ClipInfo>& clips,
+                              bool& more) = 0;
+  // The n-th bound parameter of a ListClipsQuery in this dialect (?n, $n).
+  virtual std::string Placeholder(int n) const = 0;
+  // Appends to `out`, through q.Keep, the clip_major rows of these settings with q.key in the
+  // match's key column: without q.limit every row with |ec - q.ec| <= q.sigma (the index
+  // range); with it, walking the (settings, key, ec) index outwards from q.ec in both
+  // directions, each side stopping after q.limit rows passed (the union of both sides' first
+  // q.limit holds the overall first q.limit). q.key is not empty.
+  virtual Status ReadPaperCandidates(const PaperQuery& q, const std::string& settings,
+                                     MajorMatch match, std::vector<PaperCandidate>& out) = 0;
+
+ private:
+  Result<std::vector<PaperCandidate>> FindPaper(const Signature& query, MajorMatch match,
+                                                std::optional<int> limit);
+
+  const PageTokenCodec tokens_;  // immutable, safe to share
+};
+
+}  // namespace motiondb
