@@ -32,13 +32,14 @@
 #include "engine/bvh_writer.h"
 #include "engine/motion_features.h"
 #include "engine/signature.h"
+#include "storage/paper_query.h"
 #include "storage/byte_io.h"
 #include "storage/content_id.h"
 #include "storage/motion_codec.h"
-#include "storage/schema.h"
+#include "storage/sqlite/schema.h"
 #include "storage/signature_codec.h"
-#include "storage/sqlite_handle.h"
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_handle.h"
+#include "storage/sqlite/sqlite_repository.h"
 
 namespace motiondb {
 namespace {

@@ -13,7 +13,7 @@
 #include "engine/bvh_reader.h"
 #include "engine/signature.h"
 #include "server/server.h"
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 #include "tests/test_support.h"
 
 namespace motiondb::server {
@@ -29,7 +29,7 @@ TEST(SignatureBackfillTest, ClipsWithOnlyOlderSignaturesBecomeRankable) {
   fs::create_directories(dir);
   const std::string db = (dir / "old.sqlite").string();
 
-  // Store 6 Bandai clips as an older daemon would have: signature version one below today's.
+  // Store 6 Bandai clips as an older daemon would have: signature version one below the current one.
   std::vector<std::string> ids;
   {
     auto repo = SqliteRepository::Open(SqliteOptions{db});
