@@ -15,6 +15,9 @@ PACKAGES=(
   libhnswlib-dev
   libpq-dev postgresql nginx
   libfast-float-dev
+  # The web viewer (docs/web.md): three.js served by motiondbd; its browser tests run Debian's
+  # chromium headless through chromedriver and python3-selenium.
+  libjs-three chromium chromium-driver python3-selenium
 )
 
 # Optional extras, only for the tool checks (tests/tools: BVH imported into Blender and into

@@ -18,3 +18,7 @@ target_link_libraries(motiondb_server PUBLIC motiondb_engine motiondb_storage mo
 target_link_libraries(motiondb_server PRIVATE PkgConfig::HTTPLIB)
 add_executable(motiondbd ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
 target_link_libraries(motiondbd PRIVATE motiondb_server CLI11::CLI11)
+# The web viewer's pages, found by motiondbd beside its binary (web/CMakeLists.txt).
+if(TARGET motiondb_web)
+  add_dependencies(motiondbd motiondb_web)
+endif()

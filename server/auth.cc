@@ -66,7 +66,7 @@ const std::map<std::string_view, Role>& RoleTable() {
       {"ListClips", Role::kRead},   {"DeleteClip", Role::kWrite},    {"DownloadClip", Role::kRead},
       {"Analyze", Role::kRead},     {"RecommendEdits", Role::kRead}, {"FindSimilar", Role::kRead},
       {"Blend", Role::kWrite},  // see RequiredRoleForBlend
-      {"GetStats", Role::kAdmin},
+      {"GetStats", Role::kAdmin},   {"GetPoses", Role::kRead},
   };
   return table;
 }

@@ -8,11 +8,11 @@
 // A client sends the secret as gRPC metadata `authorization: Bearer <secret>`.
 //
 // The role table (RequiredRole): read may GetClip, ListClips, DownloadClip, FindSimilar,
-// Analyze, RecommendEdits and Blend without store; write adds UploadClip, UploadClips, Blend with
-// store and DeleteClip; admin adds GetStats and every method the table does not name (new RPCs are
-// admin-only until placed in the table). The gRPC health service and server reflection are not
-// MotionDb methods and stay open: health must answer load balancers, and reflection only
-// describes the public proto.
+// Analyze, RecommendEdits, GetPoses and Blend without store; write adds UploadClip, UploadClips,
+// Blend with store and DeleteClip; admin adds GetStats and every method the table does not name
+// (new RPCs are admin-only until placed in the table). The gRPC health service and server
+// reflection are not MotionDb methods and stay open: health must answer load balancers, and
+// reflection only describes the public proto.
 #pragma once
 
 #include <grpcpp/support/status.h>

@@ -109,6 +109,15 @@ Status Apply(ServerConfig& c, const std::string& key, const std::string& v) {
       return InvalidArgument("expected host:port or empty, got \"" + v + "\"");
     }
     c.metrics_listen = v;
+  } else if (key == "web_listen") {
+    if (!v.empty() && v.find(':') == std::string::npos) {
+      return InvalidArgument("expected host:port or empty, got \"" + v + "\"");
+    }
+    c.web_listen = v;
+  } else if (key == "web_root") {
+    c.web_root = v;
+  } else if (key == "web_three_root") {
+    c.web_three_root = v;
   } else {
     return InvalidArgument("unknown setting");
   }
@@ -136,7 +145,10 @@ const std::vector<std::string>& ConfigKeys() {
                                                 "tls_client_ca",
                                                 "tokens_file",
                                                 "insecure",
-                                                "metrics_listen"};
+                                                "metrics_listen",
+                                                "web_listen",
+                                                "web_root",
+                                                "web_three_root"};
   return keys;
 }
 

@@ -48,6 +48,13 @@ struct ServerConfig {
   bool insecure = false;
   // Prometheus text metrics over HTTP on host:port (GET /metrics); empty: off.
   std::string metrics_listen;
+  // The web viewer (docs/web.md) over HTTP(S) on host:port; empty: off. Same listening policy,
+  // TLS files and tokens as `listen`. web_root: the folder of its pages ("" = the pages
+  // installed beside the binary, ../share/motiondb/web); web_three_root: three.js (Debian
+  // libjs-three).
+  std::string web_listen;
+  std::string web_root;
+  std::string web_three_root = "/usr/share/javascript/three";
 };
 
 // The keys, in documentation order.

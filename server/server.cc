@@ -16,6 +16,13 @@ constexpr const char* kServiceName = "motiondb.v1.MotionDb";
 Result<std::unique_ptr<Daemon>> Daemon::Start(const ServerConfig& config, Log& log) {
   // Security settings first: a refused configuration opens nothing (README "Security").
   MOTIONDB_RETURN_IF_ERROR(CheckListenPolicy(config));
+  if (!config.web_listen.empty()) {
+    ServerConfig web = config;
+    web.listen = config.web_listen;
+    if (Status policy = CheckListenPolicy(web); !policy.ok()) {
+      return FailedPrecondition("web_listen: " + policy.message());
+    }
+  }
   auto credentials = MakeServerCredentials(config);
   if (!credentials.ok()) return credentials.status();
   std::unique_ptr<Authorizer> authorizer = std::make_unique<Authorizer>();
@@ -79,6 +86,22 @@ Result<std::unique_ptr<Daemon>> Daemon::Start(const ServerConfig& config, Log& l
   if (auto* health = d->server_->GetHealthCheckService()) {
     health->SetServingStatus(kServiceName, true);
   }
+  if (!config.web_listen.empty()) {
+    // The viewer calls the service in process: the same handlers, token checks and call log.
+    grpc::ChannelArguments args;
+    args.SetMaxReceiveMessageSize(static_cast<int>(config.max_message_bytes));
+    args.SetMaxSendMessageSize(static_cast<int>(config.max_message_bytes));
+    auto web = WebHttpServer::Start(config, d->server_->InProcessChannel(args));
+    if (!web.ok()) return web.status();
+    d->web_http_ = std::move(web).value();
+    const std::string& whost = d->web_http_->host();
+    log.Info("web_listening",
+             {{"address", (whost.find(':') != std::string::npos ? "[" + whost + "]" : whost) + ":" +
+                              std::to_string(d->web_http_->port())},
+              {"web_port", d->web_http_->port()},
+              {"tls", TlsEnabled(config)},
+              {"root", d->web_http_->root()}});
+  }
   log.Info("security", {{"tls", TlsEnabled(config)},
                         {"mutual_tls", TlsEnabled(config) && !config.tls_client_ca.empty()},
                         {"tokens", d->authorizer_->token_count()},
@@ -87,6 +110,7 @@ Result<std::unique_ptr<Daemon>> Daemon::Start(const ServerConfig& config, Log& l
 }
 
 void Daemon::Shutdown(std::chrono::system_clock::time_point deadline) {
+  web_http_.reset();  // its calls go through server_
   if (server_) {
     if (auto* health = server_->GetHealthCheckService()) health->SetServingStatus(false);
     server_->Shutdown(deadline);

@@ -13,6 +13,7 @@
 #include "server/metrics.h"
 #include "server/metrics_http.h"
 #include "server/service_impl.h"
+#include "server/web_http.h"
 #include "storage/repository.h"
 
 namespace motiondb::server {
@@ -33,6 +34,8 @@ class Daemon {
   int port() const { return port_; }
   // The metrics HTTP port (config.metrics_listen), 0 when metrics are off.
   int metrics_port() const { return metrics_http_ ? metrics_http_->port() : 0; }
+  // The web viewer's port (config.web_listen, docs/web.md), 0 when it is off.
+  int web_port() const { return web_http_ ? web_http_->port() : 0; }
   // Marks the health service NOT_SERVING, lets in-flight calls finish until the deadline
   // (cancelling those still running then), waits for the server to stop and closes the
   // database. Idempotent.
@@ -46,6 +49,7 @@ class Daemon {
   std::unique_ptr<grpc::Server> server_;
   std::unique_ptr<Metrics> metrics_;                 // null when metrics_listen is empty
   std::unique_ptr<MetricsHttpServer> metrics_http_;  // reads metrics_ and repo_
+  std::unique_ptr<WebHttpServer> web_http_;          // calls server_ in process
   int port_ = 0;
 };
 

@@ -61,6 +61,8 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
                      v1::BlendResponse* response) override;
   grpc::Status GetStats(Ctx* ctx, const v1::GetStatsRequest* request,
                         v1::GetStatsResponse* response) override;
+  grpc::Status GetPoses(Ctx* ctx, const v1::GetPosesRequest* request,
+                        v1::GetPosesResponse* response) override;
 
   // Every finished call is counted here too when set (metrics.h); must outlive the service.
   void set_metrics(Metrics* metrics) { metrics_ = metrics; }

@@ -28,6 +28,10 @@ if(TARGET motiondb_storage)
 endif()
 if(TARGET motiondb_server)
   motiondb_test_suite(server_tests server motiondb_server)
+  # web_http_test calls the web viewer's HTTP edge with cpp-httplib's client.
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(SERVER_TEST_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+  target_link_libraries(server_tests PRIVATE PkgConfig::SERVER_TEST_HTTPLIB)
 endif()
 # Integration tests run the real binaries (motiondbd, motiondb) as child processes.
 file(GLOB INTEGRATION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cc)
@@ -70,6 +74,16 @@ if(INTEGRATION_SOURCES AND TARGET motiondbd)
         TIMEOUT 600 ENVIRONMENT "${python_env}")
     endforeach()
   endif()
+endif()
+
+# The web viewer in a real browser (tests/browser/web_viewer_test.py): headless chromium
+# against a real motiondbd with the corpus. Part of the default suite; it fails, not skips,
+# when chromium, chromedriver or python3-selenium is missing (77 only without the corpus).
+if(TARGET motiondbd AND TARGET motiondb AND MOTIONDB_SYSTEM_PYTHON)
+  add_test(NAME web_viewer
+    COMMAND ${MOTIONDB_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser/web_viewer_test.py)
+  set_tests_properties(web_viewer PROPERTIES LABELS browser SKIP_RETURN_CODE 77 TIMEOUT 600
+    ENVIRONMENT "MOTIONDB_BIN_DIR=${PROJECT_BINARY_DIR}/bin;MOTIONDB_CORPUS=${MOTIONDB_CORPUS_DIR};MOTIONDB_TEST_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data;PYTHONDONTWRITEBYTECODE=1")
 endif()
 
 # deploy/ checked as far as this machine allows (tests/deploy/deploy_test.py): the systemd unit

@@ -41,8 +41,8 @@ TEST(Roles, NamesRoundTripAndOthersAreRefused) {
 }
 
 TEST(Roles, TableMatchesTheIssue) {
-  for (const char* m :
-       {"GetClip", "ListClips", "DownloadClip", "FindSimilar", "Analyze", "RecommendEdits"}) {
+  for (const char* m : {"GetClip", "ListClips", "DownloadClip", "FindSimilar", "Analyze",
+                        "RecommendEdits", "GetPoses"}) {
     EXPECT_EQ(RequiredRole(m), Role::kRead) << m;
   }
   for (const char* m : {"UploadClip", "DeleteClip"}) EXPECT_EQ(RequiredRole(m), Role::kWrite) << m;

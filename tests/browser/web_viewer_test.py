@@ -1,0 +1,349 @@
+"""The web viewer (web/, server/web_http.cc) in a real browser: Debian's chromium, headless,
+driven by chromedriver through python3-selenium, against a real motiondbd (tokens on, the web
+address on a loopback port) loaded with the corpus. Checks every page against the gRPC API as
+the motiondb CLI sees it, times a 10,000-frame 60-joint clip page, and keeps its screenshots
+in <build>/browser-screenshots.
+
+Fails (does not skip) when chromium, chromedriver or selenium is missing: the viewer's tests
+are part of the default suite. Skips (77) only when the corpus is absent."""
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
+import daemon  # noqa: E402  (tests/python/daemon.py)
+
+FAILURES = []
+
+
+def check(cond, what):
+    print(("ok    " if cond else "FAIL  ") + what, flush=True)
+    if not cond:
+        FAILURES.append(what)
+    return cond
+
+
+def require_tools():
+    missing = []
+    for tool in ("chromium", "chromedriver"):
+        if not shutil.which(tool):
+            missing.append(tool)
+    try:
+        import selenium  # noqa: F401
+    except ImportError:
+        missing.append("python3-selenium")
+    if missing:
+        print("FAIL  missing " + ", ".join(missing) + " (scripts/install-deps.sh installs them)")
+        sys.exit(1)
+
+
+def write_long_clip(path, joints=60, frames=10000, frame_time=1 / 60):
+    """A synthetic 60-joint skeleton (a root and five chains) moving smoothly for 10,000 frames."""
+    lines = ["HIERARCHY", "ROOT Hips", "{", "  OFFSET 0 0 0",
+             "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"]
+    chains, per = 5, (joints - 1) // 5
+    directions = [(0, 1, 0), (1, 0, 0), (-1, 0, 0), (0.3, -1, 0), (-0.3, -1, 0)]
+    for c in range(chains):
+        d = directions[c]
+        for k in range(per):
+            ind = "  " * (k + 1)
+            lines += [ind + "JOINT c%d_j%d" % (c, k), ind + "{",
+                      ind + "  OFFSET %.3f %.3f %.3f" % (d[0] * 6, d[1] * 6, d[2] * 6),
+                      ind + "  CHANNELS 3 Zrotation Xrotation Yrotation"]
+        ind = "  " * (per + 1)
+        lines += [ind + "End Site", ind + "{", ind + "  OFFSET 0 3 0", ind + "}"]
+        for k in reversed(range(per)):
+            lines.append("  " * (k + 1) + "}")
+    lines += ["}", "MOTION", "Frames: %d" % frames, "Frame Time: %.7f" % frame_time]
+    n = chains * per
+    for f in range(frames):
+        t = f * frame_time
+        row = [20 * math.sin(0.5 * t), 90 + 2 * math.sin(3 * t), 30 * t % 400,
+               5 * math.sin(t), 3 * math.sin(1.3 * t), 40 * math.sin(0.2 * t)]
+        for j in range(n):
+            row += [25 * math.sin(2.1 * t + j * 0.37), 15 * math.sin(1.7 * t + j * 0.11),
+                    10 * math.sin(0.9 * t + j)]
+        lines.append(" ".join("%.3f" % v for v in row))
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+class Cli:
+    def __init__(self, bin_dir, address, token):
+        self.exe = os.path.join(bin_dir, "motiondb")
+        self.address = address
+        self.token = token
+
+    def run(self, *args, check_rc=True):
+        env = dict(os.environ, MOTIONDB_TOKEN=self.token)
+        p = subprocess.run([self.exe, "--server", self.address, "--json"] + list(args),
+                           capture_output=True, text=True, env=env, timeout=600)
+        if check_rc and p.returncode != 0:
+            raise RuntimeError("motiondb %s: %s" % (" ".join(args), p.stderr))
+        return p.stdout
+
+    def json(self, *args):
+        return json.loads(self.run(*args))
+
+    def clips(self, *args):
+        return self.json("list", *args)["clips"]
+
+
+def main():
+    require_tools()
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    env = daemon.environment()
+    corpus = env["corpus"]
+    if not os.path.isdir(corpus):
+        print("SKIP  the corpus is absent (%s)" % corpus)
+        return 77
+    build_dir = os.path.dirname(env["bin_dir"])
+    shots = os.path.join(build_dir, "browser-screenshots")
+    os.makedirs(shots, exist_ok=True)
+    work = tempfile.mkdtemp(prefix="motiondb-browser-")
+
+    # Tokens for the three roles, made by the daemon's own command.
+    tokens, entries = {}, []
+    for role in ("admin", "write", "read"):
+        out = subprocess.run([os.path.join(env["bin_dir"], "motiondbd"), "token", "new", "--name",
+                              "web-" + role, "--role", role, "--json"],
+                             capture_output=True, text=True, check=True).stdout
+        made = json.loads(out)
+        tokens[role] = made["secret"]
+        entries.append(made["entry"])
+    tokens_file = os.path.join(work, "tokens.json")
+    with open(tokens_file, "w") as f:
+        json.dump({"tokens": entries}, f)
+
+    d = daemon.Daemon(env["bin_dir"], work, ["--tokens-file", tokens_file,
+                                             "--web-listen", "127.0.0.1:0"])
+    driver = None
+    try:
+        m = None
+        deadline = time.time() + 10
+        while m is None and time.time() < deadline:
+            m = re.search(r'"web_port":(\d+)', d.log_text())
+            time.sleep(0.05)
+        if not check(m is not None, "motiondbd logs its web port"):
+            return 1
+        base = "http://127.0.0.1:%s/" % m.group(1)
+        cli = Cli(env["bin_dir"], d.address, tokens["admin"])
+        long_clip = os.path.join(work, "long_60_joints.bvh")
+        write_long_clip(long_clip)
+        cli.run("upload", "--recursive", corpus)
+        long_id = json.loads(cli.run("upload", long_clip).splitlines()[0])["id"]
+        listed = cli.clips()
+        print("      library: %d clips" % len(listed))
+
+        opts = webdriver.ChromeOptions()
+        for a in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                  "--window-size=1440,960", "--user-data-dir=" + os.path.join(work, "chromium")):
+            opts.add_argument(a)
+        opts.binary_location = shutil.which("chromium")
+        driver = webdriver.Chrome(service=Service(shutil.which("chromedriver")), options=opts)
+        driver.set_script_timeout(30)
+        wait = WebDriverWait(driver, 30)
+
+        def go(hash_path):
+            driver.get(base + "#" + hash_path)
+
+        def set_token(secret):
+            driver.get(base + "#/upload")
+            box = wait.until(lambda dr: dr.find_element(By.ID, "token-input"))
+            box.send_keys(secret)
+            driver.find_element(By.CSS_SELECTOR, "#token-form button").click()
+
+        def rows():
+            return driver.find_elements(By.CSS_SELECTOR, "#clip-rows tr")
+
+        # --- Without a token the page is refused.
+        go("/library")
+        banner = wait.until(lambda dr: dr.find_element(By.ID, "banner") if dr.find_element(By.ID, "banner").is_displayed() else None)
+        check("UNAUTHENTICATED" in driver.page_source or "Refused" in banner.text,
+              "without a token the library is refused: " + banner.text[:80])
+        check(not rows(), "without a token no clip is listed")
+
+        # --- The library lists the corpus: the count and the names of every page = ListClips.
+        set_token(tokens["admin"])
+        go("/library")
+        wait.until(lambda dr: len(rows()) > 0)
+        count = driver.find_element(By.ID, "clip-count").get_attribute("data-count")
+        check(count == str(len(listed)), "library count %s = ListClips %d" % (count, len(listed)))
+        driver.find_element(By.CSS_SELECTOR, "#page-size option[value='250']").click()
+        wait.until(lambda dr: len(rows()) == min(250, len(listed)))
+        names = []
+        while True:
+            wait.until(lambda dr: all(r.get_attribute("data-id") for r in rows()))
+            names += [(r.get_attribute("data-name"), r.get_attribute("data-id")) for r in rows()]
+            nxt = driver.find_element(By.ID, "page-next")
+            if not nxt.is_enabled():
+                break
+            first = rows()[0].get_attribute("data-id")
+            nxt.click()
+            wait.until(lambda dr: rows() and rows()[0].get_attribute("data-id") != first)
+        check(names == [(c["name"], c["id"]) for c in listed],
+              "library pages list the names and ids of ListClips in order (%d rows)" % len(names))
+        driver.find_element(By.CSS_SELECTOR, "#page-size option[value='50']").click()
+        time.sleep(2.5)  # previews animate
+        driver.save_screenshot(os.path.join(shots, "library.png"))
+
+        # --- Search narrows it.
+        prefix = "dataset-1_bow"
+        expect = cli.clips("--name-prefix", prefix)
+        box = driver.find_element(By.ID, "search-prefix")
+        box.clear()
+        box.send_keys(prefix)
+        driver.find_element(By.ID, "search-go").click()
+        wait.until(lambda dr: len(rows()) == min(50, len(expect)) and
+                   all(r.get_attribute("data-name").startswith(prefix) for r in rows()))
+        check([r.get_attribute("data-id") for r in rows()] == [c["id"] for c in expect[:50]],
+              "search '%s' narrows to ListClips' %d clips" % (prefix, len(expect)))
+
+        # --- The 10,000-frame 60-joint clip opens and plays (timed in the page).
+        go("/library")
+        wait.until(lambda dr: rows())
+        t_start = time.time()
+        go("/clip/" + long_id)
+        wait.until(lambda dr: dr.execute_script("return window.__mdb.timing.playing"))
+        wall = time.time() - t_start
+        timing = driver.execute_script("return window.__mdb.timing")
+        print("      10,000-frame 60-joint clip page: poses in %.0f ms, playing in %.0f ms "
+              "(browser clock), %.0f ms wall clock from navigation" %
+              (timing["poses"], timing["playing"], wall * 1000))
+        hud = driver.find_element(By.ID, "frame-counter")
+        f0 = int(hud.get_attribute("data-frame"))
+        canvas = driver.find_element(By.CSS_SELECTOR, "#view canvas")
+        shot1 = canvas.screenshot_as_png
+        time.sleep(0.6)
+        f1 = int(hud.get_attribute("data-frame"))
+        shot2 = canvas.screenshot_as_png
+        check(f1 > f0, "the frame counter advances (%d -> %d)" % (f0, f1))
+        check(shot1 != shot2, "two canvas screenshots 0.6 s apart differ")
+        colours = driver.execute_script("""
+            const c = document.querySelector('#view canvas');
+            const t = document.createElement('canvas'); t.width = c.width; t.height = c.height;
+            const g = t.getContext('2d'); g.drawImage(c, 0, 0);
+            const d = g.getImageData(0, 0, t.width, t.height).data, seen = new Set();
+            for (let i = 0; i < d.length; i += 4 * 7) seen.add(d[i] << 16 | d[i + 1] << 8 | d[i + 2]);
+            return seen.size;""")
+        check(colours > 20, "the canvas is not blank (%d colours)" % colours)
+        for name, png in (("clip-long-1.png", shot1), ("clip-long-2.png", shot2)):
+            with open(os.path.join(shots, name), "wb") as f:
+                f.write(png)
+        driver.execute_script("window.__mdb.player.stats = {ticks: 0, framesShown: 0, skipped: 0}")
+        time.sleep(3)
+        stats = driver.execute_script("return window.__mdb.player.stats")
+        print("      playback over 3 s: %d animation frames, %d clip frames shown, %d clip frames "
+              "skipped (clip at 60 fps)" % (stats["ticks"], stats["framesShown"], stats["skipped"]))
+
+        # --- A major joint is lit in the chart and the 3D view.
+        clip = next(c for c in listed if c["name"].startswith("dataset-1_walk"))
+        go("/clip/" + clip["id"])
+        bar = wait.until(lambda dr: dr.find_element(By.CSS_SELECTOR, "#energy .bar-row.major"))
+        joint = int(bar.get_attribute("data-joint"))
+        driver.execute_script("window.__mdb.player.pause(); window.__mdb.player.seek(1.0)")
+        ActionChains(driver).move_to_element(bar).perform()
+        wait.until(lambda dr: "lit" in bar.get_attribute("class"))
+        lit_view = driver.execute_script("return window.__mdb.views[0].highlighted")
+        lit_pixels = driver.execute_script("""
+            const c = document.querySelector('#view canvas');
+            const t = document.createElement('canvas'); t.width = c.width; t.height = c.height;
+            const g = t.getContext('2d'); g.drawImage(c, 0, 0);
+            const d = g.getImageData(0, 0, t.width, t.height).data; let n = 0;
+            for (let i = 0; i < d.length; i += 4)
+              if (d[i] > 200 && d[i + 1] > 190 && d[i + 2] < 140) n++;
+            return n;""")
+        row = driver.find_element(By.CSS_SELECTOR, "#limits tr[data-joint='%d']" % joint)
+        check(lit_view == joint and lit_pixels > 20 and "lit" in row.get_attribute("class"),
+              "hovering major joint %d's bar lights it in the 3D view (%d pixels) and the limits"
+              % (joint, lit_pixels))
+        driver.save_screenshot(os.path.join(shots, "clip.png"))
+
+        # --- The similar page shows FindSimilar's ids in its order.
+        expect = cli.json("similar", clip["id"], "--limit", "5")["results"]
+        go("/similar/" + clip["id"])
+        wait.until(lambda dr: len(dr.find_elements(By.CSS_SELECTOR, "#similar-results .card")) == len(expect) + 1)
+        shown = [c.get_attribute("data-id") for c in driver.find_elements(By.CSS_SELECTOR, "#similar-results .card:not(.query)")]
+        check(shown == [r["id"] for r in expect], "the similar page shows FindSimilar's %d ids in order" % len(expect))
+        time.sleep(1.5)
+        driver.save_screenshot(os.path.join(shots, "similar.png"))
+
+        # --- A blend is previewed, stored and listed.
+        walks = [c for c in listed if c["name"].startswith("dataset-1_walk")][:2]
+        go("/blend?a=%s&b=%s" % (walks[0]["id"], walks[1]["id"]))
+        wait.until(lambda dr: dr.find_elements(By.ID, "cut-b"))
+        driver.find_element(By.ID, "blend-preview").click()
+        wait.until(lambda dr: dr.find_elements(By.CSS_SELECTOR, "#blend-curve svg path.series.blend"))
+        quality = driver.find_element(By.ID, "blend-quality").text
+        check("plain cut" in quality, "the blend preview shows its quality figures")
+        driver.find_element(By.ID, "blend-name").send_keys("web-blend-test")
+        driver.find_element(By.ID, "blend-store").click()
+        stored = wait.until(lambda dr: dr.find_element(By.ID, "blend-stored"))
+        time.sleep(1)
+        driver.save_screenshot(os.path.join(shots, "blend.png"))
+        stored_id = stored.get_attribute("href").split("/clip/")[1]
+        go("/library?prefix=web-blend")
+        wait.until(lambda dr: rows())
+        check([r.get_attribute("data-id") for r in rows()] == [stored_id] and
+              [c["id"] for c in cli.clips("--name-prefix", "web-blend")] == [stored_id],
+              "the stored blend appears in the library and in ListClips")
+
+        # --- A file uploads by the page; a bad file shows its LINE:COL error.
+        good = os.path.join(env["fixtures"], "bvh", "rotation_orders.bvh")
+        bad = os.path.join(env["fixtures"], "bad", "missing_hierarchy.bvh")
+        go("/upload")
+        driver.find_element(By.ID, "upload-files").send_keys(good + "\n" + bad)
+        wait.until(lambda dr: len(dr.find_elements(By.CSS_SELECTOR, ".file-row[data-status]")) == 2)
+        good_row = driver.find_element(By.CSS_SELECTOR, ".file-row[data-name='rotation_orders.bvh']")
+        bad_row = driver.find_element(By.CSS_SELECTOR, ".file-row[data-name='missing_hierarchy.bvh']")
+        check(good_row.get_attribute("data-status") == "ok" and
+              any(c["name"] == "rotation_orders.bvh" for c in cli.clips("--name-prefix", "rotation_orders")),
+              "a file uploaded by the page is stored")
+        err = bad_row.find_element(By.CSS_SELECTOR, ".state").text
+        check(re.search(r"\b1:1: expected 'HIERARCHY'", err) is not None, "the bad file shows its LINE:COL error: " + err)
+        driver.save_screenshot(os.path.join(shots, "upload.png"))
+
+        # --- A read token can look but cannot delete or upload.
+        set_token(tokens["read"])
+        go("/clip/" + clip["id"])
+        wait.until(lambda dr: dr.find_elements(By.ID, "delete"))
+        driver.find_element(By.ID, "delete").click()
+        driver.switch_to.alert.accept()
+        wait.until(lambda dr: "PERMISSION_DENIED" in dr.find_element(By.ID, "clip-status").text)
+        check(any(c["id"] == clip["id"] for c in cli.clips("--name-prefix", clip["name"])),
+              "a read token cannot delete (PERMISSION_DENIED shown, the clip is kept)")
+        go("/upload")
+        other = os.path.join(env["fixtures"], "bvh", "one_frame.bvh")
+        driver.find_element(By.ID, "upload-files").send_keys(other)
+        wait.until(lambda dr: dr.find_elements(By.CSS_SELECTOR, ".file-row[data-status]"))
+        row = driver.find_element(By.CSS_SELECTOR, ".file-row[data-status]")
+        check(row.get_attribute("data-status") == "error" and "PERMISSION_DENIED" in row.text and
+              not cli.clips("--name-prefix", "one_frame"),
+              "a read token cannot upload: " + row.find_element(By.CSS_SELECTOR, ".state").text)
+        print("      screenshots in " + shots)
+    finally:
+        if driver is not None:
+            driver.quit()
+        rc = d.stop()
+        check(rc == 0, "motiondbd exits 0 on SIGTERM")
+    if FAILURES:
+        print("%d check(s) failed" % len(FAILURES))
+        return 1
+    shutil.rmtree(work, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,305 @@
+// GetPoses (server/poses_handler.cc) and the web viewer's HTTP edge (server/web_http.cc) in
+// process: a real Daemon with web_listen on loopback, called over gRPC and over HTTP.
+#include "server/web_http.h"
+
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <httplib.h>
+#include <spdlog/sinks/ostream_sink.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "engine/bvh_reader.h"
+#include "engine/kinematics.h"
+#include "server/server.h"
+#include "tests/test_support.h"
+
+namespace motiondb::server {
+namespace {
+
+namespace fs = std::filesystem;
+using ::motiondb::testing::ReadFile;
+using ::motiondb::testing::TestDataDir;
+
+std::string Fixture(const std::string& name) { return ReadFile(TestDataDir() / "server" / name); }
+
+class WebHttpTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("motiondb_web_http_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    daemon_.reset();
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+
+  Result<std::unique_ptr<Daemon>> Start(ServerConfig config) {
+    config.listen = "127.0.0.1:0";
+    config.db = (dir_ / "db.sqlite").string();
+    if (config.web_root.empty()) config.web_root = (TestDataDir() / ".." / ".." / "web").string();
+    auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(log_lines_);
+    log_ = std::make_unique<Log>(std::make_shared<spdlog::logger>("test", sink), false);
+    return Daemon::Start(config, *log_);
+  }
+
+  void StartWeb() {
+    ServerConfig config;
+    config.web_listen = "127.0.0.1:0";
+    auto d = Start(config);
+    ASSERT_TRUE(d.ok()) << d.status().ToString();
+    daemon_ = std::move(d).value();
+    ASSERT_GT(daemon_->web_port(), 0);
+    stub_ = v1::MotionDb::NewStub(grpc::CreateChannel(
+        "127.0.0.1:" + std::to_string(daemon_->port()), grpc::InsecureChannelCredentials()));
+    http_ = std::make_unique<httplib::Client>("127.0.0.1", daemon_->web_port());
+  }
+
+  std::string Upload(const std::string& name, const std::string& bytes) {
+    grpc::ClientContext ctx;
+    v1::UploadClipResponse resp;
+    auto w = stub_->UploadClip(&ctx, &resp);
+    v1::UploadClipRequest m;
+    m.mutable_header()->set_name(name);
+    w->Write(m);
+    m.set_chunk(bytes);
+    w->Write(m);
+    w->WritesDone();
+    EXPECT_TRUE(w->Finish().ok());
+    return resp.id();
+  }
+
+  fs::path dir_;
+  std::ostringstream log_lines_;
+  std::unique_ptr<Log> log_;
+  std::unique_ptr<Daemon> daemon_;
+  std::unique_ptr<v1::MotionDb::Stub> stub_;
+  std::unique_ptr<httplib::Client> http_;
+};
+
+float FloatAt(const std::string& bytes, std::size_t index) {
+  float f;
+  std::memcpy(&f, bytes.data() + index * sizeof f, sizeof f);
+  return f;
+}
+
+TEST_F(WebHttpTest, GetPosesAnswersTheEnginesWorldPositions) {
+  StartWeb();
+  const std::string bvh = Fixture("chain_walk.bvh");
+  const std::string id = Upload("walk", bvh);
+  auto clip = ReadBvh(bvh, {});
+  ASSERT_TRUE(clip.ok());
+  grpc::ClientContext ctx;
+  v1::GetPosesRequest req;
+  req.set_clip_id(id);
+  req.set_first_frame(1);
+  req.set_stride(2);
+  req.add_channels(0);
+  v1::GetPosesResponse resp;
+  ASSERT_TRUE(stub_->GetPoses(&ctx, req, &resp).ok());
+  const int frames = clip->motion.frames;
+  const int points = resp.joint_count() + resp.end_site_count();
+  EXPECT_EQ(resp.total_frames(), frames);
+  EXPECT_EQ(resp.frame_count(), (frames - 2) / 2 + 1);
+  EXPECT_EQ(resp.joint_count(), static_cast<int>(clip->skeleton.joints.size()));
+  EXPECT_EQ(resp.parents_size(), points);
+  ASSERT_EQ(resp.positions().size(), 12u * resp.frame_count() * points);
+  ASSERT_EQ(resp.channel_values_size(), resp.frame_count());
+  for (int i = 0; i < resp.frame_count(); ++i) {
+    const int f = 1 + 2 * i;
+    const WorldPose pose = ComputeWorldPose(*clip, f);
+    for (int j = 0; j < resp.joint_count(); ++j) {
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_FLOAT_EQ(FloatAt(resp.positions(), (i * points + j) * 3 + k),
+                        static_cast<float>(pose.joint_positions[j][k]));
+      }
+    }
+    for (std::size_t e = 0; e < pose.end_site_positions.size(); ++e) {
+      EXPECT_FLOAT_EQ(FloatAt(resp.positions(), (i * points + resp.joint_count() + e) * 3 + 1),
+                      static_cast<float>(pose.end_site_positions[e][1]));
+    }
+    EXPECT_FLOAT_EQ(resp.channel_values(i), static_cast<float>(clip->motion.at(f, 0)));
+  }
+  EXPECT_EQ(resp.root_joint(), MovingRootJoint(*clip));
+}
+
+TEST_F(WebHttpTest, GetPosesValidityMatrix) {
+  StartWeb();
+  const std::string id = Upload("walk", Fixture("chain_walk.bvh"));
+  const auto call = [&](auto edit) {
+    grpc::ClientContext ctx;
+    v1::GetPosesRequest req;
+    req.set_clip_id(id);
+    edit(req);
+    v1::GetPosesResponse resp;
+    return stub_->GetPoses(&ctx, req, &resp);
+  };
+  using R = v1::GetPosesRequest;
+  EXPECT_EQ(call([](R& r) { r.clear_clip_id(); }).error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(call([](R& r) { r.set_first_frame(-1); }).error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(call([](R& r) { r.set_first_frame(1 << 30); }).error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(call([](R& r) { r.set_frame_count(-1); }).error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(call([](R& r) { r.set_stride(-2); }).error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(call([](R& r) { r.add_channels(100000); }).error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(call([](R& r) { r.set_clip_id(std::string(64, 'a')); }).error_code(), grpc::NOT_FOUND);
+  const grpc::Status bad = call([](R& r) { r.set_bvh("HIERARCHY\nROOT"); });
+  EXPECT_EQ(bad.error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_NE(bad.error_message().find("bvh: 2:"), std::string::npos) << bad.error_message();
+  EXPECT_TRUE(call([](R& r) { r.set_frame_count(1); }).ok());
+}
+
+TEST_F(WebHttpTest, ServesThePagesAndThree) {
+  StartWeb();
+  auto index = http_->Get("/");
+  ASSERT_TRUE(index);
+  EXPECT_EQ(index->status, 200);
+  EXPECT_NE(index->body.find("js/app.js"), std::string::npos);
+  EXPECT_NE(index->get_header_value("Content-Security-Policy").find("default-src 'self'"),
+            std::string::npos);
+  auto app = http_->Get("/js/app.js");
+  ASSERT_TRUE(app);
+  EXPECT_EQ(app->status, 200);
+  EXPECT_EQ(app->get_header_value("Content-Type"), "text/javascript");
+  if (fs::exists("/usr/share/javascript/three/build/three.module.js")) {
+    auto three = http_->Get("/three/build/three.module.js");
+    ASSERT_TRUE(three);
+    EXPECT_EQ(three->status, 200);
+  }
+  auto escape = http_->Get("/../../etc/passwd");
+  ASSERT_TRUE(escape);
+  EXPECT_NE(escape->status, 200);
+}
+
+TEST_F(WebHttpTest, JsonCallsAreTheGrpcMethods) {
+  StartWeb();
+  const std::string id = Upload("walk", Fixture("chain_walk.bvh"));
+  auto list = http_->Post("/api/v1/ListClips", R"({"page_size": 10})", "application/json");
+  ASSERT_TRUE(list);
+  ASSERT_EQ(list->status, 200) << list->body;
+  const auto j = nlohmann::json::parse(list->body);
+  ASSERT_EQ(j["clips"].size(), 1u);
+  EXPECT_EQ(j["clips"][0]["id"], id);
+  EXPECT_EQ(j["clips"][0]["name"], "walk");
+
+  auto missing = http_->Post("/api/v1/GetClip", R"({"id": "0000"})", "application/json");
+  ASSERT_TRUE(missing);
+  EXPECT_EQ(missing->status, 404);
+  EXPECT_EQ(nlohmann::json::parse(missing->body)["code_name"], "NOT_FOUND");
+
+  auto typo = http_->Post("/api/v1/ListClips", R"({"page_sise": 10})", "application/json");
+  ASSERT_TRUE(typo);
+  EXPECT_EQ(typo->status, 400);
+
+  auto unknown = http_->Post("/api/v1/Analyze", "{}", "application/json");
+  ASSERT_TRUE(unknown);
+  EXPECT_EQ(unknown->status, 404);
+
+  // GetPoses: u32 length, JSON, float32 positions equal to the gRPC answer's bytes.
+  auto poses =
+      http_->Post("/api/v1/GetPoses", R"({"clip_id": ")" + id + R"("})", "application/json");
+  ASSERT_TRUE(poses);
+  ASSERT_EQ(poses->status, 200) << poses->body;
+  std::uint32_t n = 0;
+  std::memcpy(&n, poses->body.data(), 4);
+  ASSERT_EQ(n % 4, 0u);
+  const auto meta = nlohmann::json::parse(poses->body.substr(4, n));
+  grpc::ClientContext ctx;
+  v1::GetPosesRequest req;
+  req.set_clip_id(id);
+  v1::GetPosesResponse direct;
+  ASSERT_TRUE(stub_->GetPoses(&ctx, req, &direct).ok());
+  EXPECT_EQ(meta["frame_count"], direct.frame_count());
+  EXPECT_EQ(poses->body.substr(4 + n), direct.positions());
+
+  // UploadClip: a bad file's LINE:COL reaches the page; DownloadClip returns the bytes.
+  auto bad =
+      http_->Post("/api/v1/UploadClip?name=bad.bvh", "HIERARCHY\nROOT", "application/octet-stream");
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->status, 400);
+  EXPECT_NE(nlohmann::json::parse(bad->body)["message"].get<std::string>().find("2:"),
+            std::string::npos);
+  const std::string sway = Fixture("chain_sway.bvh");
+  auto up =
+      http_->Post("/api/v1/UploadClip?name=sway.bvh&tag=set=web", sway, "application/octet-stream");
+  ASSERT_TRUE(up);
+  ASSERT_EQ(up->status, 200) << up->body;
+  const auto stored = nlohmann::json::parse(up->body);
+  EXPECT_EQ(stored["clip"]["tags"]["set"], "web");
+  auto down = http_->Get("/api/v1/DownloadClip?id=" + stored["id"].get<std::string>());
+  ASSERT_TRUE(down);
+  EXPECT_EQ(down->status, 200);
+  EXPECT_EQ(down->body, sway);
+  EXPECT_NE(down->get_header_value("Content-Disposition").find("sway.bvh"), std::string::npos);
+}
+
+TEST_F(WebHttpTest, TokensAndRolesAreTheGrpcOnes) {
+  const std::string read_secret = "mdb_read_secret_for_web_test";
+  const fs::path tokens = dir_ / "tokens.json";
+  {
+    std::ofstream f(tokens);
+    f << nlohmann::json{{"tokens",
+                         {{{"name", "viewer"},
+                           {"role", "read"},
+                           {"sha256", TokenHashHex(read_secret)}}}}}
+             .dump();
+  }
+  ServerConfig config;
+  config.web_listen = "127.0.0.1:0";
+  config.tokens_file = tokens.string();
+  auto d = Start(config);
+  ASSERT_TRUE(d.ok()) << d.status().ToString();
+  daemon_ = std::move(d).value();
+  httplib::Client http("127.0.0.1", daemon_->web_port());
+  auto refused = http.Post("/api/v1/ListClips", "{}", "application/json");
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->status, 401);
+  http.set_bearer_token_auth(read_secret);
+  auto listed = http.Post("/api/v1/ListClips", "{}", "application/json");
+  ASSERT_TRUE(listed);
+  EXPECT_EQ(listed->status, 200);
+  auto upload = http.Post("/api/v1/UploadClip?name=a.bvh", Fixture("chain_walk.bvh"),
+                          "application/octet-stream");
+  ASSERT_TRUE(upload);
+  EXPECT_EQ(upload->status, 403);
+  EXPECT_NE(log_lines_.str().find("\"token\":\"viewer\""), std::string::npos);
+}
+
+TEST_F(WebHttpTest, NonLoopbackNeedsTlsAndTokensLikeTheGrpcPort) {
+  ServerConfig config;
+  config.web_listen = "0.0.0.0:0";
+  auto d = Start(config);
+  ASSERT_FALSE(d.ok());
+  EXPECT_EQ(d.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(d.status().message().find("web_listen"), std::string::npos) << d.status().message();
+}
+
+TEST_F(WebHttpTest, AWebRootWithoutPagesIsRefused) {
+  ServerConfig config;
+  config.web_listen = "127.0.0.1:0";
+  config.web_root = dir_.string();
+  auto d = Start(config);
+  ASSERT_FALSE(d.ok());
+  EXPECT_EQ(d.status().code(), StatusCode::kInvalidArgument);
+}
+
+TEST(HttpStatusOfTest, FollowsGoogleRpcsMapping) {
+  EXPECT_EQ(HttpStatusOf(0), 200);
+  EXPECT_EQ(HttpStatusOf(grpc::INVALID_ARGUMENT), 400);
+  EXPECT_EQ(HttpStatusOf(grpc::UNAUTHENTICATED), 401);
+  EXPECT_EQ(HttpStatusOf(grpc::PERMISSION_DENIED), 403);
+  EXPECT_EQ(HttpStatusOf(grpc::NOT_FOUND), 404);
+  EXPECT_EQ(HttpStatusOf(grpc::RESOURCE_EXHAUSTED), 429);
+  EXPECT_EQ(HttpStatusOf(grpc::UNAVAILABLE), 503);
+  EXPECT_EQ(HttpStatusOf(grpc::INTERNAL), 500);
+}
+
+}  // namespace
+}  // namespace motiondb::server
