@@ -152,9 +152,22 @@ def main():
                   "--window-size=1440,960", "--user-data-dir=" + os.path.join(work, "chromium")):
             opts.add_argument(a)
         opts.binary_location = shutil.which("chromium")
+        opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
         driver = webdriver.Chrome(service=Service(shutil.which("chromedriver")), options=opts)
         driver.set_script_timeout(30)
-        wait = WebDriverWait(driver, 30)
+        waiter = WebDriverWait(driver, 30)
+
+        class Wait:
+            """WebDriverWait that says what the page showed when it times out."""
+            def until(self, cond):
+                try:
+                    return waiter.until(cond)
+                except Exception:
+                    errors = [e.text for e in driver.find_elements(By.CSS_SELECTOR, ".page-error, .err")]
+                    logs = [l["message"] for l in driver.get_log("browser")]
+                    print("      page at %s: errors %s; console %s" % (driver.current_url, errors, logs[-8:]))
+                    raise
+        wait = Wait()
 
         def go(hash_path):
             driver.get(base + "#" + hash_path)
@@ -219,9 +232,9 @@ def main():
         wait.until(lambda dr: dr.execute_script("return window.__mdb.timing.playing"))
         wall = time.time() - t_start
         timing = driver.execute_script("return window.__mdb.timing")
-        print("      10,000-frame 60-joint clip page: poses in %.0f ms, playing in %.0f ms "
+        print("      10,000-frame 60-joint clip page: GetClip in %.0f ms, poses in %.0f ms, playing in %.0f ms "
               "(browser clock), %.0f ms wall clock from navigation" %
-              (timing["poses"], timing["playing"], wall * 1000))
+              (timing["clip"], timing["poses"], timing["playing"], wall * 1000))
         hud = driver.find_element(By.ID, "frame-counter")
         f0 = int(hud.get_attribute("data-frame"))
         canvas = driver.find_element(By.CSS_SELECTOR, "#view canvas")

@@ -12,13 +12,14 @@ export const COLORS = {
 };
 
 export class SkeletonView {
-  // container: an element the canvas fills. poses: api.poses() result.
+  // container: an element the canvas fills. poses: api.poses() result. groups: the cluster of
+  // each joint (0 = major) to colour them, or null.
   constructor(container, poses, { groups = null, interactive = true } = {}) {
     this.poses = poses;
     this.meta = poses.meta;
     this.frame = 0;
-    this.follow = false;
-    this.offset = null;  // optional [x, y, z] added to every point (plain cut alignment)
+    this.follow = true;
+    this.highlighted = -1;
     const w = container.clientWidth || 400, h = container.clientHeight || 300;
     this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
     this.renderer.setPixelRatio(window.devicePixelRatio || 1);
@@ -34,118 +35,131 @@ export class SkeletonView {
 
     const b = this.bounds();
     this.size = Math.max(b.height, 1e-6);
-    const P = this.meta.points;
+    const P = this.meta.points, J = this.meta.joint_count;
     const r = this.size * 0.018;
-    this.jointMeshes = [];
+    // One mesh per point and per bone, sharing one geometry and one material per kind (three's
+    // InstancedMesh of r111 mixes up the instance matrices of two instanced meshes).
+    const kindOf = (i) => (i >= J ? 'end' : groups && groups[i] === 0 ? 'major' : 'minor');
+    const radius = { major: r * 1.35, minor: r, end: r * 0.6 };
+    const material = {
+      major: new THREE.MeshLambertMaterial({ color: COLORS.major }),
+      minor: new THREE.MeshLambertMaterial({ color: COLORS.minor }),
+      end: new THREE.MeshLambertMaterial({ color: COLORS.endSite }),
+    };
     const sphere = new THREE.SphereBufferGeometry(1, 12, 8);
+    this.slots = [];  // point -> {mesh, radius}
     for (let i = 0; i < P; i++) {
-      const end = i >= this.meta.joint_count;
-      const color = end ? COLORS.endSite : groups ? (groups[i] === 0 ? COLORS.major : COLORS.minor) : COLORS.minor;
-      const m = new THREE.Mesh(sphere, new THREE.MeshLambertMaterial({ color }));
-      m.scale.setScalar(end ? r * 0.6 : (groups && groups[i] === 0 ? r * 1.35 : r));
-      m.userData = { baseColor: color, baseScale: m.scale.x };
-      this.scene.add(m);
-      this.jointMeshes.push(m);
+      const kind = kindOf(i);
+      const mesh = new THREE.Mesh(sphere, material[kind]);
+      mesh.scale.setScalar(radius[kind]);
+      this.slots.push({ mesh, radius: radius[kind] });
+      this.scene.add(mesh);
     }
+    // The link from a static parent (Bandai's joint_Root at the origin) to the moving root is
+    // not a bone: it is not drawn.
     const cyl = new THREE.CylinderBufferGeometry(1, 1, 1, 8);
     cyl.translate(0, 0.5, 0);
+    const boneMaterial = new THREE.MeshLambertMaterial({ color: COLORS.bone });
     this.bones = [];
-    const boneMat = new THREE.MeshLambertMaterial({ color: COLORS.bone });
     for (let i = 0; i < P; i++) {
       const p = this.meta.parents[i];
-      if (p < 0) continue;
-      const m = new THREE.Mesh(cyl, boneMat);
-      m.userData = { child: i, parent: p };
-      this.scene.add(m);
-      this.bones.push(m);
+      if (p < 0 || i === this.meta.root_joint) continue;
+      const mesh = new THREE.Mesh(cyl, boneMaterial);
+      this.bones.push({ mesh, parent: p, child: i });
+      this.scene.add(mesh);
     }
-    const grid = new THREE.GridHelper(this.size * 12, 24, 0x4a5466, 0x2b323d);
-    grid.position.set(b.center[0], b.minY, b.center[2]);
+    this.lit = new THREE.Mesh(sphere, new THREE.MeshBasicMaterial({ color: COLORS.highlight }));
+    this.lit.visible = false;
+    this.scene.add(this.lit);
+
+    const grid = new THREE.GridHelper(this.size * 16, 32, 0x4a5466, 0x2b323d);
+    grid.position.set(b.root[0], b.minY, b.root[2]);
     this.scene.add(grid);
     this.grid = grid;
 
-    this.camera = new THREE.PerspectiveCamera(40, w / h, this.size * 0.01, this.size * 200);
-    this.target = new THREE.Vector3(b.center[0], b.minY + this.size * 0.5, b.center[2]);
-    this.camera.position.set(this.target.x + this.size * 1.6, this.target.y + this.size * 0.6,
-      this.target.z + this.size * 2.4);
+    this.camera = new THREE.PerspectiveCamera(40, w / h, this.size * 0.01, this.size * 400);
+    const target = new THREE.Vector3(b.root[0], b.minY + this.size * 0.5, b.root[2]);
+    this.camera.position.set(target.x + this.size * 1.2, target.y + this.size * 0.45, target.z + this.size * 1.9);
     this.controls = new OrbitControls(this.camera, this.canvas);
-    this.controls.target.copy(this.target);
+    this.controls.target.copy(target);
     this.controls.enabled = interactive;
     this.controls.update();
     this.controls.addEventListener('change', () => this.render());
-    this._tmp = { a: new THREE.Vector3(), b: new THREE.Vector3(), up: new THREE.Vector3(0, 1, 0) };
-    this.lastRoot = null;
+    this._v = { a: new THREE.Vector3(), b: new THREE.Vector3(), up: new THREE.Vector3(0, 1, 0) };
     this.setFrame(0);
   }
 
-  // Height and centre of the first frame's points (sets the camera, grid and bone sizes).
+  // Height of the first frame's points, its floor and the moving root's position.
   bounds() {
     const { positions } = this.poses, P = this.meta.points;
-    let minY = Infinity, maxY = -Infinity, cx = 0, cz = 0;
+    let minY = Infinity, maxY = -Infinity;
     for (let i = 0; i < P; i++) {
       const y = positions[i * 3 + 1];
       minY = Math.min(minY, y); maxY = Math.max(maxY, y);
-      cx += positions[i * 3]; cz += positions[i * 3 + 2];
     }
-    return { minY, height: maxY - minY, center: [cx / P, 0, cz / P] };
+    const j = Math.max(0, this.meta.root_joint);
+    return { minY, height: maxY - minY, root: [positions[j * 3], 0, positions[j * 3 + 2]] };
   }
 
   point(frame, i, out) {
     const o = (frame * this.meta.points + i) * 3, p = this.poses.positions;
-    out.set(p[o], p[o + 1], p[o + 2]);
-    if (this.offset) { out.x += this.offset[0]; out.y += this.offset[1]; out.z += this.offset[2]; }
-    return out;
+    return out.set(p[o], p[o + 1], p[o + 2]);
   }
 
   frames() { return this.meta.frame_count; }
 
   setFrame(f) {
     this.frame = Math.max(0, Math.min(this.frames() - 1, f | 0));
-    const { a, b, up } = this._tmp;
-    for (let i = 0; i < this.jointMeshes.length; i++) this.point(this.frame, i, this.jointMeshes[i].position);
-    for (const m of this.bones) {
-      this.point(this.frame, m.userData.parent, a);
-      this.point(this.frame, m.userData.child, b);
+    const { a, b, up } = this._v;
+    for (let i = 0; i < this.slots.length; i++) this.point(this.frame, i, this.slots[i].mesh.position);
+    const t = this.size * 0.008;
+    for (const bone of this.bones) {
+      this.point(this.frame, bone.parent, a);
+      this.point(this.frame, bone.child, b);
       b.sub(a);
       const len = b.length();
-      m.position.copy(a);
-      m.scale.set(this.size * 0.008, Math.max(len, 1e-9), this.size * 0.008);
-      if (len > 0) m.quaternion.setFromUnitVectors(up, b.divideScalar(len));
+      bone.mesh.position.copy(a);
+      bone.mesh.scale.set(t, Math.max(len, 1e-9), t);
+      if (len > 0) bone.mesh.quaternion.setFromUnitVectors(up, b.divideScalar(len));
     }
-    const root = this.meta.root_joint >= 0 ? this.meta.root_joint : 0;
-    const rp = this.point(this.frame, root, new THREE.Vector3());
-    if (this.follow && this.lastRoot) {
-      const d = rp.clone().sub(this.lastRoot);
-      d.y = 0;
-      this.camera.position.add(d);
+    if (this.highlighted >= 0) this.placeHighlight();
+    if (this.follow) {
+      // The camera keeps its offset from the target; the target follows the root over the ground.
+      this.point(this.frame, Math.max(0, this.meta.root_joint), a);
+      const d = b.set(a.x - this.controls.target.x, 0, a.z - this.controls.target.z);
       this.controls.target.add(d);
-      this.grid.position.x += 0;  // the grid stays on the ground; the camera moves over it
+      this.camera.position.add(d);
+      this.camera.lookAt(this.controls.target);
     }
-    this.lastRoot = rp;
-    if (this.follow) this.controls.update();
     this.render();
   }
 
-  // Lights joint i up (or none with -1): a bright, larger sphere.
+  placeHighlight() {
+    const slot = this.slots[this.highlighted];
+    this.point(this.frame, this.highlighted, this.lit.position);
+    this.lit.scale.setScalar(slot.radius * 1.9);
+  }
+
+  // Lights joint i up (or none with -1): a larger bright sphere over it.
   highlight(i) {
-    this.jointMeshes.forEach((m, k) => {
-      const on = k === i;
-      m.material.color.setHex(on ? COLORS.highlight : m.userData.baseColor);
-      m.scale.setScalar(on ? m.userData.baseScale * 1.9 : m.userData.baseScale);
-    });
-    this.highlighted = i;
+    this.highlighted = i >= 0 && i < this.meta.joint_count ? i : -1;
+    this.lit.visible = this.highlighted >= 0;
+    if (this.lit.visible) this.placeHighlight();
     this.render();
   }
 
-  // The joint under a mouse position on the canvas, or -1.
+  // The joint drawn nearest to a mouse position on the canvas (within 14 px), or -1.
   pick(clientX, clientY) {
     const rect = this.canvas.getBoundingClientRect();
-    const v = new THREE.Vector2(((clientX - rect.left) / rect.width) * 2 - 1,
-      -((clientY - rect.top) / rect.height) * 2 + 1);
-    const ray = new THREE.Raycaster();
-    ray.setFromCamera(v, this.camera);
-    const hits = ray.intersectObjects(this.jointMeshes.slice(0, this.meta.joint_count));
-    return hits.length ? this.jointMeshes.indexOf(hits[0].object) : -1;
+    let best = -1, bestD = 14 * 14;
+    const v = this._v.a;
+    for (let i = 0; i < this.meta.joint_count; i++) {
+      this.point(this.frame, i, v).project(this.camera);
+      const x = rect.left + ((v.x + 1) / 2) * rect.width, y = rect.top + ((1 - v.y) / 2) * rect.height;
+      const d = (x - clientX) ** 2 + (y - clientY) ** 2;
+      if (d < bestD) { bestD = d; best = i; }
+    }
+    return best;
   }
 
   render() { this.renderer.render(this.scene, this.camera); }

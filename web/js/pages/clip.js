@@ -14,7 +14,7 @@ export function transport(player, view, hud) {
   const scrub = h('input', { id: 'scrub', type: 'range', min: 0, max: view.frames() - 1, value: 0 });
   const speed = h('select', { id: 'speed' }, [0.25, 0.5, 1, 2, 4].map((s) => h('option', { value: s, selected: s === 1 }, s + '×')));
   const loop = h('input', { type: 'checkbox', id: 'loop', checked: true });
-  const follow = h('input', { type: 'checkbox', id: 'follow' });
+  const follow = h('input', { type: 'checkbox', id: 'follow', checked: true });
   play.addEventListener('click', () => { if (player.playing) player.pause(); else player.play(); });
   scrub.addEventListener('input', () => {
     player.pause();
@@ -26,7 +26,7 @@ export function transport(player, view, hud) {
   const total = view.meta.total_frames;
   player.onTick = (p) => {
     const f = view.meta.first_frame + view.frame * view.meta.stride;
-    hud.textContent = `frame ${f + 1} / ${total}   ${seconds(f * view.meta.frame_time)} / ${seconds((total - 1) * view.meta.frame_time)}`;
+    hud.textContent = `frame ${f + 1} / ${total}  ·  ${seconds(f * view.meta.frame_time)} / ${seconds((total - 1) * view.meta.frame_time)}`;
     hud.dataset.frame = f;
     if (document.activeElement !== scrub) scrub.value = view.frame;
     play.textContent = p.playing ? 'Pause' : 'Play';
@@ -44,6 +44,7 @@ export async function clipPage(main, [id]) {
   const t0 = performance.now();
   const timing = (window.__mdb.timing = { start: t0 });
   const got = await api.call('GetClip', { id, include_signature: true });  // a clip handle is resolved by the service
+  timing.clip = performance.now() - t0;
   const c = got.clip, sig = got.signature;
   const poses = await fetchPoses({ clip_id: c.id }, c.frames, c.joints * 2);
   timing.poses = performance.now() - t0;
