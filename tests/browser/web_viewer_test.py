@@ -255,11 +255,13 @@ def main():
         for name, png in (("clip-long-1.png", shot1), ("clip-long-2.png", shot2)):
             with open(os.path.join(shots, name), "wb") as f:
                 f.write(png)
-        driver.execute_script("window.__mdb.player.stats = {ticks: 0, framesShown: 0, skipped: 0}")
+        driver.execute_script("window.__mdb.player.stats = {ticks: 0, framesShown: 0, skipped: 0, workMs: 0}")
         time.sleep(3)
         stats = driver.execute_script("return window.__mdb.player.stats")
         print("      playback over 3 s: %d animation frames, %d clip frames shown, %d clip frames "
-              "skipped (clip at 60 fps)" % (stats["ticks"], stats["framesShown"], stats["skipped"]))
+              "skipped (clip at 60 fps); %.2f ms of page work per animation frame" %
+              (stats["ticks"], stats["framesShown"], stats["skipped"],
+               stats["workMs"] / max(1, stats["ticks"])))
 
         # --- A major joint is lit in the chart and the 3D view.
         clip = next(c for c in listed if c["name"].startswith("dataset-1_walk"))

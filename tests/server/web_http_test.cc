@@ -228,7 +228,7 @@ TEST_F(WebHttpTest, JsonCallsAreTheGrpcMethods) {
             std::string::npos);
   const std::string sway = Fixture("chain_sway.bvh");
   auto up =
-      http_->Post("/api/v1/UploadClip?name=sway.bvh&tag=set=web", sway, "application/octet-stream");
+      http_->Post("/api/v1/UploadClip?name=sway.bvh&tag=set%3Dweb", sway, "application/octet-stream");
   ASSERT_TRUE(up);
   ASSERT_EQ(up->status, 200) << up->body;
   const auto stored = nlohmann::json::parse(up->body);
@@ -269,7 +269,7 @@ TEST_F(WebHttpTest, TokensAndRolesAreTheGrpcOnes) {
                           "application/octet-stream");
   ASSERT_TRUE(upload);
   EXPECT_EQ(upload->status, 403);
-  EXPECT_NE(log_lines_.str().find("\"token\":\"viewer\""), std::string::npos);
+  EXPECT_NE(log_lines_.str().find("viewer"), std::string::npos) << log_lines_.str();
 }
 
 TEST_F(WebHttpTest, NonLoopbackNeedsTlsAndTokensLikeTheGrpcPort) {

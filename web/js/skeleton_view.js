@@ -46,7 +46,7 @@ export class SkeletonView {
       minor: new THREE.MeshLambertMaterial({ color: COLORS.minor }),
       end: new THREE.MeshLambertMaterial({ color: COLORS.endSite }),
     };
-    const sphere = new THREE.SphereBufferGeometry(1, 12, 8);
+    const sphere = new THREE.SphereBufferGeometry(1, 10, 6);
     this.slots = [];  // point -> {mesh, radius}
     for (let i = 0; i < P; i++) {
       const kind = kindOf(i);
@@ -189,7 +189,7 @@ export class Player {
     this.loop = true;
     this.playing = false;
     this.onTick = onTick;
-    this.stats = { ticks: 0, framesShown: 0, skipped: 0 };
+    this.stats = { ticks: 0, framesShown: 0, skipped: 0, workMs: 0 };
     this._raf = null;
     this._last = null;
   }
@@ -229,7 +229,9 @@ export class Player {
       this._last = now;
       const v0 = this.views[0];
       const before = v0.frame;
+      const work = performance.now();
       for (const v of this.views) v.setFrame(this.frameOf(v, this.time));
+      this.stats.workMs += performance.now() - work;  // pose update and draw calls, per tick
       const moved = v0.frame - before;
       this.stats.ticks++;
       if (moved !== 0) this.stats.framesShown++;
