@@ -232,9 +232,11 @@ def main():
         wait.until(lambda dr: dr.execute_script("return window.__mdb.timing.playing"))
         wall = time.time() - t_start
         timing = driver.execute_script("return window.__mdb.timing")
-        print("      10,000-frame 60-joint clip page: GetClip in %.0f ms, poses in %.0f ms, playing in %.0f ms "
-              "(browser clock), %.0f ms wall clock from navigation" %
-              (timing["clip"], timing["poses"], timing["playing"], wall * 1000))
+        print("      10,000-frame 60-joint clip page (browser clock from the page's start): GetClip "
+              "%.0f ms, poses %.0f ms, scene drawn %.0f ms, controls ready %.0f ms, playing %.0f ms; "
+              "%.0f ms wall clock from navigation" %
+              (timing["clip"], timing["poses"], timing["view"], timing["ready"], timing["playing"],
+               wall * 1000))
         hud = driver.find_element(By.ID, "frame-counter")
         f0 = int(hud.get_attribute("data-frame"))
         canvas = driver.find_element(By.CSS_SELECTOR, "#view canvas")
@@ -306,6 +308,7 @@ def main():
         driver.find_element(By.ID, "blend-name").send_keys("web-blend-test")
         driver.find_element(By.ID, "blend-store").click()
         stored = wait.until(lambda dr: dr.find_element(By.ID, "blend-stored"))
+        driver.execute_script("document.getElementById('blend-result').scrollIntoView()")
         time.sleep(1)
         driver.save_screenshot(os.path.join(shots, "blend.png"))
         stored_id = stored.get_attribute("href").split("/clip/")[1]

@@ -189,7 +189,8 @@ TEST_F(WebHttpTest, JsonCallsAreTheGrpcMethods) {
   EXPECT_EQ(j["clips"][0]["id"], id);
   EXPECT_EQ(j["clips"][0]["name"], "walk");
 
-  auto missing = http_->Post("/api/v1/GetClip", R"({"id": "0000"})", "application/json");
+  auto missing = http_->Post("/api/v1/GetClip", "{\"id\": \"" + std::string(64, 'a') + "\"}",
+                             "application/json");
   ASSERT_TRUE(missing);
   EXPECT_EQ(missing->status, 404);
   EXPECT_EQ(nlohmann::json::parse(missing->body)["code_name"], "NOT_FOUND");
@@ -227,8 +228,8 @@ TEST_F(WebHttpTest, JsonCallsAreTheGrpcMethods) {
   EXPECT_NE(nlohmann::json::parse(bad->body)["message"].get<std::string>().find("2:"),
             std::string::npos);
   const std::string sway = Fixture("chain_sway.bvh");
-  auto up =
-      http_->Post("/api/v1/UploadClip?name=sway.bvh&tag=set%3Dweb", sway, "application/octet-stream");
+  auto up = http_->Post("/api/v1/UploadClip?name=sway.bvh&tag=set%3Dweb", sway,
+                        "application/octet-stream");
   ASSERT_TRUE(up);
   ASSERT_EQ(up->status, 200) << up->body;
   const auto stored = nlohmann::json::parse(up->body);

@@ -114,6 +114,7 @@ export async function blendPage(main, _args, params) {
     const q = res.quality;
     const boxes = ['plain cut', 'blend'].map((t) => {
       const b = h('div', { class: 'view3d' });
+      b.style.height = '300px';
       b.appendChild(h('div', { class: 'hud' }, t));
       return b;
     });

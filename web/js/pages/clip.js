@@ -84,6 +84,7 @@ export async function clipPage(main, [id]) {
   }
 
   const view = new SkeletonView(viewBox, poses, { groups });
+  timing.view = performance.now() - t0;  // the scene built and drawn once (shaders compiled)
   const player = new Player([view]);
   window.__mdb.player = player;
   window.__mdb.views = [view];
