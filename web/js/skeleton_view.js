@@ -214,7 +214,7 @@ export class Player {
   play() {
     if (this.playing) return;
     this.playing = true;
-    this._last = null;
+    this._last = performance.now();  // the clock runs from now, not from the first tick
     const step = (now) => {
       if (!this.playing) return;
       if (this._last !== null) {

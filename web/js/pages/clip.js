@@ -43,10 +43,17 @@ export async function fetchPoses(request, frames, points) {
 export async function clipPage(main, [id]) {
   const t0 = performance.now();
   const timing = (window.__mdb.timing = { start: t0 });
+  // The clip's metadata and its poses are asked for together; a clip too long for one answer
+  // (RESOURCE_EXHAUSTED) is asked again with a stride.
+  const posesCall = api.poses({ clip_id: id }).catch((e) => e);
   const got = await api.call('GetClip', { id, include_signature: true });  // a clip handle is resolved by the service
   timing.clip = performance.now() - t0;
   const c = got.clip, sig = got.signature;
-  const poses = await fetchPoses({ clip_id: c.id }, c.frames, c.joints * 2);
+  let poses = await posesCall;
+  if (poses instanceof Error) {
+    if (poses.code_name !== 'RESOURCE_EXHAUSTED') throw poses;
+    poses = await fetchPoses({ clip_id: c.id }, c.frames, c.joints * 2);
+  }
   timing.poses = performance.now() - t0;
   const groups = sig.joints.map((j) => j.cluster);
 
