@@ -40,7 +40,7 @@ export function energyChart(joints, { onHover = () => {} } = {}) {
 // Line chart of series [{name, cls, points: [[x, y], ...]}] with vertical markers
 // [{x, label}] (e.g. t1, t0, t2).
 export function lineChart(series, markers = [], { width = 560, height = 220, xLabel = '', yLabel = '' } = {}) {
-  const pad = { l: 52, r: 12, t: 14, b: 30 };
+  const pad = { l: 52, r: 12, t: 24, b: 30 };
   const svg = el('svg', { class: 'line-chart', width, height, viewBox: `0 0 ${width} ${height}` });
   const all = series.flatMap((s) => s.points);
   if (!all.length) return svg;
@@ -58,7 +58,7 @@ export function lineChart(series, markers = [], { width = 560, height = 220, xLa
   }
   for (const m of markers) {
     el('line', { x1: X(m.x), x2: X(m.x), y1: pad.t, y2: height - pad.b, class: 'marker' }, svg);
-    el('text', { x: X(m.x) + 3, y: pad.t + 10, class: 'tick' }, svg).textContent = m.label;
+    el('text', { x: X(m.x) + 3, y: pad.t - 4, class: 'tick' }, svg).textContent = m.label;
   }
   for (const s of series) {
     if (!s.points.length) continue;
@@ -66,7 +66,7 @@ export function lineChart(series, markers = [], { width = 560, height = 220, xLa
     el('path', { d, class: 'series ' + s.cls }, svg);
   }
   el('text', { x: width - pad.r, y: height - 6, 'text-anchor': 'end', class: 'tick' }, svg).textContent = xLabel;
-  el('text', { x: 4, y: pad.t + 4, class: 'tick' }, svg).textContent = yLabel;
+  el('text', { x: 4, y: 12, class: 'tick' }, svg).textContent = yLabel;
   let lx = pad.l + 8;
   for (const s of series) {
     el('line', { x1: lx, x2: lx + 16, y1: height - 10, y2: height - 10, class: 'series ' + s.cls }, svg);

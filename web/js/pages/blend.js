@@ -177,11 +177,12 @@ export async function blendPage(main, _args, params) {
     const series = (p, x0) => p.meta.channel_values.map((v, i) => [x0 + i, v]);
     const a = series(pa, lo), b = series(pb, bLo);
     const cutSeries = a.filter(([x]) => x < res.t0).concat(b.filter(([x]) => x >= res.t0));
+    // The blend first, under the others: it equals A before t1 and B after t2.
     box.replaceChildren(lineChart([
+      { name: 'blend', cls: 'blend', points: series(pblend, lo) },
       { name: 'A ' + name, cls: 'a', points: a },
       { name: 'B', cls: 'b', points: b },
       { name: 'plain cut', cls: 'cut', points: cutSeries },
-      { name: 'blend', cls: 'blend', points: series(pblend, lo) },
     ], [{ x: res.t1, label: 't1' }, { x: res.t0, label: 't0' }, { x: res.t2, label: 't2' }],
     { width: 900, height: 260, xLabel: 'output frame', yLabel: 'degrees' }));
   }
