@@ -19,12 +19,15 @@ PROGRAMS=(
   /usr/sbin/nginx          # tests/integration/replicas_test (PostgreSQL pass)
   systemd-analyze          # tests/deploy: verifies the systemd unit
   clang++                  # .ci/run: the sanitizer and fuzzer build
+  chromium                 # tests/browser: the web viewer in a real browser
+  chromedriver             # tests/browser
 )
 PROGRAMS+=(/usr/lib/postgresql/*/bin/initdb)  # scripts/with-postgres.sh
 PYTHON_MODULES=(
   grpc                     # tests/python: the client package
   google.protobuf          # tests/python
   yaml                     # tests/deploy: the k8s manifests
+  selenium                 # tests/browser
 )
 
 problems=()
