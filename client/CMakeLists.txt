@@ -3,8 +3,9 @@
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)  # motiondb plot (client/plot_*.cc)
-file(GLOB CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)  # motiondb plot (client/plot/*.cc)
+file(GLOB CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/plot/*.cc)
 add_executable(motiondb ${CLIENT_SOURCES})
 target_include_directories(motiondb PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(motiondb PRIVATE motiondb_engine motiondb_proto CLI11::CLI11

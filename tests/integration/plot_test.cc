@@ -1,7 +1,7 @@
-// motiondb plot (client/plot_*.cc) on real corpus clips, run as the real CLI: each plot writes a
-// PNG of the asked size, the pixels say what the plot claims (as many cluster colours in the
-// bars as the engine finds clusters; joint dots and bones where the engine's forward kinematics
-// projects them), bad input gives a clear error, and an id is fetched from a real daemon.
+// motiondb plot (client/plot/plot_*.cc) on real corpus clips, run as the real CLI: each plot writes
+// a PNG of the asked size, the pixels say what the plot claims (as many cluster colours in the bars
+// as the engine finds clusters; joint dots and bones where the engine's forward kinematics projects
+// them), bad input gives a clear error, and an id is fetched from a real daemon.
 #include <cairo.h>
 
 #include <algorithm>
@@ -18,7 +18,7 @@ namespace {
 
 using nlohmann::json;
 
-// The plot palette (client/plot_canvas.h kPalette), as 8-bit RGB.
+// The plot palette (client/plot/plot_canvas.h kPalette), as 8-bit RGB.
 constexpr std::array<std::array<int, 3>, 6> kPalette = {{{0xd6, 0x27, 0x28},
                                                          {0x1f, 0x77, 0xb4},
                                                          {0x2c, 0xa0, 0x2c},

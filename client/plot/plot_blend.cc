@@ -1,4 +1,4 @@
-#include "client/plot_blend.h"
+#include "client/plot/plot_blend.h"
 
 #include <algorithm>
 #include <cmath>

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "client/plot_canvas.h"
+#include "client/plot/plot_canvas.h"
 #include "engine/clip.h"
 
 namespace motiondb::cli {

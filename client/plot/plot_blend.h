@@ -8,7 +8,7 @@
 
 #include <string>
 
-#include "client/plot_canvas.h"
+#include "client/plot/plot_canvas.h"
 #include "engine/blend.h"
 #include "engine/clip.h"
 

@@ -1,4 +1,4 @@
-#include "client/plot_skeleton.h"
+#include "client/plot/plot_skeleton.h"
 
 #include <algorithm>
 #include <cmath>

@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "client/plot_canvas.h"
+#include "client/plot/plot_canvas.h"
 #include "engine/signature.h"
 
 namespace motiondb::cli {

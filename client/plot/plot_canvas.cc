@@ -1,4 +1,4 @@
-#include "client/plot_canvas.h"
+#include "client/plot/plot_canvas.h"
 
 #include <cmath>
 #include <cstdio>

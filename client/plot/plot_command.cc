@@ -10,7 +10,7 @@
 //
 // A FILE (an existing path) is read here; anything else is a stored clip id, downloaded from
 // the server (--server, $MOTIONDB_SERVER) and computed here by the same engine. What each plot
-// shows: client/plot_energy.h, plot_blend.h, plot_skeleton.h.
+// shows: client/plot/plot_energy.h, plot_blend.h, plot_skeleton.h.
 // --json prints {plot, output, width, height, ...}: energy adds k and clusters [{index, color,
 // joints}]; blend adds joint, channel, t1, t0, t2, first_frame, last_frame, quality; skeleton
 // adds frame, scale (pixels per unit) and joints [{name, front: [x, y], side: [x, y]}] (pixel
@@ -25,9 +25,9 @@
 
 #include "client/analysis_flags.h"
 #include "client/commands.h"
-#include "client/plot_blend.h"
-#include "client/plot_energy.h"
-#include "client/plot_skeleton.h"
+#include "client/plot/plot_blend.h"
+#include "client/plot/plot_energy.h"
+#include "client/plot/plot_skeleton.h"
 #include "client/rpc_client.h"
 #include "engine/bvh_reader.h"
 #include "engine/signature.h"

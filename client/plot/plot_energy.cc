@@ -1,4 +1,4 @@
-#include "client/plot_energy.h"
+#include "client/plot/plot_energy.h"
 
 #include <algorithm>
 #include <cmath>
