@@ -4,13 +4,16 @@
 //   motiondb analyze FILE [--energy rotvec|euler|paper] [--normalize per-second|none]
 //                         [--clusters K|auto] [--limits FILE] [--json]
 //
-// --json prints one object: frames, frame_time, height, rig, joints (file order) [{name, depth,
-// weight, energy, energy_x, energy_y, energy_z, cluster, canonical, may_rise, may_fall}],
+// --json prints one object: frames, frame_time, height (= tree_depth, the joint-tree depth H),
+// tree_depth, character_height (file units), rig, joints (file order) [{name, depth, weight,
+// energy, energy_x, energy_y, energy_z, cluster, canonical, may_rise, may_fall, lower, upper,
+// speed, scale_min, scale_max, speed_min, speed_max} (client/signature_report.h)],
 // clusters [{index, joints (names), energy, stddev}] with index 0 = major, major (names),
 // settings {energy, normalize, clusters ("auto" or K as asked), k (clusters used), limits}.
-// may_rise is null when unbounded (the major group). Without --json: a table, major group
-// first. Exit codes: 0 success, 2 bad input ("error: FILE:LINE:COL: message", or
-// "error: FILE: message" when there is no location, on stderr).
+// may_rise is null when unbounded (the major group). Without --json: the same report as
+// `show` (client/signature_report.h), major group first. Exit codes: 0 success, 2 bad input
+// ("error: FILE:LINE:COL: message", or "error: FILE: message" when there is no location, on
+// stderr).
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -19,7 +22,9 @@
 
 #include "client/analysis_flags.h"
 #include "client/commands.h"
+#include "client/signature_report.h"
 #include "engine/bvh_reader.h"
+#include "engine/kinematics.h"
 #include "engine/signature.h"
 
 namespace motiondb::cli {
@@ -58,22 +63,55 @@ int RunAnalyze(const AnalyzeArgs& args, const GlobalOptions& global) {
   if (!analyzed.ok()) return FailIn(args.file, analyzed.status());
   const Signature& s = *analyzed;
   const JointGrouping& g = s.grouping;
+  SignatureView view;
+  view.title = args.file;
+  view.frames = s.frames;
+  view.frame_time = s.frame_time;
+  view.tree_depth = s.height;
+  view.character_height = CharacterHeight(*clip);
+  view.rig = s.mapping.rig;
+  view.energy_mode = EnergyModeName(s.mode);
+  view.normalization = NormalizationName(s.normalization);
+  view.version = s.version;
+  for (std::size_t i = 0; i < s.joints.size(); ++i) {
+    SignatureView::Joint j;
+    j.name = s.joint_names[i];
+    j.canonical = s.mapping.canonical[i];
+    j.depth = s.joints[i].depth;
+    j.weight = s.joints[i].weight;
+    j.energy = s.joints[i].energy;
+    j.energy_xyz = {s.joints[i].per_axis[0], s.joints[i].per_axis[1], s.joints[i].per_axis[2]};
+    for (int k = 0; k < 3; ++k) {
+      j.range_of_motion[k] = options->energy.range_of_motion.Get(s.joint_names[i], k);
+    }
+    j.cluster = g.cluster_of_joint[i];
+    j.lower = g.limits[i].lower;
+    j.upper = g.limits[i].upper;
+    view.joints.push_back(j);
+  }
+  for (const auto& c : g.clusters) {
+    SignatureView::Cluster out{{}, c.energy, c.stddev};
+    for (int j : c.joints) out.joints.push_back(s.joint_names[j]);
+    view.clusters.push_back(out);
+  }
 
   if (global.json) {
     nlohmann::ordered_json joints = nlohmann::ordered_json::array();
     for (std::size_t i = 0; i < s.joints.size(); ++i) {
       const JointEnergy& e = s.joints[i];
-      joints.push_back({{"name", s.joint_names[i]},
-                        {"depth", e.depth},
-                        {"weight", e.weight},
-                        {"energy", e.energy},
-                        {"energy_x", e.per_axis[0]},
-                        {"energy_y", e.per_axis[1]},
-                        {"energy_z", e.per_axis[2]},
-                        {"cluster", g.cluster_of_joint[i]},
-                        {"canonical", s.mapping.canonical[i]},
-                        {"may_rise", LimitJson(g.limits[i].may_rise)},
-                        {"may_fall", g.limits[i].may_fall}});
+      nlohmann::ordered_json one = {{"name", s.joint_names[i]},
+                                    {"depth", e.depth},
+                                    {"weight", e.weight},
+                                    {"energy", e.energy},
+                                    {"energy_x", e.per_axis[0]},
+                                    {"energy_y", e.per_axis[1]},
+                                    {"energy_z", e.per_axis[2]},
+                                    {"cluster", g.cluster_of_joint[i]},
+                                    {"canonical", s.mapping.canonical[i]},
+                                    {"may_rise", LimitJson(g.limits[i].may_rise)},
+                                    {"may_fall", g.limits[i].may_fall}};
+      for (const auto& [k, v] : LimitsFields(view, view.joints[i])) one[k] = LimitJson(v);
+      joints.push_back(one);
     }
     nlohmann::ordered_json clusters = nlohmann::ordered_json::array();
     for (std::size_t c = 0; c < g.clusters.size(); ++c) {
@@ -89,6 +127,8 @@ int RunAnalyze(const AnalyzeArgs& args, const GlobalOptions& global) {
         {"frames", s.frames},
         {"frame_time", s.frame_time},
         {"height", s.height},
+        {"tree_depth", s.height},
+        {"character_height", view.character_height},
         {"rig", s.mapping.rig},
         {"joints", joints},
         {"clusters", clusters},
@@ -106,31 +146,7 @@ int RunAnalyze(const AnalyzeArgs& args, const GlobalOptions& global) {
     return 0;
   }
 
-  std::printf("%s: %d frames at %g s, height %d, rig %s\n", args.file.c_str(), s.frames,
-              s.frame_time, s.height, s.mapping.rig.c_str());
-  std::printf("energy %s, normalise %s, %zu clusters (%s)\n", EnergyModeName(s.mode),
-              NormalizationName(s.normalization), g.clusters.size(),
-              k == 0 ? "auto" : ("asked " + std::to_string(k)).c_str());
-  for (std::size_t c = 0; c < g.clusters.size(); ++c) {
-    std::printf("\ncluster %zu%s: %zu joints, EC %.6g, sigma %.6g\n", c, c == 0 ? " (major)" : "",
-                g.clusters[c].joints.size(), g.clusters[c].energy, g.clusters[c].stddev);
-    std::printf("  %-28s %-18s %3s %3s %12s %10s %10s %10s %10s %10s\n", "joint", "canonical", "d",
-                "w", "energy", "x", "y", "z", "may_rise", "may_fall");
-    for (int j : g.clusters[c].joints) {
-      const JointEnergy& e = s.joints[j];
-      const EditLimit& l = g.limits[j];
-      char rise[32];
-      if (std::isfinite(l.may_rise)) {
-        std::snprintf(rise, sizeof rise, "%.4g", l.may_rise);
-      } else {
-        std::snprintf(rise, sizeof rise, "unbounded");
-      }
-      const std::string& canon = s.mapping.canonical[j];
-      std::printf("  %-28s %-18s %3d %3d %12.6g %10.4g %10.4g %10.4g %10s %10.4g\n",
-                  s.joint_names[j].c_str(), canon.empty() ? "-" : canon.c_str(), e.depth, e.weight,
-                  e.energy, e.per_axis[0], e.per_axis[1], e.per_axis[2], rise, l.may_fall);
-    }
-  }
+  PrintSignatureReport(view);
   return 0;
 }
 

@@ -1,6 +1,6 @@
-// motiondb download ID -o FILE: writes the clip's BVH bytes (as uploaded) to FILE. The file is
-// written beside FILE under a temporary name and renamed, so a failed download leaves no
-// partial FILE. --json: {id, name, path, bytes}.
+// motiondb download CLIP -o FILE (CLIP: id, id prefix or name): writes the clip's BVH bytes (as
+// uploaded) to FILE. The file is written beside FILE under a temporary name and renamed, so a
+// failed download leaves no partial FILE. --json: {id, name, path, bytes}.
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -40,14 +40,15 @@ int RunDownload(const DownloadArgs& args, const GlobalOptions& global) {
     return 1;
   }
   if (global.json) {
-    std::printf(
-        "%s\n",
-        nlohmann::json{
-            {"id", args.id}, {"name", info.name()}, {"path", args.output}, {"bytes", bytes.size()}}
-            .dump()
-            .c_str());
+    std::printf("%s\n", nlohmann::json{{"id", info.id()},
+                                       {"name", info.name()},
+                                       {"path", args.output},
+                                       {"bytes", bytes.size()}}
+                            .dump()
+                            .c_str());
   } else {
-    std::printf("wrote %zu bytes to %s\n", bytes.size(), args.output.c_str());
+    std::printf("wrote %s (%zu bytes) to %s\n", ClipLabel(info.id(), info.name()).c_str(),
+                bytes.size(), args.output.c_str());
   }
   return 0;
 }
@@ -57,7 +58,8 @@ int RunDownload(const DownloadArgs& args, const GlobalOptions& global) {
 void RegisterDownloadCommand(CLI::App& app, GlobalOptions& global) {
   auto args = std::make_shared<DownloadArgs>();
   auto* cmd = app.add_subcommand("download", "Download a stored clip's BVH");
-  cmd->add_option("id", args->id, "Clip id")->required();
+  cmd->add_option("clip", args->id, "The clip: its id, an id prefix (>= 6 hex digits) or its name")
+      ->required();
   cmd->add_option("-o,--output", args->output, "Output file")->required();
   cmd->callback([args, &global] { global.exit_code = RunDownload(*args, global); });
 }

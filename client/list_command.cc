@@ -1,5 +1,7 @@
-// motiondb list [--limit N] [--tag K=V]... [--name-prefix P]
-// Follows the server's paging itself. --json: {clips: [ClipJson...]}, ordered by name then id.
+// motiondb list [--limit N | --all] [--tag K=V]... [--name-prefix P]
+// Without --limit or --all, one page of kDefaultListPage clips (and how to get more); with them
+// it follows the server's paging itself. --json: {clips: [ClipJson...], more}, ordered by name
+// then id; more is true when clips were left out.
 #include <cstdio>
 
 #include "client/commands.h"
@@ -8,14 +10,19 @@
 namespace motiondb::cli {
 namespace {
 
+constexpr int kDefaultListPage = 50;
+
 struct ListArgs {
-  int limit = 0;  // 0 = all
+  int limit = 0;  // 0 = a page, unless all
+  bool all = false;
   std::vector<std::string> tags;
   std::string name_prefix;
 };
 
 int RunList(const ListArgs& args, const GlobalOptions& global) {
   if (args.limit < 0) return ReportUsageError("--limit must be >= 0");
+  if (args.all && args.limit > 0) return ReportUsageError("give --limit N or --all, not both");
+  const int limit = args.all ? 0 : (args.limit > 0 ? args.limit : kDefaultListPage);
   v1::ListClipsRequest req;
   std::map<std::string, std::string> tags;
   std::string bad;
@@ -26,9 +33,11 @@ int RunList(const ListArgs& args, const GlobalOptions& global) {
   req.set_name_prefix(args.name_prefix);
   auto stub = MakeStub(global);
   std::vector<v1::ClipInfo> clips;
+  bool more = false;
   while (true) {
     int want = 1000;
-    if (args.limit > 0) want = std::min<int>(want, args.limit - static_cast<int>(clips.size()));
+    // One more than asked tells whether clips were left out.
+    if (limit > 0) want = std::min<int>(want, limit + 1 - static_cast<int>(clips.size()));
     req.set_page_size(want);
     v1::ListClipsResponse resp;
     auto ctx = MakeContext();
@@ -36,24 +45,32 @@ int RunList(const ListArgs& args, const GlobalOptions& global) {
     if (!st.ok()) return ReportRpcError(st, global);
     for (const auto& c : resp.clips()) clips.push_back(c);
     if (resp.next_page_token().empty()) break;
-    if (args.limit > 0 && static_cast<int>(clips.size()) >= args.limit) break;
+    if (limit > 0 && static_cast<int>(clips.size()) > limit) break;
     req.set_page_token(resp.next_page_token());
   }
-  if (args.limit > 0 && static_cast<int>(clips.size()) > args.limit) clips.resize(args.limit);
+  if (limit > 0 && static_cast<int>(clips.size()) > limit) {
+    clips.resize(limit);
+    more = true;
+  }
   if (global.json) {
     nlohmann::json arr = nlohmann::json::array();
     for (const auto& c : clips) arr.push_back(ClipJson(c));
-    std::printf("%s\n", nlohmann::json{{"clips", arr}}.dump(2).c_str());
+    std::printf("%s\n", nlohmann::json{{"clips", arr}, {"more", more}}.dump(2).c_str());
     return 0;
   }
   std::vector<std::vector<std::string>> rows;
   for (const auto& c : clips) {
-    rows.push_back({c.id(), c.name(), std::to_string(c.frames()),
+    rows.push_back({ShortId(c.id()), c.name(), std::to_string(c.frames()),
                     FormatDouble(c.frame_time() > 0 ? 1.0 / c.frame_time() : 0.0, 1),
                     std::to_string(c.joints()), FormatTags(c.tags())});
   }
   std::fputs(FormatTable({"ID", "NAME", "FRAMES", "FPS", "JOINTS", "TAGS"}, rows).c_str(), stdout);
-  std::printf("%zu clips\n", clips.size());
+  if (more) {
+    std::printf("%zu clips shown, more match: --limit N shows more, --all shows every one\n",
+                clips.size());
+  } else {
+    std::printf("%zu clips\n", clips.size());
+  }
   return 0;
 }
 
@@ -62,7 +79,10 @@ int RunList(const ListArgs& args, const GlobalOptions& global) {
 void RegisterListCommand(CLI::App& app, GlobalOptions& global) {
   auto args = std::make_shared<ListArgs>();
   auto* cmd = app.add_subcommand("list", "List stored clips");
-  cmd->add_option("--limit", args->limit, "At most N clips (default: all)");
+  cmd->add_option(
+      "--limit", args->limit,
+      "At most N clips (default: one page of " + std::to_string(kDefaultListPage) + ")");
+  cmd->add_flag("--all", args->all, "Every matching clip");
   cmd->add_option("--tag", args->tags, "Only clips with tag K=V (repeatable; all must match)");
   cmd->add_option("--name-prefix", args->name_prefix, "Only clips whose name starts with P");
   cmd->callback([args, &global] { global.exit_code = RunList(*args, global); });

@@ -12,10 +12,57 @@
 
 namespace motiondb::cli {
 
+bool NormalizeServerAddress(const std::string& in, std::string* out, std::string* error) {
+  for (const char* scheme : {"http://", "https://", "grpc://", "grpcs://"}) {
+    if (in.rfind(scheme, 0) == 0) {
+      *error = "server address \"" + in + "\": motiondbd speaks gRPC, not a URL; give HOST:PORT, " +
+               "e.g. --server 127.0.0.1:50051 (add --tls or --ca-cert FILE for TLS)";
+      return false;
+    }
+  }
+  if (in.empty()) {
+    *error = "server address is empty; give HOST:PORT, e.g. --server 127.0.0.1:50051";
+    return false;
+  }
+  // unix:PATH, dns:///..., ipv4:/ipv6: targets are gRPC's own syntax: as given.
+  for (const char* scheme : {"unix:", "unix-abstract:", "dns:", "ipv4:", "ipv6:"}) {
+    if (in.rfind(scheme, 0) == 0) {
+      *out = in;
+      return true;
+    }
+  }
+  // A host without a port means motiondbd's port, not gRPC's default of 443.
+  bool has_port;
+  if (in.front() == '[') {
+    const auto close = in.find(']');
+    has_port = close != std::string::npos && close + 1 < in.size() && in[close + 1] == ':';
+  } else {
+    const auto colons = std::count(in.begin(), in.end(), ':');
+    if (colons > 1) {  // a bare IPv6 address
+      *out = "[" + in + "]:" + std::to_string(kDefaultPort);
+      return true;
+    }
+    has_port = colons == 1;
+  }
+  *out = has_port ? in : in + ":" + std::to_string(kDefaultPort);
+  return true;
+}
+
 std::string ServerAddress(const GlobalOptions& global) {
-  if (!global.server.empty()) return global.server;
-  if (const char* env = std::getenv("MOTIONDB_SERVER"); env && *env) return env;
-  return "127.0.0.1:50051";
+  std::string given = global.server;
+  if (given.empty()) {
+    if (const char* env = std::getenv("MOTIONDB_SERVER"); env && *env) given = env;
+  }
+  if (given.empty()) return "127.0.0.1:" + std::to_string(kDefaultPort);
+  std::string out, error;
+  if (!NormalizeServerAddress(given, &out, &error)) std::exit(ReportUsageError(error));
+  return out;
+}
+
+std::string ShortId(const std::string& id) { return id.substr(0, 12); }
+
+std::string ClipLabel(const std::string& id, const std::string& name) {
+  return name.empty() ? ShortId(id) : ShortId(id) + " " + name;
 }
 
 namespace {
@@ -162,7 +209,13 @@ int ExitCodeFor(grpc::StatusCode code) {
 std::string DescribeRpcError(const grpc::Status& status, const GlobalOptions& global) {
   std::string out = std::string(GrpcCodeName(status.error_code())) + ": " + status.error_message();
   if (status.error_code() == grpc::StatusCode::UNAVAILABLE) {
-    out += " (server " + ServerAddress(global) + ")";
+    const std::string addr = ServerAddress(global);
+    out += " (server " + addr + "); is motiondbd running on " + addr +
+           "? Start it with scripts/serve.sh (or motiondbd --listen " + addr +
+           "), or point --server / MOTIONDB_SERVER at the right address";
+  } else if (status.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED &&
+             status.error_message().find("onnect") != std::string::npos) {
+    out += "; is motiondbd running on " + ServerAddress(global) + "?";
   }
   return out;
 }

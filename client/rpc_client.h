@@ -21,8 +21,18 @@ namespace motiondb::cli {
 
 namespace v1 = ::motiondb::v1;
 
-// --server, else $MOTIONDB_SERVER, else 127.0.0.1:50051.
+inline constexpr int kDefaultPort = 50051;  // motiondbd's default port
+
+// --server, else $MOTIONDB_SERVER, else 127.0.0.1:50051, normalised: a host without a port gets
+// :50051 (not gRPC's 443); http:// and other URLs are refused (the process exits 2 with a hint).
 std::string ServerAddress(const GlobalOptions& global);
+// The normalisation above: false with *error for a URL or an empty address.
+bool NormalizeServerAddress(const std::string& in, std::string* out, std::string* error);
+
+// Human output names a clip by the first 12 hex digits of its id (a handle the server accepts
+// while it is unique), then its name: "5764cebc1a2b dataset-1_walk_normal_001.bvh".
+std::string ShortId(const std::string& id);
+std::string ClipLabel(const std::string& id, const std::string& name);
 // The channel's credentials from the security options (or their MOTIONDB_* variables):
 // plaintext unless --ca-cert, --client-cert or --tls is given; TLS verifying the server with
 // --ca-cert (else the system's roots); a client certificate for mutual TLS with --client-cert

@@ -1,27 +1,64 @@
-// motiondb show ID: a clip's metadata, signature (per-joint energies) and joint groups.
-// --json: {clip: ClipJson, signature: {version, settings, frames, frame_time, height, rig,
-// joints: [{name, canonical, depth, weight, energy, cluster, may_rise, may_fall}],
-// clusters: [{joints, energy, stddev}], major_joints}}.
+// motiondb show CLIP: a clip's metadata, signature (per-joint energies), joint groups and edit
+// limits (client/signature_report.h: in energy units, as motion scale factors, in deg/s).
+// --json: {clip: ClipJson, signature: {version, settings {energy_mode, normalization,
+// clusters}, frames, frame_time, height (= tree_depth, the joint-tree depth H), tree_depth,
+// character_height, rig, joints: [{name, canonical, depth, weight, energy, energy_xyz, cluster,
+// may_rise, may_fall, lower, upper, speed, scale_min, scale_max, speed_min, speed_max}],
+// clusters: [{joints, energy, stddev}], major_joints}}; null = unbounded or undefined.
 #include <cstdio>
 
 #include "client/commands.h"
 #include "client/rpc_client.h"
+#include "client/signature_report.h"
 
 namespace motiondb::cli {
 namespace {
 
-nlohmann::json SignatureJson(const v1::Signature& s) {
-  nlohmann::json joints = nlohmann::json::array();
+SignatureView ViewOf(const v1::ClipInfo& c, const v1::Signature& s) {
+  SignatureView v;
+  v.title = ClipLabel(c.id(), c.name());
+  v.frames = s.frames();
+  v.frame_time = s.frame_time();
+  v.tree_depth = s.height();
+  v.character_height = s.character_height();
+  v.rig = s.rig();
+  v.energy_mode = EnergyModeText(s.settings().energy_mode());
+  v.normalization = NormalizationText(s.settings().normalization());
+  v.version = s.version();
   for (const auto& j : s.joints()) {
-    joints.push_back({{"name", j.name()},
-                      {"canonical", j.canonical()},
-                      {"depth", j.depth()},
-                      {"weight", j.weight()},
-                      {"energy", Num(j.energy())},
-                      {"energy_xyz", {Num(j.energy_x()), Num(j.energy_y()), Num(j.energy_z())}},
-                      {"cluster", j.cluster()},
-                      {"may_rise", Num(j.limit().may_rise())},
-                      {"may_fall", Num(j.limit().may_fall())}});
+    SignatureView::Joint x;
+    x.name = j.name();
+    x.canonical = j.canonical();
+    x.depth = j.depth();
+    x.weight = j.weight();
+    x.energy = j.energy();
+    x.energy_xyz = {j.energy_x(), j.energy_y(), j.energy_z()};
+    x.cluster = j.cluster();
+    x.lower = j.limit().lower();
+    x.upper = j.limit().upper();
+    v.joints.push_back(x);
+  }
+  for (const auto& c2 : s.clusters()) {
+    v.clusters.push_back({{c2.joints().begin(), c2.joints().end()}, c2.energy(), c2.stddev()});
+  }
+  return v;
+}
+
+nlohmann::json SignatureJson(const SignatureView& v, const v1::Signature& s) {
+  nlohmann::json joints = nlohmann::json::array();
+  for (std::size_t i = 0; i < v.joints.size(); ++i) {
+    const auto& j = s.joints(static_cast<int>(i));
+    nlohmann::json one = {{"name", j.name()},
+                          {"canonical", j.canonical()},
+                          {"depth", j.depth()},
+                          {"weight", j.weight()},
+                          {"energy", Num(j.energy())},
+                          {"energy_xyz", {Num(j.energy_x()), Num(j.energy_y()), Num(j.energy_z())}},
+                          {"cluster", j.cluster()},
+                          {"may_rise", Num(j.limit().may_rise())},
+                          {"may_fall", Num(j.limit().may_fall())}};
+    for (const auto& [k, x] : LimitsFields(v, v.joints[i])) one[k] = Num(x);
+    joints.push_back(one);
   }
   nlohmann::json clusters = nlohmann::json::array();
   for (const auto& c : s.clusters()) {
@@ -32,12 +69,14 @@ nlohmann::json SignatureJson(const v1::Signature& s) {
   return {
       {"version", s.version()},
       {"settings",
-       {{"energy_mode", v1::EnergyMode_Name(s.settings().energy_mode())},
-        {"normalization", v1::Normalization_Name(s.settings().normalization())},
+       {{"energy_mode", v.energy_mode},
+        {"normalization", v.normalization},
         {"clusters", s.settings().clusters()}}},
       {"frames", s.frames()},
       {"frame_time", s.frame_time()},
       {"height", s.height()},
+      {"tree_depth", s.height()},
+      {"character_height", s.character_height()},
       {"rig", s.rig()},
       {"joints", joints},
       {"clusters", clusters},
@@ -53,45 +92,34 @@ int RunShow(const std::string& id, const GlobalOptions& global) {
   auto ctx = MakeContext();
   grpc::Status st = stub->GetClip(ctx.get(), req, &resp);
   if (!st.ok()) return ReportRpcError(st, global);
+  const auto& c = resp.clip();
+  const SignatureView view = ViewOf(c, resp.signature());
   if (global.json) {
-    nlohmann::json j = {{"clip", ClipJson(resp.clip())},
-                        {"signature", SignatureJson(resp.signature())}};
+    nlohmann::json j = {{"clip", ClipJson(c)},
+                        {"signature", SignatureJson(view, resp.signature())}};
     std::printf("%s\n", j.dump(2).c_str());
     return 0;
   }
-  const auto& c = resp.clip();
-  const auto& s = resp.signature();
-  std::printf("id:         %s\nname:       %s\nframes:     %d (%.4f s per frame, %.3f s)\n",
-              c.id().c_str(), c.name().c_str(), c.frames(), c.frame_time(), c.duration_seconds());
-  std::printf("joints:     %d (%d channels), rig %s, height %d\nsize:       %lld bytes\n",
-              c.joints(), c.channels(), s.rig().c_str(), s.height(),
+  std::printf("id:               %s\n", c.id().c_str());
+  std::printf("joints:           %d (%d channels), %lld bytes\n", c.joints(), c.channels(),
               static_cast<long long>(c.size_bytes()));
-  std::printf("tags:       %s\n", FormatTags(c.tags()).c_str());
+  std::printf("tags:             %s\n", FormatTags(c.tags()).c_str());
   if (c.has_provenance()) {
+    // Parents by short id and name (a deleted parent by its id alone).
     std::string parents;
-    for (const auto& p : c.provenance().parent_ids()) parents += " " + p;
-    std::printf("made by:    %s from%s\n", c.provenance().operation().c_str(), parents.c_str());
+    for (const auto& p : c.provenance().parent_ids()) {
+      v1::GetClipRequest get;
+      get.set_id(p);
+      v1::GetClipResponse parent;
+      auto c2 = MakeContext();
+      const bool found = stub->GetClip(c2.get(), get, &parent).ok();
+      parents += (parents.empty() ? "" : ", ") +
+                 (found ? ClipLabel(p, parent.clip().name()) : ShortId(p) + " (deleted)");
+    }
+    std::printf("made by:          %s of %s\n", c.provenance().operation().c_str(),
+                parents.c_str());
   }
-  std::printf("signature:  v%d %s %s, %d clusters\n\n", s.version(),
-              v1::EnergyMode_Name(s.settings().energy_mode()).c_str(),
-              v1::Normalization_Name(s.settings().normalization()).c_str(), s.clusters_size());
-  std::vector<std::vector<std::string>> rows;
-  for (const auto& j : s.joints()) {
-    rows.push_back({j.name(), j.canonical(), std::to_string(j.weight()), FormatDouble(j.energy()),
-                    std::to_string(j.cluster()) + (j.cluster() == 0 ? " (major)" : ""),
-                    "+" + FormatDouble(j.limit().may_rise()),
-                    "-" + FormatDouble(j.limit().may_fall())});
-  }
-  std::fputs(
-      FormatTable({"JOINT", "CANONICAL", "W", "ENERGY", "CLUSTER", "MAY_RISE", "MAY_FALL"}, rows)
-          .c_str(),
-      stdout);
-  std::printf("\n");
-  for (int i = 0; i < s.clusters_size(); ++i) {
-    const auto& cl = s.clusters(i);
-    std::printf("cluster %d: EC %s, sigma %s, %d joints\n", i, FormatDouble(cl.energy()).c_str(),
-                FormatDouble(cl.stddev()).c_str(), cl.joints_size());
-  }
+  PrintSignatureReport(view);
   return 0;
 }
 
@@ -100,7 +128,8 @@ int RunShow(const std::string& id, const GlobalOptions& global) {
 void RegisterShowCommand(CLI::App& app, GlobalOptions& global) {
   auto id = std::make_shared<std::string>();
   auto* cmd = app.add_subcommand("show", "Show a clip's metadata, signature and joint groups");
-  cmd->add_option("id", *id, "Clip id")->required();
+  cmd->add_option("clip", *id, "The clip: its id, an id prefix (>= 6 hex digits) or its name")
+      ->required();
   cmd->callback([id, &global] { global.exit_code = RunShow(*id, global); });
 }
 

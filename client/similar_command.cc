@@ -3,7 +3,7 @@
 // Clips ranked by the server's ranking distance: by default strictly similar (the paper's
 // verdict) first, then the rest; --order distance ranks by distance alone.
 // --json: {query, results: [{id, name, similar, delta_energy, distance, mapping}]}, best first;
-// query is the clip id, or the file path with --file.
+// query is the clip's full id (the handle resolved), or the file path with --file.
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -24,7 +24,7 @@ struct SimilarArgs {
 
 int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
   if (args.id.empty() == args.file.empty()) {
-    return ReportUsageError("give either a clip ID or --file FILE");
+    return ReportUsageError("give either a stored clip (id, id prefix or name) or --file FILE");
   }
   if (args.limit < 1 || args.limit > 1000) return ReportUsageError("--limit must be 1..1000");
   v1::FindSimilarRequest req;
@@ -54,11 +54,13 @@ int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
   } else {
     req.set_clip_id(args.id);
   }
+  const bool by_handle = args.file.empty();
   auto stub = MakeStub(global);
   v1::FindSimilarResponse resp;
   auto ctx = MakeContext();
   grpc::Status st = stub->FindSimilar(ctx.get(), req, &resp);
   if (!st.ok()) return ReportRpcError(st, global);
+  if (by_handle) query = resp.query();
   if (global.json) {
     nlohmann::json results = nlohmann::json::array();
     for (const auto& r : resp.results()) {
@@ -76,11 +78,22 @@ int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
   int rank = 0;
   for (const auto& r : resp.results()) {
     rows.push_back({std::to_string(++rank), r.similar() ? "yes" : "no",
-                    FormatDouble(r.delta_energy()), FormatDouble(r.distance()), r.clip().name(),
-                    r.clip().id()});
+                    FormatDouble(r.delta_energy()), FormatDouble(r.distance()),
+                    ShortId(r.clip().id()), r.clip().name()});
   }
-  std::printf("query: %s\n", query.c_str());
-  std::fputs(FormatTable({"#", "SIMILAR", "DELTA_E", "DISTANCE", "NAME", "ID"}, rows).c_str(),
+  if (by_handle) {
+    // The query's name, for the reader (a handle may have been an id prefix).
+    v1::GetClipRequest get;
+    get.set_id(query);
+    v1::GetClipResponse info;
+    auto c2 = MakeContext();
+    const bool named = stub->GetClip(c2.get(), get, &info).ok();
+    std::printf("query: %s\n",
+                named ? ClipLabel(query, info.clip().name()).c_str() : ShortId(query).c_str());
+  } else {
+    std::printf("query: %s\n", query.c_str());
+  }
+  std::fputs(FormatTable({"#", "SIMILAR", "DELTA_E", "DISTANCE", "ID", "NAME"}, rows).c_str(),
              stdout);
   return 0;
 }
@@ -90,7 +103,8 @@ int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
 void RegisterSimilarCommand(CLI::App& app, GlobalOptions& global) {
   auto args = std::make_shared<SimilarArgs>();
   auto* cmd = app.add_subcommand("similar", "Find stored clips similar to a clip or a file");
-  cmd->add_option("id", args->id, "Stored clip id");
+  cmd->add_option("clip", args->id,
+                  "A stored clip: its id, an id prefix (>= 6 hex digits) or its name");
   cmd->add_option("--file", args->file, "A BVH file to compare instead (not stored)");
   cmd->add_option("--limit", args->limit, "Number of results (default 10)");
   cmd->add_option("--rule", args->rule, "joints (the paper) or cardinality");

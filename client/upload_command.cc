@@ -1,5 +1,7 @@
-// motiondb upload PATH... [--recursive] [--tag K=V]... [--jobs N] [--batch N]
+// motiondb upload PATH... [--recursive] [--tag K=V]... [--jobs N] [--batch N] [--name NAME]
 //
+// A clip's name is its file name, or --name for a single file. Names are unique in the library:
+// a name another clip holds is refused (ALREADY_EXISTS) for that file.
 // Uploads BVH files (a folder contributes its *.bvh files; with --recursive also those of its
 // subfolders) in parallel: --jobs calls at a time, each an UploadClips call carrying up to
 // --batch files (default 64; --batch 1, or a single file, uses UploadClip). A bad file is reported
@@ -33,6 +35,7 @@ struct UploadArgs {
   std::vector<std::string> tags;
   int jobs = 4;
   int batch = 64;
+  std::string name;  // --name: for a single file
 };
 
 struct Outcome {
@@ -76,10 +79,11 @@ std::vector<fs::path> CollectFiles(const UploadArgs& args) {
 }
 
 Outcome UploadOne(v1::MotionDb::Stub& stub, const fs::path& path,
-                  const std::map<std::string, std::string>& tags, const GlobalOptions& global) {
+                  const std::map<std::string, std::string>& tags, const std::string& name,
+                  const GlobalOptions& global) {
   Outcome o;
   o.path = path.string();
-  o.name = path.filename().string();
+  o.name = name.empty() ? path.filename().string() : name;
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     o.status = "error";
@@ -173,6 +177,10 @@ int RunUpload(const UploadArgs& args, const GlobalOptions& global) {
   if (args.batch < 1 || args.batch > 100000) return ReportUsageError("--batch must be 1..100000");
   const std::vector<fs::path> files = CollectFiles(args);
   if (files.empty()) return ReportUsageError("no .bvh files found");
+  if (!args.name.empty() && files.size() != 1) {
+    return ReportUsageError("--name names a single file; " + std::to_string(files.size()) +
+                            " files were given (folder uploads are named by file name)");
+  }
 
   auto stub = MakeStub(global);
   std::vector<Outcome> outcomes(files.size());
@@ -186,7 +194,7 @@ int RunUpload(const UploadArgs& args, const GlobalOptions& global) {
          first = next.fetch_add(batch)) {
       const std::size_t count = std::min(batch, files.size() - first);
       if (batch == 1) {
-        outcomes[first] = UploadOne(*stub, files[first], tags, global);
+        outcomes[first] = UploadOne(*stub, files[first], tags, args.name, global);
       } else {
         UploadBatch(*stub, files, first, count, tags, global, outcomes);
       }
@@ -230,6 +238,10 @@ int RunUpload(const UploadArgs& args, const GlobalOptions& global) {
     }
   }
   if (!global.json) {
+    if (files.size() == 1 && outcomes[0].status != "error") {
+      std::printf("%s %s\n", outcomes[0].status == "created" ? "stored" : "already stored:",
+                  ClipLabel(outcomes[0].id, outcomes[0].name).c_str());
+    }
     std::printf("%zu files: %d created, %d already stored, %d failed\n", files.size(), created,
                 exists, failed);
   }
@@ -245,6 +257,8 @@ void RegisterUploadCommand(CLI::App& app, GlobalOptions& global) {
   cmd->add_flag("-r,--recursive", args->recursive, "Descend into subfolders");
   cmd->add_option("--tag", args->tags, "Tag K=V for every uploaded clip (repeatable)");
   cmd->add_option("-j,--jobs", args->jobs, "Parallel uploads (default 4)");
+  cmd->add_option("--name", args->name,
+                  "Name of the clip, for a single file (default: its file name); unique");
   cmd->add_option("--batch", args->batch,
                   "Files per UploadClips call (default 64; 1: one UploadClip per file)");
   cmd->callback([args, &global] { global.exit_code = RunUpload(*args, global); });

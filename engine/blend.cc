@@ -20,8 +20,6 @@ std::string Num(double v) {
   return buf;
 }
 
-std::string Vec(const Vec3& v) { return "(" + Num(v[0]) + " " + Num(v[1]) + " " + Num(v[2]) + ")"; }
-
 std::string ChannelList(const Joint& j) {
   std::string s;
   for (ChannelType c : j.channels) {
@@ -133,7 +131,7 @@ int AlignmentRoot(const Clip& a, const Clip& b) {
 
 }  // namespace
 
-Status CheckBlendCompatible(const Clip& a, const Clip& b, double offset_tolerance) {
+Status CheckBlendCompatible(const Clip& a, const Clip& b) {
   const auto& ja = a.skeleton.joints;
   const auto& jb = b.skeleton.joints;
   if (ja.size() != jb.size()) {
@@ -156,25 +154,9 @@ Status CheckBlendCompatible(const Clip& a, const Clip& b, double offset_toleranc
     if (x.channels != y.channels) {
       return FailedPrecondition(named + ": channels " + ChannelList(x) + " vs " + ChannelList(y));
     }
-    for (int axis = 0; axis < 3; ++axis) {
-      const bool replaced = std::any_of(x.channels.begin(), x.channels.end(), [&](ChannelType c) {
-        return IsPosition(c) && AxisOf(c) == axis;
-      });
-      if (!replaced && !Near(x.offset[axis], y.offset[axis], offset_tolerance)) {
-        return FailedPrecondition(named + ": OFFSET " + Vec(x.offset) + " vs " + Vec(y.offset));
-      }
-    }
     if (x.end_sites.size() != y.end_sites.size()) {
       return FailedPrecondition(named + ": " + std::to_string(x.end_sites.size()) +
                                 " End Site(s) vs " + std::to_string(y.end_sites.size()));
-    }
-    for (std::size_t e = 0; e < x.end_sites.size(); ++e) {
-      for (int axis = 0; axis < 3; ++axis) {
-        if (!Near(x.end_sites[e][axis], y.end_sites[e][axis], offset_tolerance)) {
-          return FailedPrecondition(named + ": End Site OFFSET " + Vec(x.end_sites[e]) + " vs " +
-                                    Vec(y.end_sites[e]));
-        }
-      }
     }
   }
   if (a.skeleton.channel_count != b.skeleton.channel_count ||
@@ -187,6 +169,33 @@ Status CheckBlendCompatible(const Clip& a, const Clip& b, double offset_toleranc
     return FailedPrecondition("clips differ: frame time " + Num(ta) + " vs " + Num(tb));
   }
   return Status::Ok();
+}
+
+OffsetDifference MeasureOffsetDifference(const Clip& a, const Clip& b, double offset_tolerance) {
+  OffsetDifference d;
+  const auto& ja = a.skeleton.joints;
+  const auto& jb = b.skeleton.joints;
+  auto consider = [&](double x, double y, const Joint& j, bool end_site) {
+    if (Near(x, y, offset_tolerance)) return;
+    const double diff = std::fabs(x - y);
+    if (diff > d.largest) d = {diff, j.name, end_site};
+  };
+  for (std::size_t i = 0; i < ja.size() && i < jb.size(); ++i) {
+    const Joint& x = ja[i];
+    const Joint& y = jb[i];
+    for (int axis = 0; axis < 3; ++axis) {
+      const bool replaced = std::any_of(x.channels.begin(), x.channels.end(), [&](ChannelType c) {
+        return IsPosition(c) && AxisOf(c) == axis;
+      });
+      if (!replaced) consider(x.offset[axis], y.offset[axis], x, false);
+    }
+    for (std::size_t e = 0; e < x.end_sites.size() && e < y.end_sites.size(); ++e) {
+      for (int axis = 0; axis < 3; ++axis) {
+        consider(x.end_sites[e][axis], y.end_sites[e][axis], x, true);
+      }
+    }
+  }
+  return d;
 }
 
 double PeakAngularAcceleration(const Clip& clip, int first, int last) {
@@ -203,7 +212,7 @@ Result<BlendResult> Blend(const Clip& a, const Clip& b, const BlendOptions& opti
 
 Status BlendInto(const Clip& a, const Clip& b, const BlendOptions& options, BlendResult& r) {
   MOTIONDB_RETURN_IF_ERROR(ValidateWindow(a, b, options));
-  MOTIONDB_RETURN_IF_ERROR(CheckBlendCompatible(a, b, options.offset_tolerance));
+  MOTIONDB_RETURN_IF_ERROR(CheckBlendCompatible(a, b));
 
   const Motion& ma = a.motion;
   const Motion& mb = b.motion;
@@ -218,6 +227,7 @@ Status BlendInto(const Clip& a, const Clip& b, const BlendOptions& options, Blen
   r.quality = BlendQuality{};
   r.root_joint = -1;
   r.root_offset = {0, 0, 0};
+  r.offsets = MeasureOffsetDifference(a, b, options.offset_tolerance);
   r.t0 = t0;
   r.t1 = t1;
   r.t2 = t2;

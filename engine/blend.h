@@ -22,6 +22,8 @@
 // the root alignment offset is added to B's horizontal root channels after the window.
 #pragma once
 
+#include <string>
+
 #include "engine/clip.h"
 #include "engine/status.h"
 
@@ -34,8 +36,10 @@ struct BlendOptions {
   int after = 10;   // NB >= 1, frames after t0
   bool align_root = true;
   int up_axis = 1;  // 0 x, 1 y, 2 z: root alignment moves the other two axes
-  // OFFSETs of A and B agree when |a - b| <= offset_tolerance * max(1, |a|, |b|) per component.
-  // An OFFSET axis replaced by a position channel is not compared: it never affects the pose.
+  // OFFSETs (and End Site OFFSETs) of A and B may differ: the output takes A's hierarchy and
+  // BlendResult reports the largest difference. A component difference within
+  // offset_tolerance * max(1, |a|, |b|) counts as none (0). An OFFSET axis replaced by a
+  // position channel is not compared: it never affects the pose.
   double offset_tolerance = 1e-5;
   // Whether to compute BlendQuality::source_a_peak / source_b_peak (whole-clip passes, the
   // dominant cost on long clips; a caller holding them already can skip them; 0 then).
@@ -59,12 +63,22 @@ struct BlendQuality {
   double source_b_peak = 0;  // the whole of B
 };
 
+// The largest difference between A's and B's OFFSETs (bone vectors), in the file's length
+// units: the largest |a - b| of one component over every joint OFFSET axis that reaches the
+// pose and every End Site OFFSET. 0 when the hierarchies are the same (within the tolerance).
+struct OffsetDifference {
+  double largest = 0;
+  std::string joint;      // where it is: a joint name, "" when largest is 0
+  bool end_site = false;  // true when it is that joint's End Site OFFSET
+};
+
 struct BlendResult {
   Clip clip;  // A's skeleton, the spliced motion, A's frame time
   BlendQuality quality;
   int t1 = 0, t0 = 0, t2 = 0;  // window in the output's frames
   int root_joint = -1;         // the joint whose channels root alignment moved (-1: align off)
   Vec3 root_offset{0, 0, 0};   // what was added to B's root position channels
+  OffsetDifference offsets;    // how far B's bone lengths are from A's (A's are output)
 };
 
 // kInvalidArgument for out-of-range cuts or windows (the message names the parameter and its
@@ -77,8 +91,13 @@ Result<BlendResult> Blend(const Clip& a, const Clip& b, const BlendOptions& opti
 Status BlendInto(const Clip& a, const Clip& b, const BlendOptions& options, BlendResult& out);
 
 // The first difference that makes A and B unblendable (joint count, names, parents, channel
-// layouts, OFFSETs, End Sites, frame time) as kFailedPrecondition, or ok.
-Status CheckBlendCompatible(const Clip& a, const Clip& b, double offset_tolerance = 1e-5);
+// layouts, End Site counts, frame time) as kFailedPrecondition, or ok. OFFSETs may differ
+// (MeasureOffsetDifference): same topology and channel layout is what a blend needs.
+Status CheckBlendCompatible(const Clip& a, const Clip& b);
+
+// The largest OFFSET difference of two clips that CheckBlendCompatible accepts.
+OffsetDifference MeasureOffsetDifference(const Clip& a, const Clip& b,
+                                         double offset_tolerance = 1e-5);
 
 // The BlendQuality peak (definition above) of `clip` over frames [first, last], clamped to
 // [1, frames-2]. A server can store it per clip and pass measure_sources = false.

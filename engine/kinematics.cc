@@ -1,6 +1,8 @@
 #include "engine/kinematics.h"
 
+#include <algorithm>
 #include <cstddef>
+#include <limits>
 
 namespace motiondb {
 
@@ -110,6 +112,20 @@ int MovingRootJoint(const Clip& clip) {
     if (s.joints[i].parent < 0) return static_cast<int>(i);
   }
   return -1;
+}
+
+double CharacterHeight(const Clip& clip, int frame, int up_axis) {
+  if (frame < 0 || frame >= clip.motion.frames || clip.skeleton.joints.empty()) return 0;
+  if (up_axis < 0 || up_axis > 2) return 0;
+  const WorldPose pose = ComputeWorldPose(clip, frame);
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const auto* points : {&pose.joint_positions, &pose.end_site_positions}) {
+    for (const Vec3& p : *points) {
+      lo = std::min(lo, p[up_axis]);
+      hi = std::max(hi, p[up_axis]);
+    }
+  }
+  return hi - lo;
 }
 
 }  // namespace motiondb

@@ -42,4 +42,9 @@ std::vector<int> WithAncestors(const Skeleton& skeleton, std::span<const int> jo
 // from frame 0's. Bandai clips: Hips (joint_Root is constant zero).
 int MovingRootJoint(const Clip& clip);
 
+// The character's height: the extent (max - min) along `up_axis` (0 x, 1 y, 2 z) of the joint
+// and End Site positions of `frame`'s pose, in the file's length units. 0 for a frame outside
+// the clip or a skeleton without joints.
+double CharacterHeight(const Clip& clip, int frame = 0, int up_axis = 1);
+
 }  // namespace motiondb

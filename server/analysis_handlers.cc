@@ -1,4 +1,6 @@
 // Analysis RPCs: Analyze (stateless) and RecommendEdits (stored clip).
+#include "engine/kinematics.h"
+#include "server/clip_handle.h"
 #include "server/service_support.h"
 
 namespace motiondb::server {
@@ -17,6 +19,7 @@ grpc::Status MotionDbService::Analyze(Ctx* ctx, grpc::ServerReader<v1::AnalyzeRe
     auto signature = motiondb::Analyze(*clip, *options);
     if (!signature.ok()) return ToGrpcStatus(signature.status());
     ToProto(*signature, response->mutable_signature());
+    response->mutable_signature()->set_character_height(CharacterHeight(*clip));
     response->set_joints(static_cast<int>(clip->skeleton.joints.size()));
     response->set_channels(clip->skeleton.channel_count);
     return grpc::Status::OK;
@@ -26,7 +29,9 @@ grpc::Status MotionDbService::Analyze(Ctx* ctx, grpc::ServerReader<v1::AnalyzeRe
 grpc::Status MotionDbService::RecommendEdits(Ctx* ctx, const v1::RecommendEditsRequest* request,
                                              v1::RecommendEditsResponse* response) {
   return Call("RecommendEdits", ctx, [&]() -> grpc::Status {
-    auto stored = repo_.GetClip(request->id());
+    auto ref = ResolveClipHandle(repo_, request->id(), "id");
+    if (!ref.ok()) return ToGrpcStatus(ref.status());
+    auto stored = repo_.GetClip(ref->id);
     if (!stored.ok()) return ToGrpcStatus(stored.status());
     const Signature& sig = stored->signature;
     ToProto(stored->info, response->mutable_clip());

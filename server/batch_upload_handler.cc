@@ -2,10 +2,13 @@
 // (max_batch_clips / max_batch_bytes), each group parsed and analyzed in parallel on the
 // service's WorkPool, stored by one Repository::PutClips (one transaction), and answered clip
 // by clip in request order after its commit.
+#include <map>
 #include <string>
 #include <vector>
 
+#include "server/clip_handle.h"
 #include "server/service_support.h"
+#include "storage/content_id.h"
 
 namespace motiondb::server {
 namespace {
@@ -14,6 +17,7 @@ namespace {
 struct Slot {
   v1::UploadHeader header;
   grpc::Status error;  // OK while the clip is still good
+  std::string id;      // ContentId of its bytes, once prepared
 };
 
 void SetError(const grpc::Status& s, v1::UploadClipsResponse* out) {
@@ -85,12 +89,29 @@ grpc::Status MotionDbService::UploadClips(
         if (!slots[i].error.ok()) return;
         try {
           slots[i].error = PrepareUpload(slots[i].header, clips[i]);
+          if (!slots[i].error.ok()) return;
+          // Names are unique (clip_handle.h): against the library here, within the group below.
+          slots[i].id = ContentId(clips[i].source);
+          if (Status taken = CheckNameFree(repo_, clips[i].name, slots[i].id); !taken.ok()) {
+            slots[i].error = ToGrpcStatus(taken, "name");
+          }
         } catch (const std::exception& e) {
           slots[i].error =
               GrpcError(grpc::StatusCode::INTERNAL, std::string("internal error: ") + e.what());
         }
       });
       if (ctx->IsCancelled()) return Cancelled(ctx);
+      std::map<std::string, std::string, std::less<>> group_names;  // name -> id, earlier clips
+      for (std::size_t i = 0; i < slots.size(); ++i) {
+        if (!slots[i].error.ok()) continue;
+        auto [at, inserted] = group_names.emplace(clips[i].name, slots[i].id);
+        if (!inserted && at->second != slots[i].id) {
+          slots[i].error =
+              GrpcError(grpc::StatusCode::ALREADY_EXISTS,
+                        "name: an earlier clip of this call is named \"" + clips[i].name + "\" (" +
+                            ShortId(at->second) + "); clip names are unique: choose another name");
+        }
+      }
       std::vector<NewClip> good;
       std::vector<std::size_t> good_slot;
       for (std::size_t i = 0; i < slots.size(); ++i) {

@@ -1,11 +1,14 @@
 // Blend: server-side discrete Hermite blending (METHOD 5), optionally stored with provenance.
 #include <nlohmann/json.hpp>
 
+#include "engine/auto_cut.h"
 #include "engine/blend.h"
 #include "engine/bvh_writer.h"
 #include "server/blend_cache.h"
+#include "server/clip_handle.h"
 #include "server/service_support.h"
 #include "server/text_validation.h"
+#include "storage/content_id.h"
 
 namespace motiondb::server {
 
@@ -19,6 +22,10 @@ grpc::Status MotionDbService::Blend(Ctx* ctx, const v1::BlendRequest* request,
       }
       if (auto bad = ValidateTagValues(request->tags()); !bad.ok()) return bad;
     }
+    auto ref_a = ResolveClipHandle(repo_, request->clip_a_id(), "clip_a_id");
+    if (!ref_a.ok()) return ToGrpcStatus(ref_a.status());
+    auto ref_b = ResolveClipHandle(repo_, request->clip_b_id(), "clip_b_id");
+    if (!ref_b.ok()) return ToGrpcStatus(ref_b.status());
     BlendOptions options;
     options.cut_a = request->cut_a();
     options.cut_b = request->cut_b();
@@ -27,11 +34,38 @@ grpc::Status MotionDbService::Blend(Ctx* ctx, const v1::BlendRequest* request,
     options.align_root = !request->no_align();
     // Decoded clips and their whole-clip peaks come from the cache, the output goes into a
     // reused buffer: on long clips the blend itself is then the only per-call work (#6).
-    auto a = blend_cache_.Get(repo_, request->clip_a_id());
+    auto a = blend_cache_.Get(repo_, ref_a->id);
     if (!a.ok()) return ToGrpcStatus(a.status(), "clip_a");
-    auto b = blend_cache_.Get(repo_, request->clip_b_id());
+    auto b = blend_cache_.Get(repo_, ref_b->id);
     if (!b.ok()) return ToGrpcStatus(b.status(), "clip_b");
     if (ctx->IsCancelled()) return Cancelled(ctx);
+    if (request->auto_cut()) {
+      AutoCutOptions ac;
+      ac.before = options.before;
+      ac.after = options.after;
+      if (request->has_cut_a_range()) {
+        ac.range_a = {request->cut_a_range().first(), request->cut_a_range().last()};
+      }
+      if (request->has_cut_b_range()) {
+        ac.range_b = {request->cut_b_range().first(), request->cut_b_range().last()};
+      }
+      if (request->auto_cut_window() != 0) ac.window = request->auto_cut_window();
+      ac.up_axis = options.up_axis;
+      auto chosen = ChooseCut((*a)->clip, (*b)->clip, ac);
+      if (!chosen.ok()) return ToGrpcStatus(chosen.status(), "auto_cut");
+      options.cut_a = chosen->cut_a;
+      options.cut_b = chosen->cut_b;
+      v1::AutoCut* out = response->mutable_auto_cut();
+      out->set_cut_a(chosen->cut_a);
+      out->set_cut_b(chosen->cut_b);
+      out->set_cost(chosen->cost);
+      out->set_pairs_compared(chosen->compared);
+      if (ctx->IsCancelled()) return Cancelled(ctx);
+    } else if (request->has_cut_a_range() || request->has_cut_b_range() ||
+               request->auto_cut_window() != 0) {
+      return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
+                       "cut_a_range, cut_b_range and auto_cut_window need auto_cut");
+    }
     options.measure_sources = false;
     BlendBufferLease blended(blend_cache_);
     const Status blend_status = BlendInto((*a)->clip, (*b)->clip, options, *blended);
@@ -60,6 +94,21 @@ grpc::Status MotionDbService::Blend(Ctx* ctx, const v1::BlendRequest* request,
     response->set_frames(blended->clip.motion.frames);
     response->set_frame_time(blended->clip.motion.frame_time);
     ToProto(blended->quality, response->mutable_quality());
+    response->set_max_offset_difference(blended->offsets.largest);
+    if (blended->offsets.largest > 0) {
+      response->set_max_offset_joint(blended->offsets.joint +
+                                     (blended->offsets.end_site ? " End Site" : ""));
+    }
+    // The names of clips given by full id (resolved without a read): one index read each.
+    for (auto* ref : {&*ref_a, &*ref_b}) {
+      if (!ref->name.empty()) continue;
+      auto named = repo_.FindClipsByIdPrefix(ref->id, 1);
+      if (named.ok() && !named->empty()) ref->name = named->front().name;
+    }
+    response->mutable_clip_a()->set_id(ref_a->id);
+    response->mutable_clip_a()->set_name(ref_a->name);
+    response->mutable_clip_b()->set_id(ref_b->id);
+    response->mutable_clip_b()->set_name(ref_b->name);
 
     if (request->store()) {
       NewClip clip;
@@ -73,21 +122,35 @@ grpc::Status MotionDbService::Blend(Ctx* ctx, const v1::BlendRequest* request,
       clip.signature = std::move(sig).value();
       if (!request->store_name().empty()) {
         clip.name = request->store_name();
+        if (Status taken = CheckNameFree(repo_, clip.name, ContentId(bvh)); !taken.ok()) {
+          return ToGrpcStatus(taken, "store_name");
+        }
       } else {
-        auto ia = repo_.GetClip(request->clip_a_id());
-        auto ib = repo_.GetClip(request->clip_b_id());
-        clip.name = "blend(" + (ia.ok() ? ia->info.name : request->clip_a_id()) + "," +
-                    (ib.ok() ? ib->info.name : request->clip_b_id()) + ")";
+        // A made-up name is made unique: a second blend of the same parents gets " (2)".
+        const std::string base = "blend(" + ref_a->name + "," + ref_b->name + ")";
+        auto mine = repo_.FindClipsByName(base, 1);
+        const bool same = mine.ok() && !mine->empty() && mine->front().id == ContentId(bvh);
+        auto name = same ? Result<std::string>(base) : FreeName(repo_, base);
+        if (!name.ok()) return ToGrpcStatus(name.status(), "store_name");
+        clip.name = *name;
+      }
+      if (!request->no_parent_tags()) {
+        // A's tags, then B's for the keys A lacks; the request's override both.
+        for (const std::string& parent : {ref_a->id, ref_b->id}) {
+          auto info = repo_.GetClip(parent);
+          if (!info.ok()) return ToGrpcStatus(info.status(), "reading a parent's tags");
+          for (const auto& [k, v] : info->info.tags) clip.tags.emplace(k, v);
+        }
       }
       for (const auto& [k, v] : request->tags()) clip.tags[k] = v;
       Provenance p;
-      p.parent_ids = {request->clip_a_id(), request->clip_b_id()};
-      p.parameters_json =
-          nlohmann::json{{"operation", "blend"},      {"cut_a", options.cut_a},
-                         {"cut_b", options.cut_b},    {"before", options.before},
-                         {"after", options.after},    {"align_root", options.align_root},
-                         {"up_axis", options.up_axis}}
-              .dump();
+      p.parent_ids = {ref_a->id, ref_b->id};
+      nlohmann::json params{{"operation", "blend"},      {"cut_a", options.cut_a},
+                            {"cut_b", options.cut_b},    {"before", options.before},
+                            {"after", options.after},    {"align_root", options.align_root},
+                            {"up_axis", options.up_axis}};
+      if (request->auto_cut()) params["auto_cut"] = true;
+      p.parameters_json = params.dump();
       clip.provenance = std::move(p);
       clip.source = bvh;
       auto put = repo_.PutClip(clip);

@@ -1,6 +1,9 @@
 // Clip storage RPCs: UploadClip, GetClip, ListClips, DeleteClip, DownloadClip.
+#include "engine/kinematics.h"
+#include "server/clip_handle.h"
 #include "server/service_support.h"
 #include "server/text_validation.h"
+#include "storage/content_id.h"
 
 namespace motiondb::server {
 
@@ -13,6 +16,9 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
     grpc::Status read = ReadClipStream(ctx, reader, limits_.max_clip_bytes, &header, &clip.source);
     if (!read.ok()) return read;
     if (grpc::Status bad = PrepareUpload(header, clip); !bad.ok()) return bad;
+    if (Status taken = CheckNameFree(repo_, clip.name, ContentId(clip.source)); !taken.ok()) {
+      return ToGrpcStatus(taken, "name");
+    }
     auto put = repo_.PutClip(clip);
     if (!put.ok()) return ToGrpcStatus(put.status());
     if (put->created) ranking_.Invalidate();
@@ -57,10 +63,18 @@ grpc::Status MotionDbService::PrepareUpload(const v1::UploadHeader& header, NewC
 grpc::Status MotionDbService::GetClip(Ctx* ctx, const v1::GetClipRequest* request,
                                       v1::GetClipResponse* response) {
   return Call("GetClip", ctx, [&]() -> grpc::Status {
-    auto stored = repo_.GetClip(request->id());
+    auto ref = ResolveClipHandle(repo_, request->id(), "id");
+    if (!ref.ok()) return ToGrpcStatus(ref.status());
+    auto stored = repo_.GetClip(ref->id);
     if (!stored.ok()) return ToGrpcStatus(stored.status());
     ToProto(stored->info, response->mutable_clip());
-    if (request->include_signature()) ToProto(stored->signature, response->mutable_signature());
+    if (request->include_signature()) {
+      ToProto(stored->signature, response->mutable_signature());
+      // The character's height is measured on the pose, not stored with the signature.
+      auto data = repo_.GetClipData(ref->id);
+      if (!data.ok()) return ToGrpcStatus(data.status());
+      response->mutable_signature()->set_character_height(CharacterHeight(*data));
+    }
     return grpc::Status::OK;
   });
 }
@@ -87,7 +101,24 @@ grpc::Status MotionDbService::ListClips(Ctx* ctx, const v1::ListClipsRequest* re
 grpc::Status MotionDbService::DeleteClip(Ctx* ctx, const v1::DeleteClipRequest* request,
                                          v1::DeleteClipResponse*) {
   return Call("DeleteClip", ctx, [&]() -> grpc::Status {
-    Status deleted = repo_.DeleteClip(request->id());
+    auto ref = ResolveClipHandle(repo_, request->id(), "id");
+    if (!ref.ok()) return ToGrpcStatus(ref.status());
+    if (!request->force()) {
+      auto children = repo_.FindChildClips(ref->id, kMaxListedCandidates + 1);
+      if (!children.ok()) return ToGrpcStatus(children.status());
+      if (!children->empty()) {
+        std::string list;
+        const std::size_t shown = std::min<std::size_t>(children->size(), kMaxListedCandidates);
+        for (std::size_t i = 0; i < shown; ++i) {
+          list += (i ? ", " : "") + ShortId((*children)[i].id) + " (" + (*children)[i].name + ")";
+        }
+        if (children->size() > shown) list += ", and more";
+        return GrpcError(grpc::StatusCode::FAILED_PRECONDITION,
+                         "clip " + ShortId(ref->id) + " is a parent of stored blends: " + list +
+                             "; delete with force to delete it anyway (the blends are kept)");
+      }
+    }
+    Status deleted = repo_.DeleteClip(ref->id);
     if (deleted.ok()) ranking_.Invalidate();
     return ToGrpcStatus(deleted);
   });
@@ -99,7 +130,9 @@ grpc::Status MotionDbService::DownloadClip(Ctx* ctx, const v1::DownloadClipReque
     if (request->chunk_bytes() < 0) {
       return GrpcError(grpc::StatusCode::INVALID_ARGUMENT, "chunk_bytes must be >= 0");
     }
-    auto stored = repo_.GetClip(request->id());
+    auto ref = ResolveClipHandle(repo_, request->id(), "id");
+    if (!ref.ok()) return ToGrpcStatus(ref.status());
+    auto stored = repo_.GetClip(ref->id);
     if (!stored.ok()) return ToGrpcStatus(stored.status());
     std::int64_t chunk = request->chunk_bytes() > 0 ? request->chunk_bytes() : kDefaultChunkBytes;
     chunk = std::min(chunk, limits_.max_message_bytes - kMessageOverheadBytes);
@@ -109,7 +142,7 @@ grpc::Status MotionDbService::DownloadClip(Ctx* ctx, const v1::DownloadClipReque
     bool first = true;
     while (first || offset < size) {
       if (ctx->IsCancelled()) return Cancelled(ctx);
-      auto part = repo_.ReadClipSource(request->id(), offset, chunk);
+      auto part = repo_.ReadClipSource(ref->id, offset, chunk);
       if (!part.ok()) return ToGrpcStatus(part.status());
       if (part->empty() && offset < size) {
         return GrpcError(grpc::StatusCode::INTERNAL, "stored source shorter than its size");

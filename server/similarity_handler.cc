@@ -7,6 +7,7 @@
 
 #include "engine/ranking.h"
 #include "engine/similarity.h"
+#include "server/clip_handle.h"
 #include "server/service_support.h"
 
 namespace motiondb::server {
@@ -248,9 +249,12 @@ grpc::Status MotionDbService::FindSimilar(Ctx* ctx, const v1::FindSimilarRequest
     std::optional<Signature> query;
     std::string query_id;
     switch (request->query_case()) {
-      case v1::FindSimilarRequest::kClipId:
-        query_id = request->clip_id();
-        break;  // read below: from the candidate index's memory when it holds the clip
+      case v1::FindSimilarRequest::kClipId: {
+        auto ref = ResolveClipHandle(repo_, request->clip_id(), "clip_id");
+        if (!ref.ok()) return ToGrpcStatus(ref.status());
+        query_id = std::move(ref->id);
+        break;
+      }  // read below: from the candidate index's memory when it holds the clip
       case v1::FindSimilarRequest::kBvh: {
         auto clip = ReadBvh(request->bvh(), ReaderLimits());
         if (!clip.ok()) return ToGrpcStatus(clip.status());

@@ -247,4 +247,20 @@ Result<PreparedClip> PrepareClip(const NewClip& in,
   return p;
 }
 
+Status ValidateClipIdPrefix(std::string_view prefix) {
+  const bool hex = std::all_of(prefix.begin(), prefix.end(), [](char c) {
+    return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f');
+  });
+  if (prefix.empty() || prefix.size() > 64 || !hex) {
+    return InvalidArgument("clip id prefix must be 1 to 64 lowercase hex digits, got \"" +
+                           std::string(prefix.substr(0, 80)) + "\"");
+  }
+  return Status::Ok();
+}
+
+Status ValidateLookupLimit(int limit) {
+  if (limit < 1) return InvalidArgument("lookup limit must be >= 1");
+  return Status::Ok();
+}
+
 }  // namespace motiondb

@@ -109,4 +109,9 @@ struct PreparedClip {
 Result<PreparedClip> PrepareClip(const NewClip& in,
                                  const std::function<bool(const std::string&)>& encode_source);
 
+// A clip id prefix for Repository::FindClipsByIdPrefix: 1..64 lowercase hex digits.
+Status ValidateClipIdPrefix(std::string_view prefix);
+// A row limit of the handle lookups: >= 1.
+Status ValidateLookupLimit(int limit);
+
 }  // namespace motiondb

@@ -165,8 +165,15 @@ class PostgresRepositoryImpl final : public Repository {
       std::span<const std::string> ids, const SignatureSettings& settings) override;
   Result<std::vector<PaperCandidate>> FindPaperSimilarTop(const Signature& query, MajorMatch match,
                                                           int limit) override;
+  // Clip handles (defined at the end of the file).
+  Result<std::vector<ClipRef>> FindClipsByIdPrefix(std::string_view id_prefix, int limit) override;
+  Result<std::vector<ClipRef>> FindClipsByName(std::string_view name, int limit) override;
+  Result<std::vector<ClipRef>> FindChildClips(std::string_view parent_id, int limit) override;
 
  private:
+  // Runs `sql` with `params` and collects its (id, name) rows.
+  Result<std::vector<ClipRef>> QueryRefs(const std::string& sql, const PgParams& params);
+
   // A connection borrowed from the pool for one call; returned on destruction.
   class Lease {
    public:
@@ -1035,6 +1042,48 @@ Result<std::vector<PaperCandidate>> PostgresRepositoryImpl::FindPaperSimilarTop(
   }
   q->Finish(out);
   return out;
+}
+
+// --- Clip handles.
+
+Result<std::vector<ClipRef>> PostgresRepositoryImpl::QueryRefs(const std::string& sql,
+                                                               const PgParams& params) {
+  Result<std::unique_ptr<Lease>> lease = Acquire();
+  if (!lease.ok()) return lease.status();
+  Result<PgResult> r = (*lease)->db().Exec(sql, params);
+  if (!r.ok()) return r.status();
+  std::vector<ClipRef> out;
+  for (int i = 0; i < r->rows(); ++i) out.push_back({r->String(i, 0), r->String(i, 1)});
+  return out;
+}
+
+Result<std::vector<ClipRef>> PostgresRepositoryImpl::FindClipsByIdPrefix(std::string_view id_prefix,
+                                                                         int limit) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipIdPrefix(id_prefix));
+  MOTIONDB_RETURN_IF_ERROR(ValidateLookupLimit(limit));
+  // Every id is lowercase hex (COLLATE "C"), so [prefix, prefix || 'g') is exactly the ids
+  // with that prefix, a range of the primary key.
+  const std::string end = std::string(id_prefix) + "g";
+  return QueryRefs("SELECT id, name FROM clips WHERE id >= $1 AND id < $2 ORDER BY id LIMIT $3",
+                   PgParams().Text(id_prefix).Text(end).Int8(limit));
+}
+
+Result<std::vector<ClipRef>> PostgresRepositoryImpl::FindClipsByName(std::string_view name,
+                                                                     int limit) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateLookupLimit(limit));
+  return QueryRefs("SELECT id, name FROM clips WHERE name = $1 ORDER BY id LIMIT $2",
+                   PgParams().Bytea(name).Int8(limit));
+}
+
+Result<std::vector<ClipRef>> PostgresRepositoryImpl::FindChildClips(std::string_view parent_id,
+                                                                    int limit) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(parent_id));
+  MOTIONDB_RETURN_IF_ERROR(ValidateLookupLimit(limit));
+  // parent_ids is the ids joined by ','; a whole 64-digit id inside it is one of the parents.
+  return QueryRefs(
+      "SELECT id, name FROM clips WHERE parent_ids IS NOT NULL AND "
+      "strpos(parent_ids, $1) > 0 ORDER BY id LIMIT $2",
+      PgParams().Text(parent_id).Int8(limit));
 }
 
 }  // namespace

@@ -178,6 +178,13 @@ struct StoredSkeleton {
   JointMapping mapping;
 };
 
+// A clip's id and name, for naming clips by handle (server/clip_handle.h).
+struct ClipRef {
+  std::string id;
+  std::string name;
+  bool operator==(const ClipRef&) const = default;
+};
+
 struct RepositoryStats {
   std::int64_t clips = 0;
   std::int64_t total_frames = 0;
@@ -312,6 +319,18 @@ class Repository {
   // generation g is current as long as Generation() still returns g. Backends whose only
   // writer is this process may return a constant (0): the caller's own invalidation suffices.
   virtual Result<std::int64_t> Generation() { return std::int64_t{0}; }
+
+  // --- For naming clips by handle (server/clip_handle.h) and for the parents of stored blends.
+
+  // Up to `limit` (>= 1) clips whose id starts with `id_prefix` (1..64 lowercase hex digits,
+  // else kInvalidArgument), ordered by id. Reads the id index, not the table.
+  virtual Result<std::vector<ClipRef>> FindClipsByIdPrefix(std::string_view id_prefix,
+                                                           int limit) = 0;
+  // Up to `limit` (>= 1) clips whose name equals `name` byte for byte, ordered by id.
+  virtual Result<std::vector<ClipRef>> FindClipsByName(std::string_view name, int limit) = 0;
+  // Up to `limit` (>= 1) clips whose provenance lists `parent_id` (64 lowercase hex digits,
+  // else kInvalidArgument) among its parents, ordered by id. Scans the stored blends' rows.
+  virtual Result<std::vector<ClipRef>> FindChildClips(std::string_view parent_id, int limit) = 0;
 
  protected:
   Repository() = default;

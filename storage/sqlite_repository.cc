@@ -7,6 +7,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <deque>
+#include <initializer_list>
 #include <mutex>
 
 #include "storage/byte_io.h"
@@ -184,6 +185,13 @@ class SqliteRepositoryImpl final : public Repository {
   std::string path_;  // set once by Open
   // Copy support (defined at the end of the file).
   Result<std::vector<Signature>> GetClipSignatures(std::string_view id) override;
+  // Clip handles (defined at the end of the file).
+  Result<std::vector<ClipRef>> FindClipsByIdPrefix(std::string_view id_prefix, int limit) override;
+  Result<std::vector<ClipRef>> FindClipsByName(std::string_view name, int limit) override;
+  Result<std::vector<ClipRef>> FindChildClips(std::string_view parent_id, int limit) override;
+  // Runs `sql` on a reader, binding `texts` to ?1.. and `limit` after them; (id, name) rows.
+  Result<std::vector<ClipRef>> QueryRefs(const char* sql,
+                                         std::initializer_list<std::string_view> texts, int limit);
 
  private:
   // A reader connection borrowed from the pool for one call; returned on destruction.
@@ -1228,6 +1236,56 @@ Result<std::vector<Signature>> SqliteRepositoryImpl::GetClipSignatures(std::stri
   }
   if (out.empty()) return NotFound("no clip with id " + std::string(id));
   return out;
+}
+
+// --- Clip handles.
+
+Result<std::vector<ClipRef>> SqliteRepositoryImpl::QueryRefs(
+    const char* sql, std::initializer_list<std::string_view> texts, int limit) {
+  Lease lease = Acquire();
+  Result<CachedStatement> st_lease = lease.db().Cached(sql);
+  if (!st_lease.ok()) return st_lease.status();
+  Statement& st = **st_lease;
+  int at = 1;
+  for (std::string_view t : texts) st.BindText(at++, t);
+  st.BindInt(at, limit);
+  std::vector<ClipRef> out;
+  for (;;) {
+    Result<bool> row = st.Step();
+    if (!row.ok()) return row.status();
+    if (!*row) break;
+    out.push_back({std::string(st.Text(0)), std::string(st.Text(1))});
+  }
+  return out;
+}
+
+Result<std::vector<ClipRef>> SqliteRepositoryImpl::FindClipsByIdPrefix(std::string_view id_prefix,
+                                                                       int limit) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipIdPrefix(id_prefix));
+  MOTIONDB_RETURN_IF_ERROR(ValidateLookupLimit(limit));
+  // Every id is lowercase hex, so [prefix, prefix + "g") is exactly the ids with that prefix.
+  const std::string end = std::string(id_prefix) + "g";
+  return QueryRefs("SELECT id, name FROM clips WHERE id >= ?1 AND id < ?2 ORDER BY id LIMIT ?3",
+                   {id_prefix, end}, limit);
+}
+
+Result<std::vector<ClipRef>> SqliteRepositoryImpl::FindClipsByName(std::string_view name,
+                                                                   int limit) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateLookupLimit(limit));
+  return QueryRefs("SELECT id, name FROM clips WHERE name = ?1 ORDER BY id LIMIT ?2", {name},
+                   limit);
+}
+
+Result<std::vector<ClipRef>> SqliteRepositoryImpl::FindChildClips(std::string_view parent_id,
+                                                                  int limit) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(parent_id));
+  MOTIONDB_RETURN_IF_ERROR(ValidateLookupLimit(limit));
+  // parent_ids is the ids joined by ','; an id is 64 hex digits, so a substring match of a
+  // whole id is a match of one of the parents.
+  return QueryRefs(
+      "SELECT id, name FROM clips WHERE parent_ids IS NOT NULL AND "
+      "instr(parent_ids, ?1) > 0 ORDER BY id LIMIT ?2",
+      {parent_id}, limit);
 }
 
 }  // namespace

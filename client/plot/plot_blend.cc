@@ -94,19 +94,56 @@ Result<BlendPlotInfo> PlotBlend(const Clip& a, const Clip& b, const BlendOptions
                              "' (it has: " + (have.empty() ? "none" : have) + ")");
     }
   } else {
-    // Default: the joint whose channel jumps most at a plain cut (where the blend matters).
+    // Default: the joint whose pose jumps most at a plain cut (where the blend matters),
+    // measured as a rotation (the angle between A's local rotation at cut_a and B's at cut_b),
+    // so Euler artefacts near gimbal lock do not choose it; with --channel, the channel's own
+    // jump. Then, of its rotation channels, the one that jumps most, unless the middle angle
+    // is near +-90 degrees in A or B (gimbal lock: the outer two angles swing without the
+    // rotation doing so): then the middle one.
     double best = -1;
     for (std::size_t j = 0; j < sk.joints.size(); ++j) {
       const int col = pick_channel(static_cast<int>(j));
       if (col < 0) continue;
       const Joint& jt = sk.joints[j];
-      const double d = b.motion.at(blend.cut_b, col) - a.motion.at(blend.cut_a, col);
-      const double jump =
-          std::abs(IsRotation(jt.channels[col - jt.first_channel]) ? WrapDegrees(d) : d);
+      double jump = 0;
+      if (!o.channel.empty() || !IsRotation(jt.channels[col - jt.first_channel])) {
+        const double d = b.motion.at(blend.cut_b, col) - a.motion.at(blend.cut_a, col);
+        jump = std::abs(IsRotation(jt.channels[col - jt.first_channel]) ? WrapDegrees(d) : d);
+      } else {
+        const Quat qa = JointRotation(sk, static_cast<int>(j), a.motion.frame(blend.cut_a));
+        const Quat qb = JointRotation(sk, static_cast<int>(j), b.motion.frame(blend.cut_b));
+        const Vec3 w = RotationVectorDegrees(Multiply(qb, Conjugate(qa)));
+        jump = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+      }
       if (jump > best) {
         best = jump;
         joint = static_cast<int>(j);
         column = col;
+      }
+    }
+    if (joint >= 0 && o.channel.empty()) {
+      const Joint& jt = sk.joints[joint];
+      std::vector<int> rot;  // columns of the rotation channels, in order
+      for (std::size_t c = 0; c < jt.channels.size(); ++c) {
+        if (IsRotation(jt.channels[c])) rot.push_back(jt.first_channel + static_cast<int>(c));
+      }
+      if (rot.size() == 3) {
+        auto near_lock = [&](const Motion& m, int frame) {
+          return std::abs(std::abs(WrapDegrees(m.at(frame, rot[1]))) - 90.0) < 20.0;
+        };
+        if (near_lock(a.motion, blend.cut_a) || near_lock(b.motion, blend.cut_b)) {
+          column = rot[1];
+        } else {
+          double biggest = -1;
+          for (int col : rot) {
+            const double d = std::abs(
+                WrapDegrees(b.motion.at(blend.cut_b, col) - a.motion.at(blend.cut_a, col)));
+            if (d > biggest) {
+              biggest = d;
+              column = col;
+            }
+          }
+        }
       }
     }
     if (joint < 0) {

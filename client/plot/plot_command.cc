@@ -47,7 +47,8 @@ int Fail(const std::string& message) {
   return 2;
 }
 
-// Reads src as a BVH file when it exists, else downloads the stored clip of that id.
+// Reads src as a BVH file when it exists, else downloads the stored clip it names (a handle:
+// id, id prefix or name).
 // Returns 0 and fills *clip and *name, or the exit code after printing the error.
 int LoadClip(const std::string& src, const GlobalOptions& global, Clip* clip, std::string* name) {
   std::error_code ec;
@@ -61,15 +62,17 @@ int LoadClip(const std::string& src, const GlobalOptions& global, Clip* clip, st
     *name = std::filesystem::path(src).filename().string();
     return 0;
   }
-  // Not a file: a clip id. A path-looking argument is a missing file, not an id.
-  if (src.empty() || src.find('/') != std::string::npos || src.ends_with(".bvh") ||
-      src.ends_with(".BVH")) {
-    return Fail(src + ": no such file (and not a stored clip id)");
+  // Not a file: a stored clip's handle. A path-looking argument is a missing file.
+  if (src.empty() || src.find('/') != std::string::npos) {
+    return Fail(src + ": no such file (and not a stored clip's id or name)");
   }
   auto stub = MakeStub(global);
   std::string bytes;
   v1::ClipInfo info;
   grpc::Status st = DownloadClip(*stub, src, &bytes, &info);
+  if (!st.ok() && st.error_code() == grpc::StatusCode::NOT_FOUND) {
+    return Fail(src + ": no such file, and " + st.error_message());
+  }
   if (!st.ok()) return ReportRpcError(st, global);
   auto read = ReadBvh(bytes);
   if (!read.ok()) return Fail("clip " + src + ": " + read.status().ToString());

@@ -77,8 +77,16 @@ Status PlotEnergy(const Signature& s, const EnergyPlotOptions& o, const std::str
     cairo_line_to(cr, x1 - 3, yb);
     cairo_line_to(cr, x1 - 3, yb + 6);
     cairo_stroke(cr);
-    canvas.Text("major group (" + std::to_string(major_count) + ")", (x0 + x1) / 2, yb + 4, 12, 0.5,
-                0, true);
+    // The label centred over the group, but kept inside the plot: over one or two bars at the
+    // left edge it would otherwise run across the y axis and its tick labels.
+    const std::string label = "major group (" + std::to_string(major_count) + ")";
+    cairo_text_extents_t ext;
+    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+    cairo_set_font_size(cr, 12);
+    cairo_text_extents(cr, label.c_str(), &ext);
+    const double half = ext.x_advance / 2 + 6;
+    const double cx = std::clamp((x0 + x1) / 2, f.left + half, f.left + f.width - half);
+    canvas.Text(label, cx, yb + 10, 12, 0.5, 0, true);
   }
 
   // Cluster boundaries: where a joint's energy would leave its cluster (the edit limits).

@@ -22,12 +22,43 @@ Result<SkeletonPlotInfo> PlotSkeleton(const Clip& clip, const SkeletonPlotOption
   }
   const WorldPose pose = ComputeWorldPose(clip, o.frame);
 
-  // View axes: front shows (right, up), side shows (depth, up). Y up: right = X, depth = Z.
-  // Z up: right = X, depth = -Y (a right-handed turn of the Y-up case).
+  // View axes, in the character's own frame: front shows (lateral, up), side shows
+  // (forward, up). lateral is the moving root's rest X axis as the pose turns it, laid on the
+  // floor; forward = lateral x up (Y up: +Z at rest; Z up: -Y). A character walking in any
+  // direction is thus drawn from its front and its side, not along fixed world axes.
   const int up = o.up_axis;
-  auto right = [&](const Vec3& p) { return p[0]; };
-  auto depth = [&](const Vec3& p) { return up == 1 ? p[2] : -p[1]; };
+  const int moving_root = std::max(0, MovingRootJoint(clip));
+  Vec3 lateral = Rotate(pose.joint_rotations[moving_root], Vec3{1, 0, 0});
+  lateral[up] = 0;
+  double lateral_len =
+      std::sqrt(lateral[0] * lateral[0] + lateral[1] * lateral[1] + lateral[2] * lateral[2]);
+  if (lateral_len < 0.2) {  // the root's X points (nearly) up: fall back to world X
+    lateral = {1, 0, 0};
+    lateral_len = 1;
+  }
+  for (double& v : lateral) v /= lateral_len;
+  Vec3 up_dir{0, 0, 0};
+  up_dir[up] = 1;
+  const Vec3 forward{lateral[1] * up_dir[2] - lateral[2] * up_dir[1],
+                     lateral[2] * up_dir[0] - lateral[0] * up_dir[2],
+                     lateral[0] * up_dir[1] - lateral[1] * up_dir[0]};
+  auto dot = [](const Vec3& p, const Vec3& d) { return p[0] * d[0] + p[1] * d[1] + p[2] * d[2]; };
+  auto right = [&](const Vec3& p) { return dot(p, lateral); };
+  auto depth = [&](const Vec3& p) { return dot(p, forward); };
   auto height = [&](const Vec3& p) { return p[up]; };
+  // A root that never moves while the body does (Bandai's joint_Root, constant at the origin
+  // while the clip walks away) is left out of the view: drawn, it would shrink the body to a
+  // corner. Listed in the subtitle.
+  std::vector<bool> shown(sk.joints.size(), true);
+  std::string hidden;
+  for (std::size_t j = 0; j < sk.joints.size(); ++j) {
+    if (sk.joints[j].parent >= 0 || static_cast<int>(j) == moving_root) continue;
+    bool has_children = false;
+    for (const Joint& other : sk.joints) has_children = has_children || other.parent == int(j);
+    if (!has_children) continue;
+    shown[j] = false;
+    hidden += (hidden.empty() ? "" : ", ") + sk.joints[j].name;
+  }
 
   // End Site positions in kinematics.h's order: joint order, then file order.
   std::vector<std::pair<int, Vec3>> ends;  // (parent joint, position)
@@ -47,7 +78,9 @@ Result<SkeletonPlotInfo> PlotSkeleton(const Clip& clip, const SkeletonPlotOption
     d0 = std::min(d0, depth(p)), d1 = std::max(d1, depth(p));
     h0 = std::min(h0, height(p)), h1 = std::max(h1, height(p));
   };
-  for (const Vec3& p : pose.joint_positions) extend(p);
+  for (std::size_t j = 0; j < sk.joints.size(); ++j) {
+    if (shown[j]) extend(pose.joint_positions[j]);
+  }
   for (const auto& [j, p] : ends) extend(p);
   const double span_h = std::max(h1 - h0, 1e-9);
   const double span_r = std::max(r1 - r0, 1e-9);
@@ -83,11 +116,11 @@ Result<SkeletonPlotInfo> PlotSkeleton(const Clip& clip, const SkeletonPlotOption
   std::snprintf(sub, sizeof sub, "frame %d of %d (t = %.3f s), %zu joints, %s up, orthographic",
                 o.frame, clip.motion.frames, o.frame * clip.motion.frame_time, sk.joints.size(),
                 up == 1 ? "Y" : "Z");
-  canvas.Text(sub, side_margin, 34, 12);
+  canvas.Text(sub + (hidden.empty() ? std::string() : "; static root " + hidden + " not drawn"),
+              side_margin, 34, 12);
 
   const double ground = cy - (h0 - (h0 + h1) / 2) * scale;
-  const char* view_names[2] = {up == 1 ? "front (X right, Y up)" : "front (X right, Z up)",
-                               up == 1 ? "side (Z right, Y up)" : "side (-Y right, Z up)"};
+  const char* view_names[2] = {"front (facing the character)", "side (the character facing right)"};
   const double panel_left[2] = {left_front, left_side};
   for (int v = 0; v < 2; ++v) {
     canvas.SetColor({0.97, 0.97, 0.97});
@@ -125,7 +158,7 @@ Result<SkeletonPlotInfo> PlotSkeleton(const Clip& clip, const SkeletonPlotOption
     canvas.SetColor({0.25, 0.25, 0.25});
     for (std::size_t j = 0; j < sk.joints.size(); ++j) {
       const int parent = sk.joints[j].parent;
-      if (parent < 0) continue;
+      if (parent < 0 || !shown[parent] || !shown[j]) continue;
       const auto a = px(pose.joint_positions[parent]);
       const auto b = px(pose.joint_positions[j]);
       cairo_move_to(cr, a[0], a[1]);
@@ -144,7 +177,7 @@ Result<SkeletonPlotInfo> PlotSkeleton(const Clip& clip, const SkeletonPlotOption
     // Roots last, so a child at the root's position does not hide it.
     for (std::size_t idx = 0; idx < 2 * sk.joints.size(); ++idx) {
       const std::size_t j = idx % sk.joints.size();
-      if ((sk.joints[j].parent < 0) != (idx >= sk.joints.size())) continue;
+      if ((sk.joints[j].parent < 0) != (idx >= sk.joints.size()) || !shown[j]) continue;
       const auto c = px(pose.joint_positions[j]);
       canvas.SetColor(sk.joints[j].parent < 0 ? kPalette[0] : kPalette[1]);
       cairo_arc(cr, c[0], c[1], sk.joints[j].parent < 0 ? 5 : 3.5, 0, 2 * M_PI);
@@ -153,6 +186,7 @@ Result<SkeletonPlotInfo> PlotSkeleton(const Clip& clip, const SkeletonPlotOption
     if (o.labels) {
       canvas.SetColor({0.1, 0.1, 0.1});
       for (std::size_t j = 0; j < sk.joints.size(); ++j) {
+        if (!shown[j]) continue;
         const auto c = px(pose.joint_positions[j]);
         canvas.Text(sk.joints[j].name, c[0] + 5, c[1] - 2, 8, 0, 1);
       }

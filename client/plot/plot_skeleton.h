@@ -1,9 +1,11 @@
 // The skeleton plot: one frame's pose from forward kinematics (engine/kinematics.h), drawn as
-// two orthographic views side by side, front (horizontal = X, looking along -Z) and side
-// (horizontal = Z, looking along +X), the up axis vertical. Bones are lines from each joint to
-// its parent and to its End Sites, joints are dots (the roots in kPalette[0], the others in
-// kPalette[1]), names optional. Both views share one scale (the pose's bounding box fitted to
-// a panel), so lengths compare between them; a ground line marks the lowest point.
+// two orthographic views side by side in the character's own frame: front (horizontal = the
+// moving root's lateral axis, i.e. its rest X turned by the pose, looking at the character's
+// front) and side (horizontal = its facing), the up axis vertical. A root that never moves
+// while the body does (Bandai's joint_Root at the origin) is not drawn. Bones are lines from each
+// joint to its parent and to its End Sites, joints are dots (the roots in kPalette[0], the others
+// in kPalette[1]), names optional. Both views share one scale (the pose's bounding box fitted to a
+// panel), so lengths compare between them; a ground line marks the lowest point.
 #pragma once
 
 #include <array>

@@ -422,21 +422,21 @@ TEST(BlendTest, IncompatibleClipsAreRefusedNamingTheFirstDifference) {
          c.skeleton.channel_count = 14;
        },
        "clips differ: joint 2 'Spine': channels"},
-      {"offset", [](Clip& c) { c.skeleton.joints[2].offset[1] = 0.5; },
-       "clips differ: joint 2 'Spine': OFFSET (15 0 0) vs (15 0.5 0)"},
       {"end site count", [](Clip& c) { c.skeleton.joints[2].end_sites.clear(); },
        "clips differ: joint 2 'Spine': 1 End Site(s) vs 0"},
-      {"end site offset",
-       [](Clip& c) {
-         c.skeleton.joints[2].end_sites[0] = {12, 0, 0};
-       },
-       "clips differ: joint 2 'Spine': End Site OFFSET (10 0 0) vs (12 0 0)"},
       {"frame time", [](Clip& c) { c.motion.frame_time = 0.00833333; },
        "clips differ: frame time 0.0333333 vs 0.00833333"},
       {"frame time 1e-6 apart", [](Clip& c) { c.motion.frame_time = kDt * (1 + 1e-6); },
        "clips differ: frame time"},
-      // Compatible: offsets within the tolerance, offsets under position channels (they never
-      // reach the pose), frame times within 1e-9 relative.
+      // Compatible: other bone lengths (OFFSETs, End Site OFFSETs: A's are output and the
+      // difference is reported, BlendTest.OffsetDifferencesAreReported), offsets under position
+      // channels (they never reach the pose), frame times within 1e-9 relative.
+      {"offset", [](Clip& c) { c.skeleton.joints[2].offset[1] = 0.5; }, ""},
+      {"end site offset",
+       [](Clip& c) {
+         c.skeleton.joints[2].end_sites[0] = {12, 0, 0};
+       },
+       ""},
       {"offset within tolerance", [](Clip& c) { c.skeleton.joints[2].offset[0] = 15 + 1e-5; }, ""},
       {"offset replaced by channels",
        [](Clip& c) {
@@ -461,6 +461,52 @@ TEST(BlendTest, IncompatibleClipsAreRefusedNamingTheFirstDifference) {
     EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition) << c.what;
     EXPECT_NE(r.status().message().find(c.message), std::string::npos)
         << c.what << ": " << r.status().message();
+  }
+}
+
+TEST(BlendTest, OffsetDifferencesAreReported) {
+  const Skeleton s = ThreeJointSkeleton();
+  const Clip a = MakeClip(s, 40, CurveA);
+  struct Case {
+    const char* what;
+    std::function<void(Clip&)> change;
+    double largest;
+    const char* joint;
+    bool end_site;
+  };
+  const Case cases[] = {
+      {"same skeleton", [](Clip&) {}, 0, "", false},
+      {"within tolerance", [](Clip& c) { c.skeleton.joints[2].offset[0] = 15 + 1e-5; }, 0, "",
+       false},
+      {"under position channels",
+       [](Clip& c) {
+         c.skeleton.joints[1].offset = {4, 93, -3};
+       },
+       0, "", false},
+      {"bone offset", [](Clip& c) { c.skeleton.joints[2].offset[1] = 0.5; }, 0.5, "Spine", false},
+      {"end site",
+       [](Clip& c) {
+         c.skeleton.joints[2].end_sites[0] = {12, 0, 0};
+       },
+       2, "Spine", true},
+      {"the largest of two",
+       [](Clip& c) {
+         c.skeleton.joints[2].offset[1] = 0.5;
+         c.skeleton.joints[2].end_sites[0] = {7, 0, 0};
+       },
+       3, "Spine", true},
+  };
+  for (const Case& c : cases) {
+    Clip b = MakeClip(s, 40, CurveB);
+    c.change(b);
+    auto r = Blend(a, b, Options(20, 5, 5, 5, true));
+    ASSERT_TRUE(r.ok()) << c.what << ": " << r.status().ToString();
+    EXPECT_NEAR(r->offsets.largest, c.largest, 1e-12) << c.what;
+    EXPECT_EQ(r->offsets.joint, c.joint) << c.what;
+    EXPECT_EQ(r->offsets.end_site, c.end_site) << c.what;
+    // The output carries A's hierarchy.
+    EXPECT_EQ(r->clip.skeleton.joints[2].offset, a.skeleton.joints[2].offset) << c.what;
+    EXPECT_EQ(r->clip.skeleton.joints[2].end_sites, a.skeleton.joints[2].end_sites) << c.what;
   }
 }
 
@@ -584,9 +630,10 @@ TEST(BlendCorpusTest, WalkToRunOnTheSameSkeleton) {
   }
 }
 
-TEST(BlendCorpusTest, DifferentActorsAreRefused) {
+TEST(BlendCorpusTest, OneRigWithOtherBoneLengthsBlendsAndOtherRigsAreRefused) {
   MOTIONDB_REQUIRE_CORPUS();
-  // walk_normal and run_normal come from different skeletons (End Site offsets differ).
+  // walk_normal and run_normal share one rig but not its End Site offsets (Head: (0 0 0) vs
+  // (10 0 0)): blended with A's hierarchy, the difference reported.
   auto walk = ReadBvhFile(Bandai("walk_normal"));
   auto run = ReadBvhFile(Bandai("run_normal"));
   ASSERT_TRUE(walk.ok() && run.ok());
@@ -594,10 +641,10 @@ TEST(BlendCorpusTest, DifferentActorsAreRefused) {
   o.cut_a = 50;
   o.cut_b = 10;
   auto r = Blend(*walk, *run, o);
-  ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition);
-  EXPECT_NE(r.status().message().find("End Site OFFSET"), std::string::npos)
-      << r.status().message();
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_GT(r->offsets.largest, 0);
+  EXPECT_FALSE(r->offsets.joint.empty());
+  EXPECT_EQ(r->clip.skeleton.joints.size(), walk->skeleton.joints.size());
   // Another skeleton and frame rate altogether.
   auto cmu = ReadBvhFile(testing::CorpusDir() / "variety/cmu31_dme_example_crlf_120fps.bvh");
   ASSERT_TRUE(cmu.ok());

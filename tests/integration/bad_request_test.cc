@@ -177,10 +177,10 @@ TEST_F(BadRequest, BlendMatrix) {
        [&] { return Blend([&](auto& r) { r.set_clip_a_id(kUnknownId); }); }},
       {"unknown clip B", C::NOT_FOUND, "clip_b: no clip with id " + kUnknownId,
        [&] { return Blend([&](auto& r) { r.set_clip_b_id(kUnknownId); }); }},
-      {"empty clip A id", C::INVALID_ARGUMENT, "clip_a: clip id must be 64 lowercase hex digits",
+      {"empty clip A handle", C::INVALID_ARGUMENT, "clip_a_id: a clip handle is required",
        [&] { return Blend([](auto& r) { r.set_clip_a_id(""); }); }},
-      {"malformed clip B id", C::INVALID_ARGUMENT,
-       "clip_b: clip id must be 64 lowercase hex digits",
+      {"clip B handle naming nothing", C::NOT_FOUND,
+       "clip_b_id: no clip has the name or id prefix \"GGGG",
        [&] { return Blend([&](auto& r) { r.set_clip_b_id(std::string(64, 'G')); }); }},
       {"store with a NUL in the name", C::INVALID_ARGUMENT,
        "clip name must be 1-1024 bytes without NUL",
@@ -207,7 +207,7 @@ TEST_F(BadRequest, SimilarListGetDeleteDownloadMatrix) {
        [&] { return Similar([](auto& r) { r.clear_clip_id(); }); }},
       {"similar: unknown id", C::NOT_FOUND, "no clip with id " + kUnknownId,
        [&] { return Similar([](auto& r) { r.set_clip_id(kUnknownId); }); }},
-      {"similar: empty id", C::INVALID_ARGUMENT, "clip id must be 64 lowercase hex digits",
+      {"similar: empty id", C::INVALID_ARGUMENT, "clip_id: a clip handle is required",
        [&] { return Similar([](auto& r) { r.set_clip_id(""); }); }},
       {"similar: limit huge", C::INVALID_ARGUMENT, "limit must be 1..1000",
        [&] { return Similar([](auto& r) { r.set_limit(INT_MAX); }); }},
@@ -274,8 +274,7 @@ TEST_F(BadRequest, SimilarListGetDeleteDownloadMatrix) {
          v1::GetClipResponse resp;
          return rpc_->stub().GetClip(&ctx, req, &resp);
        }},
-      {"get: empty id", C::INVALID_ARGUMENT,
-       "clip id must be 64 lowercase hex digits (SHA-256), got \"\"",
+      {"get: empty id", C::INVALID_ARGUMENT, "id: a clip handle is required",
        [&] {
          grpc::ClientContext ctx;
          v1::GetClipRequest req;
@@ -290,7 +289,8 @@ TEST_F(BadRequest, SimilarListGetDeleteDownloadMatrix) {
          v1::DeleteClipResponse resp;
          return rpc_->stub().DeleteClip(&ctx, req, &resp);
        }},
-      {"delete: uppercase id", C::INVALID_ARGUMENT, "clip id must be 64 lowercase hex digits",
+      {"delete: uppercase unknown id (read as lower case)", C::NOT_FOUND,
+       "no clip with id " + std::string(64, 'a'),
        [&] {
          grpc::ClientContext ctx;
          v1::DeleteClipRequest req;

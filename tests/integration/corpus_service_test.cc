@@ -89,14 +89,18 @@ TEST(CorpusService, EndToEnd) {
   json stats = RunJson(d, {"stats"}, dir.path());
   EXPECT_EQ(stats["clips"], distinct);
 
-  json all = RunJson(d, {"list"}, dir.path());
+  json page = RunJson(d, {"list"}, dir.path());  // one page, saying more match
+  EXPECT_EQ(page["clips"].size(), 50u);
+  EXPECT_EQ(page["more"], true);
+  json all = RunJson(d, {"list", "--all"}, dir.path());
   EXPECT_EQ(all["clips"].size(), distinct);
+  EXPECT_EQ(all["more"], false);
   for (std::size_t i = 1; i < all["clips"].size(); ++i) {
     EXPECT_LE(all["clips"][i - 1]["name"].get<std::string>(),
               all["clips"][i]["name"].get<std::string>());
   }
   EXPECT_EQ(RunJson(d, {"list", "--limit", "7"}, dir.path())["clips"].size(), 7u);
-  EXPECT_EQ(RunJson(d, {"list", "--tag", "set=labelled"}, dir.path())["clips"].size(),
+  EXPECT_EQ(RunJson(d, {"list", "--all", "--tag", "set=labelled"}, dir.path())["clips"].size(),
             labelled.size());
   json walks = RunJson(d, {"list", "--name-prefix", "dataset-1_walk_"}, dir.path());
   EXPECT_EQ(walks["clips"].size(), 15u);
@@ -192,18 +196,24 @@ TEST(CorpusService, EndToEnd) {
     EXPECT_TRUE(ReadFile(out) == ReadFile(p)) << p;
   }
 
-  // delete one; restart on the same database; everything else is still there.
-  CliResult del = RunCli(d.address(), {"delete", run_id}, dir.path());
+  // delete one; restart on the same database; everything else is still there. run is a
+  // parent of the stored blend: refused, naming it, unless --force.
+  CliResult refused = RunCli(d.address(), {"delete", run_id}, dir.path());
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_NE(refused.err.find("FAILED_PRECONDITION"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find(blend_id.substr(0, 12) + " (walk-to-run)"), std::string::npos)
+      << refused.err;
+  CliResult del = RunCli(d.address(), {"delete", "--force", run_id}, dir.path());
   ASSERT_EQ(del.exit_code, 0) << del.err;
   CliResult gone = RunCli(d.address(), {"show", run_id}, dir.path());
   EXPECT_EQ(gone.exit_code, 2);
   EXPECT_EQ(gone.err.rfind("error: NOT_FOUND: ", 0), 0u) << gone.err;
-  json before = RunJson(d, {"list"}, dir.path());
+  json before = RunJson(d, {"list", "--all"}, dir.path());
   EXPECT_EQ(before["clips"].size(), distinct);  // one deleted, one blend stored
 
   EXPECT_EQ(d.Stop(SIGTERM), 0) << d.LogText();
   ASSERT_TRUE(d.Start());
-  EXPECT_EQ(RunJson(d, {"list"}, dir.path()), before);
+  EXPECT_EQ(RunJson(d, {"list", "--all"}, dir.path()), before);
   json sim2 = RunJson(d, {"similar", walk_id, "--limit", "10"}, dir.path());
   for (const json& r : sim2["results"]) EXPECT_NE(r["id"], run_id);
   const fs::path again = dir.path() / "again.bvh";

@@ -105,7 +105,11 @@ TEST(DaemonLifecycle, BadUploadIsInvalidArgumentWithLineAndColumn) {
   CliResult show = RunCli(d.address(), {"show", std::string(64, 'f')}, dir.path());
   EXPECT_EQ(show.exit_code, 2);
   EXPECT_EQ(show.err.rfind("error: NOT_FOUND: ", 0), 0u) << show.err;
-  CliResult malformed = RunCli(d.address(), {"show", "nope"}, dir.path());
+  CliResult unknown = RunCli(d.address(), {"show", "nope"}, dir.path());
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_EQ(unknown.err.rfind("error: NOT_FOUND: id: no clip has the name or id prefix", 0), 0u)
+      << unknown.err;
+  CliResult malformed = RunCli(d.address(), {"show", ""}, dir.path());
   EXPECT_EQ(malformed.exit_code, 2);
   EXPECT_EQ(malformed.err.rfind("error: INVALID_ARGUMENT: ", 0), 0u) << malformed.err;
   EXPECT_EQ(d.Stop(), 0);

@@ -285,7 +285,11 @@ class ClientTest(unittest.TestCase):
             self.db.blend(self.ids["chain_walk.bvh"], self.ids["chain_sway.bvh"], cut_a=6,
                           cut_b=4, before=100, after=3)
         with self.assertRaises(ValueError):
-            self.db.get("not-an-id")
+            self.db.get("")
+        with self.assertRaises(ValueError):
+            self.db.get(42)
+        with self.assertRaises(motiondb.NotFound):
+            self.db.get("not-a-stored-name")
 
     def test_upload_folder_skip_errors(self):
         folder = os.path.join(workdir.name, "mixed")

@@ -316,6 +316,15 @@ class WithoutMajorRows final : public Repository {
   }
   Result<ClipPage> ListClips(const ListClipsRequest& q) override { return r_.ListClips(q); }
   Status DeleteClip(std::string_view id) override { return r_.DeleteClip(id); }
+  Result<std::vector<ClipRef>> FindClipsByIdPrefix(std::string_view p, int n) override {
+    return r_.FindClipsByIdPrefix(p, n);
+  }
+  Result<std::vector<ClipRef>> FindClipsByName(std::string_view name, int n) override {
+    return r_.FindClipsByName(name, n);
+  }
+  Result<std::vector<ClipRef>> FindChildClips(std::string_view id, int n) override {
+    return r_.FindChildClips(id, n);
+  }
   Status PutSignature(std::string_view id, const Signature& s) override {
     return r_.PutSignature(id, s);
   }

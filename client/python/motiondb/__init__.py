@@ -12,7 +12,7 @@ proto/motiondb/v1/motiondb.proto at build time; see the README section "Python c
 from .errors import (AlreadyExists, Cancelled, DeadlineExceeded, FailedPrecondition, Internal,
                      InvalidArgument, MotionDbError, NotFound, PermissionDenied,
                      ResourceExhausted, Unauthenticated, Unavailable)
-from .types import (Analysis, AnalysisSettings, BlendQuality, BlendResult, ClipInfo, Cluster,
+from .types import (Analysis, AnalysisSettings, AutoCut, BlendQuality, BlendResult, ClipInfo, Cluster,
                     EditLimit, JointSignature, MinorJoint, Provenance, Recommendation, Signature,
                     SimilarResponse, SimilarResult, Stats, UploadProgress, UploadResult)
 from .client import Client
@@ -22,7 +22,7 @@ __version__ = "0.1.0"
 __all__ = [
     "Client", "MotionDbError", "InvalidArgument", "NotFound", "AlreadyExists",
     "FailedPrecondition", "ResourceExhausted", "PermissionDenied", "Unauthenticated",
-    "Unavailable", "DeadlineExceeded", "Cancelled", "Internal", "Analysis", "AnalysisSettings",
+    "Unavailable", "DeadlineExceeded", "Cancelled", "Internal", "Analysis", "AnalysisSettings", "AutoCut",
     "BlendQuality", "BlendResult", "ClipInfo", "Cluster", "EditLimit", "JointSignature",
     "MinorJoint", "Provenance", "Recommendation", "Signature", "SimilarResponse",
     "SimilarResult", "Stats", "UploadProgress", "UploadResult",

@@ -85,6 +85,7 @@ def _signature(m):
     return t.Signature(
         version=m.version, settings=_settings(m.settings), frames=m.frames,
         frame_time=m.frame_time, height=m.height, rig=m.rig,
+        character_height=m.character_height,
         joints=[t.JointSignature(name=j.name, canonical=j.canonical, depth=j.depth,
                                  weight=j.weight, energy=j.energy, energy_x=j.energy_x,
                                  energy_y=j.energy_y, energy_z=j.energy_z, cluster=j.cluster,
@@ -107,12 +108,27 @@ def _clip(m):
                       provenance=prov)
 
 
+_MAX_HANDLE_BYTES = 1024
+
+
 def _clip_id(value, what="clip"):
-    """A clip id from an id string or anything with an .id (ClipInfo, UploadResult)."""
+    """A clip handle from a string or anything with an .id (ClipInfo, UploadResult).
+
+    A handle names a stored clip (the server resolves it, proto "Clip handles"): the full id
+    (64 lowercase hex digits), a unique id prefix of at least 6 hex digits, or the clip's exact
+    name. A malformed handle (not a string, empty, longer than 1024 bytes, or holding a NUL or
+    another control character) raises ValueError before any call; an unknown one NotFound, an
+    ambiguous one FailedPrecondition listing the candidates."""
     cid = getattr(value, "id", value)
-    if not isinstance(cid, str) or not _CLIP_ID.match(cid):
-        raise ValueError("%s must be a clip id (64 lowercase hex digits) or a ClipInfo, not %r"
-                         % (what, value))
+    if not isinstance(cid, str):
+        raise ValueError("%s must be a clip handle (an id, an id prefix of at least 6 hex "
+                         "digits, or a clip name) or a ClipInfo, not %r" % (what, value))
+    if not cid:
+        raise ValueError("%s: a clip handle must not be empty" % what)
+    if len(cid.encode("utf-8", "surrogatepass")) > _MAX_HANDLE_BYTES:
+        raise ValueError("%s: a clip handle is at most %d bytes" % (what, _MAX_HANDLE_BYTES))
+    if any(ord(c) < 0x20 or ord(c) == 0x7F for c in cid):
+        raise ValueError("%s: a clip handle must not hold control characters: %r" % (what, cid))
     return cid
 
 
@@ -233,7 +249,8 @@ class Client:
         A file gives one UploadResult; a folder gives a list of them, one per file. tags: a
         dict stored with each clip. name: the stored name (default: the file name; for a folder
         the path relative to it). settings: AnalysisSettings for the stored signature.
-        progress: called with an UploadProgress after every chunk and once per finished file.
+        progress: called with an UploadProgress once per file, when it is done (stored, or
+        refused with on_error="skip": then its .error is set).
         on_error: "raise" (default: the first failure raises its MotionDbError, with
         details["path"]) or "skip" (carry on; the failed file's UploadResult has .error).
         """
@@ -247,6 +264,9 @@ class Client:
                 files.extend(os.path.join(d, n) for n in names
                              if n.lower().endswith(pattern.lower()))
             files.sort()
+            if name is not None:
+                raise ValueError("upload: name= names a single file; %s is a folder (its clips "
+                                 "are named by their paths, and names are unique)" % root)
             results = []
             for i, path in enumerate(files):
                 rel = os.path.relpath(path, root)
@@ -266,8 +286,6 @@ class Client:
 
         def on_chunk(n):
             sent[0] += n
-            if progress:
-                progress(t.UploadProgress(path, index, count, sent[0], total))
 
         header = pb.UploadClipRequest(header=pb.UploadHeader(
             name=name, tags=dict(tags or {}), settings=_settings_pb(settings)))
@@ -279,9 +297,11 @@ class Client:
         except errors.MotionDbError as e:
             if on_error == "raise":
                 raise
+            if progress:
+                progress(t.UploadProgress(path, index, count, sent[0], total, error=e))
             return t.UploadResult(path=path, error=e)
         if progress:
-            progress(t.UploadProgress(path, index, count, sent[0], total, done=True))
+            progress(t.UploadProgress(path, index, count, sent[0], total))
         return t.UploadResult(path=path, id=resp.id, created=resp.created, clip=_clip(resp.clip))
 
     def upload_bytes(self, data, name, tags=None, settings=None, timeout=None):
@@ -346,9 +366,11 @@ class Client:
             if not token:
                 return
 
-    def delete(self, clip, timeout=None):
-        """Deletes a stored clip (NotFound if there is none)."""
-        self._call("DeleteClip", pb.DeleteClipRequest(id=_clip_id(clip)), timeout)
+    def delete(self, clip, force=False, timeout=None):
+        """Deletes a stored clip (NotFound if there is none). A clip that stored blends were
+        made from raises FailedPrecondition naming them, unless force=True (the blends are
+        kept)."""
+        self._call("DeleteClip", pb.DeleteClipRequest(id=_clip_id(clip), force=force), timeout)
 
     def download(self, clip, path=None, timeout=None):
         """A stored clip's BVH bytes, exactly as uploaded (for a stored blend, as the server
@@ -415,8 +437,9 @@ class Client:
                 timeout=None):
         """Clips like this one (SimilarResponse, iterable over SimilarResult).
 
-        clip_or_path: a stored clip (id or ClipInfo; it is left out of the results), a path to
-        a BVH file, or BVH bytes (analysed, not stored). limit: 1..1000. order:
+        clip_or_path: a stored clip (a handle: id, id prefix or name, or a ClipInfo; it is
+        left out of the results), a path to a BVH file (a pathlib.Path, or a str naming an
+        existing file), or BVH bytes (analysed, not stored). limit: 1..1000. order:
         "verdict_first" (the paper's strictly similar clips first, then by distance; the
         server's default) or "distance" (ranking distance alone). rule: "joints" (default) or
         "cardinality". settings: AnalysisSettings for a file or bytes query.
@@ -428,15 +451,15 @@ class Client:
         if isinstance(clip_or_path, (bytes, bytearray, memoryview)):
             req.bvh = bytes(clip_or_path)
         elif isinstance(clip_or_path, os.PathLike) or (
-                isinstance(clip_or_path, str) and not _CLIP_ID.match(clip_or_path)):
+                isinstance(clip_or_path, str) and not _CLIP_ID.match(clip_or_path)
+                and os.path.isfile(clip_or_path)):
             path = os.fspath(clip_or_path)
             try:
                 with open(path, "rb") as f:
                     req.bvh = f.read()
             except OSError as e:
-                raise FileNotFoundError(
-                    "similar: %r is neither a clip id nor a readable file (%s)"
-                    % (path, e.strerror)) from e
+                raise FileNotFoundError("similar: cannot read %r (%s)"
+                                        % (path, e.strerror)) from e
         else:
             req.clip_id = _clip_id(clip_or_path)
         r = self._call("FindSimilar", req, timeout, path=path)
@@ -445,29 +468,65 @@ class Client:
                             distance=x.distance, mapping=x.mapping,
                             unmatched_joints=list(x.unmatched_joints)) for x in r.results])
 
-    def blend(self, a, b, cut_a, cut_b, before=10, after=10, align=True, store=False,
-              store_name="", tags=None, omit_bvh=False, timeout=None):
+    def blend(self, a, b, cut_a=None, cut_b=None, before=10, after=10, align=True, store=False,
+              store_name="", tags=None, omit_bvh=False, auto_cut=False, cut_a_range=None,
+              cut_b_range=None, auto_cut_window=0, parent_tags=True, timeout=None):
         """Splices stored clip b onto stored clip a (METHOD.md section 5) and returns the BVH
         bytes as a BlendResult (a bytes object with quality, t1, t0, t2, frames, frame_time,
         stored_clip_id, created).
 
-        a, b: clip ids or ClipInfo. cut_a: the frame of A at the cut; cut_b: the frame of B
-        that follows it. before / after: window frames before and after the cut (>= 1).
-        align: move B's horizontal root onto A's at the cut. store: keep the result as a new
-        clip (named store_name, with tags and provenance). omit_bvh: return no bytes (use
-        download(result.stored_clip_id)).
+        a, b: clip handles (id, id prefix or name) or ClipInfo. cut_a: the frame of A at the
+        cut; cut_b: the frame of B that follows it (both required unless auto_cut). before /
+        after: window frames before and after the cut (>= 1). align: move B's horizontal root
+        onto A's at the cut. store: keep the result as a new clip (named store_name, unique;
+        "" lets the server name it "blend(A,B)"), with provenance, its parents' tags unless
+        parent_tags=False, and tags over them. omit_bvh: return no bytes (use
+        download(result.stored_clip_id)). auto_cut: let the server choose cut_a and cut_b (the
+        frames whose poses and velocities differ least in the body's own frame), within
+        cut_a_range / cut_b_range ((first, last) frames, inclusive) when given;
+        auto_cut_window: frames each side of a pair compared (0 = the server's 2).
         """
-        r = self._call("Blend", pb.BlendRequest(
-            clip_a_id=_clip_id(a, "a"), clip_b_id=_clip_id(b, "b"), cut_a=cut_a, cut_b=cut_b,
-            before=before, after=after, no_align=not align, store=store, store_name=store_name,
-            tags=dict(tags or {}), omit_bvh=omit_bvh), timeout)
+        if auto_cut:
+            if cut_a is not None or cut_b is not None:
+                raise ValueError("blend: auto_cut chooses cut_a and cut_b; give cut_a_range / "
+                                 "cut_b_range instead")
+        elif cut_a is None or cut_b is None:
+            raise ValueError("blend: give cut_a and cut_b, or auto_cut=True")
+        elif cut_a_range is not None or cut_b_range is not None or auto_cut_window:
+            raise ValueError("blend: cut_a_range, cut_b_range and auto_cut_window need "
+                             "auto_cut=True")
+        req = pb.BlendRequest(
+            clip_a_id=_clip_id(a, "a"), clip_b_id=_clip_id(b, "b"), cut_a=cut_a or 0,
+            cut_b=cut_b or 0, before=before, after=after, no_align=not align, store=store,
+            store_name=store_name, tags=dict(tags or {}), omit_bvh=omit_bvh, auto_cut=auto_cut,
+            auto_cut_window=auto_cut_window, no_parent_tags=not parent_tags)
+        for field, rng in (("cut_a_range", cut_a_range), ("cut_b_range", cut_b_range)):
+            if rng is None:
+                continue
+            try:
+                first, last = rng
+                first, last = int(first), int(last)
+            except (TypeError, ValueError):
+                raise ValueError("blend: %s must be (first, last) frames, not %r"
+                                 % (field, rng)) from None
+            getattr(req, field).first = first
+            getattr(req, field).last = last
+        r = self._call("Blend", req, timeout)
         q = r.quality
+        auto = None
+        if r.HasField("auto_cut"):
+            auto = t.AutoCut(cut_a=r.auto_cut.cut_a, cut_b=r.auto_cut.cut_b,
+                             cost=r.auto_cut.cost, pairs_compared=r.auto_cut.pairs_compared)
         return t.BlendResult(
             r.bvh, quality=t.BlendQuality(blend_peak=q.blend_peak, cut_peak=q.cut_peak,
                                           source_a_peak=q.source_a_peak,
                                           source_b_peak=q.source_b_peak),
             t1=r.t1, t0=r.t0, t2=r.t2, frames=r.frames, frame_time=r.frame_time,
-            stored_clip_id=r.stored_clip_id, created=r.created, bvh_omitted=r.bvh_omitted)
+            stored_clip_id=r.stored_clip_id, created=r.created, bvh_omitted=r.bvh_omitted,
+            cut_a=auto.cut_a if auto else cut_a, cut_b=auto.cut_b if auto else cut_b,
+            auto_cut=auto, max_offset_difference=r.max_offset_difference,
+            max_offset_joint=r.max_offset_joint, clip_a=(r.clip_a.id, r.clip_a.name),
+            clip_b=(r.clip_b.id, r.clip_b.name))
 
 
 def _varint(n):

@@ -71,8 +71,10 @@ class Cluster:
 
 @dataclass
 class Signature:
-    """A clip's signature. frame_time in seconds per frame; height is H counting End Sites;
-    clusters by descending mean energy (clusters[0] is the major group)."""
+    """A clip's signature. frame_time in seconds per frame; height is H, the depth of the
+    joint tree counting End Sites (joint weights are H - depth), not the character's height:
+    that is character_height (file length units, the Y extent of frame 0's pose). clusters by
+    descending mean energy (clusters[0] is the major group)."""
     version: int
     settings: AnalysisSettings
     frames: int
@@ -82,6 +84,7 @@ class Signature:
     joints: List[JointSignature]
     clusters: List[Cluster]
     major_joints: List[str]
+    character_height: float = 0.0
 
 
 @dataclass
@@ -118,14 +121,15 @@ class UploadResult:
 
 @dataclass
 class UploadProgress:
-    """Passed to the upload progress callback after every chunk sent and once per finished
-    file (done True). Sizes in bytes; file_index is 0-based."""
+    """Passed to the upload progress callback once per file, when it is done (stored, or
+    refused with on_error="skip": then error is set). Sizes in bytes; file_index is 0-based."""
     path: str
     file_index: int
     file_count: int
     bytes_sent: int
     bytes_total: int
-    done: bool = False
+    done: bool = True
+    error: Optional[Exception] = None
 
 
 @dataclass
@@ -173,7 +177,11 @@ class BlendResult(bytes):
     quality (BlendQuality), t1, t0, t2 (the window in output frames; t0 = cut_a), frames,
     frame_time (seconds per frame), stored_clip_id ("" unless store=True) and created (with
     store: False when an identical clip was already stored). bvh_omitted is True when the server
-    left the bytes out (omit_bvh, or larger than its cap): fetch them with download()."""
+    left the bytes out (omit_bvh, or larger than its cap): fetch them with download().
+    cut_a, cut_b: the cut used (chosen by the server with auto_cut). auto_cut: an AutoCut
+    (cost in file length units, pairs_compared) or None. max_offset_difference (file length
+    units) and max_offset_joint: how far B's bone offsets are from A's (A's are output).
+    clip_a, clip_b: (id, name) of the clips the handles named."""
 
     def __new__(cls, data, **fields):
         obj = super().__new__(cls, data)
@@ -184,6 +192,16 @@ class BlendResult(bytes):
     def __repr__(self):
         return "BlendResult(%d bytes, frames=%d, t1=%d, t0=%d, t2=%d, stored_clip_id=%r)" % (
             len(self), self.frames, self.t1, self.t0, self.t2, self.stored_clip_id)
+
+
+@dataclass
+class AutoCut:
+    """What Client.blend(auto_cut=True) chose: the cut frames and their cost (the pose and
+    velocity difference in the body's own frame, file length units; engine/auto_cut.h)."""
+    cut_a: int
+    cut_b: int
+    cost: float
+    pairs_compared: int
 
 
 @dataclass
