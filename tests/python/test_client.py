@@ -128,7 +128,7 @@ class ClientTest(unittest.TestCase):
         self.assertFalse(rs[1].id)
         self.assertEqual(rs[2].id, rs[0].id)
 
-    def test_upload_progress_reports_every_chunk(self):
+    def test_upload_progress_reports_each_file_once(self):
         events = []
         data = b"".join([read(fixture("chain_walk.bvh")).rstrip(b"\n"), b"\n"])
         # A file over 2 MiB (the fixture, its frames repeated) so there are three chunks.
@@ -144,11 +144,11 @@ class ClientTest(unittest.TestCase):
         r = self.db.upload(path, progress=events.append)
         self.assertTrue(r.created)
         self.assertEqual(r.clip.frames, len(rows) * reps)
-        sent = [e.bytes_sent for e in events if not e.done]
-        self.assertEqual(sent, [min(len(big), (i + 1) << 20) for i in range(len(sent))])
-        self.assertEqual(len(sent), 3)
-        self.assertTrue(events[-1].done)
-        self.assertEqual((events[-1].bytes_sent, events[-1].bytes_total), (len(big), len(big)))
+        # Once per file, when it is done (the file is 3 chunks long).
+        self.assertEqual(len(events), 1)
+        self.assertTrue(events[0].done)
+        self.assertIsNone(events[0].error)
+        self.assertEqual((events[0].bytes_sent, events[0].bytes_total), (len(big), len(big)))
         self.db.delete(r.id)
 
     def test_get_with_signature(self):
@@ -204,7 +204,8 @@ class ClientTest(unittest.TestCase):
         self.assertEqual(out.stored_clip_id, "")
         self.assertGreater(out.quality.cut_peak, 0)
         stored = self.db.blend(self.db.get(a), b, cut_a=6, cut_b=4, before=2, after=3,
-                               store=True, store_name="py-blend", tags={"kind": "blend"})
+                               store=True, store_name="py-blend", tags={"kind": "blend"},
+                               parent_tags=False)
         self.assertEqual(bytes(stored), bytes(out))
         info = self.db.get(stored.stored_clip_id)
         self.assertEqual((info.name, info.tags), ("py-blend", {"kind": "blend"}))
@@ -216,6 +217,60 @@ class ClientTest(unittest.TestCase):
         self.assertEqual((len(omitted), omitted.bvh_omitted), (0, True))
         self.assertEqual(omitted.stored_clip_id, stored.stored_clip_id)
         self.assertFalse(omitted.created)
+        # By name and id prefix; the parents' tags carried unless parent_tags=False.
+        tagged = self.db.blend("chain_walk.bvh", b[:8], cut_a=7, cut_b=4, before=2, after=3,
+                               store=True, tags={"kind": "blend"}, omit_bvh=True)
+        self.assertEqual(tagged.clip_a, (a, "chain_walk.bvh"))
+        self.assertEqual(tagged.clip_b, (b, "chain_sway.bvh"))
+        info = self.db.get(tagged.stored_clip_id)
+        self.assertEqual(info.name, "blend(chain_walk.bvh,chain_sway.bvh)")
+        self.assertEqual(info.tags, {"source": "fixture", "kind": "blend"})
+        self.assertEqual(tagged.max_offset_difference, 0.0)
+        self.assertIsNone(tagged.auto_cut)
+        # A parent of a stored blend is deleted only with force (here: the blend goes first).
+        with self.assertRaises(motiondb.FailedPrecondition) as cm:
+            self.db.delete(a)
+        self.assertIn(tagged.stored_clip_id[:12], cm.exception.message)
+        self.db.delete(tagged.stored_clip_id)
+
+    def test_blend_auto_cut(self):
+        a, b = self.ids["chain_walk.bvh"], self.ids["chain_sway.bvh"]
+        out = self.db.blend(a, b, before=2, after=2, auto_cut=True, cut_a_range=(3, 9),
+                            cut_b_range=(0, 6), omit_bvh=True)
+        self.assertIsInstance(out.auto_cut, motiondb.AutoCut)
+        self.assertTrue(3 <= out.cut_a <= 9 and 0 <= out.cut_b <= 6)
+        self.assertEqual((out.cut_a, out.t0), (out.auto_cut.cut_a, out.auto_cut.cut_a))
+        self.assertGreaterEqual(out.auto_cut.cost, 0)
+        self.assertEqual(out.auto_cut.pairs_compared, 7 * 7)
+        plain = self.db.blend(a, b, cut_a=out.cut_a, cut_b=out.cut_b, before=2, after=2,
+                              omit_bvh=True)
+        self.assertEqual(plain.quality, out.quality)
+        with self.assertRaises(ValueError):
+            self.db.blend(a, b, cut_a=3, cut_b=1, auto_cut=True)
+        with self.assertRaises(ValueError):
+            self.db.blend(a, b)
+        with self.assertRaises(ValueError):
+            self.db.blend(a, b, auto_cut=True, cut_a_range=(3,))
+        with self.assertRaises(motiondb.InvalidArgument):
+            self.db.blend(a, b, before=2, after=2, auto_cut=True, cut_a_range=(0, 9))
+
+    def test_handles_name_clips(self):
+        cid = self.ids["chain_walk.bvh"]
+        for handle in (cid, cid[:6], cid[:12], "chain_walk.bvh"):
+            self.assertEqual(self.db.get(handle).id, cid)
+        self.assertEqual(self.db.recommend("chain_walk.bvh").clip.id, cid)
+        self.assertEqual(self.db.similar("chain_walk.bvh").query, cid)
+        self.assertEqual(self.db.download(cid[:10]), read(fixture("chain_walk.bvh")))
+        with self.assertRaises(motiondb.NotFound):
+            self.db.similar("deadbeef")
+        for bad in ("", "a\x00b", "x" * 1025, 7, None):
+            with self.assertRaises(ValueError):
+                self.db.get(bad)
+        # Names are unique: other bytes under a stored name are refused.
+        with self.assertRaises(motiondb.AlreadyExists):
+            self.db.upload_bytes(read(fixture("chain_walk.bvh")) + b"\n\n", "chain_walk.bvh")
+        with self.assertRaises(ValueError):
+            self.db.upload(workdir.name, name="one-name")
 
     def test_recommend_matches_signature(self):
         cid = self.ids["chain_walk.bvh"]
@@ -336,6 +391,7 @@ class CorpusTest(unittest.TestCase):
         results = self.db.upload(folder, tags={"set": "bandai"}, progress=events.append)
         self.assertEqual(len(results), len(names))
         done = [e for e in events if e.done]
+        self.assertEqual(len(events), len(names))  # each file once, when it is done
         self.assertEqual([e.file_index for e in done], list(range(len(names))))
         self.assertTrue(all(e.file_count == len(names) for e in events))
         rows = manifest()
