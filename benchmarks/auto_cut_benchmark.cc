@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <random>
 #include <string>
 #include <vector>
@@ -126,25 +127,28 @@ int Run(int pairs, unsigned seed) {
               Mean(column(&Row::auto_cost)));
   std::printf("\nautomatic-cut blend smoother than the random-cut blend: %d of %zu splices\n",
               auto_better, rows.size());
-  std::printf("ChooseCut on these pairs: median %.2f ms, max %.2f ms\n",
-              1e3 * Median(column(&Row::seconds)),
-              1e3 * *std::max_element(column(&Row::seconds).begin(), column(&Row::seconds).end()));
+  const std::vector<double> seconds = column(&Row::seconds);
+  std::printf("ChooseCut on these pairs: median %.2f ms, max %.2f ms\n", 1e3 * Median(seconds),
+              1e3 * *std::max_element(seconds.begin(), seconds.end()));
 
   // One 10,000-frame pair (the 65-joint clip played back and forth, two phases).
   const Clip src = LoadCorpusClip(kSixtyJointClip);
   const Clip la = LongClip(src, 10000, 0);
   const Clip lb = LongClip(src, 10000, 77);
+  // Wall and CPU time: on a shared machine the wall time includes waiting for a core.
   const auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t c0 = std::clock();
   auto big = ChooseCut(la, lb, ac);
+  const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!big.ok()) {
     std::fprintf(stderr, "10,000-frame pair: %s\n", big.status().ToString().c_str());
     return 1;
   }
   std::printf(
-      "ChooseCut on a 10,000 x 10,000-frame pair (65 joints): %.0f ms, %lld pairs "
-      "compared, cost %.3f\n",
-      1e3 * s, big->compared, big->cost);
+      "ChooseCut on a 10,000 x 10,000-frame pair (65 joints): %.0f ms CPU, %.0f ms wall, "
+      "%lld pairs compared, cost %.3f\n",
+      1e3 * cpu, 1e3 * s, big->compared, big->cost);
   return 0;
 }
 

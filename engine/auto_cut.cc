@@ -14,20 +14,20 @@ namespace motiondb {
 namespace {
 
 // Pairs compared per axis in the coarse pass, and coarse pairs refined.
-constexpr int kCoarseSamples = 200;
+constexpr int kCoarseSamples = 128;
 constexpr int kRefine = 8;
 constexpr int kMaxWindow = 30;
 
-// Per frame, per joint: the body-frame position (3) and tau * velocity (3).
-// Computed for the clip's frames [first, first + count) only: what a search range and its
-// comparison window need.
+// Per frame, per joint: the body-frame position (3) and tau * velocity (3), computed for the
+// clip's frames [first, first + count) only (what a search range and its comparison window
+// need). Floats: half the memory to fill, far below the precision the distance needs.
 struct Features {
   int frames = 0;  // of the whole clip
   int first = 0;
   int count = 0;
   int joints = 0;
-  std::vector<double> values;  // count * joints * 6
-  const double* frame(int f) const {
+  std::vector<float> values;  // count * joints * 6
+  const float* frame(int f) const {
     return values.data() + static_cast<std::size_t>(f - first) * joints * 6;
   }
 };
@@ -56,52 +56,31 @@ int FacingAxis(const std::vector<Quat>& root_rotations, int up) {
   return len[1] > len[0] ? h2 : h1;
 }
 
-// World poses of frames [first, first + count).
-struct Posed {
-  int first = 0;
-  int count = 0;
-  std::vector<Vec3> positions;  // count * joints, world
-  std::vector<Quat> root;       // count, the moving root's world rotation
-  int joints = 0;
-  int root_joint = 0;
-  const Vec3* row(int f) const {
-    return positions.data() + static_cast<std::size_t>(f - first) * joints;
-  }
-};
-
-Posed Pose(const Clip& clip, int root_joint, int first, int last) {
-  Posed p;
-  p.first = first;
-  p.count = last - first + 1;
-  p.joints = static_cast<int>(clip.skeleton.joints.size());
-  p.root_joint = root_joint;
-  p.positions.resize(static_cast<std::size_t>(p.count) * p.joints);
-  p.root.resize(p.count);
-  WorldPose pose;
-  for (int f = first; f <= last; ++f) {
-    ComputeWorldPose(clip.skeleton, clip.motion.frame(f), pose);
-    std::copy(pose.joint_positions.begin(), pose.joint_positions.end(),
-              p.positions.begin() + static_cast<std::ptrdiff_t>(f - first) * p.joints);
-    p.root[f - first] = pose.joint_rotations[p.root_joint];
-  }
-  return p;
-}
-
-// Features of frames [first, last] from poses of [first - 1, last + 1] (clipped to the clip).
-Features MakeFeatures(const Posed& p, int frames, int first, int last, double dt, double tau,
+// Features of frames [first, last], posing the clip frame by frame (three poses held at a
+// time: the frame and its neighbours, for the velocity), so memory is the features alone.
+Features MakeFeatures(const Clip& clip, int root_joint, int first, int last, double dt, double tau,
                       int up, int facing) {
   int h1, h2;
   HorizontalAxes(up, h1, h2);
+  const int frames = clip.motion.frames;
   Features out;
   out.frames = frames;
   out.first = first;
   out.count = last - first + 1;
-  out.joints = p.joints;
-  out.values.resize(static_cast<std::size_t>(out.count) * p.joints * 6);
+  out.joints = static_cast<int>(clip.skeleton.joints.size());
+  out.values.resize(static_cast<std::size_t>(out.count) * out.joints * 6);
   Vec3 e{0, 0, 0};
   e[facing] = 1;
+  WorldPose prev, cur, next;
+  auto pose = [&](int f, WorldPose& w) {
+    ComputeWorldPose(clip.skeleton, clip.motion.frame(f), w);
+  };
+  int prev_f = std::max(0, first - 1), next_f = std::min(frames - 1, first + 1);
+  pose(prev_f, prev);
+  pose(first, cur);
+  pose(next_f, next);
   for (int f = first; f <= last; ++f) {
-    const Vec3 d = Rotate(p.root[f - p.first], e);
+    const Vec3 d = Rotate(cur.joint_rotations[root_joint], e);
     const double theta = std::atan2(d[h1], d[h2]);
     const double c = std::cos(theta), s = std::sin(theta);
     // Turns a horizontal vector so the facing points along +h2.
@@ -111,24 +90,35 @@ Features MakeFeatures(const Posed& p, int frames, int first, int last, double dt
       r[h2] = v[h1] * s + v[h2] * c;
       return r;
     };
-    const Vec3* row = p.row(f);
-    Vec3 origin = row[p.root_joint];
+    Vec3 origin = cur.joint_positions[root_joint];
     origin[up] = 0;
-    const int prev = std::max(0, f - 1), next = std::min(frames - 1, f + 1);
-    const double span = (next - prev) * dt;
-    const Vec3* row_prev = p.row(prev);
-    const Vec3* row_next = p.row(next);
-    double* o = out.values.data() + static_cast<std::size_t>(f - first) * p.joints * 6;
-    for (int j = 0; j < p.joints; ++j, o += 6) {
-      const Vec3 rel{row[j][0] - origin[0], row[j][1] - origin[1], row[j][2] - origin[2]};
-      const Vec3 pos = turn(rel);
+    const double span = (next_f - prev_f) * dt;
+    float* o = out.values.data() + static_cast<std::size_t>(f - first) * out.joints * 6;
+    for (int j = 0; j < out.joints; ++j, o += 6) {
+      const Vec3& q = cur.joint_positions[j];
+      const Vec3 pos = turn(Vec3{q[0] - origin[0], q[1] - origin[1], q[2] - origin[2]});
       Vec3 vel{0, 0, 0};
       if (span > 0) {
-        for (int k = 0; k < 3; ++k) vel[k] = (row_next[j][k] - row_prev[j][k]) / span * tau;
+        for (int k = 0; k < 3; ++k) {
+          vel[k] = (next.joint_positions[j][k] - prev.joint_positions[j][k]) / span * tau;
+        }
       }
       const Vec3 v = turn(vel);
-      o[0] = pos[0], o[1] = pos[1], o[2] = pos[2];
-      o[3] = v[0], o[4] = v[1], o[5] = v[2];
+      for (int k = 0; k < 3; ++k) {
+        o[k] = static_cast<float>(pos[k]);
+        o[3 + k] = static_cast<float>(v[k]);
+      }
+    }
+    if (f == last) break;
+    // Slide the three poses one frame on: prev = f, cur = f + 1, next = f + 2 (clamped).
+    std::swap(prev, cur);
+    std::swap(cur, next);
+    prev_f = f;
+    next_f = std::min(frames - 1, f + 2);
+    if (next_f == f + 1) {
+      next = cur;  // the last frame is its own "next"
+    } else {
+      pose(next_f, next);
     }
   }
   return out;
@@ -197,19 +187,15 @@ Result<Prepared> Prepare(const Clip& a, const Clip& b, const AutoCutOptions& o) 
   const double dt = a.motion.frame_time;
   const double tau = 0.5 * (o.before + o.after) * dt;
   p.window = o.window;
-  // Features of the ranges and their windows; poses one frame further for the velocities.
+  // Features of the ranges and their windows.
   const int fa = a.motion.frames, fb = b.motion.frames;
   const int a0 = std::max(0, p.a_first - o.window), a1 = std::min(fa - 1, p.a_last + o.window);
   const int b0 = std::max(0, p.b_first - o.window), b1 = std::min(fb - 1, p.b_last + o.window);
-  const Posed pa =
-      Pose(a, std::max(0, MovingRootJoint(a)), std::max(0, a0 - 1), std::min(fa - 1, a1 + 1));
-  const Posed pb =
-      Pose(b, std::max(0, MovingRootJoint(b)), std::max(0, b0 - 1), std::min(fb - 1, b1 + 1));
   // One facing axis for both clips (decided on A's rest axes at its frame 0), so their
   // headings are comparable.
   const int facing = FacingAxis(FacingSample(a), o.up_axis);
-  p.a = MakeFeatures(pa, fa, a0, a1, dt, tau, o.up_axis, facing);
-  p.b = MakeFeatures(pb, fb, b0, b1, dt, tau, o.up_axis, facing);
+  p.a = MakeFeatures(a, std::max(0, MovingRootJoint(a)), a0, a1, dt, tau, o.up_axis, facing);
+  p.b = MakeFeatures(b, std::max(0, MovingRootJoint(b)), b0, b1, dt, tau, o.up_axis, facing);
   return p;
 }
 
@@ -220,10 +206,10 @@ double PairCost(const Prepared& p, int i, int j) {
   const int n = p.a.joints * 6;
   double sum = 0;
   for (int k = k0; k <= k1; ++k) {
-    const double* x = p.a.frame(i + k);
-    const double* y = p.b.frame(j + k);
+    const float* x = p.a.frame(i + k);
+    const float* y = p.b.frame(j + k);
     for (int q = 0; q < n; ++q) {
-      const double d = x[q] - y[q];
+      const double d = static_cast<double>(x[q]) - y[q];
       sum += d * d;
     }
   }
@@ -248,36 +234,46 @@ Result<AutoCutResult> ChooseCut(const Clip& a, const Clip& b, const AutoCutOptio
   if (!prepared.ok()) return prepared.status();
   const Prepared& p = *prepared;
   const int len_a = p.a_last - p.a_first + 1, len_b = p.b_last - p.b_first + 1;
-  const int sa = std::max(1, (len_a + kCoarseSamples - 1) / kCoarseSamples);
-  const int sb = std::max(1, (len_b + kCoarseSamples - 1) / kCoarseSamples);
+  int sa = std::max(1, (len_a + kCoarseSamples - 1) / kCoarseSamples);
+  int sb = std::max(1, (len_b + kCoarseSamples - 1) / kCoarseSamples);
   AutoCutResult r;
-  std::vector<Pair> best;  // the kRefine best coarse pairs, sorted
-  for (int i = p.a_first; i <= p.a_last; i += sa) {
-    for (int j = p.b_first; j <= p.b_last; j += sb) {
-      const Pair c{PairCost(p, i, j), i, j};
-      ++r.compared;
-      if (static_cast<int>(best.size()) < kRefine || c < best.back()) {
-        best.insert(std::upper_bound(best.begin(), best.end(), c), c);
-        if (static_cast<int>(best.size()) > kRefine) best.pop_back();
+  std::vector<Pair> best;  // the kRefine best pairs so far, sorted
+  auto consider = [&](int i, int j) {
+    const Pair c{PairCost(p, i, j), i, j};
+    ++r.compared;
+    if (static_cast<int>(best.size()) < kRefine || c < best.back()) {
+      if (std::find_if(best.begin(), best.end(),
+                       [&](const Pair& x) { return x.i == i && x.j == j; }) != best.end()) {
+        return;
       }
+      best.insert(std::upper_bound(best.begin(), best.end(), c), c);
+      if (static_cast<int>(best.size()) > kRefine) best.pop_back();
     }
+  };
+  for (int i = p.a_first; i <= p.a_last; i += sa) {
+    for (int j = p.b_first; j <= p.b_last; j += sb) consider(i, j);
   }
-  Pair winner = best.front();
-  if (sa > 1 || sb > 1) {
-    for (const Pair& c : best) {
-      for (int i = std::max(p.a_first, c.i - sa + 1); i <= std::min(p.a_last, c.i + sa - 1); ++i) {
-        for (int j = std::max(p.b_first, c.j - sb + 1); j <= std::min(p.b_last, c.j + sb - 1);
-             ++j) {
-          const Pair f{PairCost(p, i, j), i, j};
-          ++r.compared;
-          if (f < winner) winner = f;
+  // Coarse to fine: around each of the best pairs, a grid 4 times finer over +-one step of
+  // the previous grid, until the step is one frame.
+  std::vector<std::pair<int, int>> seen;
+  while (sa > 1 || sb > 1) {
+    const int na = std::max(1, sa / 4), nb = std::max(1, sb / 4);
+    const std::vector<Pair> around = best;
+    for (const Pair& c : around) {
+      for (int i = std::max(p.a_first, c.i - sa); i <= std::min(p.a_last, c.i + sa); i += na) {
+        for (int j = std::max(p.b_first, c.j - sb); j <= std::min(p.b_last, c.j + sb); j += nb) {
+          if (std::find(seen.begin(), seen.end(), std::make_pair(i, j)) != seen.end()) continue;
+          seen.emplace_back(i, j);
+          consider(i, j);
         }
       }
     }
+    sa = na;
+    sb = nb;
   }
-  r.cut_a = winner.i;
-  r.cut_b = winner.j;
-  r.cost = winner.cost;
+  r.cut_a = best.front().i;
+  r.cut_b = best.front().j;
+  r.cost = best.front().cost;
   return r;
 }
 

@@ -16,9 +16,10 @@
 // in the file's units. Window frames outside either clip are left out.
 //
 // Search: coarse to fine. Every `stride`-th frame of each range (stride chosen so that at most
-// ~kCoarseSamples^2 pairs are compared), then a full search within +-stride of the best
-// kRefine coarse pairs. On 10,000-frame clips that is ~1.2 x 10^5 pair distances instead of
-// 10^8, and only the frames of the ranges (and their windows) are posed.
+// ~128^2 pairs are compared), then, around the best 8 pairs, grids 4 times finer over +-one
+// step of the previous grid until the step is one frame. Ranges up to 128 frames are searched
+// exhaustively. On 10,000-frame clips that is ~2 x 10^4 pair distances instead of 10^8, and
+// only the frames of the ranges (and their windows) are posed.
 #pragma once
 
 #include "engine/clip.h"

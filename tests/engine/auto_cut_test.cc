@@ -116,13 +116,13 @@ TEST(AutoCutTest, ChoosesTheCheapestPairOfTheRanges) {
 }
 
 TEST(AutoCutTest, LongClipsAreSearchedCoarseToFine) {
-  // 10,000 frames each: ~1.2 x 10^5 pair distances, not 10^8, and no worse than random pairs.
+  // 10,000 frames each: ~2 x 10^4 pair distances, not 10^8, and no worse than random pairs.
   const Clip a = MakeClip(10000, 0.0);
   const Clip b = MakeClip(10000, 2.1, 1.3);
   AutoCutOptions o;
   auto r = ChooseCut(a, b, o);
   ASSERT_TRUE(r.ok()) << r.status().ToString();
-  EXPECT_LT(r->compared, 120000);
+  EXPECT_LT(r->compared, 30000);
   std::mt19937 rng(7);
   std::uniform_int_distribution<int> fa(o.before, 9999), fb(0, 9999 - o.after);
   for (int k = 0; k < 200; ++k) {
