@@ -16,5 +16,9 @@ Status ValidateTags(const Tags& tags);
 Status ValidateClipId(std::string_view id);  // 64 lowercase hex digits
 // A signature must describe the clip it is stored with (joints, frames) and have a major group.
 Status ValidateSignatureFor(const Signature& s, int joints, int frames);
+// A clip id prefix for Repository::FindClipsByIdPrefix: 1..64 lowercase hex digits.
+Status ValidateClipIdPrefix(std::string_view prefix);
+// A row limit of the handle lookups: >= 1.
+Status ValidateLookupLimit(int limit);
 
 }  // namespace motiondb

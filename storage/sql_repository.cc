@@ -86,4 +86,50 @@ Result<StoredSkeleton> SqlRepository::GetSkeleton(std::string_view skeleton_id) 
   return out;
 }
 
+// --- Clip handles: the lookups behind naming a clip by id prefix or name, and the stored
+// blends made from a clip.
+
+Result<std::vector<ClipRef>> SqlRepository::FindClipsByIdPrefix(std::string_view id_prefix,
+                                                                int limit) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipIdPrefix(id_prefix));
+  MOTIONDB_RETURN_IF_ERROR(ValidateLookupLimit(limit));
+  // Every id is lowercase hex, so [prefix, prefix + "g") is exactly the ids with that prefix:
+  // a range of the primary key.
+  ListClipsQuery q;
+  q.page_size = limit;
+  q.params = {{std::string(id_prefix), false}, {std::string(id_prefix) + "g", false}};
+  q.sql = "SELECT id, name FROM clips WHERE id >= " + Placeholder(1) + " AND id < " +
+          Placeholder(2) + " ORDER BY id LIMIT " + Placeholder(3);
+  std::vector<ClipRef> out;
+  MOTIONDB_RETURN_IF_ERROR(ReadClipRefs(q, out));
+  return out;
+}
+
+Result<std::vector<ClipRef>> SqlRepository::FindClipsByName(std::string_view name, int limit) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateLookupLimit(limit));
+  ListClipsQuery q;
+  q.page_size = limit;
+  q.params = {{std::string(name), true}};
+  q.sql = "SELECT id, name FROM clips WHERE name = " + Placeholder(1) + " ORDER BY id LIMIT " +
+          Placeholder(2);
+  std::vector<ClipRef> out;
+  MOTIONDB_RETURN_IF_ERROR(ReadClipRefs(q, out));
+  return out;
+}
+
+Result<std::vector<ClipRef>> SqlRepository::FindChildClips(std::string_view parent_id, int limit) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipId(parent_id));
+  MOTIONDB_RETURN_IF_ERROR(ValidateLookupLimit(limit));
+  // parent_ids is the ids joined by ','; an id is 64 hex digits (no LIKE wildcard), so a
+  // substring match of a whole id is a match of one of the parents.
+  ListClipsQuery q;
+  q.page_size = limit;
+  q.params = {{"%" + std::string(parent_id) + "%", false}};
+  q.sql = "SELECT id, name FROM clips WHERE parent_ids IS NOT NULL AND parent_ids LIKE " +
+          Placeholder(1) + " ORDER BY id LIMIT " + Placeholder(2);
+  std::vector<ClipRef> out;
+  MOTIONDB_RETURN_IF_ERROR(ReadClipRefs(q, out));
+  return out;
+}
+
 }  // namespace motiondb

@@ -41,6 +41,9 @@ class SqlRepository : public Repository {
   Status ForEachFeatures(const SignatureSettings& settings,
                          const std::function<Status(const FeatureRow&)>& fn) override;
   Result<StoredSkeleton> GetSkeleton(std::string_view skeleton_id) override;
+  Result<std::vector<ClipRef>> FindClipsByIdPrefix(std::string_view id_prefix, int limit) override;
+  Result<std::vector<ClipRef>> FindClipsByName(std::string_view name, int limit) override;
+  Result<std::vector<ClipRef>> FindChildClips(std::string_view parent_id, int limit) override;
 
  protected:
   // `page_token_secret`: the library's secret (kPageTokenSecretKey) that signs ListClips tokens.
@@ -65,6 +68,9 @@ class SqlRepository : public Repository {
   // q.page_size rows, tags included; `more` says whether a further row came.
   virtual Status ReadClipPage(const ListClipsQuery& q, std::vector<ClipInfo>& clips,
                               bool& more) = 0;
+  // Runs q.sql (a SELECT of clips' id and name ending in "LIMIT <placeholder after q.params>")
+  // with q.params, then q.page_size as the limit, and appends the rows to `out`.
+  virtual Status ReadClipRefs(const ListClipsQuery& q, std::vector<ClipRef>& out) = 0;
   // The n-th bound parameter of a ListClipsQuery in this dialect (?n, $n).
   virtual std::string Placeholder(int n) const = 0;
   // Appends to `out`, through q.Keep, the clip_major rows of these settings with q.key in the

@@ -120,6 +120,7 @@ class PostgresRepositoryImpl final : public SqlRepository {
   Result<std::string> ReadSource(std::string_view id, std::int64_t offset, std::int64_t max_bytes,
                                  bool whole) override;
   Status ReadClipPage(const ListClipsQuery& q, std::vector<ClipInfo>& clips, bool& more) override;
+  Status ReadClipRefs(const ListClipsQuery& q, std::vector<ClipRef>& out) override;
   std::string Placeholder(int n) const override { return "$" + std::to_string(n); }
   Status ReadPaperCandidates(const PaperQuery& q, const std::string& settings, MajorMatch match,
                              std::vector<PaperCandidate>& out) override;
@@ -470,9 +471,9 @@ Status PostgresRepositoryImpl::ReadClipData(
   MOTIONDB_ASSIGN_OR_RETURN(
       const PgResult r,
       lease.db().Exec("SELECT m.data, s.hierarchy FROM clips c JOIN clip_motion m ON "
-                       "m.clip_id = c.id JOIN skeletons s ON s.id = c.skeleton_id "
-                       "WHERE c.id = $1",
-                       PgParams().Text(id)));
+                      "m.clip_id = c.id JOIN skeletons s ON s.id = c.skeleton_id "
+                      "WHERE c.id = $1",
+                      PgParams().Text(id)));
   if (r.rows() == 0) return NotFound("no clip with id " + std::string(id));
   return fn(r.Bytes(0, 0), r.Bytes(0, 1));
 }
@@ -505,8 +506,8 @@ Result<std::string> PostgresRepositoryImpl::ReadSource(std::string_view id, std:
   return SourceRange(std::move(source), offset, max_bytes, whole);
 }
 
-Status PostgresRepositoryImpl::ReadClipPage(const ListClipsQuery& q, std::vector<ClipInfo>& clips,
-                                            bool& more) {
+// A ListClipsQuery's parameters: names and tag values are bytea, the rest text.
+PgParams BindListParams(const ListClipsQuery& q) {
   PgParams params;
   for (const ListClipsQuery::Param& p : q.params) {
     if (p.bytes) {
@@ -515,6 +516,12 @@ Status PostgresRepositoryImpl::ReadClipPage(const ListClipsQuery& q, std::vector
       params.Text(p.value);
     }
   }
+  return params;
+}
+
+Status PostgresRepositoryImpl::ReadClipPage(const ListClipsQuery& q, std::vector<ClipInfo>& clips,
+                                            bool& more) {
+  PgParams params = BindListParams(q);
   params.Int8(q.page_size + 1);  // one extra row tells whether another page exists
 
   MOTIONDB_ASSIGN_OR_RETURN(Lease lease, Acquire());
@@ -524,6 +531,15 @@ Status PostgresRepositoryImpl::ReadClipPage(const ListClipsQuery& q, std::vector
   more = r.rows() > q.page_size;
   for (int i = 0; i < std::min(r.rows(), q.page_size); ++i) clips.push_back(ReadClipInfo(r.Row(i)));
   return LoadTags(db, clips);
+}
+
+Status PostgresRepositoryImpl::ReadClipRefs(const ListClipsQuery& q, std::vector<ClipRef>& out) {
+  PgParams params = BindListParams(q);
+  params.Int8(q.page_size);
+  MOTIONDB_ASSIGN_OR_RETURN(Lease lease, Acquire());
+  MOTIONDB_ASSIGN_OR_RETURN(const PgResult r, lease.db().Exec(q.sql, params));
+  for (int i = 0; i < r.rows(); ++i) out.push_back({r.String(i, 0), r.String(i, 1)});
+  return Status::Ok();
 }
 
 Status PostgresRepositoryImpl::DeleteClip(std::string_view id) {
@@ -591,9 +607,9 @@ Result<Signature> PostgresRepositoryImpl::GetSignature(std::string_view id,
   // One statement, one snapshot: the clip's existence and the signature together.
   MOTIONDB_ASSIGN_OR_RETURN(const PgResult r,
                             lease.db().Exec("SELECT s.data FROM clips c LEFT JOIN signatures s "
-                                             "ON s.clip_id = c.id AND s.settings = $2 "
-                                             "WHERE c.id = $1",
-                                             PgParams().Text(id).Text(key)));
+                                            "ON s.clip_id = c.id AND s.settings = $2 "
+                                            "WHERE c.id = $1",
+                                            PgParams().Text(id).Text(key)));
   if (r.rows() == 0) return NotFound("no clip with id " + std::string(id));
   if (r.IsNull(0, 0)) {
     return NotFound("clip " + std::string(id) + " has no signature for settings " + key);
@@ -607,9 +623,9 @@ Result<std::vector<Signature>> PostgresRepositoryImpl::GetClipSignatures(std::st
   MOTIONDB_ASSIGN_OR_RETURN(
       const PgResult r,
       lease.db().Exec("SELECT s.data FROM clips c JOIN signatures s ON s.clip_id = c.id "
-                       "WHERE c.id = $1 "
-                       "ORDER BY (s.settings = c.signature_settings) DESC, s.settings",
-                       PgParams().Text(id)));
+                      "WHERE c.id = $1 "
+                      "ORDER BY (s.settings = c.signature_settings) DESC, s.settings",
+                      PgParams().Text(id)));
   if (r.rows() == 0) return NotFound("no clip with id " + std::string(id));
   std::vector<Signature> out;
   for (int i = 0; i < r.rows(); ++i) {
@@ -703,7 +719,7 @@ Status PostgresRepositoryImpl::ReadSkeleton(
   MOTIONDB_ASSIGN_OR_RETURN(
       const PgResult r,
       lease.db().Exec("SELECT hierarchy, rig, canonical FROM skeletons WHERE id = $1",
-                       PgParams().Text(skeleton_id)));
+                      PgParams().Text(skeleton_id)));
   if (r.rows() == 0) return NotFound("no skeleton with id " + std::string(skeleton_id));
   return fn(r.Bytes(0, 0), r.Bytes(0, 1), r.Bytes(0, 2));
 }
@@ -715,11 +731,11 @@ Result<RepositoryStats> PostgresRepositoryImpl::GetStats() {
   MOTIONDB_ASSIGN_OR_RETURN(
       const PgResult r,
       lease.db().Exec("SELECT (SELECT count(*) FROM clips), "
-                       "(SELECT coalesce(sum(frames), 0)::bigint FROM clips), "
-                       "(SELECT count(*) FROM skeletons), "
-                       "(SELECT coalesce(sum(pg_total_relation_size(c.oid)), 0)::bigint "
-                       " FROM pg_class c JOIN pg_namespace n ON n.oid = c.relnamespace "
-                       " WHERE n.nspname = current_schema() AND c.relkind = 'r')"));
+                      "(SELECT coalesce(sum(frames), 0)::bigint FROM clips), "
+                      "(SELECT count(*) FROM skeletons), "
+                      "(SELECT coalesce(sum(pg_total_relation_size(c.oid)), 0)::bigint "
+                      " FROM pg_class c JOIN pg_namespace n ON n.oid = c.relnamespace "
+                      " WHERE n.nspname = current_schema() AND c.relkind = 'r')"));
   RepositoryStats stats;
   stats.clips = r.Int(0, 0);
   stats.total_frames = r.Int(0, 1);
@@ -746,7 +762,7 @@ Result<std::int64_t> PostgresRepositoryImpl::CountSignatures(const SignatureSett
   MOTIONDB_ASSIGN_OR_RETURN(
       const PgResult r,
       lease.db().Exec("SELECT count(*) FROM signature_features WHERE settings = $1",
-                       PgParams().Text(settings.Key())));
+                      PgParams().Text(settings.Key())));
   return r.Int(0, 0);
 }
 
@@ -809,8 +825,8 @@ Result<std::vector<std::optional<std::vector<double>>>> PostgresRepositoryImpl::
   // One statement: one snapshot.
   MOTIONDB_ASSIGN_OR_RETURN(const PgResult r,
                             lease.db().Exec("SELECT clip_id, features FROM signature_features "
-                                             "WHERE settings = $1 AND clip_id = ANY($2::text[])",
-                                             PgParams().Text(settings.Key()).TextArray(wanted)));
+                                            "WHERE settings = $1 AND clip_id = ANY($2::text[])",
+                                            PgParams().Text(settings.Key()).TextArray(wanted)));
   std::map<std::string, std::vector<double>, std::less<>> found;
   for (int i = 0; i < r.rows(); ++i) {
     MOTIONDB_ASSIGN_OR_RETURN(std::vector<double> f, DecodeFeatures(r.Bytes(i, 1)));

@@ -131,6 +131,7 @@ class SqliteRepositoryImpl final : public SqlRepository {
   Result<std::string> ReadSource(std::string_view id, std::int64_t offset, std::int64_t max_bytes,
                                  bool whole) override;
   Status ReadClipPage(const ListClipsQuery& q, std::vector<ClipInfo>& clips, bool& more) override;
+  Status ReadClipRefs(const ListClipsQuery& q, std::vector<ClipRef>& out) override;
   std::string Placeholder(int n) const override { return "?" + std::to_string(n); }
   Status ReadPaperCandidates(const PaperQuery& q, const std::string& settings, MajorMatch match,
                              std::vector<PaperCandidate>& out) override;
@@ -587,6 +588,20 @@ Status SqliteRepositoryImpl::ReadClipPage(const ListClipsQuery& q, std::vector<C
     clips.push_back(ReadClipInfo(st));
   }
   for (ClipInfo& info : clips) MOTIONDB_RETURN_IF_ERROR(LoadTags(lease.db(), info));
+  return Status::Ok();
+}
+
+Status SqliteRepositoryImpl::ReadClipRefs(const ListClipsQuery& q, std::vector<ClipRef>& out) {
+  Lease lease = Acquire();
+  MOTIONDB_ASSIGN_OR_RETURN(Statement st, lease.db().Prepare(q.sql));
+  int at = 1;
+  for (const ListClipsQuery::Param& p : q.params) st.BindText(at++, p.value);
+  st.BindInt(at, q.page_size);
+  for (;;) {
+    MOTIONDB_ASSIGN_OR_RETURN(const bool row, st.Step());
+    if (!row) break;
+    out.push_back({std::string(st.Text(0)), std::string(st.Text(1))});
+  }
   return Status::Ok();
 }
 
