@@ -27,12 +27,15 @@ motiondb_test_suite(engine_tests engine motiondb_engine nlohmann_json::nlohmann_
 # postgres/. Suites parametrised over Backend (storage_fixtures.h) run on both.
 add_executable(storage_tests
   storage/candidate_index_test.cc
+  storage/connection_pool_test.cc
   storage/corpus_test.cc
   storage/durability_test.cc
   storage/library_copy_test.cc
+  storage/list_query_test.cc
   storage/motion_codec_test.cc
   storage/repository_put_clips_test.cc
   storage/repository_test.cc
+  storage/row_codec_test.cc
   storage/signature_codec_test.cc
   storage/source_codec_test.cc
   storage/postgres/pg_schema_test.cc
