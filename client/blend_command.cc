@@ -1,4 +1,4 @@
-// motiondb blend: splice clip B onto clip A with the discrete Hermite blend (METHOD.md §5).
+// motiondb blend: splice clip B onto clip A with the discrete Hermite blend (docs/method.md §5).
 //
 //   motiondb blend --local A.bvh B.bvh --cut-a F --cut-b F [--before N] [--after N]
 //                  [--no-align] -o OUT.bvh [--json]

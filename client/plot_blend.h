@@ -3,7 +3,7 @@
 // by the root alignment offset when the channel is one it moves), a plain cut (A up to
 // cut_a - 1, then B) and the blend, with the window [t1, t2] shaded.
 // Rotation curves are unwrapped for display (each continuous, B, cut and blend shifted by whole
-// turns to within 180 degrees of A at t0), as the blend itself unwraps them (METHOD.md §5).
+// turns to within 180 degrees of A at t0), as the blend itself unwraps them (docs/method.md §5).
 #pragma once
 
 #include <string>

@@ -1,5 +1,5 @@
 // The remote half of `motiondb blend A B`: A and B are stored clip ids, the server blends
-// (METHOD.md section 5) and returns the BVH (written to -o) and the quality figures, and stores
+// (docs/method.md §5) and returns the BVH (written to -o) and the quality figures, and stores
 // the result when --store NAME is given. Called from blend_command.cc (which keeps --local).
 #pragma once
 

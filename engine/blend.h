@@ -1,4 +1,4 @@
-// Discrete Hermite blending of two clips (paper 5, METHOD.md §5).
+// Discrete Hermite blending of two clips (paper 5, docs/method.md §5).
 //
 // A plays up to frame cut_a, B continues from frame cut_b. In the output timeline t0 = cut_a,
 // the window is t1 = t0 - before .. t2 = t0 + after. Output: A[0..t1-1], the blended frames

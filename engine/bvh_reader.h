@@ -1,4 +1,4 @@
-// Reading BVH text into a Clip (METHOD.md §1).
+// Reading BVH text into a Clip (docs/method.md §1).
 //
 // Accepts any whitespace between tokens (CR, LF and CRLF each end one line), keywords in any
 // case, joint names byte for byte, any subset and order of the six channels on any joint

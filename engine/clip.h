@@ -6,7 +6,7 @@
 // - Frames are 0-based. frame_time is seconds per frame.
 // - Rotation channels of a joint compose in the order they appear on its CHANNELS line:
 //   "Zrotation Xrotation Yrotation" means R = Rz(z) * Rx(x) * Ry(y), acting on column vectors.
-// - Position channels REPLACE the joint's OFFSET on that axis (METHOD.md §1); an axis without a
+// - Position channels REPLACE the joint's OFFSET on its axis (docs/method.md §1); an axis without a
 //   position channel keeps the OFFSET value.
 // - The up axis is Y unless a caller says otherwise.
 #pragma once
@@ -57,11 +57,12 @@ struct Skeleton {
   int channel_count = 0;
 
   // Height of the tree counting End Site nodes: the largest depth of any joint or End Site
-  // (METHOD.md §2). A skeleton with no joints has height 0.
+  // (docs/method.md §2). A skeleton with no joints has height 0.
   int Height() const;
   // Index of the joint with this exact name, or -1.
   int FindJoint(std::string_view name) const;
   // Column of the channel of `joint` with this type, or -1 if the joint has no such channel.
+  // Test-only: no caller in the service.
   int ChannelColumn(int joint, ChannelType type) const;
 };
 

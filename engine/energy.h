@@ -1,4 +1,4 @@
-// Joint energy, paper eq. 1 as fixed by METHOD.md §2.
+// Joint energy, paper eq. 1 as fixed by docs/method.md §2.
 //
 //   E(j) = w(j) * sum_k V_j^k / MaxA_j^k   [ / ((N-1) * dt) with per-second normalisation ]
 //

@@ -1,4 +1,4 @@
-// Joint grouping (paper 3.2, METHOD.md §3): clusters of joint energies, cluster 0 = the major
+// Joint grouping (paper 3.2, docs/method.md §3): clusters of joint energies, cluster 0 = the major
 // group (highest mean energy), and per-joint edit limits (the paper's D_ij).
 #pragma once
 

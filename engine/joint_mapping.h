@@ -1,4 +1,4 @@
-// Canonical joint names, so clips of different rigs can be compared (METHOD.md §4).
+// Canonical joint names, so clips of different rigs can be compared (docs/method.md §4).
 //
 // Each known rig family's joint names map onto one canonical vocabulary ("hips", "spine",
 // "chest", "neck", "head", "left_shoulder", "left_upper_arm", "left_lower_arm", "left_hand",
@@ -30,7 +30,8 @@ struct JointMapping {
 };
 
 // Canonical name for one joint name, regardless of rig ("" if unknown). Prefixes such as
-// "mixamorig:" and "CC_Base_" are understood.
+// "mixamorig:" and "CC_Base_" are understood. Test-only: the service maps whole skeletons
+// (MapSkeleton); the tests check the name table through this.
 std::string CanonicalJointName(std::string_view joint_name);
 
 // Maps every joint of the skeleton and names the rig family it recognises. Unlike

@@ -12,7 +12,7 @@ void PlaceJoint(const Skeleton& skeleton, std::size_t i, std::span<const double>
   const Joint& j = skeleton.joints[i];
   Vec3 local = j.offset;
   for (std::size_t k = 0; k < j.channels.size(); ++k) {
-    // Position channels replace the OFFSET on their axis, on any joint (METHOD.md §1).
+    // Position channels replace the OFFSET on their axis, on any joint (docs/method.md §1).
     if (IsPosition(j.channels[k])) local[AxisOf(j.channels[k])] = frame_row[j.first_channel + k];
   }
   if (j.parent < 0) {

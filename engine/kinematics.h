@@ -1,5 +1,5 @@
 // Forward kinematics: world positions and rotations of every joint and End Site per frame.
-// Position channels replace the OFFSET on their axis (METHOD.md §1), on any joint.
+// Position channels replace the OFFSET on their axis (docs/method.md §1), on any joint.
 #pragma once
 
 #include <span>

@@ -1,4 +1,4 @@
-// Exact one-dimensional k-means (METHOD.md §3): the partition of the values into k clusters
+// Exact one-dimensional k-means (docs/method.md §3): the partition of the values into k clusters
 // with globally minimal within-cluster sum of squares, by dynamic programming as in
 // Ckmeans.1d.dp (Wang & Song 2011). Deterministic; no random seeding.
 #pragma once

@@ -1,4 +1,4 @@
-// Similarity of two signatures (paper 4, METHOD.md §4).
+// Similarity of two signatures (paper 4, docs/method.md §4).
 //
 // The paper's verdict: similar when the major groups hold the same joints (compared by name,
 // or by canonical name across rigs) and |EC_a0 - EC_b0| <= min(sigma_a0, sigma_b0). The option
@@ -18,7 +18,8 @@
 namespace motiondb {
 
 enum class SimilarityRule { kJoints, kCardinality };
-const char* SimilarityRuleName(SimilarityRule r);  // "joints" | "cardinality"
+// "joints" | "cardinality". Test-only: the server spells the rule through the proto enum.
+const char* SimilarityRuleName(SimilarityRule r);
 
 struct Comparison {
   bool similar = false;     // the paper's verdict

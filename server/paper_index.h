@@ -1,4 +1,4 @@
-// The paper criterion (METHOD.md §4: same major set, |EC difference| within both spreads)
+// The paper criterion (docs/method.md §4: same major set, |EC difference| within both spreads)
 // answered from memory for the candidate index (ann_index.h): every indexed clip's major-set
 // keys (by joint name and by canonical name) and its major group's EC and spread, with one list
 // per key sorted by EC. Top() walks outwards from the query's EC as

@@ -23,7 +23,7 @@ void ToProto(const Signature& signature, v1::Signature* out);
 void ToProto(const EditLimit& limit, v1::EditLimit* out);
 void ToProto(const BlendQuality& quality, v1::BlendQuality* out);
 
-// The readable advice of RecommendEdits (METHOD.md section 3): edit minor joints within their
+// The readable advice of RecommendEdits (docs/method.md section 3): edit minor joints within their
 // limits for a similar motion, major joints for a different one.
 std::string RecommendationText(const Signature& signature);
 

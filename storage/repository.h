@@ -242,6 +242,8 @@ class Repository {
   // major set as the query and |EC difference| <= min(sigma_query, sigma_candidate), the paper's
   // criterion, answered from an index on (settings, major key, EC) without scanning all clips.
   // Ordered by delta_energy, then id. The query's own clip, if stored, is included.
+  // Test-only: the service asks FindPaperSimilarTop; the tests use this unbounded answer as the
+  // reference the bounded one must head.
   virtual Result<std::vector<PaperCandidate>> FindPaperSimilar(
       const Signature& query, MajorMatch match = MajorMatch::kNames) = 0;
 
@@ -256,6 +258,7 @@ class Repository {
       const std::function<Status(std::string_view clip_id, const Signature&)>& fn) = 0;
 
   // A stored skeleton (hierarchy and canonical mapping) by id; kNotFound if absent.
+  // Test-only: the service reads skeletons through GetClipData and GetClip.
   virtual Result<StoredSkeleton> GetSkeleton(std::string_view skeleton_id) = 0;
 
   virtual Result<RepositoryStats> GetStats() = 0;

@@ -64,7 +64,6 @@ class Database {
   // Exec through the cache, for a parameterless statement run often (SAVEPOINT, RELEASE).
   Status ExecCached(std::string_view sql);
   int Changes() const { return sqlite3_changes(db_); }
-  std::int64_t LastInsertRowid() const { return sqlite3_last_insert_rowid(db_); }
 
  private:
   explicit Database(sqlite3* db);

@@ -447,7 +447,7 @@ class Client:
 
     def blend(self, a, b, cut_a, cut_b, before=10, after=10, align=True, store=False,
               store_name="", tags=None, omit_bvh=False, timeout=None):
-        """Splices stored clip b onto stored clip a (METHOD.md section 5) and returns the BVH
+        """Splices stored clip b onto stored clip a (docs/method.md section 5) and returns the BVH
         bytes as a BlendResult (a bytes object with quality, t1, t0, t2, frames, frame_time,
         stored_clip_id, created).
 

@@ -15,7 +15,7 @@ ORDERS = ("verdict_first", "distance")
 
 @dataclass
 class AnalysisSettings:
-    """How a signature is computed (METHOD.md section 2-3).
+    """How a signature is computed (docs/method.md section 2-3).
 
     energy_mode: "rotvec" (server default), "euler" or "paper"; None = server default.
     normalization: "per-second" (server default) or "none"; None = server default.

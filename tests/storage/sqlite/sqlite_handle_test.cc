@@ -77,7 +77,9 @@ TEST(SqliteHandleTest, BlobReadsRanges) {
   const std::string bytes = std::string("\0\1\2hello", 8);
   Result<Statement> st = db->Prepare("INSERT INTO s(b) VALUES(?1)");
   ASSERT_TRUE(st->BindBlob(1, bytes).Run().ok());
-  Result<Blob> blob = Blob::Open(*db, "s", "b", db->LastInsertRowid());
+  Result<Statement> rowid = db->Prepare("SELECT rowid FROM s");
+  ASSERT_TRUE(rowid.ok() && rowid->Step().ok());
+  Result<Blob> blob = Blob::Open(*db, "s", "b", rowid->Int(0));
   ASSERT_TRUE(blob.ok()) << blob.status().ToString();
   EXPECT_EQ(blob->size(), 8);
   std::string part(5, '?');
