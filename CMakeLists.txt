@@ -14,7 +14,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(MOTIONDB_BUILD_TESTS "Build the GoogleTest suites" ON)
-option(MOTIONDB_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
+option(MOTIONDB_BUILD_BENCHMARKS "Build the benchmark programs in benchmarks/" OFF)
 option(MOTIONDB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 # Where the shared test corpus lives; tests skip with a message when it is absent.
@@ -47,7 +47,7 @@ if(MOTIONDB_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
-if(MOTIONDB_BUILD_BENCHMARKS AND EXISTS ${PROJECT_SOURCE_DIR}/benchmarks/CMakeLists.txt)
+if(MOTIONDB_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
 

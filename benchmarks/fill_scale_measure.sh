@@ -2,7 +2,7 @@
 # Library-scale measurement (BENCHMARKS.md "Similarity at scale") on a database filled by
 # motiondb-fill: starts motiondbd, times it to a SERVING health check and to the first
 # FindSimilar answer (the candidate index loaded, or built when no index file is beside the
-# database), runs motiondb bench-similar in both orders, and reads the daemon's memory from
+# database), runs motiondb-bench similar in both orders, and reads the daemon's memory from
 # /proc (VmRSS now, VmHWM peak, RssAnon = what it allocated, RssFile = mapped files). Prints
 # one JSON object per step on stdout; the daemon's log goes to DB.daemon.log.
 #   benchmarks/fill_scale_measure.sh BUILD_DIR DB [PORT] [SECONDS] [CONCURRENCY]
@@ -32,7 +32,7 @@ until "$BIN/motiondb" --server "$ADDR" similar "$ID" --limit 10 > /dev/null 2>&1
 t2=$(now)
 echo "{\"startup_to_serving_s\": $(echo "$t1 - $t0" | bc), \"startup_to_first_similar_s\": $(echo "$t2 - $t0" | bc), $(mem $PID)}"
 for order in verdict-first distance; do
-  "$BIN/motiondb" --server "$ADDR" --json bench-similar -c "$CONC" -t "$SECS" --warmup 2 --order "$order"
+  "$BIN/motiondb-bench" --server "$ADDR" --json similar -c "$CONC" -t "$SECS" --warmup 2 --order "$order"
 done
 echo "{\"after_bench\": true, $(mem $PID)}"
 kill -TERM $PID

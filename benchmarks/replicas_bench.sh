@@ -7,8 +7,8 @@
 #   scripts/with-postgres.sh benchmarks/replicas_bench.sh 3 build-rel/bin
 #
 # Each run uses a fresh schema, starts N replicas on free loopback ports and nginx in front,
-# then, through nginx: `motiondb bench-upload --synthetic $UPLOADS` (small distinct clips made
-# from one Bandai walk, 4 streams) and `motiondb bench-similar` (4 workers, $SECONDS_SIMILAR s),
+# then, through nginx: `motiondb-bench upload --synthetic $UPLOADS` (small distinct clips made
+# from one Bandai walk, 4 streams) and `motiondb-bench similar` (4 workers, $SECONDS_SIMILAR s),
 # each printing one JSON line; `uptime` before and after. Everything is stopped at the end.
 # Environment: UPLOADS (default 1500), STREAMS (4), SECONDS_SIMILAR (20), CONCURRENCY (4),
 # CORPUS (../shared/corpus).
@@ -74,11 +74,11 @@ lb="127.0.0.1:$lb_port"
 wait_serving "$lb"
 
 echo "replicas=$n date=$(date -u +%FT%TZ) uptime_before: $(uptime)"
-echo -n "bench-upload: "
-"$bin/motiondb" --server "$lb" bench-upload --synthetic "$uploads" --from "$from" --frames 30 \
+echo -n "upload: "
+"$bin/motiondb-bench" --server "$lb" upload --synthetic "$uploads" --from "$from" --frames 30 \
   --streams "$streams" --json
-echo -n "bench-similar: "
-"$bin/motiondb" --server "$lb" bench-similar --concurrency "$concurrency" --seconds "$seconds" \
+echo -n "similar: "
+"$bin/motiondb-bench" --server "$lb" similar --concurrency "$concurrency" --seconds "$seconds" \
   --json
 echo "uptime_after: $(uptime)"
 # Which replicas nginx sent the calls to (call log lines per replica).

@@ -4,11 +4,40 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)  # motiondb plot (client/plot_*.cc)
-file(GLOB CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-add_executable(motiondb ${CLIENT_SOURCES})
+
+# The connection to motiondbd (options, channel, credentials, errors) and batch uploads, shared
+# by motiondb and by the load tools in benchmarks/load (motiondb-bench).
+add_library(motiondb_client_rpc STATIC
+  global_options.cc
+  rpc_batch_upload.cc
+  rpc_client.cc)
+target_include_directories(motiondb_client_rpc PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(motiondb_client_rpc PUBLIC motiondb_engine motiondb_proto CLI11::CLI11
+  nlohmann_json::nlohmann_json Threads::Threads)
+
+add_executable(motiondb
+  analysis_flags.cc
+  analyze_command.cc
+  blend_command.cc
+  commands.cc
+  delete_command.cc
+  download_command.cc
+  eval_retrieval_command.cc
+  health_command.cc
+  list_command.cc
+  main.cc
+  plot_blend.cc
+  plot_canvas.cc
+  plot_command.cc
+  plot_energy.cc
+  plot_skeleton.cc
+  recommend_command.cc
+  rpc_blend.cc
+  show_command.cc
+  similar_command.cc
+  stats_command.cc
+  upload_command.cc)
 target_include_directories(motiondb PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(motiondb PRIVATE motiondb_engine motiondb_proto CLI11::CLI11
-  nlohmann_json::nlohmann_json Threads::Threads PkgConfig::CAIRO)
-target_compile_definitions(motiondb PRIVATE MOTIONDB_HAVE_RPC=1)
+target_link_libraries(motiondb PRIVATE motiondb_client_rpc PkgConfig::CAIRO)
 # motiondb-admin (client/admin): copy/export/import of a library between backends.
 add_subdirectory(admin)

@@ -17,8 +17,6 @@ void RegisterAll(CLI::App& app, GlobalOptions& global) {
   RegisterStatsCommand(app, global);
   RegisterSimilarCommand(app, global);
   RegisterRecommendCommand(app, global);
-  RegisterBenchSimilarCommand(app, global);
-  RegisterBenchUploadCommand(app, global);
   RegisterHealthCommand(app, global);
 }
 

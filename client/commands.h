@@ -22,6 +22,10 @@ struct GlobalOptions {
   bool tls = false;             // TLS with the system's roots (implied by ca_cert / client_cert)
 };
 
+// The options every command takes (--server, --json, --token, TLS), on `app`; used by motiondb
+// and by motiondb-bench (benchmarks/load/).
+void AddGlobalOptions(CLI::App& app, GlobalOptions& global);
+
 void RegisterAll(CLI::App& app, GlobalOptions& global);
 
 // One line per command file; keep in the order they appear in --help.
@@ -38,8 +42,6 @@ void RegisterDownloadCommand(CLI::App& app, GlobalOptions& global);
 void RegisterStatsCommand(CLI::App& app, GlobalOptions& global);
 void RegisterSimilarCommand(CLI::App& app, GlobalOptions& global);
 void RegisterRecommendCommand(CLI::App& app, GlobalOptions& global);
-void RegisterBenchSimilarCommand(CLI::App& app, GlobalOptions& global);  // load tool
-void RegisterBenchUploadCommand(CLI::App& app, GlobalOptions& global);  // ingest benchmark
 void RegisterHealthCommand(CLI::App& app, GlobalOptions& global);
 
 }  // namespace motiondb::cli

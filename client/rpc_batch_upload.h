@@ -1,5 +1,5 @@
 // One UploadClips call (proto: many clips in one stream, one answer per clip in order), for
-// `motiondb upload` and `motiondb bench-upload`.
+// `motiondb upload` and `motiondb-bench upload`.
 #pragma once
 
 #include <functional>

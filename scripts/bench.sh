@@ -4,7 +4,7 @@
 #   1. the Google Benchmark programs in benchmarks/ (release build in build-bench/);
 #   2. three.js's BVHLoader on the large corpus files, right after our parser on the same files,
 #      and the ratio per file (needs node + npm; skipped if absent);
-#   3. ingest end to end through a real motiondbd on loopback (motiondb bench-upload): the whole
+#   3. ingest end to end through a real motiondbd on loopback (motiondb-bench upload): the whole
 #      corpus with 1 and 4 streams, the large files repeated, and N synthetic small clips, with
 #      the daemon's resident memory (start / peak / end) sampled over the whole ingest.
 # Environment: MOTIONDB_CORPUS (corpus dir), BENCH_SMALL_CLIPS (synthetic clips, default
@@ -73,18 +73,19 @@ if [[ -z "$only" || "$only" == ingest ]]; then
   daemon=$!
   trap 'kill "$daemon" 2>/dev/null || true' EXIT
   cli=(build-bench/bin/motiondb --server "127.0.0.1:$port")
+  bench=(build-bench/bin/motiondb-bench --server "127.0.0.1:$port")
   for _ in $(seq 100); do "${cli[@]}" stats >/dev/null 2>&1 && break; sleep 0.1; done
   rss() { awk '/VmRSS/{print $2}' "/proc/$daemon/status"; }
   start_rss=$(rss)
   (while kill -0 "$daemon" 2>/dev/null; do rss; sleep 0.5; done) >"$out/rss.txt" 2>/dev/null &
   sampler=$!
   echo "== ingest through motiondbd (127.0.0.1:$port, db $db), daemon RSS at start ${start_rss} kB"
-  # One bench-upload run, with the daemon's CPU time over it (utime + stime): on a loaded
+  # One motiondb-bench upload run, with the daemon's CPU time over it (utime + stime): on a loaded
   # machine the wall-clock rate understates what the server does per CPU-second.
   cpu() { awk '{print $14 + $15}' "/proc/$daemon/stat"; }
   run() {
     local c0 c1 json
-    c0=$(cpu); json=$("${cli[@]}" bench-upload "$@" --json); c1=$(cpu)
+    c0=$(cpu); json=$("${bench[@]}" upload "$@" --json); c1=$(cpu)
     "$py" -c '
 import json, sys
 j = json.loads(sys.argv[1]); cpu = (float(sys.argv[3]) - float(sys.argv[2])) / 100.0

@@ -1,8 +1,8 @@
-// motiondb bench-similar: FindSimilar latency under load, next to the health check's on the
-// same connection (issue #4 "At library scale", BENCHMARKS.md "Similarity at scale").
+// motiondb-bench similar: FindSimilar latency under load, next to the health check's on the
+// same connection (BENCHMARKS.md "Similarity at scale").
 //
-//   motiondb bench-similar [--concurrency C] [--seconds T] [--limit N] [--ids K]
-//                          [--order verdict-first|distance] [--warmup S] [--json]
+//   motiondb-bench similar [--concurrency C] [--seconds T] [--limit N] [--ids K]
+//                         [--order verdict-first|distance] [--warmup S] [--json]
 //
 // Collects up to K stored clip ids (ListClips, first pages), then C worker threads share ONE
 // gRPC channel for T seconds; each loops: FindSimilar by a random one of those ids, then a
@@ -18,7 +18,7 @@
 #include <random>
 #include <thread>
 
-#include "client/commands.h"
+#include "benchmarks/load/load_commands.h"
 #include "client/rpc_client.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 
@@ -210,7 +210,7 @@ int RunBench(const BenchArgs& args, const GlobalOptions& global) {
 void RegisterBenchSimilarCommand(CLI::App& app, GlobalOptions& global) {
   auto args = std::make_shared<BenchArgs>();
   auto* cmd = app.add_subcommand(
-      "bench-similar", "FindSimilar latency under load next to the health check's (one channel)");
+      "similar", "FindSimilar latency under load next to the health check's (one channel)");
   cmd->add_option("--concurrency,-c", args->concurrency, "Worker threads")->capture_default_str();
   cmd->add_option("--seconds,-t", args->seconds, "Measured seconds")->capture_default_str();
   cmd->add_option("--warmup", args->warmup, "Seconds run before measuring")->capture_default_str();

@@ -1,7 +1,7 @@
-// motiondb bench-upload (DIR... | --synthetic N --from FILE [--frames F]) [--streams S]
+// motiondb-bench upload (DIR... | --synthetic N --from FILE [--frames F]) [--streams S]
 //                       [--repeat R] [--first-copy K] [--name-prefix P] [--batch B] [--json]
 //
-// The ingest benchmark (#6): uploads clips with S parallel streams and prints clips/s, MB/s
+// The ingest benchmark: uploads clips with S parallel streams and prints clips/s, MB/s
 // and the per-clip latency percentiles (p50, p99, max, in ms). --batch B (default 64): each
 // stream sends B clips per UploadClips call (a clip's latency runs from the start of its
 // sending to its answer, which comes after its group's commit); --batch 1: one UploadClip
@@ -28,7 +28,7 @@
 #include <sstream>
 #include <thread>
 
-#include "client/commands.h"
+#include "benchmarks/load/load_commands.h"
 #include "client/rpc_batch_upload.h"
 #include "client/rpc_client.h"
 
@@ -318,8 +318,7 @@ int RunBenchUpload(const BenchUploadArgs& args, const GlobalOptions& global) {
 void RegisterBenchUploadCommand(CLI::App& app, GlobalOptions& global) {
   auto args = std::make_shared<BenchUploadArgs>();
   auto* cmd = app.add_subcommand(
-      "bench-upload",
-      "Ingest benchmark: upload a corpus or N synthetic clips, print clips/s, MB/s");
+      "upload", "Ingest benchmark: upload a corpus or N synthetic clips, print clips/s, MB/s");
   cmd->add_option("paths", args->paths, "BVH files or folders (recursive)");
   cmd->add_option("--synthetic", args->synthetic, "Upload N distinct clips made from --from");
   cmd->add_option("--from", args->from, "The BVH file synthetic clips are made from");

@@ -10,7 +10,7 @@
 
 #include "engine/bvh_reader.h"
 #include "engine/signature.h"
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 #include "tests/test_support.h"
 
 namespace motiondb::server {
