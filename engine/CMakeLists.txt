@@ -1,5 +1,21 @@
 # The pure engine: standard library only (no gRPC, SQLite or logging).
-file(GLOB ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-add_library(motiondb_engine STATIC ${ENGINE_SOURCES})
+add_library(motiondb_engine STATIC
+  blend.cc
+  bvh_lexer.cc
+  bvh_reader.cc
+  bvh_writer.cc
+  candidate_embedding.cc
+  clip.cc
+  energy.cc
+  grouping.cc
+  joint_mapping.cc
+  kinematics.cc
+  kmeans.cc
+  motion_features.cc
+  ranking.cc
+  retrieval_eval.cc
+  rotation.cc
+  signature.cc
+  similarity.cc)
 target_include_directories(motiondb_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(motiondb_engine PUBLIC MOTIONDB_VERSION="${PROJECT_VERSION}")

@@ -1,10 +1,9 @@
 # Generated C++ for the gRPC API (package motiondb.v1) and the standard health protocol
-# (grpc.health.v1, for our clients). Every .proto under this folder is compiled; import paths
+# (grpc.health.v1, for our clients). Every .proto listed below is compiled; import paths
 # are relative to it (motiondb/v1/motiondb.proto).
-file(GLOB_RECURSE PROTO_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.proto)
-if(NOT PROTO_FILES)
-  return()
-endif()
+set(PROTO_FILES
+  ${CMAKE_CURRENT_SOURCE_DIR}/grpc/health/v1/health.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/motiondb/v1/motiondb.proto)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_program(GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)

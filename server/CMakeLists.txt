@@ -1,9 +1,4 @@
 # motiondbd: thin gRPC adapters over engine + storage.
-file(GLOB SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-list(FILTER SERVER_SOURCES EXCLUDE REGEX ".*/main\\.cc$")
-if(NOT SERVER_SOURCES OR NOT TARGET motiondb_proto OR NOT TARGET motiondb_storage)
-  return()
-endif()
 find_package(gRPC CONFIG REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
@@ -11,10 +6,35 @@ find_package(nlohmann_json CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 # The metrics endpoint (server/metrics_http.cc); Debian builds cpp-httplib as a shared library.
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-add_library(motiondb_server STATIC ${SERVER_SOURCES})
+add_library(motiondb_server STATIC
+  analysis_handlers.cc
+  ann_index.cc
+  auth.cc
+  batch_upload_handler.cc
+  blend_cache.cc
+  blend_handler.cc
+  clip_handlers.cc
+  clip_store.cc
+  config.cc
+  feature_file.cc
+  logging.cc
+  metrics.cc
+  metrics_http.cc
+  paper_index.cc
+  proto_convert.cc
+  ranking_cache.cc
+  server.cc
+  service_impl.cc
+  service_support.cc
+  signature_backfill.cc
+  similarity_handler.cc
+  status_mapping.cc
+  text_validation.cc
+  tls.cc
+  work_pool.cc)
 target_include_directories(motiondb_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(motiondb_server PUBLIC motiondb_engine motiondb_storage motiondb_proto
   gRPC::grpc++_reflection spdlog::spdlog nlohmann_json::nlohmann_json)
 target_link_libraries(motiondb_server PRIVATE PkgConfig::HTTPLIB)
-add_executable(motiondbd ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
+add_executable(motiondbd main.cc)
 target_link_libraries(motiondbd PRIVATE motiondb_server CLI11::CLI11)

@@ -33,7 +33,11 @@ add_custom_command(
   DEPENDS ${proto}
   COMMENT "protoc (python) motiondb/v1/motiondb.proto -> python/motiondb/v1")
 
-file(GLOB PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/motiondb/*.py)
+set(PY_SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/motiondb/__init__.py
+  ${CMAKE_CURRENT_SOURCE_DIR}/motiondb/client.py
+  ${CMAKE_CURRENT_SOURCE_DIR}/motiondb/errors.py
+  ${CMAKE_CURRENT_SOURCE_DIR}/motiondb/types.py)
 set(py_copies)
 foreach(src ${PY_SOURCES})
   get_filename_component(fname ${src} NAME)
