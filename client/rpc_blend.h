@@ -1,5 +1,5 @@
 // The remote half of `motiondb blend A B` (A and B are stored clip handles: id, id prefix or
-// name; the server blends, METHOD.md section 5), and the one report both the local and the
+// name; the server blends, docs/method.md section 5), and the one report both the local and the
 // remote blend print, so they say the same things the same way. Called from blend_command.cc.
 #pragma once
 
