@@ -3,21 +3,30 @@
 //
 //   motiondb eval-retrieval DIR [--label-pattern REGEX] [--energy rotvec|euler|paper]
 //                               [--order distance|verdict-first] [--rerank-k K]
-//                               [--groups G1,G2,...] [--json]
+//                               [--groups G1,G2,...] [--cv none|style|take]
+//                               [--confusions N] [--json]
 //
 // Every *.bvh directly in DIR is analysed (Analyze, default settings but the energy mode) and
 // ranked against all the others with the same engine call FindSimilar uses (RankSimilar over a
 // RankingIndex of the folder, the query left out of its own answer). Labels come from the file
 // names: by default the {action} of dataset-N_{action}_{style}_{take}.bvh, else the first
 // capture group of REGEX. Files whose name does not match are left out (counted, named on
-// stderr). Printed per energy mode (all three unless --energy is given): P@5, mAP, top-1, and
-// the paper verdict's precision and recall over unordered pairs.
+// stderr). Printed per energy mode (all three unless --energy is given): P@5, mAP, top-1, the
+// paper verdict's precision and recall over unordered pairs, and the N most frequent label
+// confusions among the 5 first results (query label -> result label: count; --confusions, 5 by
+// default).
 //
+// --cv style|take: leave one group out (engine/retrieval_eval.h EvaluateRetrievalHeldOut): the
+// clips of each style (or take) in turn are the queries, ranked against an index of the other
+// clips only, so the library statistics (scales, re-ranking neighbours) never include them.
+// The group comes from dataset-N_{action}_{style}_{take}.bvh; a labelled file without one is
+// an error.
 // --groups keeps only the named feature groups (motion_features.h), for ablations.
-// --json prints {dir, clips, unlabelled, labels {LABEL: count}, order, rerank_k, groups, modes:
+// --json prints {dir, clips, unlabelled, labels {LABEL: count}, order, rerank_k, cv, modes:
 // [{mode, precision_at_5, mean_average_precision, top1, verdict_precision, verdict_recall,
-// verdict_pairs, verdict_same_label, same_label_pairs}]}. Exit codes: 0 success, 2 bad input
-// (an unreadable folder or BVH file, a bad pattern, fewer than 2 labelled clips).
+// verdict_pairs, verdict_same_label, same_label_pairs, confusions: [{query, result, count}]}]}.
+// Exit codes: 0 success, 2 bad input (an unreadable folder or BVH file, a bad pattern, fewer than 2
+// labelled clips).
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -46,6 +55,8 @@ struct EvalArgs {
   std::string order = "distance";
   int rerank_k = RankingOptions{}.rerank_k;
   std::string groups;  // comma-separated FeatureGroupName()s; empty: all (for ablations)
+  std::string cv = "none";
+  int confusions = 5;
 };
 
 int Fail(const std::string& message) {
@@ -58,6 +69,9 @@ int RunEval(const EvalArgs& args, const GlobalOptions& global) {
     return Fail("--order: expected distance or verdict-first, found '" + args.order + "'");
   }
   if (args.rerank_k < 0) return Fail("--rerank-k: must be >= 0");
+  if (args.confusions < 0) return Fail("--confusions: must be >= 0");
+  auto cv = ParseCrossValidation(args.cv);
+  if (!cv.ok()) return Fail("--cv: " + cv.status().message());
   std::vector<EnergyMode> modes = {EnergyMode::kRotvec, EnergyMode::kEuler, EnergyMode::kPaper};
   if (!args.energy.empty()) {
     auto m = ParseEnergyMode(args.energy);
@@ -88,6 +102,14 @@ int RunEval(const EvalArgs& args, const GlobalOptions& global) {
     }
     labels.push_back(*label);
     labelled.push_back(f);
+  }
+  std::vector<std::string> groups;
+  if (*cv != CrossValidation::kNone) {
+    for (const fs::path& f : labelled) {
+      auto g = GroupFromFileName(f, *cv);
+      if (!g.ok()) return Fail("--cv: " + g.status().message());
+      groups.push_back(*g);
+    }
   }
   if (labelled.size() < 2) return Fail(args.dir + ": fewer than 2 labelled BVH files");
 
@@ -126,8 +148,9 @@ int RunEval(const EvalArgs& args, const GlobalOptions& global) {
   if (!global.json) {
     std::printf(
         "%zu clips, %zu labels (%d files without a label left out); order %s, "
-        "rerank k %d\n",
-        labelled.size(), counts.size(), unlabelled, args.order.c_str(), args.rerank_k);
+        "rerank k %d, cross-validation %s\n",
+        labelled.size(), counts.size(), unlabelled, args.order.c_str(), args.rerank_k,
+        CrossValidationName(*cv));
     std::printf("%-7s %6s %6s %6s  %-28s\n", "mode", "P@5", "mAP", "top-1",
                 "paper verdict prec / recall");
   }
@@ -141,8 +164,18 @@ int RunEval(const EvalArgs& args, const GlobalOptions& global) {
       if (!s.ok()) return Fail(labelled[i].string() + ": " + s.status().message());
       sigs.push_back(std::move(s).value());
     }
-    auto m = EvaluateRetrieval(sigs, labels, ranking, SimilarityRule::kJoints, order);
+    auto m = *cv == CrossValidation::kNone
+                 ? EvaluateRetrieval(sigs, labels, ranking, SimilarityRule::kJoints, order)
+                 : EvaluateRetrievalHeldOut(sigs, labels, groups, ranking, SimilarityRule::kJoints,
+                                            order);
     if (!m.ok()) return Fail(m.status().message());
+    const std::size_t shown =
+        std::min(m->confusions.size(), static_cast<std::size_t>(args.confusions));
+    nlohmann::ordered_json confusions_json = nlohmann::ordered_json::array();
+    for (std::size_t i = 0; i < shown; ++i) {
+      const LabelConfusion& c = m->confusions[i];
+      confusions_json.push_back({{"query", c.query}, {"result", c.result}, {"count", c.count}});
+    }
     if (global.json) {
       modes_json.push_back({{"mode", EnergyModeName(mode)},
                             {"precision_at_5", m->precision_at_5},
@@ -152,12 +185,21 @@ int RunEval(const EvalArgs& args, const GlobalOptions& global) {
                             {"verdict_recall", m->verdict_recall},
                             {"verdict_pairs", m->verdict_pairs},
                             {"verdict_same_label", m->verdict_same_label},
-                            {"same_label_pairs", m->same_label_pairs}});
+                            {"same_label_pairs", m->same_label_pairs},
+                            {"confusions", confusions_json}});
     } else {
       std::printf("%-7s %6.3f %6.3f %6.3f  %.3f / %.4f (%d of %d pairs, %d same label)\n",
                   EnergyModeName(mode), m->precision_at_5, m->mean_average_precision, m->top1,
                   m->verdict_precision, m->verdict_recall, m->verdict_same_label, m->verdict_pairs,
                   m->same_label_pairs);
+      if (shown > 0) {
+        std::printf("        top-5 confusions (query -> result: count):");
+        for (std::size_t i = 0; i < shown; ++i) {
+          const LabelConfusion& c = m->confusions[i];
+          std::printf("%s %s -> %s: %d", i ? "," : "", c.query.c_str(), c.result.c_str(), c.count);
+        }
+        std::printf("\n");
+      }
     }
   }
   if (global.json) {
@@ -166,7 +208,7 @@ int RunEval(const EvalArgs& args, const GlobalOptions& global) {
     const nlohmann::ordered_json out = {
         {"dir", args.dir},      {"clips", labelled.size()}, {"unlabelled", unlabelled},
         {"labels", label_json}, {"order", args.order},      {"rerank_k", args.rerank_k},
-        {"modes", modes_json},
+        {"cv", args.cv},        {"modes", modes_json},
     };
     std::printf("%s\n", out.dump(2).c_str());
   }
@@ -191,7 +233,13 @@ void RegisterEvalRetrievalCommand(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--groups", args->groups,
                   "Only these feature groups, comma-separated (energy, distribution, travel, "
-                  "pose, time_profile): for ablations");
+                  "pose, time_profile, contact, stance, turn, heading, strokes): for ablations");
+  cmd->add_option("--cv", args->cv,
+                  "Leave one group out: none, style or take (dataset-N_{action}_{style}_{take})")
+      ->capture_default_str();
+  cmd->add_option("--confusions", args->confusions,
+                  "How many of the most frequent top-5 label confusions to print")
+      ->capture_default_str();
   cmd->callback([args, &global] { global.exit_code = RunEval(*args, global); });
 }
 

@@ -1,7 +1,8 @@
 // motiondb similar ID | --file FILE [--limit N] [--rule joints|cardinality]
-//                     [--order verdict-first|distance]
-// Clips ranked by the server's ranking distance: by default strictly similar (the paper's
-// verdict) first, then the rest; --order distance ranks by distance alone.
+//                     [--order distance|verdict-first]
+// Clips ranked by the server's ranking distance, nearest first (--order distance, the
+// default); --order verdict-first puts strictly similar clips (the paper's verdict) first, then
+// the rest. Every result says whether it passes the verdict.
 // --json: {query, results: [{id, name, similar, delta_energy, distance, mapping}]}, best first;
 // query is the clip id, or the file path with --file.
 #include <cstdio>
@@ -19,7 +20,7 @@ struct SimilarArgs {
   std::string file;
   int limit = 10;
   std::string rule = "joints";
-  std::string order = "verdict-first";
+  std::string order = "distance";
 };
 
 int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
@@ -95,7 +96,7 @@ void RegisterSimilarCommand(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--limit", args->limit, "Number of results (default 10)");
   cmd->add_option("--rule", args->rule, "joints (the paper) or cardinality");
   cmd->add_option("--order", args->order,
-                  "verdict-first (default: strictly similar first) or distance");
+                  "distance (default: nearest first) or verdict-first (strictly similar first)");
   cmd->callback([args, &global] { global.exit_code = RunSimilar(*args, global); });
 }
 

@@ -114,8 +114,10 @@ Result<CandidateEmbedding> CandidateEmbedding::Fit(std::span<const std::vector<d
         d.push_back(std::sqrt(s));
       }
     }
-    const double med = Median(std::move(d));
-    e.group_weight_[g] = med > 0 ? 1.0 / med : 0.0;
+    // Raised to the ranking's floor (ranking.h GroupScaleFloor), as the fused distance is.
+    const double med =
+        std::max(Median(std::move(d)), GroupScaleFloor(static_cast<FeatureGroup>(g)));
+    e.group_weight_[g] = med > 0 ? kGroupWeights[g] / med : 0.0;
   }
 
   // Covariance of the weighted vectors.
@@ -203,7 +205,7 @@ void CandidateEmbedding::Decode(std::span<const std::uint8_t> code, std::span<do
 
 double CandidateEmbedding::ApproxFusedDistance(std::span<const double> query,
                                                std::span<const std::uint8_t> code) const {
-  double buffer[256];  // FlatFeatureSize() is 208: no allocation per candidate
+  double buffer[256];  // FlatFeatureSize() is 213: no allocation per candidate
   std::vector<double> heap;
   std::span<double> decoded(buffer, static_cast<std::size_t>(size_));
   if (size_ > 256) {
@@ -226,7 +228,7 @@ CandidateEmbedding::ApproxQuery CandidateEmbedding::PrepareApprox(
   q.step_.resize(size_);
   for (int g = 0; g < kFeatureGroupCount; ++g) {
     const int off = GroupOffset(static_cast<FeatureGroup>(g));
-    const double inv = 1.0 / scales_.group[g];  // as FusedDistance divides
+    const double inv = kGroupWeights[g] / scales_.group[g];  // as FusedDistance weighs
     for (int k = off; k < off + kGroupSizes[g]; ++k) {
       q.offset_[k] = static_cast<float>((query[k] - code_lo_[k]) * inv);
       q.step_[k] = static_cast<float>(code_step_[k] * inv);

@@ -3,7 +3,8 @@
 // that are then re-ranked exactly with FusedDistance.
 //
 // How: each feature group is divided by the median Euclidean distance of that group over a
-// sample of the library (so every group's typical distance is 1, as the fused sum makes it),
+// sample of the library and multiplied by its weight (kGroupWeights, ranking.h), as the fused
+// sum weighs it,
 // then the weighted vector is centred and projected on its first `dims` principal components
 // (computed from the sample's covariance by Jacobi rotations). The fused distance is a sum of
 // per-group distances (one of them L1), not a Euclidean one, so the embedding only ranks
@@ -11,8 +12,8 @@
 //
 // The embedding also carries a one-byte-per-feature code of the full feature vector (each
 // feature mapped linearly from the sample's [min, max], widened by 5 % each side, onto 0..255;
-// values outside clamp), so an index can keep every clip's features in memory at 208 bytes
-// instead of 1,664 and compute an approximate fused distance (ApproxFusedDistance) for its
+// values outside clamp), so an index can keep every clip's features in memory at 213 bytes
+// instead of 1,704 and compute an approximate fused distance (ApproxFusedDistance) for its
 // candidates without reading them back; the callers re-rank the best few exactly.
 //
 // Contract: Fit is deterministic for a given sample; Project, Encode and ApproxFusedDistance

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/direction_features.h"
 #include "engine/kinematics.h"
+#include "engine/rhythm_features.h"
 #include "engine/rotation.h"
 #include "engine/signature.h"
 
@@ -25,6 +27,12 @@ const char* FeatureGroupName(FeatureGroup g) {
       return "contact";
     case FeatureGroup::kStance:
       return "stance";
+    case FeatureGroup::kTurn:
+      return "turn";
+    case FeatureGroup::kHeading:
+      return "heading";
+    case FeatureGroup::kStrokes:
+      return "strokes";
   }
   return "?";
 }
@@ -320,7 +328,20 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
   const bool contact_ok = !feet[0].joints.empty() && !feet[1].joints.empty();
   // After frame 0 (body height, which may read every joint) only these joints' positions are
   // read: forward kinematics skips the rest (fingers, End Sites).
-  std::vector<int> placed = {hips, root};
+  // The facing frame's joints, and the chest the hands' strokes are measured from.
+  const std::array<int, 4> sides = {
+      Find(mapping, "left_upper_leg"), Find(mapping, "right_upper_leg"),
+      Find(mapping, "left_upper_arm"), Find(mapping, "right_upper_arm")};
+  const bool hip_pair = sides[0] >= 0 && sides[1] >= 0;
+  const bool shoulder_pair = sides[2] >= 0 && sides[3] >= 0;
+  const int chest = Find(mapping, "chest") >= 0 ? Find(mapping, "chest") : hips;
+  const bool strokes_ok = chest >= 0 && effectors[1] >= 0 && effectors[2] >= 0;
+  std::vector<Facing> facing;  // per frame while every frame has one
+  bool facing_ok = hip_pair || shoulder_pair;
+  std::vector<Vec3> root_path;
+  std::array<std::vector<Vec3>, 2> hand_paths;
+  std::vector<int> placed = {hips, root, chest};
+  placed.insert(placed.end(), sides.begin(), sides.end());
   placed.insert(placed.end(), effectors.begin(), effectors.end());
   for (const FootTrack& t : feet) placed.insert(placed.end(), t.joints.begin(), t.joints.end());
   placed = WithAncestors(sk, placed);
@@ -354,6 +375,23 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
     }
     if (contact_ok) {
       for (FootTrack& t : feet) t.Add(pose, m.frame_time, height);
+    }
+    if (facing_ok) {
+      const auto& p = pose.joint_positions;
+      std::optional<std::pair<Vec3, Vec3>> hip_vec, shoulder_vec;
+      if (hip_pair) hip_vec = std::pair{p[sides[0]], p[sides[1]]};
+      if (shoulder_pair) shoulder_vec = std::pair{p[sides[2]], p[sides[3]]};
+      if (const std::optional<Facing> f = FacingOf(hip_vec, shoulder_vec)) {
+        facing.push_back(*f);
+        if (root >= 0) root_path.push_back(p[root]);
+        if (strokes_ok) {
+          for (int side = 0; side < 2; ++side) {
+            hand_paths[side].push_back(ToBodyFrame(p[effectors[1 + side]], p[chest], *f, height));
+          }
+        }
+      } else {
+        facing_ok = false;
+      }
     }
     if (pose_ok) {
       const Vec3& h = pose.joint_positions[hips];
@@ -463,6 +501,27 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
     out.unavailable.push_back(FeatureGroup::kContact);
     out.unavailable.push_back(FeatureGroup::kStance);
   }
+
+  if (facing_ok && !facing.empty()) {
+    out.groups[static_cast<int>(FeatureGroup::kTurn)][0] = NetTurnRadians(facing);
+    if (root >= 0) {
+      const std::array<double, 2> heading =
+          HeadingDirection(BodyFrameVelocity(root_path, facing, m.frame_time, height));
+      out.groups[static_cast<int>(FeatureGroup::kHeading)] = {heading[0], heading[1]};
+    } else {
+      out.unavailable.push_back(FeatureGroup::kHeading);
+    }
+  } else {
+    out.unavailable.push_back(FeatureGroup::kTurn);
+    out.unavailable.push_back(FeatureGroup::kHeading);
+  }
+  if (facing_ok && strokes_ok && !facing.empty()) {
+    for (int side = 0; side < 2; ++side) {
+      out.groups[static_cast<int>(FeatureGroup::kStrokes)][side] = StrokeMeasure(hand_paths[side]);
+    }
+  } else {
+    out.unavailable.push_back(FeatureGroup::kStrokes);
+  }
   return out;
 }
 
@@ -477,9 +536,11 @@ std::span<const double> GroupSpan(std::span<const double> flat, FeatureGroup g) 
   const int offset = GroupOffset(g);
   const int size = kGroupSizes[static_cast<int>(g)];
   const int n = static_cast<int>(flat.size());
-  // Energy and distribution lead every layout (versions 1 to 3); the rest moved in version 3.
+  // Energy and distribution lead every layout (versions 1 to 4); the groups after them moved in
+  // version 3; version 4 appended kTurn, kHeading and kStrokes.
   const bool shared_prefix = offset + size <= GroupOffset(FeatureGroup::kTravel);
-  if (n < offset + size || (n != FlatFeatureSize() && !shared_prefix)) return {};
+  const bool version3 = n == kVersion3FlatSize && offset + size <= kVersion3FlatSize;
+  if (n < offset + size || (n != FlatFeatureSize() && !shared_prefix && !version3)) return {};
   return flat.subspan(offset, size);
 }
 

@@ -62,9 +62,28 @@ enum class FeatureGroup : int {
   // as running gets faster (median 0.25 s for the Bandai runs, 0.18 s for the dashes), which
   // the duty factor alone does not tell apart well. Unavailable (0) without both feet.
   kStance = 6,
+  // Turning (direction_features.h): the net yaw change of the body's facing frame over the
+  // clip, in radians, > 0 to the left (a quarter turn left is +pi/2, right -pi/2). Its
+  // distance is divided by at least kTurnScaleFloor (ranking.h): in a library where nobody
+  // turns, the median difference is a few degrees of sway, which must not weigh like a turn.
+  // Unavailable (0) without a left/right hip or shoulder pair.
+  kTurn = 7,
+  // Heading: the direction the root travels in the facing frame, (forward, left), saturating
+  // with speed (HeadingDirection): (1, 0) walking forward, (-1, 0) backward, (0, +-1)
+  // sideways, about 0 standing. Unavailable (0) as kTurn.
+  kHeading = 8,
+  // Strokes (rhythm_features.h): per hand, left then right (not mirror-invariant: which hand),
+  // StrokeMeasure of its path relative to the chest in the facing frame: about 0 for a hand
+  // raised once or hanging still, log(n) for n back-and-forth strokes of a wave. Unavailable
+  // (0) without chest (or hips), both hands and a facing frame.
+  kStrokes = 9,
 };
-inline constexpr int kFeatureGroupCount = 7;
-inline constexpr std::array<int, kFeatureGroupCount> kGroupSizes = {63, 63, 3, 35, 40, 3, 1};
+inline constexpr int kFeatureGroupCount = 10;
+inline constexpr std::array<int, kFeatureGroupCount> kGroupSizes = {63, 63, 3, 35, 40,
+                                                                    3,  1,  1, 2,  2};
+// The flat size of signature version 3 (groups kEnergy..kStance): GroupSpan reads those
+// groups from such a vector.
+inline constexpr int kVersion3FlatSize = 208;
 // Contact thresholds of kContact, in body heights and body heights per second (5 cm and
 // 0.85 m/s for a 1.7 m figure): loose enough for the jitter of a planted foot, tight enough
 // that a swinging foot is off the ground.
@@ -80,10 +99,11 @@ inline constexpr double kSpeedChangeWeight = 2;
 // among 0.3 to 2 s on half of the Bandai styles (README "Similarity ranking").
 inline constexpr double kStanceCapSeconds = 0.5;
 inline constexpr int kTimeProfileBins = 8;
-const char* FeatureGroupName(FeatureGroup g);  // "energy", "distribution", ..., "contact"
+const char* FeatureGroupName(FeatureGroup g);  // "energy", "distribution", ..., "strokes"
 
-// Offset of a group in the flat layout, and the flat size (208; 203 in signature version 2,
-// whose kTravel had 2 values and which had no kContact or kStance).
+// Offset of a group in the flat layout, and the flat size (213; 208 in signature version 3,
+// which had no kTurn, kHeading or kStrokes; 203 in version 2, whose kTravel had 2 values and
+// which had no kContact or kStance).
 int GroupOffset(FeatureGroup g);
 int FlatFeatureSize();
 
@@ -122,8 +142,9 @@ Clip SmoothForFeatures(const Clip& clip, double half_window_seconds);
 // The groups concatenated in FeatureGroup order: FlatFeatureSize() values.
 std::vector<double> FlattenFeatures(const MotionFeatures& f);
 // One group's span in a flat vector. A vector of another length is an older layout: only the
-// prefix all layouts share is read from it (kEnergy, and kDistribution when long enough: the
-// first 63 and 126 values of signature versions 1 to 3); its other groups are empty.
+// groups it had in the same place are read from it (a version-3 vector of 208 values: kEnergy
+// to kStance; any other length: kEnergy, and kDistribution when long enough, the first 63 and
+// 126 values of signature versions 1 and 2); its other groups are empty.
 std::span<const double> GroupSpan(std::span<const double> flat, FeatureGroup g);
 
 }  // namespace motiondb

@@ -10,9 +10,12 @@ namespace motiondb {
 RankingScales DefaultRankingScales() {
   // Measured (ranking_test LibraryScalesOfBandaiMatchDefaults prints and pins them).
   RankingScales s;
-  s.group = {37.7127, 0.460731, 1.39951, 0.564596, 0.454415, 0.717383, 0.0799999};
+  s.group = {37.7127,  0.460731,  1.39951,  0.564596, 0.454415,
+             0.717383, 0.0799999, 0.785398, 0.933405, 0.985835};
   return s;
 }
+
+double GroupScaleFloor(FeatureGroup g) { return g == FeatureGroup::kTurn ? kTurnScaleFloor : 0; }
 
 double GroupDistance(std::span<const double> a, std::span<const double> b, FeatureGroup g) {
   const std::span<const double> x = GroupSpan(a, g);
@@ -31,7 +34,8 @@ double FusedDistance(std::span<const double> a, std::span<const double> b,
                      const RankingScales& scales) {
   double d = 0;
   for (int g = 0; g < kFeatureGroupCount; ++g) {
-    d += GroupDistance(a, b, static_cast<FeatureGroup>(g)) / scales.group[g];
+    if (kGroupWeights[g] == 0) continue;
+    d += kGroupWeights[g] * GroupDistance(a, b, static_cast<FeatureGroup>(g)) / scales.group[g];
   }
   return d;
 }
@@ -75,7 +79,7 @@ RankingScales LibraryScales(std::span<const std::vector<double>> library) {
         d.push_back(GroupDistance(library[idx[i]], library[idx[j]], static_cast<FeatureGroup>(g)));
       }
     }
-    const double m = Median(std::move(d));
+    const double m = std::max(Median(std::move(d)), GroupScaleFloor(static_cast<FeatureGroup>(g)));
     s.group[g] = m > 0 ? m : 1.0;
   }
   return s;

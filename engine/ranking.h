@@ -34,7 +34,8 @@ struct RankingScales {
 };
 
 // Medians of the group distances over all pairs of labelled/bandai-namco-1 (90 clips, rotvec,
-// per-second), measured by ranking_test (LibraryScalesOfBandaiMatchDefaults pins them).
+// per-second), raised to GroupScaleFloor (kTurn: that set has no turning action, its floor
+// applies), measured by ranking_test (LibraryScalesOfBandaiMatchDefaults pins them).
 RankingScales DefaultRankingScales();
 
 // The distance of one group: L1 for kEnergy (the paper-style distance of energy signatures),
@@ -42,13 +43,32 @@ RankingScales DefaultRankingScales();
 // older layout: GroupSpan) counts 0.
 double GroupDistance(std::span<const double> a, std::span<const double> b, FeatureGroup g);
 
-// Sum over groups of GroupDistance / scale.
+// How much each group counts in the fused distance, in FeatureGroup order. 1 but for three
+// groups, each moved the same way by a greedy search over {0, 0.5, 1, 2} run separately on
+// each Bandai set (cross-validated; the smaller move kept): kEnergy 0.5 (its L1 over 63
+// values is dominated by the overall intensity, which kDistribution leaves out), kTravel 0
+// (speed is told by kContact, kStance and kHeading as well; the search on either set dropped
+// it) and kStance 2. Measured effect: docs/ranking.md.
+inline constexpr std::array<double, kFeatureGroupCount> kGroupWeights = {0.5, 1, 0, 1, 1,
+                                                                         1,   2, 1, 1, 1};
+
+// Sum over groups of kGroupWeights * GroupDistance / scale (a group of weight 0 is not
+// computed).
 double FusedDistance(std::span<const double> a, std::span<const double> b,
                      const RankingScales& scales);
 
+// The least a group's scale may be, in the group's units (0: no floor). kTurn: pi/4 (45
+// degrees). A group that is 0 for most clips of a library (nobody turns) has a median
+// difference of a few degrees of sway; divided by that, sway would weigh as much as a whole
+// group and outvote the rest (measured on labelled/bandai-namco-1, P@5 0.856 -> 0.760 with
+// the plain median; 15 degrees: 0.829, 30: 0.849, 45: 0.853, 90: 0.844; docs/ranking.md).
+inline constexpr double kTurnScaleFloor = 0.7853981633974483;
+double GroupScaleFloor(FeatureGroup g);
+
 // Per group, the median GroupDistance over pairs of `library` (all pairs up to 512 entries,
-// else 512 entries spread evenly over the library: deterministic). A group whose median is 0
-// (e.g. every clip lacks it) gets scale 1. Fewer than 2 entries: DefaultRankingScales().
+// else 512 entries spread evenly over the library: deterministic), raised to GroupScaleFloor.
+// A group whose median is 0 (e.g. every clip lacks it) gets its floor, or 1 without one.
+// Fewer than 2 entries: DefaultRankingScales().
 RankingScales LibraryScales(std::span<const std::vector<double>> library);
 
 struct RankingOptions {
@@ -62,7 +82,8 @@ struct RankingOptions {
   double rerank_mix = 0.5;
   // Multiplies each group's scaled distance; 1 = the parameter-free default, 0 leaves the
   // group out (for ablations). Must be >= 0.
-  std::array<double, kFeatureGroupCount> weights = {1, 1, 1, 1, 1, 1, 1};
+  std::array<double, kFeatureGroupCount> weights = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
+  static_assert(kFeatureGroupCount == 10, "one weight per group");
 };
 
 struct RankedEntry {

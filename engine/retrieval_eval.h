@@ -26,6 +26,14 @@
 
 namespace motiondb {
 
+// A label confusion in the top 5: how often a result labelled `result` was among the 5 first
+// results of a query labelled `query`.
+struct LabelConfusion {
+  std::string query;
+  std::string result;
+  int count = 0;
+};
+
 struct RetrievalMetrics {
   int queries = 0;  // queries scored (with at least one relevant clip)
   double precision_at_5 = 0;
@@ -36,6 +44,8 @@ struct RetrievalMetrics {
   int same_label_pairs = 0;      // unordered pairs with one label
   double verdict_precision = 0;  // verdict_same_label / verdict_pairs (0 when none)
   double verdict_recall = 0;     // verdict_same_label / same_label_pairs
+  // Every (query label, result label) pair that differs, by count descending, then by labels.
+  std::vector<LabelConfusion> confusions;
 };
 
 // ranked[q]: the other clips' indices in result order for query q. similar_pairs: the verdict's
@@ -55,6 +65,18 @@ Status ValidateLabelPattern(const std::string& pattern);
 Result<std::string> LabelFromFileName(const std::filesystem::path& file,
                                       const std::string& pattern = "");
 
+// Cross-validation by group: each value of a group key in turn is held out; its clips are the
+// queries, ranked against a library of all the other clips only (the RankingIndex, with its
+// LibraryScales and re-ranking neighbours, is built without them), as a fresh recording meets
+// a library it was not tuned on. kStyle and kTake read the {style} and {take} of
+// dataset-N_{action}_{style}_{take} (GroupFromFileName).
+enum class CrossValidation { kNone, kStyle, kTake };
+const char* CrossValidationName(CrossValidation cv);  // "none", "style", "take"
+Result<CrossValidation> ParseCrossValidation(const std::string& name);
+// The clip's group under `cv` from its file name; kInvalidArgument when the name has no such
+// part (or cv is kNone).
+Result<std::string> GroupFromFileName(const std::filesystem::path& file, CrossValidation cv);
+
 // Evaluates the default ranking over already analysed clips: builds the RankingIndex, ranks
 // every clip against every other with RankSimilar (the query in the library, left out of its
 // own answer, as FindSimilar by clip id does) and scores it.
@@ -63,5 +85,17 @@ Result<RetrievalMetrics> EvaluateRetrieval(std::span<const Signature> library,
                                            const RankingOptions& ranking = {},
                                            SimilarityRule rule = SimilarityRule::kJoints,
                                            ResultOrder order = ResultOrder::kDistance);
+
+// Leave-one-group-out (CrossValidation): groups[i] is clip i's group; every group in turn is
+// held out and its clips ranked (RankSimilar) against an index of the other clips only. A query
+// is scored against the relevant clips of its library (same label, other groups). The verdict
+// figures count each unordered pair of clips in different groups once. Fewer than 2 groups is
+// kInvalidArgument.
+Result<RetrievalMetrics> EvaluateRetrievalHeldOut(std::span<const Signature> library,
+                                                  std::span<const std::string> labels,
+                                                  std::span<const std::string> groups,
+                                                  const RankingOptions& ranking = {},
+                                                  SimilarityRule rule = SimilarityRule::kJoints,
+                                                  ResultOrder order = ResultOrder::kDistance);
 
 }  // namespace motiondb

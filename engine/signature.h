@@ -20,7 +20,10 @@ namespace motiondb {
 //    were appended: 208 values. Stored version-2 rows have another settings key (storage keys
 //    signatures by version) and are recomputed; a 203-value vector still ranks by its energy
 //    and distribution groups only (motion_features.h GroupSpan).
-inline constexpr int kSignatureVersion = 3;
+// 4: kTurn, kHeading and kStrokes (direction and rhythm) appended: 213 values. Stored
+//    version-3 rows are recomputed by the signature backfill; a 208-value vector still ranks by
+//    its seven version-3 groups (GroupSpan).
+inline constexpr int kSignatureVersion = 4;
 
 struct AnalysisOptions {
   EnergyOptions energy;
@@ -44,7 +47,7 @@ struct Signature {
 
   // A fixed-length vector of ranking features, independent of the rig, for distance and
   // indexes: FlattenFeatures(ComputeMotionFeatures(clip, energy options, mapping)), the groups
-  // of motion_features.h in order (kSignatureVersion 3: FlatFeatureSize() = 208 values; the
+  // of motion_features.h in order (kSignatureVersion 4: FlatFeatureSize() = 213 values; the
   // first 63 are the per-axis energy of each FeatureSlots() slot, of the clip smoothed by
   // SmoothForFeatures; version 1 stored log1p of the unsmoothed energies). A slot the rig does not
   // have is 0 and listed in missing_slots.

@@ -233,16 +233,17 @@ grpc::Status MotionDbService::FindSimilar(Ctx* ctx, const v1::FindSimilarRequest
     if (!options.ok()) return ToGrpcStatus(options.status());
     const SignatureSettings settings = SettingsOf(*options);
 
-    ResultOrder order = ResultOrder::kVerdictFirst;
+    ResultOrder order = ResultOrder::kDistance;  // UNSPECIFIED (0) and DISTANCE
     switch (request->order()) {
-      case v1::SIMILAR_ORDER_VERDICT_FIRST:
-        break;
+      case v1::SIMILAR_ORDER_UNSPECIFIED:
       case v1::SIMILAR_ORDER_DISTANCE:
-        order = ResultOrder::kDistance;
+        break;
+      case v1::SIMILAR_ORDER_VERDICT_FIRST:
+        order = ResultOrder::kVerdictFirst;
         break;
       default:
         return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
-                         "order must be VERDICT_FIRST or DISTANCE");
+                         "order must be UNSPECIFIED, DISTANCE or VERDICT_FIRST");
     }
 
     std::optional<Signature> query;

@@ -34,6 +34,23 @@ std::vector<std::filesystem::path> CorpusFiles(const std::string& subdir) {
   return out;
 }
 
+std::size_t CorpusManifestCount() {
+  const auto root = CorpusDir();
+  if (root.empty()) return 0;
+  std::ifstream in(root / "MANIFEST.tsv");
+  std::string line;
+  std::size_t rows = 0;
+  bool header = true;
+  while (std::getline(in, line)) {
+    if (header) {
+      header = false;
+      continue;
+    }
+    rows += !line.empty() && line.find(".bvh\t") != std::string::npos;
+  }
+  return rows;
+}
+
 std::string ReadFile(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream ss;

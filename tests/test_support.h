@@ -18,6 +18,9 @@ std::filesystem::path TestDataDir();
 std::filesystem::path BinDir();
 // Every *.bvh under the corpus, sorted; empty when the corpus is absent.
 std::vector<std::filesystem::path> CorpusFiles(const std::string& subdir = "");
+// How many BVH files the corpus's MANIFEST.tsv lists (its data rows; 0 when absent): tests
+// that walk the whole corpus check they saw that many, whatever the corpus has grown to.
+std::size_t CorpusManifestCount();
 // The whole file as bytes.
 std::string ReadFile(const std::filesystem::path& path);
 

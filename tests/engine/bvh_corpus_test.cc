@@ -81,8 +81,9 @@ TEST(BvhCorpusTest, EveryFileParsesAndMatchesManifest) {
   MOTIONDB_REQUIRE_CORPUS();
   const auto manifest = ReadManifest(testing::CorpusDir() / "MANIFEST.tsv");
   const auto files = testing::CorpusFiles();
-  ASSERT_EQ(files.size(), 110u);
-  ASSERT_EQ(manifest.size(), 110u);
+  ASSERT_GT(testing::CorpusManifestCount(), 0u);
+  ASSERT_EQ(files.size(), testing::CorpusManifestCount());
+  ASSERT_EQ(manifest.size(), files.size());
   for (const auto& path : files) {
     const std::string rel = std::filesystem::relative(path, testing::CorpusDir()).string();
     SCOPED_TRACE(rel);

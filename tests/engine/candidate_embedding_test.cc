@@ -27,7 +27,7 @@ struct Fitted {
   std::vector<std::vector<std::uint8_t>> codes;
 };
 
-// Every 3rd corpus file (37 of 110, every rig): analysis and the fit stay ~1 s in Release.
+// Every 3rd corpus file (84 of 250, every rig): analysis and the fit stay ~2 s in Release.
 Fitted FitOnCorpus() {
   Fitted f;
   const auto files = testing::CorpusFiles();

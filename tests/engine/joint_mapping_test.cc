@@ -143,7 +143,7 @@ const char* kCore[] = {"hips",
 TEST(JointMappingTest, CoreJointsMappedOnEveryHumanoidCorpusFile) {
   MOTIONDB_REQUIRE_CORPUS();
   const auto files = testing::CorpusFiles();
-  ASSERT_EQ(files.size(), 110u);
+  ASSERT_EQ(files.size(), testing::CorpusManifestCount());
   std::map<std::string, int> rigs;
   int humanoid = 0;
   for (const auto& f : files) {

@@ -162,7 +162,7 @@ TEST(KinematicsCorpusTest, BandaiSkeletonIsNotDoubled) {
 TEST(KinematicsCorpusTest, BoneLengthsAreConstantOverFrames) {
   MOTIONDB_REQUIRE_CORPUS();
   const auto files = testing::CorpusFiles();
-  ASSERT_EQ(files.size(), 110u);
+  ASSERT_EQ(files.size(), testing::CorpusManifestCount());
   int checked_bones = 0, moving_translation_bones = 0;
   for (const auto& path : files) {
     auto clip = ReadBvhFile(path);

@@ -73,7 +73,7 @@ MotionFeatures Features(const Clip& c) {
 }
 
 TEST(MotionFeaturesTest, Layout) {
-  EXPECT_EQ(FlatFeatureSize(), 208);
+  EXPECT_EQ(FlatFeatureSize(), 213);
   EXPECT_EQ(GroupOffset(FeatureGroup::kEnergy), 0);
   EXPECT_EQ(GroupOffset(FeatureGroup::kDistribution), 63);
   EXPECT_EQ(GroupOffset(FeatureGroup::kTravel), 126);
@@ -82,7 +82,11 @@ TEST(MotionFeaturesTest, Layout) {
   EXPECT_EQ(GroupOffset(FeatureGroup::kContact), 204);
   EXPECT_EQ(GroupOffset(FeatureGroup::kStance), 207);
   EXPECT_STREQ(FeatureGroupName(FeatureGroup::kTimeProfile), "time_profile");
+  EXPECT_EQ(GroupOffset(FeatureGroup::kTurn), 208);
+  EXPECT_EQ(GroupOffset(FeatureGroup::kHeading), 209);
+  EXPECT_EQ(GroupOffset(FeatureGroup::kStrokes), 211);
   EXPECT_STREQ(FeatureGroupName(FeatureGroup::kStance), "stance");
+  EXPECT_STREQ(FeatureGroupName(FeatureGroup::kStrokes), "strokes");
   // A version-2 vector (203 values, another layout past the first 126): only the shared
   // energy and distribution prefix is read from it.
   const std::vector<double> v2(203, 1.0);
@@ -91,6 +95,14 @@ TEST(MotionFeaturesTest, Layout) {
   for (FeatureGroup g : {FeatureGroup::kTravel, FeatureGroup::kPose, FeatureGroup::kTimeProfile,
                          FeatureGroup::kContact, FeatureGroup::kStance}) {
     EXPECT_TRUE(GroupSpan(v2, g).empty()) << FeatureGroupName(g);
+  }
+  // A version-3 vector (208 values): its seven groups are read, the three appended in
+  // version 4 are empty.
+  const std::vector<double> v3(kVersion3FlatSize, 1.0);
+  EXPECT_EQ(GroupSpan(v3, FeatureGroup::kPose).size(), 35u);
+  EXPECT_EQ(GroupSpan(v3, FeatureGroup::kStance).size(), 1u);
+  for (FeatureGroup g : {FeatureGroup::kTurn, FeatureGroup::kHeading, FeatureGroup::kStrokes}) {
+    EXPECT_TRUE(GroupSpan(v3, g).empty()) << FeatureGroupName(g);
   }
   const std::vector<double> flat(FlatFeatureSize(), 1.0);
   EXPECT_EQ(GroupSpan(flat, FeatureGroup::kPose).size(), 35u);

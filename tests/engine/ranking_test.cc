@@ -33,14 +33,16 @@ TEST(RankingTest, GroupDistanceIsL1ForEnergyAndEuclideanElsewhere) {
   EXPECT_DOUBLE_EQ(GroupDistance(a, b, FeatureGroup::kTravel), 0);
   EXPECT_DOUBLE_EQ(GroupDistance(b, a, FeatureGroup::kPose), 5);
   RankingScales s;
-  s.group = {3, 1, 1, 10, 1, 1, 1};
-  EXPECT_DOUBLE_EQ(FusedDistance(a, b, s), 3.0 / 3 + 5.0 / 10);
+  s.group = {3, 1, 1, 10, 1, 1, 1, 1, 1, 1};
+  const double we = kGroupWeights[static_cast<int>(FeatureGroup::kEnergy)];
+  const double wp = kGroupWeights[static_cast<int>(FeatureGroup::kPose)];
+  EXPECT_DOUBLE_EQ(FusedDistance(a, b, s), we * 3.0 / 3 + wp * 5.0 / 10);
   EXPECT_DOUBLE_EQ(FusedDistance(a, a, s), 0);
   // A vector in the version-1 layout (63 energies only): the groups it lacks count 0, nothing
   // is read past it; its energy group is compared (63 * |1 - 0| / 3).
   const std::vector<double> short_v(63, 1.0);
   EXPECT_DOUBLE_EQ(GroupDistance(short_v, b, FeatureGroup::kPose), 0);
-  EXPECT_DOUBLE_EQ(FusedDistance(short_v, b, s), 63.0 / 3);
+  EXPECT_DOUBLE_EQ(FusedDistance(short_v, b, s), we * 63.0 / 3);
 }
 
 TEST(RankingTest, LibraryScalesAreMediansOfPairDistances) {
@@ -175,10 +177,11 @@ Clip AddRotationNoise(const Clip& c, double stddev_degrees, std::mt19937& rng) {
   return d;
 }
 
-// Each of the 90 Bandai clips, changed three ways, is queried against the whole corpus (110
-// clips, so other rigs compete too): the original must come first. Resampled 30 -> 20 and
-// 30 -> 60 fps; trimmed by 10 % at each end; Gaussian noise of 0.2 degrees on every rotation
-// channel of every frame (larger noise: see README "Similarity ranking").
+// Each of the 90 Bandai clips, changed three ways, is queried against the whole corpus (every
+// file of MANIFEST.tsv, so other rigs and the second Bandai session compete too): the original must
+// come first. Resampled 30 -> 20 and 30 -> 60 fps; trimmed by 10 % at each end; Gaussian noise of
+// 0.2 degrees on every rotation channel of every frame (larger noise: see README "Similarity
+// ranking").
 TEST(RankingTest, NearDuplicatesFindTheirOriginalFirst) {
   MOTIONDB_REQUIRE_CORPUS();
   const auto files = testing::CorpusFiles();

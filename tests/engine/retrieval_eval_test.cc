@@ -40,6 +40,37 @@ TEST(RetrievalEvalTest, HandComputedMetrics) {
   EXPECT_NEAR(m->verdict_recall, 2.0 / 6, 1e-12);
 }
 
+// The same ranked lists give the top-5 confusions: query 0 (a) has b at places 1, 3 and 5,
+// query 3 (b) has a at places 3, 4 and 5 (c at place 6 is past the top 5). Ties in count keep
+// label order.
+TEST(RetrievalEvalTest, ConfusionsCountTheTopFive) {
+  const std::vector<std::string> labels = {"a", "a", "a", "b", "b", "b", "c"};
+  std::vector<std::vector<std::size_t>> ranked(7);
+  ranked[0] = {3, 1, 4, 2, 5, 6};
+  ranked[3] = {4, 5, 0, 1, 2, 6};
+  auto m = ScoreRetrieval(labels, ranked, {});
+  ASSERT_TRUE(m.ok());
+  ASSERT_EQ(m->confusions.size(), 2u);
+  EXPECT_EQ(m->confusions[0].query, "a");
+  EXPECT_EQ(m->confusions[0].result, "b");
+  EXPECT_EQ(m->confusions[0].count, 3);
+  EXPECT_EQ(m->confusions[1].query, "b");
+  EXPECT_EQ(m->confusions[1].result, "a");
+  EXPECT_EQ(m->confusions[1].count, 3);
+}
+
+TEST(RetrievalEvalTest, GroupsFromFileNames) {
+  EXPECT_EQ(
+      *GroupFromFileName("/x/dataset-2_walk-turn-left_elderly_003.bvh", CrossValidation::kStyle),
+      "elderly");
+  EXPECT_EQ(*GroupFromFileName("dataset-2_walk-turn-left_elderly_003.bvh", CrossValidation::kTake),
+            "003");
+  EXPECT_FALSE(GroupFromFileName("cmu_01_01.bvh", CrossValidation::kStyle).ok());
+  EXPECT_FALSE(GroupFromFileName("dataset-2_walk_x_003.bvh", CrossValidation::kNone).ok());
+  EXPECT_EQ(*ParseCrossValidation("take"), CrossValidation::kTake);
+  EXPECT_FALSE(ParseCrossValidation("fold").ok());
+}
+
 TEST(RetrievalEvalTest, RejectsInconsistentInput) {
   const std::vector<std::string> labels = {"a", "a"};
   EXPECT_FALSE(ScoreRetrieval(labels, {{1}}, {}).ok());             // one list for two labels
@@ -111,6 +142,57 @@ TEST(RetrievalEvalTest, BandaiRankingQuality) {
       EXPECT_GE(m->mean_average_precision, floor.map) << EnergyModeName(floor.mode);
       EXPECT_GE(m->top1, floor.top1) << EnergyModeName(floor.mode);
     }
+  }
+}
+
+// The shipped ranking's figures on both tuning sets, ranked against the whole set and
+// cross-validated (engine/retrieval_eval.h EvaluateRetrievalHeldOut: held-out styles or takes
+// never enter the library statistics), pinned within kMargin either way: a change to the
+// ranking that moves them must say so here and in docs/ranking.md.
+TEST(RetrievalEvalTest, CrossValidatedRankingQuality) {
+  MOTIONDB_REQUIRE_CORPUS();
+  constexpr double kMargin = 0.01;
+  struct Pin {
+    const char* set;
+    CrossValidation cv;
+    double p5, map;
+  };
+  const Pin pins[] = {
+      {"labelled/bandai-namco-1", CrossValidation::kNone, 0.856, 0.822},
+      {"labelled/bandai-namco-1", CrossValidation::kStyle, 0.884, 0.844},
+      {"labelled/bandai-namco-2-train", CrossValidation::kNone, 0.917, 0.892},
+      {"labelled/bandai-namco-2-train", CrossValidation::kStyle, 0.916, 0.912},
+      {"labelled/bandai-namco-2-train", CrossValidation::kTake, 0.911, 0.924},
+  };
+  std::string loaded;
+  std::vector<Signature> sigs;
+  std::vector<std::string> labels, styles, takes;
+  for (const Pin& pin : pins) {
+    if (loaded != pin.set) {
+      loaded = pin.set;
+      sigs.clear(), labels.clear(), styles.clear(), takes.clear();
+      for (const auto& f : testing::CorpusFiles(pin.set)) {
+        auto clip = ReadBvhFile(f);
+        ASSERT_TRUE(clip.ok()) << f;
+        auto s = Analyze(*clip);
+        ASSERT_TRUE(s.ok()) << f;
+        sigs.push_back(std::move(s).value());
+        labels.push_back(*LabelFromFileName(f));
+        styles.push_back(*GroupFromFileName(f, CrossValidation::kStyle));
+        takes.push_back(*GroupFromFileName(f, CrossValidation::kTake));
+      }
+    }
+    auto m = pin.cv == CrossValidation::kNone
+                 ? EvaluateRetrieval(sigs, labels)
+                 : EvaluateRetrievalHeldOut(sigs, labels,
+                                            pin.cv == CrossValidation::kStyle ? styles : takes);
+    ASSERT_TRUE(m.ok()) << m.status().ToString();
+    std::printf("%s cv %s: P@5 %.3f mAP %.3f top-1 %.3f\n", pin.set, CrossValidationName(pin.cv),
+                m->precision_at_5, m->mean_average_precision, m->top1);
+    EXPECT_NEAR(m->precision_at_5, pin.p5, kMargin)
+        << pin.set << " " << CrossValidationName(pin.cv);
+    EXPECT_NEAR(m->mean_average_precision, pin.map, kMargin)
+        << pin.set << " " << CrossValidationName(pin.cv);
   }
 }
 

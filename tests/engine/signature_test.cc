@@ -60,7 +60,7 @@ TEST(SignatureTest, RejectsEmptyOrInconsistentClips) {
 TEST(SignatureTest, EveryCorpusFileAnalyzes) {
   MOTIONDB_REQUIRE_CORPUS();
   const auto files = testing::CorpusFiles();
-  ASSERT_EQ(files.size(), 110u);
+  ASSERT_EQ(files.size(), testing::CorpusManifestCount());
   for (const fs::path& f : files) {
     auto clip = ReadBvhFile(f);
     ASSERT_TRUE(clip.ok()) << f << ": " << clip.status().ToString();

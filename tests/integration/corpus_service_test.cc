@@ -30,14 +30,11 @@ json RunJson(const Daemon& d, std::vector<std::string> args, const fs::path& scr
   return json::parse(r.out);
 }
 
+// The default order: nearest first by ranking distance.
 void ExpectRanked(const json& results) {
   for (std::size_t i = 1; i < results.size(); ++i) {
-    const json& p = results[i - 1];
-    const json& r = results[i];
-    ASSERT_TRUE(p["similar"].get<bool>() >= r["similar"].get<bool>()) << results.dump();
-    if (p["similar"] == r["similar"]) {
-      EXPECT_LE(p["distance"].get<double>(), r["distance"].get<double>()) << results.dump();
-    }
+    EXPECT_LE(results[i - 1]["distance"].get<double>(), results[i]["distance"].get<double>())
+        << results.dump();
   }
 }
 
@@ -134,15 +131,16 @@ TEST(CorpusService, EndToEnd) {
   // How good the ranking is on the labelled set, measured here (METHOD.md section 4).
   {
     int same = 0, total = 0;
-    // Every third labelled clip as a query (all six actions, 30 queries) keeps this quick.
+    // Every third labelled clip as a query (both Bandai sessions, every action) keeps this
+    // quick.
     for (std::size_t qi = 0; qi < labelled.size(); qi += 3) {
       const fs::path& p = labelled[qi];
-      const std::string name = p.filename().string();  // dataset-1_<action>_<style>_001.bvh
+      const std::string name = p.filename().string();  // dataset-N_<action>_<style>_<take>.bvh
       const std::string action = name.substr(10, name.find('_', 10) - 10);
       json r = RunJson(d, {"similar", id_of.at(p.string()), "--limit", "5"}, dir.path());
       for (const json& hit : r["results"]) {
         const std::string hn = hit["name"];
-        if (hn.rfind("dataset-1_", 0) != 0) continue;
+        if (hn.rfind("dataset-", 0) != 0) continue;
         ++total;
         if (hn.substr(10, hn.find('_', 10) - 10) == action) ++same;
       }

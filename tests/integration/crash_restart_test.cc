@@ -23,7 +23,8 @@ double Seconds(Clock::time_point since) {
   return std::chrono::duration<double>(Clock::now() - since).count();
 }
 
-// Corpus files small enough that a round is a few seconds (94 of the 110 files).
+// Corpus files small enough that a round is a few seconds (every file up to 300 KiB: most of
+// the corpus).
 std::vector<std::string> SmallCorpusTexts() {
   std::vector<std::string> out;
   for (const fs::path& p : CorpusFiles()) {

@@ -179,11 +179,13 @@ class ClientTest(unittest.TestCase):
 
     def test_similar_by_id_path_and_bytes(self):
         q = self.ids["chain_walk.bvh"]
-        by_id = self.db.similar(q, limit=50)
+        by_id = self.db.similar(q, limit=50, order="verdict_first")
         self.assertEqual(by_id.query, q)
         self.assertNotIn(q, [r.clip.id for r in by_id])
         keys = [(not r.similar, r.distance) for r in by_id]
         self.assertEqual(keys, sorted(keys))  # verdict first, then by distance
+        default = self.db.similar(q, limit=50)  # nearest first
+        self.assertEqual([r.distance for r in default], sorted(r.distance for r in default))
         by_path = self.db.similar(fixture("chain_walk.bvh"), limit=1, order="distance")
         self.assertEqual(by_path.query, "")
         self.assertEqual((by_path[0].clip.id, by_path[0].distance), (q, 0.0))

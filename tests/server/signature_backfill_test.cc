@@ -1,6 +1,7 @@
 // A library stored by an older motiondbd (signatures of an older version only) gets the
 // current default signature of every clip in the background after start, so FindSimilar ranks
-// all of them without a re-upload.
+// all of them without a re-upload. The older rows are written as the previous build wrote
+// them: signature version 3, whose feature vector had 208 values (kVersion3FlatSize).
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 #include <spdlog/sinks/ostream_sink.h>
@@ -11,6 +12,7 @@
 #include <thread>
 
 #include "engine/bvh_reader.h"
+#include "engine/motion_features.h"
 #include "engine/signature.h"
 #include "server/server.h"
 #include "storage/sqlite_repository.h"
@@ -29,7 +31,7 @@ TEST(SignatureBackfillTest, ClipsWithOnlyOlderSignaturesBecomeRankable) {
   fs::create_directories(dir);
   const std::string db = (dir / "old.sqlite").string();
 
-  // Store 6 Bandai clips as an older daemon would have: signature version one below today's.
+  // Store 6 Bandai clips as the previous daemon did: signature version 3, 208 features.
   std::vector<std::string> ids;
   {
     auto repo = SqliteRepository::Open(SqliteOptions{db});
@@ -45,7 +47,8 @@ TEST(SignatureBackfillTest, ClipsWithOnlyOlderSignaturesBecomeRankable) {
       auto sig = Analyze(clip.clip, AnalysisOptions{});
       ASSERT_TRUE(sig.ok());
       clip.signature = std::move(sig).value();
-      clip.signature.version = kSignatureVersion - 1;
+      clip.signature.version = 3;
+      clip.signature.features.resize(kVersion3FlatSize);
       clip.name = file.filename().string();
       auto put = (*repo)->PutClip(clip);
       ASSERT_TRUE(put.ok()) << put.status().ToString();
@@ -88,6 +91,12 @@ TEST(SignatureBackfillTest, ClipsWithOnlyOlderSignaturesBecomeRankable) {
   auto repo = SqliteRepository::Open(SqliteOptions{db});
   ASSERT_TRUE(repo.ok());
   EXPECT_EQ(*(*repo)->CountSignatures(SignatureSettings{}), 6);
+  for (const std::string& id : ids) {
+    auto sig = (*repo)->GetSignature(id, SignatureSettings{});
+    ASSERT_TRUE(sig.ok()) << sig.status().ToString();
+    EXPECT_EQ(sig->version, kSignatureVersion);
+    EXPECT_EQ(static_cast<int>(sig->features.size()), FlatFeatureSize());
+  }
   fs::remove_all(dir);
 }
 

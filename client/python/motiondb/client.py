@@ -33,7 +33,7 @@ _NORM = {None: pb.NORMALIZATION_UNSPECIFIED, "per-second": pb.NORMALIZATION_PER_
          "none": pb.NORMALIZATION_NONE}
 _RULE = {None: pb.SIMILARITY_RULE_UNSPECIFIED, "joints": pb.SIMILARITY_RULE_JOINTS,
          "cardinality": pb.SIMILARITY_RULE_CARDINALITY}
-_ORDER = {"verdict_first": pb.SIMILAR_ORDER_VERDICT_FIRST, "distance": pb.SIMILAR_ORDER_DISTANCE}
+_ORDER = {"distance": pb.SIMILAR_ORDER_DISTANCE, "verdict_first": pb.SIMILAR_ORDER_VERDICT_FIRST}
 _ENERGY_NAME = {v: k for k, v in _ENERGY.items()}
 _CODE_NAME = {c.value[0]: c.name for c in grpc.StatusCode}
 _NORM_NAME = {v: k for k, v in _NORM.items()}
@@ -411,14 +411,14 @@ class Client:
                                        limit=_limit(m.limit)) for m in r.minor_joints],
             recommendation=r.recommendation)
 
-    def similar(self, clip_or_path, limit=10, order="verdict_first", rule=None, settings=None,
+    def similar(self, clip_or_path, limit=10, order="distance", rule=None, settings=None,
                 timeout=None):
         """Clips like this one (SimilarResponse, iterable over SimilarResult).
 
         clip_or_path: a stored clip (id or ClipInfo; it is left out of the results), a path to
-        a BVH file, or BVH bytes (analysed, not stored). limit: 1..1000. order:
-        "verdict_first" (the paper's strictly similar clips first, then by distance; the
-        server's default) or "distance" (ranking distance alone). rule: "joints" (default) or
+        a BVH file, or BVH bytes (analysed, not stored). limit: 1..1000. order: "distance"
+        (nearest first by ranking distance; the default) or "verdict_first" (the paper's
+        strictly similar clips first, then by distance). rule: "joints" (default) or
         "cardinality". settings: AnalysisSettings for a file or bytes query.
         """
         req = pb.FindSimilarRequest(limit=limit, order=_choose(_ORDER, order, "order"),

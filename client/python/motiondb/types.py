@@ -10,7 +10,7 @@ from typing import Dict, List, Optional
 ENERGY_MODES = ("rotvec", "euler", "paper")
 NORMALIZATIONS = ("per-second", "none")
 RULES = ("joints", "cardinality")
-ORDERS = ("verdict_first", "distance")
+ORDERS = ("distance", "verdict_first")  # the first is the default
 
 
 @dataclass

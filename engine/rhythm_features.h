@@ -1,0 +1,26 @@
+// Rhythm features: how many strokes a limb makes. Raising a hand once and waving it differ
+// little in energy or in where the hand goes, but the wave goes back and forth many times.
+#pragma once
+
+#include <span>
+
+#include "engine/clip.h"
+
+namespace motiondb {
+
+// A limb's stroke measure from its path in the body's facing frame (ToBodyFrame points,
+// (forward, left, up), body heights), parameter-light:
+//
+//   per horizontal axis k (forward, left): strokes_k = path_k / (2 max(range_k, kStrokeRange))
+//   (path_k = sum of |step| along k, range_k = max - min along k: a single out-and-back is 1,
+//   n oscillations about n), floored at 0.5 (a monotone move);
+//   activity = min(1, largest range over the three axes / kActiveRange);
+//   value = activity * log(max(strokes_forward, strokes_left)).
+//
+// The up axis is left out: raising and waving both go up once. The activity ramp makes a limb
+// that barely moves (its strokes are jitter) count about 0. 0 for fewer than 2 points.
+inline constexpr double kStrokeRange = 0.02;  // body heights (3.4 cm for a 1.7 m figure)
+inline constexpr double kActiveRange = 0.1;   // body heights (17 cm)
+double StrokeMeasure(std::span<const Vec3> path);
+
+}  // namespace motiondb
