@@ -234,7 +234,7 @@ void ContactGroups(const std::array<FootTrack, 2>& feet, double frame_time, Moti
 
 Clip SmoothForFeatures(const Clip& clip, double half_window_seconds) {
   const Motion& m = clip.motion;
-  const int h = m.frame_time > 0 ? static_cast<int>(half_window_seconds / m.frame_time + 1e-9) : 0;
+  const int h = m.frame_time > 0 ? static_cast<int>(half_window_seconds / m.frame_time + 1e-3) : 0;
   if (h < 1 || m.frames < 3) return clip.Copy();
   Clip out;
   out.skeleton = clip.skeleton;
@@ -517,7 +517,8 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
   }
   if (facing_ok && strokes_ok && !facing.empty()) {
     for (int side = 0; side < 2; ++side) {
-      out.groups[static_cast<int>(FeatureGroup::kStrokes)][side] = StrokeMeasure(hand_paths[side]);
+      out.groups[static_cast<int>(FeatureGroup::kStrokes)][side] =
+          StrokeMeasure(hand_paths[side], m.frame_time);
     }
   } else {
     out.unavailable.push_back(FeatureGroup::kStrokes);

@@ -131,12 +131,16 @@ MotionFeatures ComputeMotionFeatures(const Clip& clip, const EnergyOptions& ener
 // Frame-to-frame energies add up measurement jitter: 0.2 degrees of noise per channel and frame
 // adds ~8 degrees per second per axis at 30 fps, more at 120 fps, so the same motion captured
 // at another rate or with another amount of jitter would look different. Features are therefore
-// computed from the motion low-passed over about 0.1 s (human movement has little content
-// above ~5 Hz): every channel is replaced by its centred moving average over +-h frames,
-// h = floor(half_window_seconds / frame_time) (no smoothing when h < 1), rotation channels
+// computed from the motion low-passed over +-1/30 s (human movement has little content above
+// ~5 Hz): every channel is replaced by its centred moving average over +-h frames,
+// h = floor(half_window_seconds / frame_time + 0.001) (no smoothing when h < 1; the 0.001 lets
+// a frame time written rounded up, 0.033334, still count as 1/30 s), rotation channels
 // unwrapped first, the window shrunk at the clip's ends. The paper's signature energies
-// (Signature::joints) are NOT smoothed.
-inline constexpr double kFeatureSmoothingSeconds = 0.05;
+// (Signature::joints) are NOT smoothed. The half window is one frame at 30 fps and the same
+// time at 60 and 120 fps (2 and 4 frames); at 20 fps or less nothing is smoothed. (Signature
+// version 3 used +-0.05 s, which smoothed a 20 fps copy of a clip over 3 frames, 0.15 s, half
+// as long again as the 30 fps original: a fast wave lost 40 % of its strokes, kStrokes.)
+inline constexpr double kFeatureSmoothingSeconds = 1.0 / 30;
 Clip SmoothForFeatures(const Clip& clip, double half_window_seconds);
 
 // The groups concatenated in FeatureGroup order: FlatFeatureSize() values.

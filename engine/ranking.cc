@@ -11,7 +11,7 @@ RankingScales DefaultRankingScales() {
   // Measured (ranking_test LibraryScalesOfBandaiMatchDefaults prints and pins them).
   RankingScales s;
   s.group = {37.7127,  0.460731,  1.39951,  0.564596, 0.454415,
-             0.717383, 0.0799999, 0.785398, 0.933405, 0.985835};
+             0.717383, 0.0799999, 0.785398, 0.933405, 0.974953};
   return s;
 }
 

@@ -9,7 +9,12 @@
 namespace motiondb {
 
 // A limb's stroke measure from its path in the body's facing frame (ToBodyFrame points,
-// (forward, left, up), body heights), parameter-light:
+// (forward, left, up), body heights, one per frame of `frame_time` seconds), parameter-light.
+// The path is first resampled at a fixed rate (every kStrokeSampleSeconds, linear between
+// frames), so that the same motion captured at another frame rate, or with more jitter, has
+// about the same path length (a path summed at every frame of a 60 fps clip adds up twice the
+// jitter of a 30 fps one: a 20 fps copy of a Bandai wave lost a fifth of its strokes, 0.2 degrees
+// of noise gave a still hand the strokes of a wave). Then:
 //
 //   per horizontal axis k (forward, left): strokes_k = path_k / (2 max(range_k, kStrokeRange))
 //   (path_k = sum of |step| along k, range_k = max - min along k: a single out-and-back is 1,
@@ -21,6 +26,7 @@ namespace motiondb {
 // that barely moves (its strokes are jitter) count about 0. 0 for fewer than 2 points.
 inline constexpr double kStrokeRange = 0.02;  // body heights (3.4 cm for a 1.7 m figure)
 inline constexpr double kActiveRange = 0.1;   // body heights (17 cm)
-double StrokeMeasure(std::span<const Vec3> path);
+inline constexpr double kStrokeSampleSeconds = 1.0 / 15;
+double StrokeMeasure(std::span<const Vec3> path, double frame_time);
 
 }  // namespace motiondb

@@ -160,7 +160,7 @@ TEST(AnalysisFastPathTest, FrameByFrameEnergiesEqualJointByJointSums) {
 Clip PlainSmooth(const Clip& clip, double half_window_seconds) {
   Clip out = clip.Copy();
   const Motion& m = clip.motion;
-  const int h = static_cast<int>(half_window_seconds / m.frame_time + 1e-9);
+  const int h = static_cast<int>(half_window_seconds / m.frame_time + 1e-3);
   if (h < 1 || m.frames < 3) return out;
   std::vector<double> column(m.frames), prefix(m.frames + 1);
   for (const Joint& j : clip.skeleton.joints) {

@@ -166,10 +166,11 @@ TEST(JointMappingTest, CoreJointsMappedOnEveryHumanoidCorpusFile) {
       EXPECT_TRUE(seen.insert(c).second) << f.filename() << " repeats " << c;
     }
   }
-  EXPECT_EQ(humanoid, 109);
-  // 91 Bandai (90 labelled + dance), 5 CMU 31-joint (4 variety + 01_01), 2 Mixamo, 3 iClone, 3
-  // GAMES-105.
-  EXPECT_EQ(rigs["bandai"], 91);
+  // Every file but the 4-joint sinusoidal chain.
+  EXPECT_EQ(humanoid, static_cast<int>(files.size()) - 1);
+  // 231 Bandai (90 + 140 labelled + dance), 5 CMU 31-joint (4 variety + 01_01), 2 Mixamo,
+  // 3 iClone, 3 GAMES-105.
+  EXPECT_EQ(rigs["bandai"], 231);
   EXPECT_EQ(rigs["cmu"], 5);
   EXPECT_EQ(rigs["mixamo"], 2);
   EXPECT_EQ(rigs["iclone"], 3);

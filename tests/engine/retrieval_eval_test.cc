@@ -93,7 +93,7 @@ TEST(RetrievalEvalTest, LabelsFromFileNames) {
 }
 
 // The default ranking on the labelled Bandai set, every energy mode, ranked exactly as
-// FindSimilar ranks. Floors a little below the measured figures (README "Similarity ranking").
+// FindSimilar ranks. Floors a little below the measured figures (docs/ranking.md).
 TEST(RetrievalEvalTest, BandaiRankingQuality) {
   MOTIONDB_REQUIRE_CORPUS();
   const auto files = testing::CorpusFiles("labelled/bandai-namco-1");
@@ -112,12 +112,11 @@ TEST(RetrievalEvalTest, BandaiRankingQuality) {
     EnergyMode mode;
     double p5, map, top1;
   };
-  // Measured 2026-12-15 (signature version 3): see the README table.
-  // rotvec 0.856 / 0.829 / 0.822, euler 0.829 / 0.820 / 0.800, paper 0.820 / 0.790 / 0.800.
-  // The target is rotvec P@5 >= 0.85 and mAP >= 0.75.
-  const Floor floors[] = {{EnergyMode::kRotvec, 0.85, 0.82, 0.81},
-                          {EnergyMode::kEuler, 0.82, 0.81, 0.79},
-                          {EnergyMode::kPaper, 0.81, 0.78, 0.79}};
+  // Measured with signature version 4 (docs/ranking.md): rotvec 0.858 / 0.821 / 0.867,
+  // euler 0.827 / 0.808 / 0.822, paper 0.811 / 0.771 / 0.833.
+  const Floor floors[] = {{EnergyMode::kRotvec, 0.85, 0.815, 0.86},
+                          {EnergyMode::kEuler, 0.82, 0.80, 0.81},
+                          {EnergyMode::kPaper, 0.805, 0.765, 0.825}};
   for (const Floor& floor : floors) {
     AnalysisOptions o;
     o.energy.mode = floor.mode;
@@ -158,11 +157,11 @@ TEST(RetrievalEvalTest, CrossValidatedRankingQuality) {
     double p5, map;
   };
   const Pin pins[] = {
-      {"labelled/bandai-namco-1", CrossValidation::kNone, 0.856, 0.822},
-      {"labelled/bandai-namco-1", CrossValidation::kStyle, 0.884, 0.844},
-      {"labelled/bandai-namco-2-train", CrossValidation::kNone, 0.917, 0.892},
-      {"labelled/bandai-namco-2-train", CrossValidation::kStyle, 0.916, 0.912},
-      {"labelled/bandai-namco-2-train", CrossValidation::kTake, 0.911, 0.924},
+      {"labelled/bandai-namco-1", CrossValidation::kNone, 0.858, 0.821},
+      {"labelled/bandai-namco-1", CrossValidation::kStyle, 0.880, 0.841},
+      {"labelled/bandai-namco-2-train", CrossValidation::kNone, 0.917, 0.891},
+      {"labelled/bandai-namco-2-train", CrossValidation::kStyle, 0.926, 0.915},
+      {"labelled/bandai-namco-2-train", CrossValidation::kTake, 0.924, 0.931},
   };
   std::string loaded;
   std::vector<Signature> sigs;

@@ -35,15 +35,18 @@ TEST(RhythmFeaturesTest, StrokeMeasureCountsBackAndForth) {
   // Out and back once (half a sine, amplitude 0.3): strokes 1, log 1 = 0.
   std::vector<Vec3> once;
   for (int i = 0; i <= 100; ++i) once.push_back({0, 0.3 * std::sin(std::numbers::pi * i / 100), 0});
-  EXPECT_NEAR(StrokeMeasure(once), 0, 1e-9);
+  EXPECT_NEAR(StrokeMeasure(once, 0), 0, 1e-9);
   // n full oscillations: the path is 4 n a, the range 2 a: strokes n.
-  for (int n : {2, 5, 9}) EXPECT_NEAR(StrokeMeasure(Oscillation(n, 0.2, 1)), std::log(n), 1e-3);
+  for (int n : {2, 5, 9}) EXPECT_NEAR(StrokeMeasure(Oscillation(n, 0.2, 1), 0), std::log(n), 1e-3);
+  // Sampled every 1/15 s: at 1/60 s a frame every 4th point is read, which changes nothing for
+  // a smooth path (n oscillations over 400 frames, 100 points read).
+  EXPECT_NEAR(StrokeMeasure(Oscillation(5, 0.2, 1), 1.0 / 60), std::log(5), 0.02);
   // Up and down only: the up axis does not count (strokes floored at 0.5 on the other axes).
-  EXPECT_NEAR(StrokeMeasure(Oscillation(5, 0.3, 2)), std::log(0.5), 1e-9);
+  EXPECT_NEAR(StrokeMeasure(Oscillation(5, 0.3, 2), 0), std::log(0.5), 1e-9);
   // Jitter of a still hand: the activity ramp keeps it near 0.
-  EXPECT_LT(std::abs(StrokeMeasure(Oscillation(20, 0.001, 1))), 0.05);
+  EXPECT_LT(std::abs(StrokeMeasure(Oscillation(20, 0.001, 1), 0)), 0.05);
   // Fewer than 2 points.
-  EXPECT_EQ(StrokeMeasure(std::span(once).first(1)), 0);
+  EXPECT_EQ(StrokeMeasure(std::span(once).first(1), 0), 0);
 }
 
 TEST(RhythmFeaturesTest, BandaiWavesHaveMoreStrokesThanRaises) {
