@@ -72,23 +72,30 @@ TEST(SimilarityTest, PaperVerdictBothRules) {
   EXPECT_STREQ(SimilarityRuleName(SimilarityRule::kCardinality), "cardinality");
 }
 
-// SignatureDistance is the pairwise fused distance with the default scales: for vectors that
-// differ only in their energy group, that group's L1 distance over its default scale.
+// SignatureDistance is the pairwise fused distance with the default scales and the group
+// weights: for vectors that differ only in their energy group, that group's weighted L1
+// distance over its default scale.
 TEST(SimilarityTest, DistanceIsFusedWithDefaultScales) {
   const std::vector<std::string> n = {"A", "B", "C", "D"};
   Signature a = Handmade(n, {10, 12, 1, 2}, {0, 1});
   Signature d = Handmade(n, {13, 15, 1, 2.5}, {0, 1});
   a.features.resize(FlatFeatureSize(), 0.0);
   d.features.resize(FlatFeatureSize(), 0.0);
-  const double energy_scale = DefaultRankingScales().group[0];
+  const double energy_scale = DefaultRankingScales().group[0] / kGroupWeights[0];
   EXPECT_NEAR(SignatureDistance(a, d), (3 + 3 + 0 + 0.5) / energy_scale, 1e-12);
   EXPECT_DOUBLE_EQ(SignatureDistance(d, a), SignatureDistance(a, d));
   EXPECT_DOUBLE_EQ(SignatureDistance(a, a), 0);
   EXPECT_DOUBLE_EQ(Compare(a, d).distance, SignatureDistance(a, d));
-  // A travel difference adds its own scaled distance.
-  d.features[GroupOffset(FeatureGroup::kTravel)] = 0.5;
-  EXPECT_NEAR(SignatureDistance(a, d), 6.5 / energy_scale + 0.5 / DefaultRankingScales().group[2],
+  // A pose difference adds its own scaled distance; travel has weight 0 and adds nothing.
+  const int pose = static_cast<int>(FeatureGroup::kPose);
+  d.features[GroupOffset(FeatureGroup::kPose)] = 0.5;
+  EXPECT_NEAR(SignatureDistance(a, d),
+              6.5 / energy_scale + kGroupWeights[pose] * 0.5 / DefaultRankingScales().group[pose],
               1e-12);
+  const double without_travel = SignatureDistance(a, d);
+  d.features[GroupOffset(FeatureGroup::kTravel)] = 0.5;
+  EXPECT_EQ(kGroupWeights[static_cast<int>(FeatureGroup::kTravel)], 0);
+  EXPECT_DOUBLE_EQ(SignatureDistance(a, d), without_travel);
 }
 
 // Different names for the same body parts: matched by canonical name; joints without a
