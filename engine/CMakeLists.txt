@@ -6,6 +6,7 @@ add_library(motiondb_engine STATIC
   bvh_reader.cc
   bvh_writer.cc
   candidate_embedding.cc
+  direction_features.cc
   clip.cc
   energy.cc
   grouping.cc
@@ -15,6 +16,7 @@ add_library(motiondb_engine STATIC
   motion_features.cc
   ranking.cc
   retrieval_eval.cc
+  rhythm_features.cc
   rotation.cc
   signature.cc
   similarity.cc)

@@ -62,9 +62,28 @@ enum class FeatureGroup : int {
   // as running gets faster (median 0.25 s for the Bandai runs, 0.18 s for the dashes), which
   // the duty factor alone does not tell apart well. Unavailable (0) without both feet.
   kStance = 6,
+  // Turning (direction_features.h): the net yaw change of the body's facing frame over the
+  // clip, in radians, > 0 to the left (a quarter turn left is +pi/2, right -pi/2). Its
+  // distance is divided by at least kTurnScaleFloor (ranking.h): in a library where nobody
+  // turns, the median difference is a few degrees of sway, which must not weigh like a turn.
+  // Unavailable (0) without a left/right hip or shoulder pair.
+  kTurn = 7,
+  // Heading: the direction the root travels in the facing frame, (forward, left), saturating
+  // with speed (HeadingDirection): (1, 0) walking forward, (-1, 0) backward, (0, +-1)
+  // sideways, about 0 standing. Unavailable (0) as kTurn.
+  kHeading = 8,
+  // Strokes (rhythm_features.h): per hand, left then right (not mirror-invariant: which hand),
+  // StrokeMeasure of its path relative to the chest in the facing frame: about 0 for a hand
+  // raised once or hanging still, log(n) for n back-and-forth strokes of a wave. Unavailable
+  // (0) without chest (or hips), both hands and a facing frame.
+  kStrokes = 9,
 };
-inline constexpr int kFeatureGroupCount = 7;
-inline constexpr std::array<int, kFeatureGroupCount> kGroupSizes = {63, 63, 3, 35, 40, 3, 1};
+inline constexpr int kFeatureGroupCount = 10;
+inline constexpr std::array<int, kFeatureGroupCount> kGroupSizes = {63, 63, 3, 35, 40,
+                                                                    3,  1,  1, 2,  2};
+// The flat size of signature version 3 (groups kEnergy..kStance): GroupSpan reads those
+// groups from such a vector.
+inline constexpr int kVersion3FlatSize = 208;
 // Contact thresholds of kContact, in body heights and body heights per second (5 cm and
 // 0.85 m/s for a 1.7 m figure): loose enough for the jitter of a planted foot, tight enough
 // that a swinging foot is off the ground.
@@ -80,10 +99,11 @@ inline constexpr double kSpeedChangeWeight = 2;
 // among 0.3 to 2 s on half of the Bandai styles (README "Similarity ranking").
 inline constexpr double kStanceCapSeconds = 0.5;
 inline constexpr int kTimeProfileBins = 8;
-const char* FeatureGroupName(FeatureGroup g);  // "energy", "distribution", ..., "contact"
+const char* FeatureGroupName(FeatureGroup g);  // "energy", "distribution", ..., "strokes"
 
-// Offset of a group in the flat layout, and the flat size (208; 203 in signature version 2,
-// whose kTravel had 2 values and which had no kContact or kStance).
+// Offset of a group in the flat layout, and the flat size (213; 208 in signature version 3,
+// which had no kTurn, kHeading or kStrokes; 203 in version 2, whose kTravel had 2 values and
+// which had no kContact or kStance).
 int GroupOffset(FeatureGroup g);
 int FlatFeatureSize();
 
@@ -111,19 +131,24 @@ MotionFeatures ComputeMotionFeatures(const Clip& clip, const EnergyOptions& ener
 // Frame-to-frame energies add up measurement jitter: 0.2 degrees of noise per channel and frame
 // adds ~8 degrees per second per axis at 30 fps, more at 120 fps, so the same motion captured
 // at another rate or with another amount of jitter would look different. Features are therefore
-// computed from the motion low-passed over about 0.1 s (human movement has little content
-// above ~5 Hz): every channel is replaced by its centred moving average over +-h frames,
-// h = floor(half_window_seconds / frame_time) (no smoothing when h < 1), rotation channels
+// computed from the motion low-passed over +-1/30 s (human movement has little content above
+// ~5 Hz): every channel is replaced by its centred moving average over +-h frames,
+// h = floor(half_window_seconds / frame_time + 0.001) (no smoothing when h < 1; the 0.001 lets
+// a frame time written rounded up, 0.033334, still count as 1/30 s), rotation channels
 // unwrapped first, the window shrunk at the clip's ends. The paper's signature energies
-// (Signature::joints) are NOT smoothed.
-inline constexpr double kFeatureSmoothingSeconds = 0.05;
+// (Signature::joints) are NOT smoothed. The half window is one frame at 30 fps and the same
+// time at 60 and 120 fps (2 and 4 frames); at 20 fps or less nothing is smoothed. (Signature
+// version 3 used +-0.05 s, which smoothed a 20 fps copy of a clip over 3 frames, 0.15 s, half
+// as long again as the 30 fps original: a fast wave lost 40 % of its strokes, kStrokes.)
+inline constexpr double kFeatureSmoothingSeconds = 1.0 / 30;
 Clip SmoothForFeatures(const Clip& clip, double half_window_seconds);
 
 // The groups concatenated in FeatureGroup order: FlatFeatureSize() values.
 std::vector<double> FlattenFeatures(const MotionFeatures& f);
 // One group's span in a flat vector. A vector of another length is an older layout: only the
-// prefix all layouts share is read from it (kEnergy, and kDistribution when long enough: the
-// first 63 and 126 values of signature versions 1 to 3); its other groups are empty.
+// groups it had in the same place are read from it (a version-3 vector of 208 values: kEnergy
+// to kStance; any other length: kEnergy, and kDistribution when long enough, the first 63 and
+// 126 values of signature versions 1 and 2); its other groups are empty.
 std::span<const double> GroupSpan(std::span<const double> flat, FeatureGroup g);
 
 }  // namespace motiondb

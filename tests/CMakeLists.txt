@@ -31,6 +31,7 @@ motiondb_test_suite(engine_tests engine SOURCES
   engine/bvh_writer_test.cc
   engine/candidate_embedding_test.cc
   engine/compare_sides_test.cc
+  engine/direction_features_test.cc
   engine/energy_test.cc
   engine/grouping_test.cc
   engine/joint_mapping_test.cc
@@ -39,6 +40,7 @@ motiondb_test_suite(engine_tests engine SOURCES
   engine/motion_features_test.cc
   engine/ranking_test.cc
   engine/retrieval_eval_test.cc
+  engine/rhythm_features_test.cc
   engine/rotation_test.cc
   engine/signature_test.cc
   engine/similarity_test.cc
