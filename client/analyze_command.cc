@@ -6,7 +6,8 @@
 //
 // --json prints one object: frames, frame_time, height, rig, joints (file order) [{name, depth,
 // weight, energy, energy_x, energy_y, energy_z, cluster, canonical, may_rise, may_fall}],
-// clusters [{index, joints (names), energy, stddev}] with index 0 = major, major (names),
+// clusters [{index, joints (names), energy, stddev}] with index 0 = major, major (names; empty
+// for a clip without motion), motion (false when every joint energy <= 1e-9),
 // settings {energy, normalize, clusters ("auto" or K as asked), k (clusters used), limits}.
 // may_rise is null when unbounded (the major group). Without --json: a table, major group
 // first. Exit codes: 0 success, 2 bad input ("error: FILE:LINE:COL: message", or
@@ -93,6 +94,7 @@ int RunAnalyze(const AnalyzeArgs& args, const GlobalOptions& global) {
         {"joints", joints},
         {"clusters", clusters},
         {"major", s.MajorJointNames()},
+        {"motion", s.HasMotion()},
         {"settings",
          {{"energy", EnergyModeName(s.mode)},
           {"normalize", NormalizationName(s.normalization)},
@@ -111,9 +113,15 @@ int RunAnalyze(const AnalyzeArgs& args, const GlobalOptions& global) {
   std::printf("energy %s, normalise %s, %zu clusters (%s)\n", EnergyModeName(s.mode),
               NormalizationName(s.normalization), g.clusters.size(),
               k == 0 ? "auto" : ("asked " + std::to_string(k)).c_str());
+  const bool moving = s.HasMotion();
+  if (!moving) {
+    std::printf("no motion: every joint energy is at most %g, so there is no major group\n",
+                kNoMotionEnergy);
+  }
   for (std::size_t c = 0; c < g.clusters.size(); ++c) {
-    std::printf("\ncluster %zu%s: %zu joints, EC %.6g, sigma %.6g\n", c, c == 0 ? " (major)" : "",
-                g.clusters[c].joints.size(), g.clusters[c].energy, g.clusters[c].stddev);
+    std::printf("\ncluster %zu%s: %zu joints, EC %.6g, sigma %.6g\n", c,
+                c == 0 && moving ? " (major)" : "", g.clusters[c].joints.size(),
+                g.clusters[c].energy, g.clusters[c].stddev);
     std::printf("  %-28s %-18s %3s %3s %12s %10s %10s %10s %10s %10s\n", "joint", "canonical", "d",
                 "w", "energy", "x", "y", "z", "may_rise", "may_fall");
     for (int j : g.clusters[c].joints) {

@@ -118,6 +118,8 @@ void UploadBatch(v1::MotionDb::Stub& stub, const std::vector<fs::path>& files, s
                  std::size_t n, const std::map<std::string, std::string>& tags,
                  const GlobalOptions& global, std::vector<Outcome>& outcomes) {
   // Unreadable files are answered here and not sent; sent[k] is the file of the call's clip k.
+  // next() appends on this thread while on_answer reads on the call's reader thread.
+  std::mutex sent_mu;
   std::vector<std::size_t> sent;
   std::size_t at = first;
   auto next = [&](BatchClip* clip) {
@@ -132,6 +134,7 @@ void UploadBatch(v1::MotionDb::Stub& stub, const std::vector<fs::path>& files, s
       }
       clip->header.set_name(o.name);
       for (const auto& [k, v] : tags) (*clip->header.mutable_tags())[k] = v;
+      std::lock_guard<std::mutex> lock(sent_mu);
       sent.push_back(at++);
       return true;
     }
@@ -139,8 +142,12 @@ void UploadBatch(v1::MotionDb::Stub& stub, const std::vector<fs::path>& files, s
   };
   std::vector<bool> answered(n, false);
   auto on_answer = [&](const v1::UploadClipsResponse& r) {
-    if (r.index() < 0 || static_cast<std::size_t>(r.index()) >= sent.size()) return;
-    const std::size_t i = sent[static_cast<std::size_t>(r.index())];
+    std::size_t i = 0;
+    {
+      std::lock_guard<std::mutex> lock(sent_mu);
+      if (r.index() < 0 || static_cast<std::size_t>(r.index()) >= sent.size()) return;
+      i = sent[static_cast<std::size_t>(r.index())];
+    }
     answered[i - first] = true;
     Outcome& o = outcomes[i];
     if (r.has_error()) {
@@ -155,11 +162,22 @@ void UploadBatch(v1::MotionDb::Stub& stub, const std::vector<fs::path>& files, s
     o.status = r.created() ? "created" : "exists";
   };
   const grpc::Status st = UploadClipsCall(stub, next, on_answer);
+  const std::string lost =
+      st.ok() ? std::string("no answer from the server") : DescribeRpcError(st, global);
   for (std::size_t i : sent) {
     if (answered[i - first]) continue;
     outcomes[i].status = "error";
-    outcomes[i].error =
-        st.ok() ? std::string("no answer from the server") : DescribeRpcError(st, global);
+    outcomes[i].error = lost;
+  }
+  // The call ended before every file was sent (the server went away): each of the rest is
+  // reported too, so every file has a record and the counts add up.
+  for (std::size_t i = first; i < first + n; ++i) {
+    Outcome& o = outcomes[i];
+    if (!o.status.empty()) continue;
+    o.path = files[i].string();
+    o.name = files[i].filename().string();
+    o.status = "error";
+    o.error = "not sent: " + lost;
   }
 }
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "engine/kinematics.h"
+#include "engine/numeric_limits.h"
 #include "engine/rotation.h"
 
 namespace motiondb {
@@ -308,6 +309,11 @@ Status BlendInto(const Clip& a, const Clip& b, const BlendOptions& options, Blen
     }
   }
 
+  // The rule for numbers holds for A and B, but root alignment and whole turns add to B's
+  // values: a result outside the rule is refused here, never written as BVH the reader rejects.
+  if (Status numbers = ValidateClipNumbers(r.clip, "the blended clip"); !numbers.ok()) {
+    return FailedPrecondition(numbers.message());
+  }
   const double dt = ma.frame_time;
   r.quality.blend_peak = PeakAngularAcceleration(r.clip, t1, t2);
   r.quality.cut_peak = PeakOverRows(a.skeleton, dt, frames, t1, t2, [&](int f) {

@@ -69,11 +69,15 @@ struct BlendResult {
 
 // kInvalidArgument for out-of-range cuts or windows (the message names the parameter and its
 // valid range); kFailedPrecondition, naming the first difference, when the hierarchies,
-// channel layouts or frame times differ.
+// channel layouts or frame times differ, or when the result breaks the rule for numbers
+// (numeric_limits.h: e.g. root alignment moves B's root past |value| <= 1e9), naming the joint,
+// channel and frame. A result is always finite and reads back with ReadBvh.
 Result<BlendResult> Blend(const Clip& a, const Clip& b, const BlendOptions& options);
 
 // As Blend, into `out`, reusing its motion array's memory: on long clips the first touch of a
-// fresh output array costs more than the blend itself. On error `out` is unchanged.
+// fresh output array costs more than the blend itself. On an error found before blending (the
+// window, compatibility) `out` is unchanged; on a result outside the rule for numbers it holds
+// that unusable result.
 Status BlendInto(const Clip& a, const Clip& b, const BlendOptions& options, BlendResult& out);
 
 // The first difference that makes A and B unblendable (joint count, names, parents, channel

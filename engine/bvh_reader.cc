@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "engine/bvh_lexer.h"
+#include "engine/numeric_limits.h"
 
 namespace motiondb {
 namespace {
@@ -159,9 +160,14 @@ class Parser {
     static constexpr std::string_view kWhat[3] = {"a number for the OFFSET's x",
                                                   "a number for the OFFSET's y",
                                                   "a number for the OFFSET's z"};
+    static constexpr const char* kAxis[3] = {"x", "y", "z"};
     for (int k = 0; k < 3; ++k) {
       const BvhToken t = lex_.Next();
       if (!ParseBvhNumber(t.text, &(*out)[k])) return NumberError(t, kWhat[k]);
+      if (!IsAcceptedValue((*out)[k])) {
+        return Invalid(t.where, std::string("OFFSET ") + kAxis[k] + " " + DescribeToken(t.text) +
+                                    " is outside " + AcceptedValueRange());
+      }
     }
     return Status::Ok();
   }
@@ -370,6 +376,10 @@ class Parser {
       return Invalid(time_token.where,
                      "expected a frame time > 0 seconds, found " + DescribeToken(time_token.text));
     }
+    if (!IsAcceptedFrameTime(frame_time)) {
+      return Invalid(time_token.where, "frame time " + DescribeToken(time_token.text) +
+                                           " is outside " + AcceptedFrameTimeRange());
+    }
     Motion& m = clip_.motion;
     m.frame_time = frame_time;
     m.channels = static_cast<int>(channels);
@@ -428,10 +438,18 @@ class Parser {
           }
         }
         double v;
+        const char* start = lex_.cursor();
         if (!lex_.ParseNumberAt(&v)) {
           return NumberError(
               BvhToken{lex_.PeekTokenText(), lex_.Here()},
               "a number (frame " + std::to_string(r) + ", channel " + std::to_string(c) + ")");
+        }
+        if (!IsAcceptedValue(v)) {
+          const auto length = static_cast<std::size_t>(lex_.cursor() - start);
+          const SourceLocation at{lex_.Here().line, lex_.Here().column - static_cast<int>(length)};
+          return Invalid(at, "frame " + std::to_string(r) + ", channel " + std::to_string(c) +
+                                 ": " + DescribeToken(std::string_view(start, length)) +
+                                 " is outside " + AcceptedValueRange());
         }
         values.push_back(v);
       }

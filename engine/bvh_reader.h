@@ -6,9 +6,11 @@
 // mark, blank lines (also between data rows), trailing whitespace, and numbers with a sign ('+' or
 // '-'), exponents, ".5" and "-0".
 //
-// Rejects: nan/inf/hex and any other non-number where a number belongs; a Frames: count that
-// does not match the data rows; a row with too few or too many values (a row is one line: a row
-// split across lines or two rows on one line is an error); Frames: 0; a Frame Time that is not
+// Rejects: nan/inf/hex and any other non-number where a number belongs; a channel value or
+// OFFSET outside |value| <= 1e9, or a frame time outside 1e-4 .. 1e3 s (the rule for numbers,
+// engine/numeric_limits.h: "LINE:COL: frame 3, channel 2: '1e308' is outside ..."); a Frames: count
+// that does not match the data rows; a row with too few or too many values (a row is one line: a
+// row split across lines or two rows on one line is an error); Frames: 0; a Frame Time that is not
 // > 0; a hierarchy with no channel at all; duplicate channels in one joint; duplicate joint
 // names; names that are not printable UTF-8 (NUL, control bytes, invalid sequences).
 //

@@ -40,6 +40,13 @@ int AutomaticClusterCount(std::span<const double> energies) {
   return max_k;
 }
 
+bool HasMotion(std::span<const double> energies) {
+  for (double e : energies) {
+    if (e > kNoMotionEnergy) return true;
+  }
+  return false;
+}
+
 Result<JointGrouping> GroupJoints(std::span<const double> energies,
                                   const GroupingOptions& options) {
   if (energies.empty()) return InvalidArgument("grouping needs at least one joint energy");
@@ -52,7 +59,10 @@ Result<JointGrouping> GroupJoints(std::span<const double> energies,
     return InvalidArgument("cluster count must be >= 0 (0 = automatic), got " +
                            std::to_string(options.clusters));
   }
-  const int k = options.clusters == 0 ? AutomaticClusterCount(energies) : options.clusters;
+  // Without motion the energies' differences are noise: no cluster would mean anything.
+  const int k = !HasMotion(energies)    ? 1
+                : options.clusters == 0 ? AutomaticClusterCount(energies)
+                                        : options.clusters;
   Result<KMeans1DResult> km = ExactKMeans1D(energies, k);
   if (!km.ok()) return km.status();
 

@@ -27,6 +27,14 @@ inline constexpr int kAutoMaxClusters = 6;
 inline constexpr double kAutoWithinFraction = 0.10;
 int AutomaticClusterCount(std::span<const double> energies);
 
+// "No motion": a clip whose largest joint energy is at most kNoMotionEnergy (absolute, in the
+// energy's own units: about 2e-7 degrees per second per unit weight with the default range of
+// motion) does not move; the differences between its energies are floating-point noise (a
+// clip of identical frames gets energies around 1e-16). Its joints form one cluster, and it
+// has no major group: HasMotion is false, and Signature::MajorJointNames is empty.
+inline constexpr double kNoMotionEnergy = 1e-9;
+bool HasMotion(std::span<const double> energies);
+
 struct Cluster {
   std::vector<int> joints;  // joint indices, ascending
   double energy = 0.0;      // EC: mean of the members' energies
@@ -53,7 +61,8 @@ struct JointGrouping {
   bool is_major(int joint) const { return cluster_of_joint[joint] == 0; }
 };
 
-// Energies must be finite and non-negative; empty input is kInvalidArgument.
+// Energies must be finite and non-negative; empty input is kInvalidArgument. Energies without
+// motion (HasMotion false) give one cluster of every joint, whatever options.clusters asks.
 Result<JointGrouping> GroupJoints(std::span<const double> energies, const GroupingOptions& options);
 
 }  // namespace motiondb

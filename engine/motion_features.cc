@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "engine/kinematics.h"
+#include "engine/numeric_limits.h"
 #include "engine/rotation.h"
 #include "engine/signature.h"
 
@@ -77,7 +78,7 @@ double BodyHeight(const Clip& clip, const JointMapping& m, const WorldPose& firs
     const double up = PathLength(clip.skeleton, first, head, hips);
     const double down = std::max(lf >= 0 ? PathLength(clip.skeleton, first, lf, hips) : -1,
                                  rf >= 0 ? PathLength(clip.skeleton, first, rf, hips) : -1);
-    if (up > 0 && down > 0) return up + down;
+    if (up > 0 && down > 0 && up + down >= kMinBodyHeight) return up + down;
   }
   double lo = 0, hi = 0;
   bool any = false;
@@ -88,7 +89,9 @@ double BodyHeight(const Clip& clip, const JointMapping& m, const WorldPose& firs
   };
   for (const Vec3& p : first.joint_positions) extend(p);
   for (const Vec3& p : first.end_site_positions) extend(p);
-  return hi - lo > 0 ? hi - lo : 1.0;
+  // Below kMinBodyHeight a figure has no usable height (numeric_limits.h): lengths divided by
+  // 1e-300 would overflow.
+  return hi - lo >= kMinBodyHeight ? hi - lo : 1.0;
 }
 
 struct Stats {

@@ -104,7 +104,7 @@ struct MotionFeatures {
 // Body height: the path length (frame 0, joint to parent, summed) from the hips up to the head
 // plus the longer of the hips-to-foot paths: unlike a bounding box it does not change with the
 // pose or with how the rest pose is oriented. When the rig lacks hips, head or feet, the
-// vertical extent of frame 0 is used; when that is 0, 1.
+// vertical extent of frame 0 is used; when that is below kMinBodyHeight (numeric_limits.h), 1.
 MotionFeatures ComputeMotionFeatures(const Clip& clip, const EnergyOptions& energy,
                                      const JointMapping& mapping);
 

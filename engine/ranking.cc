@@ -5,6 +5,8 @@
 #include <limits>
 #include <numeric>
 
+#include "engine/numeric_limits.h"
+
 namespace motiondb {
 
 RankingScales DefaultRankingScales() {
@@ -38,7 +40,18 @@ double FusedDistance(std::span<const double> a, std::span<const double> b,
 
 namespace {
 
+// The sort key of a distance: NaN (a stored row from before the rule for numbers) sorts after
+// every number, so a sort stays a strict weak order and the answer ascending.
+double OrderKey(double d) { return std::isnan(d) ? std::numeric_limits<double>::infinity() : d; }
+
+// a before b: by key, ties by index.
+bool Before(double da, std::size_t ia, double db, std::size_t ib) {
+  const double ka = OrderKey(da), kb = OrderKey(db);
+  return ka != kb ? ka < kb : ia < ib;
+}
+
 double Median(std::vector<double> v) {
+  std::erase_if(v, [](double d) { return std::isnan(d); });  // not a distance: left out
   if (v.empty()) return 0;
   const std::size_t mid = v.size() / 2;
   std::nth_element(v.begin(), v.begin() + mid, v.end());
@@ -76,7 +89,7 @@ RankingScales LibraryScales(std::span<const std::vector<double>> library) {
       }
     }
     const double m = Median(std::move(d));
-    s.group[g] = m > 0 ? m : 1.0;
+    s.group[g] = m >= kMinRankingScale ? m : 1.0;
   }
   return s;
 }
@@ -102,7 +115,7 @@ RankingIndex RankingIndex::Build(std::span<const std::vector<double>> library,
     }
   }
   const double median = Median(std::move(all));
-  index.fused_median_ = median > 0 ? median : 1.0;
+  index.fused_median_ = median >= kMinRankingScale ? median : 1.0;
   const std::size_t k = std::min<std::size_t>(std::max(0, options.rerank_k), n ? n - 1 : 0);
   if (k == 0) return index;
   index.neighbours_.resize(n);
@@ -114,7 +127,7 @@ RankingIndex RankingIndex::Build(std::span<const std::vector<double>> library,
                       [&](std::size_t a, std::size_t b) {
                         const double da = a == i ? -1 : dist[i][a];
                         const double db = b == i ? -1 : dist[i][b];
-                        return da != db ? da < db : a < b;
+                        return Before(da, a, db, b);
                       });
     index.neighbours_[i].assign(order.begin(), order.begin() + k + 1);
     std::sort(index.neighbours_[i].begin(), index.neighbours_[i].end());
@@ -141,7 +154,7 @@ std::vector<RankedEntry> RankingIndex::Rank(std::span<const double> query,
     const std::size_t take = std::min(n, k + 1);
     std::partial_sort(by_fused.begin(), by_fused.begin() + take, by_fused.end(),
                       [](const RankedEntry& a, const RankedEntry& b) {
-                        return a.fused != b.fused ? a.fused < b.fused : a.index < b.index;
+                        return Before(a.fused, a.index, b.fused, b.index);
                       });
     std::vector<std::size_t> mine;
     for (std::size_t i = 0; i < take; ++i) mine.push_back(by_fused[i].index);
@@ -166,14 +179,14 @@ std::vector<RankedEntry> RankingIndex::Rank(std::span<const double> query,
   }
   if (self && *self < n) out.erase(out.begin() + *self);
   std::sort(out.begin(), out.end(), [](const RankedEntry& a, const RankedEntry& b) {
-    return a.distance != b.distance ? a.distance < b.distance : a.index < b.index;
+    return Before(a.distance, a.index, b.distance, b.index);
   });
   if (!neighbours_.empty() && !out.empty()) {
     // Re-ranking must not demote the nearest entry by the fused distance (a near duplicate's
     // original shares fewer neighbours with it than two typical clips of one kind do): it stays
     // first, with the smallest final distance.
     auto nearest = std::min_element(out.begin(), out.end(), [](const auto& a, const auto& b) {
-      return a.fused != b.fused ? a.fused < b.fused : a.index < b.index;
+      return Before(a.fused, a.index, b.fused, b.index);
     });
     nearest->distance = out.front().distance;
     std::rotate(out.begin(), nearest, nearest + 1);

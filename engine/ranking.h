@@ -48,7 +48,8 @@ double FusedDistance(std::span<const double> a, std::span<const double> b,
 
 // Per group, the median GroupDistance over pairs of `library` (all pairs up to 512 entries,
 // else 512 entries spread evenly over the library: deterministic). A group whose median is 0
-// (e.g. every clip lacks it) gets scale 1. Fewer than 2 entries: DefaultRankingScales().
+// (e.g. every clip lacks it), or below kMinRankingScale (numeric_limits.h), gets scale 1. Fewer
+// than 2 entries: DefaultRankingScales().
 RankingScales LibraryScales(std::span<const std::vector<double>> library);
 
 struct RankingOptions {
@@ -80,7 +81,8 @@ class RankingIndex {
                             const RankingOptions& options = {});
 
   // Every library entry except `self` (the query's own index when it is in the library),
-  // ascending by distance, ties by index.
+  // ascending by distance, ties by index. A NaN distance (only a stored row from before the
+  // rule for numbers can give one) sorts after every number.
   std::vector<RankedEntry> Rank(std::span<const double> query,
                                 std::optional<std::size_t> self = std::nullopt) const;
 

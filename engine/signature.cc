@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "engine/motion_features.h"
+#include "engine/numeric_limits.h"
 
 namespace motiondb {
 
@@ -21,9 +22,19 @@ const std::vector<std::string>& FeatureSlots() {
   return kSlots;
 }
 
+bool Signature::HasMotion() const {
+  if (joints.empty()) {  // a signature built without per-joint energies: its clusters say
+    return !grouping.clusters.empty() && grouping.major().energy > kNoMotionEnergy;
+  }
+  for (const JointEnergy& e : joints) {
+    if (e.energy > kNoMotionEnergy) return true;
+  }
+  return false;
+}
+
 std::vector<std::string> Signature::MajorJointNames() const {
   std::vector<std::string> out;
-  if (grouping.clusters.empty()) return out;
+  if (grouping.clusters.empty() || !HasMotion()) return out;
   for (int j : grouping.major().joints) out.push_back(joint_names[j]);
   return out;
 }
@@ -36,6 +47,7 @@ Result<Signature> Analyze(const Clip& clip, const AnalysisOptions& options) {
       m.values.size() != static_cast<std::size_t>(m.frames) * m.channels) {
     return InvalidArgument("the clip's motion does not match its skeleton's channel layout");
   }
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipNumbers(clip));
 
   Signature s;
   s.mode = options.energy.mode;
@@ -63,6 +75,21 @@ Result<Signature> Analyze(const Clip& clip, const AnalysisOptions& options) {
     }
   }
   s.features = FlattenFeatures(ComputeMotionFeatures(clip, options.energy, s.mapping));
+  // The rule for numbers (numeric_limits.h) keeps every value finite; this is the backstop that
+  // keeps a mistake in that reasoning out of storage and out of every answer.
+  for (std::size_t j = 0; j < s.joints.size(); ++j) {
+    if (!std::isfinite(s.joints[j].energy)) {
+      return Internal("analysis gave joint '" + s.joint_names[j] + "' a non-finite energy");
+    }
+  }
+  for (int g = 0; g < kFeatureGroupCount; ++g) {
+    for (double v : GroupSpan(s.features, static_cast<FeatureGroup>(g))) {
+      if (!std::isfinite(v)) {
+        return Internal(std::string("analysis gave a non-finite value in feature group ") +
+                        FeatureGroupName(static_cast<FeatureGroup>(g)));
+      }
+    }
+  }
   return s;
 }
 

@@ -51,7 +51,10 @@ struct Signature {
   std::vector<double> features;
   std::vector<std::string> missing_slots;  // canonical slot names absent from this rig
 
-  // Names of the major group's joints, in file order.
+  // False for a clip without motion (grouping.h kNoMotionEnergy: no joint energy above it; for
+  // a signature without per-joint energies, its major group's mean): it has no major group.
+  bool HasMotion() const;
+  // Names of the major group's joints, in file order; empty without motion.
   std::vector<std::string> MajorJointNames() const;
 };
 
@@ -62,8 +65,9 @@ const std::vector<std::string>& FeatureSlots();
 
 // Energies (options.energy), grouping (options.grouping), canonical mapping and features
 // (motion_features.h).
-// A clip with no joints, or a motion whose size does not match its skeleton, is
-// kInvalidArgument.
+// A clip with no joints, a motion whose size does not match its skeleton, or a number outside
+// the rule of numeric_limits.h (ValidateClipNumbers names the joint, channel and frame) is
+// kInvalidArgument. Every energy and feature of the result is finite.
 Result<Signature> Analyze(const Clip& clip, const AnalysisOptions& options = {});
 
 }  // namespace motiondb

@@ -51,7 +51,7 @@ CompareSide SideOf(const Signature& s) {
   side.joint_names = s.joint_names;
   side.canonical = s.mapping.canonical;
   side.rig = s.mapping.rig;
-  side.has_major = !s.grouping.clusters.empty();
+  side.has_major = !s.grouping.clusters.empty() && s.HasMotion();  // a still clip has none
   if (side.has_major) {
     const Cluster& m = s.grouping.major();
     side.major_joints = m.joints;

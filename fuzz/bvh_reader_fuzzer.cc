@@ -6,17 +6,23 @@
 //   - WriteBvh at 17 significant digits reads back to the same hierarchy, channel layout and
 //     bit-identical values (bvh_writer.h);
 //   - Analyze (signature.h) runs on the clip, with the default and with the `paper` and
-//     `euler` energy modes and a fixed K; it may refuse only with kInvalidArgument (extreme
-//     values give non-finite energies).
+//     `euler` energy modes and a fixed K, and must accept it (the reader enforces the rule for
+//     numbers, engine/numeric_limits.h, so nothing overflows) with every energy, edit limit
+//     below the major group and feature finite;
+//   - a blend of the clip with itself (engine/blend.h), when its window fits, is finite and
+//     reads back with ReadBvh, or is refused with kFailedPrecondition.
 // A broken check calls __builtin_trap(), which libFuzzer reports as a crash with the input.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <string_view>
 
+#include "engine/blend.h"
 #include "engine/bvh_reader.h"
 #include "engine/bvh_writer.h"
+#include "engine/numeric_limits.h"
 #include "engine/signature.h"
 
 namespace {
@@ -75,10 +81,48 @@ void CheckRoundTrip(const Clip& clip) {
   }
 }
 
-// Values near the double range (the reader accepts any finite number) can overflow a joint's
-// energy to inf, which Analyze refuses with kInvalidArgument: a clean error, not a fault.
+// The reader's rule for numbers (numeric_limits.h) is what keeps every derived value finite:
+// Analyze must accept an accepted clip, and nothing it returns may be NaN or infinite (but an
+// edit limit's upper bound above the highest cluster, +infinity by definition).
 void CheckAnalyzed(const char* what, const Result<Signature>& sig) {
-  if (!sig.ok() && sig.status().code() != StatusCode::kInvalidArgument) Fail(what, sig.status());
+  if (!sig.ok()) Fail(what, sig.status());
+  for (std::size_t j = 0; j < sig->joints.size(); ++j) {
+    const JointEnergy& e = sig->joints[j];
+    if (!std::isfinite(e.energy)) Fail("non-finite energy");
+    for (double v : e.per_axis) {
+      if (!std::isfinite(v)) Fail("non-finite per-axis energy");
+    }
+    const EditLimit& l = sig->grouping.limits.empty() ? EditLimit{} : sig->grouping.limits[j];
+    if (!std::isfinite(l.lower) || !std::isfinite(l.may_fall)) Fail("non-finite edit limit");
+  }
+  for (const Cluster& c : sig->grouping.clusters) {
+    if (!std::isfinite(c.energy) || !std::isfinite(c.stddev)) Fail("non-finite cluster");
+  }
+  for (double v : sig->features) {
+    if (!std::isfinite(v)) Fail("non-finite feature");
+  }
+}
+
+void CheckSelfBlend(const Clip& clip) {
+  if (clip.motion.frames < 3) return;
+  BlendOptions o;
+  o.before = 1;
+  o.after = 1;
+  o.cut_a = clip.motion.frames / 2;
+  o.cut_b = 0;
+  if (o.cut_a < o.before || o.cut_b > clip.motion.frames - 1 - o.after) return;
+  auto blended = Blend(clip, clip, o);
+  if (!blended.ok()) {
+    if (blended.status().code() != StatusCode::kFailedPrecondition) {
+      Fail("Blend of a clip with itself", blended.status());
+    }
+    return;
+  }
+  for (double v : blended->clip.motion.values) {
+    if (!IsAcceptedValue(v)) Fail("blend wrote a value outside the rule for numbers");
+  }
+  auto reread = ReadBvh(WriteBvh(blended->clip), BvhLimits{});
+  if (!reread.ok()) Fail("the reader rejects a blend's output", reread.status());
 }
 
 void CheckAnalyze(const Clip& clip) {
@@ -118,5 +162,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   CheckRoundTrip(*clip);
   CheckAnalyze(*clip);
+  CheckSelfBlend(*clip);
   return 0;
 }

@@ -8,7 +8,8 @@ grpc::Status MotionDbService::Analyze(Ctx* ctx, grpc::ServerReader<v1::AnalyzeRe
   return Call("Analyze", ctx, [&]() -> grpc::Status {
     v1::AnalyzeHeader header;
     std::string bytes;
-    grpc::Status read = ReadClipStream(ctx, reader, limits_.max_clip_bytes, &header, &bytes);
+    grpc::Status read =
+        ReadClipStream(ctx, reader, watchdog_, limits_.max_clip_bytes, &header, &bytes);
     if (!read.ok()) return read;
     auto options = FromProto(header.settings());
     if (!options.ok()) return ToGrpcStatus(options.status());
@@ -31,7 +32,10 @@ grpc::Status MotionDbService::RecommendEdits(Ctx* ctx, const v1::RecommendEditsR
     const Signature& sig = stored->signature;
     ToProto(stored->info, response->mutable_clip());
     const auto& g = sig.grouping;
-    for (std::size_t j = 0; j < sig.joint_names.size() && j < g.cluster_of_joint.size(); ++j) {
+    // A clip without motion has no major group (grouping.h kNoMotionEnergy): no joint lists,
+    // the recommendation says why.
+    const std::size_t listed = sig.HasMotion() ? sig.joint_names.size() : 0;
+    for (std::size_t j = 0; j < listed && j < g.cluster_of_joint.size(); ++j) {
       if (g.cluster_of_joint[j] == 0) {
         response->add_major_joints(sig.joint_names[j]);
       } else {

@@ -26,14 +26,17 @@ void SetError(const grpc::Status& s, v1::UploadClipsResponse* out) {
 grpc::Status MotionDbService::UploadClips(
     Ctx* ctx, grpc::ServerReaderWriter<v1::UploadClipsResponse, v1::UploadClipsRequest>* stream) {
   return Call("UploadClips", ctx, [&]() -> grpc::Status {
+    StreamWatchdog::Watch watch(watchdog_, ctx);  // an idle stream is closed (stream_watchdog.h)
     v1::UploadClipsRequest msg;
     if (!stream->Read(&msg)) {
-      if (ctx->IsCancelled()) return Cancelled(ctx);
+      if (ctx->IsCancelled()) return StreamCut(ctx, watch, watchdog_);
       return grpc::Status::OK;  // no clips: nothing to answer
     }
+    watch.Touch();
     if (!msg.has_header()) {
       return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
-                       "the first message must be a header, not a chunk");
+                       msg.has_chunk() ? "the first message must be a header, not a chunk"
+                                       : "the first message has neither a header nor a chunk");
     }
     const std::size_t max_clips = static_cast<std::size_t>(std::max(1, limits_.max_batch_clips));
     std::vector<Slot> slots;
@@ -47,6 +50,7 @@ grpc::Status MotionDbService::UploadClips(
       slot.header = std::move(*msg.mutable_header());
       more = false;
       while (stream->Read(&msg)) {
+        watch.Touch();
         if (msg.has_header()) {
           more = true;
           break;
@@ -73,7 +77,7 @@ grpc::Status MotionDbService::UploadClips(
         }
       }
       // Read() also ends on cancellation: the group is a prefix, never stored.
-      if (ctx->IsCancelled()) return Cancelled(ctx);
+      if (ctx->IsCancelled()) return StreamCut(ctx, watch, watchdog_);
       if (slot.error.ok() && clip.source.empty()) {
         slot.error =
             GrpcError(grpc::StatusCode::INVALID_ARGUMENT, "no clip bytes after the header");
@@ -132,6 +136,7 @@ grpc::Status MotionDbService::UploadClips(
       next_index += static_cast<int>(slots.size());
       slots.clear();
       group_bytes = 0;
+      watch.Touch();  // the idle clock counts the client's silence, not the server's work
     }
     return grpc::Status::OK;
   });

@@ -1,6 +1,7 @@
 // Clip storage RPCs: UploadClip, GetClip, ListClips, DeleteClip, DownloadClip.
 #include "server/service_support.h"
 #include "server/text_validation.h"
+#include "storage/source_codec.h"
 
 namespace motiondb::server {
 
@@ -10,9 +11,13 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
   return Call("UploadClip", ctx, [&]() -> grpc::Status {
     v1::UploadHeader header;
     NewClip clip;
-    grpc::Status read = ReadClipStream(ctx, reader, limits_.max_clip_bytes, &header, &clip.source);
+    grpc::Status read =
+        ReadClipStream(ctx, reader, watchdog_, limits_.max_clip_bytes, &header, &clip.source);
     if (!read.ok()) return read;
     if (grpc::Status bad = PrepareUpload(header, clip); !bad.ok()) return bad;
+    // A deadline that passed (or a client that left) while the clip was parsed and analyzed:
+    // nothing is stored for a call its client has already seen fail.
+    if (ctx->IsCancelled()) return Cancelled(ctx);
     auto put = repo_.PutClip(clip);
     if (!put.ok()) return ToGrpcStatus(put.status());
     if (put->created) ranking_.Invalidate();
@@ -69,6 +74,14 @@ grpc::Status MotionDbService::ListClips(Ctx* ctx, const v1::ListClipsRequest* re
                                         v1::ListClipsResponse* response) {
   return Call("ListClips", ctx, [&]() -> grpc::Status {
     if (auto bad = ValidateNamePrefix(request->name_prefix()); !bad.ok()) return bad;
+    if (request->tags_size() > static_cast<int>(kMaxTagFilters)) {
+      // Each filter is one more term of the query (SQLite's expression depth ends near 1000),
+      // and no clip has more tags than this: a longer filter could match nothing.
+      return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
+                       "tags: at most " + std::to_string(kMaxTagFilters) +
+                           " tag filters (a clip has at most that many tags), got " +
+                           std::to_string(request->tags_size()));
+    }
     if (auto bad = ValidateTagValues(request->tags()); !bad.ok()) return bad;
     if (auto bad = ValidatePageToken(request->page_token()); !bad.ok()) return bad;
     motiondb::ListClipsRequest req;
@@ -102,22 +115,42 @@ grpc::Status MotionDbService::DownloadClip(Ctx* ctx, const v1::DownloadClipReque
     auto stored = repo_.GetClip(request->id());
     if (!stored.ok()) return ToGrpcStatus(stored.status());
     std::int64_t chunk = request->chunk_bytes() > 0 ? request->chunk_bytes() : kDefaultChunkBytes;
+    // The floor: a message per few bytes costs the server a call's overhead per few bytes.
+    chunk = std::max(chunk, kMinDownloadChunkBytes);
     chunk = std::min(chunk, limits_.max_message_bytes - kMessageOverheadBytes);
-    chunk = std::max<std::int64_t>(chunk, 1);
     const std::int64_t size = stored->info.byte_size;
+    // A source small enough to be stored compressed (storage/source_codec.h) is read, and so
+    // decompressed, once for the whole call; a larger one is stored raw and read a chunk at a
+    // time, so memory stays one chunk.
+    std::string whole;
+    const bool read_once = size <= static_cast<std::int64_t>(kMaxCompressedSourceBytes);
+    if (read_once) {
+      auto all = repo_.ReadClipSource(request->id(), 0, std::max<std::int64_t>(size, 1));
+      if (!all.ok()) return ToGrpcStatus(all.status());
+      whole = std::move(all).value();
+      if (static_cast<std::int64_t>(whole.size()) < size) {
+        return GrpcError(grpc::StatusCode::INTERNAL, "stored source shorter than its size");
+      }
+    }
     std::int64_t offset = 0;
     bool first = true;
     while (first || offset < size) {
       if (ctx->IsCancelled()) return Cancelled(ctx);
-      auto part = repo_.ReadClipSource(request->id(), offset, chunk);
-      if (!part.ok()) return ToGrpcStatus(part.status());
-      if (part->empty() && offset < size) {
+      std::string part;
+      if (read_once) {
+        part = whole.substr(static_cast<std::size_t>(offset), static_cast<std::size_t>(chunk));
+      } else {
+        auto read = repo_.ReadClipSource(request->id(), offset, chunk);
+        if (!read.ok()) return ToGrpcStatus(read.status());
+        part = std::move(read).value();
+      }
+      if (part.empty() && offset < size) {
         return GrpcError(grpc::StatusCode::INTERNAL, "stored source shorter than its size");
       }
       v1::DownloadClipResponse msg;
       if (first) ToProto(stored->info, msg.mutable_clip());
-      offset += static_cast<std::int64_t>(part->size());
-      msg.set_chunk(std::move(part).value());
+      offset += static_cast<std::int64_t>(part.size());
+      msg.set_chunk(std::move(part));
       if (!writer->Write(msg)) return Cancelled(ctx);
       first = false;
     }

@@ -7,20 +7,26 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-namespace motiondb::server {
-namespace {
+#include "storage/motion_codec.h"
 
-std::string EnvName(const std::string& key) {
+namespace motiondb::server {
+
+std::string ConfigEnvName(const std::string& key) {
   std::string out = "MOTIONDB_";
   for (char c : key) out += static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
   return out;
 }
 
-std::string FlagName(const std::string& key) {
+std::string ConfigFlagName(const std::string& key) {
   std::string out = "--" + key;
   std::replace(out.begin(), out.end(), '_', '-');
   return out;
 }
+
+namespace {
+
+std::string EnvName(const std::string& key) { return ConfigEnvName(key); }
+std::string FlagName(const std::string& key) { return ConfigFlagName(key); }
 
 bool IsKey(const std::string& key) {
   const auto& keys = ConfigKeys();
@@ -77,9 +83,13 @@ Status Apply(ServerConfig& c, const std::string& key, const std::string& v) {
   } else if (key == "max_message_bytes") {
     return set_int(c.max_message_bytes, 1 << 16, std::int64_t{2047} << 20);  // gRPC int limit
   } else if (key == "max_clip_bytes") {
-    return set_int(c.max_clip_bytes, 1, std::int64_t{1} << 40);
+    return set_int(c.max_clip_bytes, 1, kMaxStoredValueBytes);
   } else if (key == "max_frames") {
     return set_int(c.max_frames, 1, 1'000'000'000);
+  } else if (key == "max_values") {
+    return set_int(c.max_values, 1, kMaxStoredMotionValues);
+  } else if (key == "upload_idle_timeout_seconds") {
+    return set_int(c.upload_idle_timeout_seconds, 0, 86400);
   } else if (key == "max_batch_clips") {
     return set_int(c.max_batch_clips, 1, 4096);
   } else if (key == "max_batch_bytes") {
@@ -125,6 +135,8 @@ const std::vector<std::string>& ConfigKeys() {
                                                 "max_message_bytes",
                                                 "max_clip_bytes",
                                                 "max_frames",
+                                                "max_values",
+                                                "upload_idle_timeout_seconds",
                                                 "max_batch_clips",
                                                 "max_batch_bytes",
                                                 "upload_threads",

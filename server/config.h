@@ -26,8 +26,17 @@ struct ServerConfig {
   std::string log_format = "text";              // "text" | "json" (one JSON object per line)
   std::string log_level = "info";               // trace debug info warn error critical off
   std::int64_t max_message_bytes = 64ll << 20;  // largest gRPC message received or sent, bytes
-  std::int64_t max_clip_bytes = 512ll << 20;    // largest BVH upload (all chunks), bytes
+  // Largest BVH upload (all chunks), bytes; at most 1,000,000,000 (one stored value).
+  std::int64_t max_clip_bytes = 512ll << 20;
   std::int64_t max_frames = 1'000'000;          // largest frame count of a clip
+  // Largest frames x channels of a clip, refused with RESOURCE_EXHAUSTED at its Frames: line.
+  // At most 117,647,055 (storage/motion_codec.h: the motion blob must fit one stored value);
+  // the daemon's memory for one upload is about source bytes + 4 x 8 bytes a value
+  // (docs/security.md "Limits").
+  std::int64_t max_values = 64'000'000;
+  // An upload stream (UploadClip, UploadClips, Analyze) that sends no message for this long is
+  // closed and its buffered bytes freed; 0 = never.
+  int upload_idle_timeout_seconds = 30;
   // UploadClips: clips and bytes gathered into one group (parsed in parallel, stored in one
   // transaction; a call holds at most one group in memory), and the threads that parse and
   // analyze them beside the call's own thread (0 = cores - 1, at least 1).
@@ -52,6 +61,10 @@ struct ServerConfig {
 
 // The keys, in documentation order.
 const std::vector<std::string>& ConfigKeys();
+// The environment variable read for a key ("tokens_file" -> "MOTIONDB_TOKENS_FILE": upper case
+// only) and its flag ("--tokens-file").
+std::string ConfigEnvName(const std::string& key);
+std::string ConfigFlagName(const std::string& key);
 
 // Where settings come from, lowest precedence first. Each map is key -> text value (flags and
 // environment are text; the file's JSON values are converted to text by LoadConfigFile).

@@ -33,14 +33,6 @@
 
 namespace {
 
-std::string FlagName(const std::string& key) {
-  std::string out = "--" + key;
-  for (char& c : out) {
-    if (c == '_') c = '-';
-  }
-  return out;
-}
-
 // `motiondbd token ...`: 0 on success, 2 on bad usage, 1 if no random bytes are available.
 int RunTokenCommand(int argc, char** argv) {
   using namespace motiondb::server;
@@ -139,13 +131,13 @@ int main(int argc, char** argv) {
   for (const auto& key : ConfigKeys()) {
     if (key == "insecure") {
       // A plain flag: --insecure (also --insecure=false).
-      flag_options[key] = app.add_flag(FlagName(key), insecure_flag,
+      flag_options[key] = app.add_flag(ConfigFlagName(key), insecure_flag,
                                        "serve on a non-loopback address without TLS and tokens "
                                        "(logged as a warning; env MOTIONDB_INSECURE)");
       continue;
     }
-    flag_options[key] = app.add_option(FlagName(key), flag_values[key],
-                                       "setting " + key + " (env MOTIONDB_" + key + ")");
+    flag_options[key] = app.add_option(ConfigFlagName(key), flag_values[key],
+                                       "setting " + key + " (env " + ConfigEnvName(key) + ")");
   }
   try {
     app.parse(argc, argv);

@@ -145,9 +145,7 @@ void ToProto(const Signature& sig, v1::Signature* out) {
     pc->set_energy(c.energy);
     pc->set_stddev(c.stddev);
   }
-  if (!sig.grouping.clusters.empty()) {
-    for (const auto& name : sig.MajorJointNames()) out->add_major_joints(name);
-  }
+  for (const auto& name : sig.MajorJointNames()) out->add_major_joints(name);  // none if still
 }
 
 void ToProto(const BlendQuality& q, v1::BlendQuality* out) {
@@ -160,6 +158,10 @@ void ToProto(const BlendQuality& q, v1::BlendQuality* out) {
 std::string RecommendationText(const Signature& sig) {
   std::ostringstream out;
   if (sig.grouping.clusters.empty()) return "no joint groups: nothing to recommend";
+  if (!sig.HasMotion()) {
+    return "no motion: every joint energy is at most 1e-9, so the clip has no major group and "
+           "its joints are one group; any edit makes a different motion";
+  }
   const auto major = sig.MajorJointNames();
   out << "To get a DIFFERENT motion, edit the major joints (" << major.size() << "):";
   for (const auto& n : major) out << " " << n;

@@ -41,6 +41,8 @@ Result<std::unique_ptr<Daemon>> Daemon::Start(const ServerConfig& config, Log& l
   limits.max_batch_clips = config.max_batch_clips;
   limits.max_batch_bytes = config.max_batch_bytes;
   limits.upload_threads = config.upload_threads;
+  limits.max_values = config.max_values;
+  limits.upload_idle_timeout = std::chrono::seconds(config.upload_idle_timeout_seconds);
   d->service_ = std::make_unique<MotionDbService>(*d->repo_, log, limits);
   d->authorizer_ = std::move(authorizer);
   d->service_->set_authorizer(d->authorizer_.get());

@@ -17,6 +17,7 @@
 #include "server/metrics.h"
 #include "server/ranking_cache.h"
 #include "server/signature_backfill.h"
+#include "server/stream_watchdog.h"
 #include "server/work_pool.h"
 #include "storage/repository.h"
 
@@ -30,6 +31,10 @@ struct ServiceLimits {
   int max_batch_clips = 64;
   std::int64_t max_batch_bytes = 64ll << 20;
   int upload_threads = 0;  // workers beside the calling thread; 0 = cores - 1, at least 1
+  // frames x channels of one clip (BvhLimits::max_values): refused at its Frames: line beyond.
+  std::int64_t max_values = 64'000'000;
+  // An upload stream with no message for this long is closed (stream_watchdog.h); 0 = never.
+  std::chrono::milliseconds upload_idle_timeout{30'000};
 };
 
 class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
@@ -88,6 +93,7 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   RankingCache ranking_;        // the library's RankingIndex per settings, for FindSimilar
   BlendCache blend_cache_;      // decoded clips and output buffers for Blend (blend_cache.h)
   WorkPool upload_pool_;        // parses and analyzes the clips of an UploadClips group
+  StreamWatchdog watchdog_;     // closes idle upload streams
   Metrics* metrics_ = nullptr;  // not owned; null when metrics are off
   const Authorizer* authorizer_ = nullptr;  // not owned; null: no token checks
   // Last member: its thread stops (and joins) before everything above is destroyed.

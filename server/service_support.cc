@@ -11,6 +11,17 @@ grpc::Status Cancelled(grpc::ServerContext* ctx) {
   return GrpcError(grpc::StatusCode::CANCELLED, "cancelled by the client");
 }
 
+grpc::Status StreamCut(grpc::ServerContext* ctx, const StreamWatchdog::Watch& watch,
+                       const StreamWatchdog& watchdog) {
+  if (watch.expired()) {
+    const auto ms = watchdog.idle_timeout().count();
+    return GrpcError(grpc::StatusCode::CANCELLED,
+                     "closed by the server: no message for " + std::to_string(ms / 1000) + "." +
+                         std::to_string(ms % 1000 / 100) + " s (upload_idle_timeout_seconds)");
+  }
+  return Cancelled(ctx);
+}
+
 bool IsDefault(const AnalysisOptions& o) {
   const AnalysisOptions d;
   return o.energy.mode == d.energy.mode && o.energy.normalization == d.energy.normalization &&

@@ -13,10 +13,15 @@
 #include "server/proto_convert.h"
 #include "server/service_impl.h"
 #include "server/status_mapping.h"
+#include "server/stream_watchdog.h"
 
 namespace motiondb::server {
 
 constexpr std::int64_t kDefaultChunkBytes = 1 << 20;
+// DownloadClipRequest.chunk_bytes below this is raised to it (proto comment).
+constexpr std::int64_t kMinDownloadChunkBytes = 64 << 10;
+// ListClipsRequest.tags: at most this many filters, the most tags a clip can have (proto).
+constexpr std::size_t kMaxTagFilters = kMaxTagsPerClip;
 constexpr int kDefaultSimilarLimit = 10;
 constexpr int kMaxSimilarLimit = 1000;
 constexpr int kDefaultBlendWindow = 10;
@@ -31,24 +36,39 @@ SignatureSettings SettingsOf(const AnalysisOptions& o);
 // The client's x-request-id when it is short and printable, else fallback.
 std::string RequestId(grpc::ServerContext* ctx, std::uint64_t fallback);
 
-// Reads a header-then-chunks stream (UploadClip, Analyze). The total is capped at max_bytes.
+// CANCELLED "closed by the server: no message for N s" for a stream the watchdog closed, else
+// Cancelled(ctx).
+grpc::Status StreamCut(grpc::ServerContext* ctx, const StreamWatchdog::Watch& watch,
+                       const StreamWatchdog& watchdog);
+
+// Reads a header-then-chunks stream (UploadClip, Analyze). The total is capped at max_bytes. A
+// stream idle for the watchdog's timeout is closed (stream_watchdog.h); a stream cut by the
+// client, its deadline or the watchdog is CANCELLED / DEADLINE_EXCEEDED, never taken for a
+// short or empty one.
 template <typename Request, typename Header>
 grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterface<Request>* reader,
-                            std::int64_t max_bytes, Header* header, std::string* bytes) {
+                            StreamWatchdog& watchdog, std::int64_t max_bytes, Header* header,
+                            std::string* bytes) {
+  StreamWatchdog::Watch watch(watchdog, ctx);
   Request msg;
   if (!reader->Read(&msg)) {
+    if (ctx->IsCancelled()) return StreamCut(ctx, watch, watchdog);
     return GrpcError(grpc::StatusCode::INVALID_ARGUMENT, "empty stream: expected a header first");
   }
+  watch.Touch();
   if (!msg.has_header()) {
     return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
-                     "the first message must be a header, not a chunk");
+                     msg.has_chunk() ? "the first message must be a header, not a chunk"
+                                     : "the first message has neither a header nor a chunk");
   }
   *header = msg.header();
   while (reader->Read(&msg)) {
-    if (ctx->IsCancelled()) return Cancelled(ctx);
+    watch.Touch();
+    if (ctx->IsCancelled()) return StreamCut(ctx, watch, watchdog);
     if (!msg.has_chunk()) {
       return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
-                       "only chunks may follow the header (got a second header)");
+                       msg.has_header() ? "only chunks may follow the header (got a second header)"
+                                        : "a message with neither a header nor a chunk");
     }
     const std::string& chunk = msg.chunk();
     if (static_cast<std::int64_t>(bytes->size() + chunk.size()) > max_bytes) {
@@ -64,8 +84,8 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
     }
   }
   // Read() also ends when the call is cancelled (client gone, deadline, shutdown past its
-  // grace): the bytes so far are a prefix, never to be taken for the whole clip.
-  if (ctx->IsCancelled()) return Cancelled(ctx);
+  // grace, the watchdog): the bytes so far are a prefix, never to be taken for the whole clip.
+  if (ctx->IsCancelled()) return StreamCut(ctx, watch, watchdog);
   if (bytes->empty()) {
     return GrpcError(grpc::StatusCode::INVALID_ARGUMENT, "no clip bytes after the header");
   }

@@ -1,6 +1,7 @@
 // FindSimilar: the ranked list from the cached RankingIndex (small libraries) or from the
 // candidate index re-ranked exactly (large ones), with the paper verdict per result.
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <optional>
 #include <unordered_set>
@@ -123,7 +124,10 @@ grpc::Status AnswerFromCandidates(Repository& repo, const AnnIndex& index, const
   }
   auto by_rank = [](const Pool& a, const Pool& b) {
     if (a.paper != b.paper) return a.paper;
-    return a.fused != b.fused ? a.fused < b.fused : a.key < b.key;
+    // NaN (only a row stored before the rule for numbers) sorts last: a strict weak order.
+    const double fa = std::isnan(a.fused) ? HUGE_VAL : a.fused;
+    const double fb = std::isnan(b.fused) ? HUGE_VAL : b.fused;
+    return fa != fb ? fa < fb : a.key < b.key;
   };
   auto id_of = [&](const Pool& p) { return p.label ? index.IdOf(*p.label) : p.id; };
   std::sort(pool.begin(), pool.end(), by_rank);
@@ -192,6 +196,7 @@ grpc::Status AnswerFromCandidates(Repository& repo, const AnnIndex& index, const
   std::vector<Result1> results;
   for (std::size_t i = 0; i < pool.size(); ++i) {
     if (!described[i]) continue;  // deleted meanwhile
+    if (!std::isfinite(pool[i].fused)) continue;  // no distance: not an answer (see below)
     Result1 r{std::move(described[i]->info), std::move(described[i]->comparison)};
     r.cmp.distance = pool[i].fused;
     results.push_back(std::move(r));
@@ -318,6 +323,9 @@ grpc::Status MotionDbService::FindSimilar(Ctx* ctx, const v1::FindSimilarRequest
     if (hits.size() > static_cast<std::size_t>(limit)) hits.resize(limit);
     response->set_query(query_id);
     for (const SimilarMatch& h : hits) {
+      // A clip without a finite distance (a row stored before the rule for numbers,
+      // engine/numeric_limits.h) is no answer: NaN and infinity never leave the server.
+      if (!std::isfinite(h.comparison.distance)) continue;
       const std::string& id = lib.ids[h.index];
       auto info = repo_.GetClip(id);
       if (!info.ok()) {

@@ -33,6 +33,18 @@
 namespace motiondb {
 
 inline constexpr int kMotionCodecVersion = 1;
+
+// The largest motion blob EncodeMotion writes for n values: 18 header bytes, ceil(n / 2)
+// control bytes, at most 8 bytes a value.
+constexpr long long MaxEncodedMotionBytes(long long n) { return 18 + (n + 1) / 2 + 8 * n; }
+// The largest value either backend stores in one column: SQLite's default SQLITE_MAX_LENGTH
+// (1,000,000,000 bytes; PostgreSQL's bytea allows 1 GiB). A clip's source and its motion blob
+// must each fit.
+inline constexpr long long kMaxStoredValueBytes = 1'000'000'000;
+// The most motion values (frames x channels) whose blob always fits: 117,647,055.
+inline constexpr long long kMaxStoredMotionValues = (kMaxStoredValueBytes - 18 - 1) * 2 / 17;
+static_assert(MaxEncodedMotionBytes(kMaxStoredMotionValues) <= kMaxStoredValueBytes);
+static_assert(MaxEncodedMotionBytes(kMaxStoredMotionValues + 2) > kMaxStoredValueBytes);
 inline constexpr int kHierarchyCodecVersion = 1;
 
 // Requires motion.values.size() == frames * channels (checked: kInvalidArgument).

@@ -17,6 +17,7 @@
 #include "storage/schema.h"
 #include "storage/signature_codec.h"
 #include "storage/source_codec.h"
+#include "storage/spare_file.h"
 #include "storage/sqlite_checkpointer.h"
 #include "storage/sqlite_handle.h"
 
@@ -247,6 +248,8 @@ class SqliteRepositoryImpl final : public Repository {
 
   std::mutex write_mu_;
   Database writer_;  // GUARDED_BY(write_mu_): the only connection that writes
+  SpareFile spare_;  // GUARDED_BY(write_mu_): room for a delete on a full disk
+  Status DeleteClipLocked(std::string_view id);  // DeleteClip's transaction, under write_mu_
   // WAL checkpoints in the background (null when read-only); declared after writer_ so it is
   // destroyed, and its hook removed, before writer_ closes.
   std::unique_ptr<WalCheckpointer> checkpointer_;
@@ -336,6 +339,8 @@ Result<std::unique_ptr<Repository>> SqliteRepositoryImpl::Open(const SqliteOptio
       new SqliteRepositoryImpl(std::move(w), std::move(readers), std::move(secret)));
   impl->path_ = options.path;
   if (!options.read_only) {
+    impl->spare_ = SpareFile(options.path + "-spare");
+    impl->spare_.Ensure();  // best effort: a disk already full has none until space returns
     Result<std::unique_ptr<WalCheckpointer>> c =
         WalCheckpointer::Start(impl->writer_, options.path);
     // Not in WAL mode (journal_mode = WAL was refused): there is no WAL to checkpoint.
@@ -758,6 +763,17 @@ Result<ClipPage> SqliteRepositoryImpl::ListClips(const ListClipsRequest& request
 Status SqliteRepositoryImpl::DeleteClip(std::string_view id) {
   MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
   std::lock_guard lock(write_mu_);
+  Status deleted = DeleteClipLocked(id);
+  // A full disk: the delete needs WAL space before it frees any. The spare file (spare_file.h)
+  // gives it that room once.
+  if (deleted.code() == StatusCode::kResourceExhausted && spare_.Release()) {
+    deleted = DeleteClipLocked(id);
+  }
+  if (deleted.ok()) spare_.Ensure();  // best effort: again when there is room
+  return deleted;
+}
+
+Status SqliteRepositoryImpl::DeleteClipLocked(std::string_view id) {
   Result<Transaction> tx = Transaction::Begin(writer_, Transaction::Mode::kImmediate);
   if (!tx.ok()) return tx.status();
   std::string skeleton_id;

@@ -246,6 +246,9 @@ def check_configs(src, bindir, tmp, cm_text):
     keys = set(k.lower() for k in re.findall(r"env MOTIONDB_([A-Za-z_]+)\)", flags))
     check(keys and keys == set(example), "example config has every setting: missing %s, extra %s"
           % (sorted(keys - set(example)), sorted(set(example) - keys)))
+    # The upload idle timeout is on by default and explained (docs/security.md "Timeouts").
+    check(example.get("upload_idle_timeout_seconds", 0) > 0,
+          "example config closes idle upload streams (upload_idle_timeout_seconds > 0)")
     if cm_text is not None:
         path = os.path.join(tmp, "configmap.json")
         with open(path, "w") as f:

@@ -10,6 +10,8 @@
 
 #include "engine/bvh_reader.h"
 #include "engine/energy.h"
+#include "engine/signature.h"
+#include "engine/similarity.h"
 #include "tests/test_support.h"
 
 namespace motiondb {
@@ -126,6 +128,42 @@ TEST(GroupingTest, BandaiAutomaticK) {
     if (median == 0 && seen >= 45) median = size;
   }
   EXPECT_EQ(median, 4);
+}
+
+}  // namespace
+}  // namespace motiondb
+
+namespace motiondb {
+namespace {
+
+// A clip that does not move gets no major group from floating-point noise: its two identical
+// frames give energies around 1e-16, and k-means used to pick a "major" joint among them.
+TEST(GroupingTest, ClipWithoutMotionHasNoMajorGroup) {
+  const std::vector<double> noise = {1.1e-16, 3.4e-16, 0.0, 2.2e-16, 1e-12};
+  EXPECT_FALSE(HasMotion(noise));
+  for (int k : {0, 3}) {
+    auto g = GroupJoints(noise, GroupingOptions{k});
+    ASSERT_TRUE(g.ok());
+    ASSERT_EQ(g->clusters.size(), 1u) << "k " << k;
+    EXPECT_EQ(g->clusters[0].joints.size(), noise.size());
+  }
+  EXPECT_TRUE(HasMotion(std::vector<double>{0.0, 2e-9}));
+
+  MOTIONDB_REQUIRE_CORPUS();
+  auto clip = ReadBvhFile(testing::CorpusDir() / "variety/geno_bind_6ch_all_joints.bvh");
+  ASSERT_TRUE(clip.ok()) << clip.status().ToString();
+  auto still = Analyze(*clip);
+  ASSERT_TRUE(still.ok()) << still.status().ToString();
+  EXPECT_FALSE(still->HasMotion());
+  EXPECT_TRUE(still->MajorJointNames().empty());
+  EXPECT_EQ(still->grouping.clusters.size(), 1u);
+  auto moving = Analyze(
+      *ReadBvhFile(testing::CorpusDir() / "labelled/bandai-namco-1/dataset-1_bow_active_001.bvh"));
+  ASSERT_TRUE(moving.ok());
+  EXPECT_TRUE(moving->HasMotion());
+  EXPECT_FALSE(moving->MajorJointNames().empty());
+  // The paper's verdict needs a major group on both sides.
+  EXPECT_FALSE(Compare(*still, *still).similar);
 }
 
 }  // namespace

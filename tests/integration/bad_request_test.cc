@@ -3,6 +3,8 @@
 // the message; after the matrix the server still answers and nothing was stored.
 #include <climits>
 #include <functional>
+#include <regex>
+#include <thread>
 
 #include "tests/integration/rel_support.h"
 
@@ -359,6 +361,15 @@ TEST_F(BadRequest, UploadStreamMatrix) {
        }},
       {"header only", C::INVALID_ARGUMENT, "no clip bytes after the header",
        [&] { return UploadStream({Header("x.bvh")}); }},
+      {"a message with neither header nor chunk first", C::INVALID_ARGUMENT,
+       "the first message has neither a header nor a chunk",
+       [&] { return UploadStream({v1::UploadClipRequest()}); }},
+      {"a message with neither header nor chunk after the header", C::INVALID_ARGUMENT,
+       "a message with neither a header nor a chunk",
+       [&] {
+         return UploadStream(
+             {Header("x.bvh"), Chunk(a_text_.substr(0, 100)), v1::UploadClipRequest()});
+       }},
       {"empty name", C::INVALID_ARGUMENT, "clip name must be 1-1024 bytes",
        [&] {
          return UploadStream({Header(""), Chunk(BvhVariant(a_text_, 1))});
@@ -410,6 +421,76 @@ TEST_F(BadRequest, ShortDeadlineIsDeadlineExceededAndTheServerCarriesOn) {
   EXPECT_EQ(rpc_->ClipCount(), 3);
   EXPECT_TRUE(Similar([](auto&) {}).ok());
   EXPECT_EQ(daemon_.Stop(), 0);
+}
+
+// ListClips' tag filters are capped at the most tags a clip can have (64): 990 filters once
+// reached SQLite's expression depth and came back INTERNAL. On this run's backend (SQLite, or
+// PostgreSQL under scripts/with-postgres.sh).
+TEST_F(BadRequest, ListClipsTagFilterCapIsInvalidArgument) {
+  for (int n : {64, 65, 990, 5000}) {
+    v1::ListClipsResponse resp;
+    const grpc::Status s = List(
+        [n](auto& r) {
+          for (int i = 0; i < n; ++i) (*r.mutable_tags())["k" + std::to_string(i)] = "v";
+        },
+        &resp);
+    if (n <= 64) {
+      EXPECT_TRUE(s.ok()) << n << ": " << Describe(s);
+      EXPECT_EQ(resp.clips_size(), 0);
+    } else {
+      EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << n << ": " << Describe(s);
+      EXPECT_NE(s.error_message().find("at most 64 tag filters"), std::string::npos) << Describe(s);
+    }
+  }
+  EXPECT_EQ(daemon_.LogText().find("code=INTERNAL"), std::string::npos);
+}
+
+// How many call lines of the daemon's log have this method and code.
+int LoggedCalls(const std::string& log, const std::string& method, const std::string& code) {
+  const std::regex re("method=" + method + " code=" + code + "\\b");
+  return static_cast<int>(
+      std::distance(std::sregex_iterator(log.begin(), log.end(), re), std::sregex_iterator()));
+}
+
+// A stream cut by its deadline is logged as DEADLINE_EXCEEDED (or CANCELLED), never as
+// "INVALID_ARGUMENT: empty stream"; an upload whose deadline passes after its bytes were read
+// (while it is parsed and analyzed) is not stored and not logged OK.
+TEST_F(BadRequest, DeadlineCutStreamsAreLoggedAsSuchAndNeverCommit) {
+  {
+    // A header-less stream left open past its deadline.
+    grpc::ClientContext ctx;
+    Rpc::SetTimeout(ctx, std::chrono::milliseconds(300));
+    v1::UploadClipResponse resp;
+    auto writer = rpc_->stub().UploadClip(&ctx, &resp);
+    std::this_thread::sleep_for(std::chrono::milliseconds(600));
+    EXPECT_EQ(writer->Finish().error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  }
+  // A 60 MB clip sent at once, with a deadline that passes while the server parses and
+  // analyzes it (or, on a slow machine, while it is still sent: then it is cut short, which
+  // must not commit either).
+  std::string big = a_text_;
+  const std::string rows = big.substr(big.find('\n', big.find("Frame Time:")) + 1);
+  int frames = 128;
+  while (big.size() < (60u << 20)) {
+    big += rows;
+    frames += 128;
+  }
+  const std::size_t at = big.find("Frames:");
+  big.replace(at, big.find('\n', at) - at, "Frames: " + std::to_string(frames));
+  const int ok_before = LoggedCalls(daemon_.LogText(), "UploadClip", "OK");
+  for (int ms : {700, 1500, 3000}) {
+    const grpc::Status up = rpc_->Upload("late.bvh", big, nullptr, std::chrono::milliseconds(ms));
+    EXPECT_EQ(up.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << ms << ": " << Describe(up);
+  }
+  std::this_thread::sleep_for(std::chrono::seconds(3));  // let any late commit happen
+  EXPECT_EQ(rpc_->ClipCount(), 3);
+  const std::string log = daemon_.LogText();
+  EXPECT_EQ(LoggedCalls(log, "UploadClip", "OK"), ok_before) << log.substr(log.size() - 3000);
+  EXPECT_EQ(log.find("empty stream"), std::string::npos) << log.substr(log.size() - 3000);
+  EXPECT_GE(LoggedCalls(log, "UploadClip", "DEADLINE_EXCEEDED") +
+                LoggedCalls(log, "UploadClip", "CANCELLED"),
+            4)
+      << log.substr(log.size() - 3000);
 }
 
 }  // namespace

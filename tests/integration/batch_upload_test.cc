@@ -3,7 +3,10 @@
 // in one call and byte-identical on download; a bad file in the middle reported with its
 // line and column and nothing of it stored; duplicates; the per-clip size cap and the group
 // bound; cancel and SIGKILL in the middle of a batch leave only whole, answered-or-not clips.
+#include <atomic>
+#include <regex>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include "tests/integration/rel_support.h"
@@ -371,6 +374,79 @@ TEST_F(BatchUpload, CliUploadsAFolderInBatches) {
   EXPECT_EQ(created, 5) << r.out;
   EXPECT_EQ(errors, 1) << r.out;
   EXPECT_EQ(rpc_->ClipCount(), 5);
+}
+
+// The server dies in the middle of `motiondb upload --batch`: every file still gets a record
+// (path, status, and an error for each one not stored) and the text summary adds up.
+TEST_F(BatchUpload, CliReportsEveryFileWhenTheServerDiesMidBatch) {
+  MOTIONDB_REQUIRE_CORPUS();
+  std::vector<Item> good = SmallCorpus(100 << 10, 1);
+  ASSERT_FALSE(good.empty());
+  constexpr int kFiles = 600;
+  for (bool json : {true, false}) {
+    ASSERT_TRUE(Start({"--max-batch-clips", "4"}));
+    const fs::path folder = dir_.path() / (json ? "json_in" : "text_in");
+    fs::create_directories(folder);
+    for (int k = 1; k <= kFiles; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof name, "f%04d.bvh", k);
+      WriteFile(folder / name, BvhVariant(good[0].bytes, (json ? 0 : kFiles) + k));
+    }
+    const long long before = rpc_->ClipCount();
+    std::atomic<bool> killed{false};
+    std::thread killer([&] {
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+      while (std::chrono::steady_clock::now() < deadline) {
+        if (rpc_->ClipCount() >= before + 8) {
+          ::kill(daemon_.pid(), SIGKILL);
+          killed = true;
+          return;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+    });
+    std::vector<std::string> args = {"upload", folder.string(), "--batch", "16", "--jobs", "2"};
+    if (json) args.insert(args.begin(), "--json");
+    const CliResult r = RunCli(daemon_.address(), args, dir_.path());
+    killer.join();
+    ASSERT_TRUE(killed) << "the upload finished before the daemon could be killed";
+    EXPECT_EQ(r.exit_code, 1) << r.err;
+    if (json) {
+      int lines = 0, created = 0, errors = 0;
+      std::istringstream in(r.out);
+      std::string line;
+      while (std::getline(in, line)) {
+        if (line.empty()) continue;
+        ++lines;
+        EXPECT_EQ(line.find("\"path\":\"\""), std::string::npos) << line;
+        const bool error = line.find("\"status\":\"error\"") != std::string::npos;
+        const bool ok = line.find("\"status\":\"created\"") != std::string::npos ||
+                        line.find("\"status\":\"exists\"") != std::string::npos;
+        EXPECT_TRUE(error != ok) << line;
+        if (error) {
+          ++errors;
+          EXPECT_EQ(line.find("\"error\":\"\""), std::string::npos) << line;
+        } else {
+          ++created;
+          EXPECT_EQ(line.find("\"id\":\"\""), std::string::npos) << line;
+        }
+      }
+      EXPECT_EQ(lines, kFiles) << r.out.substr(0, 2000);
+      EXPECT_GT(errors, 0);
+      std::printf("[ measured ] server killed mid-batch: %d records (%d stored, %d errors)\n",
+                  lines, created, errors);
+    } else {
+      std::smatch m;
+      ASSERT_TRUE(std::regex_search(
+          r.out, m,
+          std::regex("(\\d+) files: (\\d+) created, (\\d+) already stored, (\\d+) failed")))
+          << r.out;
+      EXPECT_EQ(std::stoi(m[1]), kFiles);
+      EXPECT_EQ(std::stoi(m[2]) + std::stoi(m[3]) + std::stoi(m[4]), kFiles) << m[0];
+      EXPECT_GT(std::stoi(m[4]), 0);
+    }
+    daemon_.Stop(SIGKILL);
+  }
 }
 
 }  // namespace

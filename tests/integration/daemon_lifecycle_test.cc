@@ -2,6 +2,7 @@
 // fixtures, caps from flags, JSON logs, SIGTERM -> exit 0, restart on the same database.
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <sstream>
 
 #include "motiondb/v1/motiondb.grpc.pb.h"
@@ -108,6 +109,40 @@ TEST(DaemonLifecycle, BadUploadIsInvalidArgumentWithLineAndColumn) {
   CliResult malformed = RunCli(d.address(), {"show", "nope"}, dir.path());
   EXPECT_EQ(malformed.exit_code, 2);
   EXPECT_EQ(malformed.err.rfind("error: INVALID_ARGUMENT: ", 0), 0u) << malformed.err;
+  EXPECT_EQ(d.Stop(), 0);
+}
+
+// The help names each setting's environment variable as the daemon reads it: MOTIONDB_ and
+// the key in upper case (MOTIONDB_TOKENS_FILE; MOTIONDB_tokens_file is not read, and following
+// such a help once turned authentication off). The variable named for log_format is then
+// shown to take effect.
+TEST(DaemonLifecycle, HelpNamesTheEnvironmentVariablesThatAreRead) {
+  TempDir dir("help");
+  const std::string out_file = (dir.path() / "help.txt").string();
+  const std::string cmd =
+      ShellQuote((BinDir() / "motiondbd").string()) + " --help >" + ShellQuote(out_file) + " 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const std::string help = ReadFile(out_file);
+  const std::regex env_re("MOTIONDB_[A-Za-z_]+");
+  int named = 0;
+  for (auto it = std::sregex_iterator(help.begin(), help.end(), env_re);
+       it != std::sregex_iterator(); ++it) {
+    const std::string name = it->str();
+    ++named;
+    for (char c : name) {
+      EXPECT_FALSE(c >= 'a' && c <= 'z') << name << " is not read (only upper case is)";
+    }
+  }
+  EXPECT_GE(named, 19) << help;
+  for (const char* name : {"MOTIONDB_TOKENS_FILE", "MOTIONDB_LISTEN", "MOTIONDB_MAX_CLIP_BYTES",
+                           "MOTIONDB_INSECURE", "MOTIONDB_UPLOAD_IDLE_TIMEOUT_SECONDS"}) {
+    EXPECT_NE(help.find(name), std::string::npos) << name << "\n" << help;
+  }
+  // The name the help gives is the one read.
+  Daemon d(dir.path() / "db.sqlite", dir.path() / "daemon.log");
+  d.set_env("MOTIONDB_LOG_FORMAT", "json");
+  ASSERT_TRUE(d.Start());
+  EXPECT_NE(d.LogText().find("{\""), std::string::npos) << d.LogText();
   EXPECT_EQ(d.Stop(), 0);
 }
 

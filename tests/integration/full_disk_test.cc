@@ -169,5 +169,76 @@ TEST(FullDisk, FullDiskRefusesUploadsCleanlyReadsWorkAndFreeingSpaceRecovers) {
   EXPECT_EQ(d.Stop(), 0);
 }
 
+// DeleteClip on a full disk: SQLite writes the delete to the WAL before it frees a page, so on a
+// disk without a free byte it failed and the API could not make room. The spare file beside
+// the database (storage/spare_file.h) gives the delete that room.
+TEST(FullDisk, DeleteClipWorksOnAFullDisk) {
+  MOTIONDB_REQUIRE_CORPUS();
+  TempDir dir("full_disk_delete");
+  TmpfsMount mnt(dir.path() / "mnt", "8m");
+  if (!mnt.mounted()) {
+    GTEST_SKIP() << "cannot mount a tmpfs here (" << mnt.error()
+                 << "); this test needs root or CAP_SYS_ADMIN";
+  }
+  const fs::path db = dir.path() / "mnt" / "db.sqlite";
+  // SQLite even on a PostgreSQL run: the test is about the library's own file on a full disk.
+  Daemon d(db, dir.path() / "daemon.log", DaemonDb::kSqliteFile);
+  ASSERT_TRUE(d.Start());
+  EXPECT_TRUE(fs::exists(db.string() + "-spare"));
+  Rpc rpc(d.address());
+  std::vector<std::string> ids;
+  for (const char* name : {"variety/bvhio_example_tiny.bvh", "variety/cmu_iclone_002_01_walk.bvh",
+                           "labelled/bandai-namco-1/dataset-1_bow_active_001.bvh"}) {
+    v1::UploadClipResponse r;
+    const grpc::Status s = rpc.Upload(name, ReadFile(CorpusDir() / name), &r);
+    ASSERT_TRUE(s.ok()) << name << ": " << Describe(s);
+    ids.push_back(r.id());
+  }
+  const fs::path filler = dir.path() / "mnt" / "filler";
+  ASSERT_GT(FillDisk(filler), 0);
+  // The disk is full: an upload is refused...
+  const grpc::Status up = rpc.Upload(
+      "more.bvh", BvhVariant(ReadFile(CorpusDir() / "variety/bvhio_example_tiny.bvh"), 7));
+  EXPECT_EQ(up.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << Describe(up);
+  // ...but deleting works, twice.
+  for (int k : {1, 2}) {
+    grpc::ClientContext ctx;
+    Rpc::SetTimeout(ctx, std::chrono::seconds(30));
+    v1::DeleteClipRequest req;
+    req.set_id(ids[k]);
+    v1::DeleteClipResponse resp;
+    const grpc::Status s = rpc.stub().DeleteClip(&ctx, req, &resp);
+    EXPECT_TRUE(s.ok()) << "delete " << k << " on a full disk: " << Describe(s);
+  }
+  EXPECT_EQ(rpc.ClipCount(), 1);
+  {
+    grpc::ClientContext ctx;
+    v1::GetClipRequest req;
+    req.set_id(ids[1]);
+    v1::GetClipResponse resp;
+    EXPECT_EQ(rpc.stub().GetClip(&ctx, req, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
+  }
+  std::string back;
+  EXPECT_TRUE(rpc.Download(ids[0], &back).ok());
+  if (HaveSqliteShell()) {
+    EXPECT_EQ(SqliteQuery(db, "PRAGMA integrity_check;", dir.path()), "ok\n");
+  }
+  // Space back: uploads work again and the spare is restored by the next delete.
+  fs::remove(filler);
+  v1::UploadClipResponse again;
+  ASSERT_TRUE(
+      rpc.Upload("again.bvh", ReadFile(CorpusDir() / "variety/cmu_iclone_002_01_walk.bvh"), &again)
+          .ok());
+  {
+    grpc::ClientContext ctx;
+    v1::DeleteClipRequest req;
+    req.set_id(again.id());
+    v1::DeleteClipResponse resp;
+    EXPECT_TRUE(rpc.stub().DeleteClip(&ctx, req, &resp).ok());
+  }
+  EXPECT_TRUE(fs::exists(db.string() + "-spare"));
+  EXPECT_EQ(d.Stop(), 0);
+}
+
 }  // namespace
 }  // namespace motiondb::testing

@@ -41,6 +41,22 @@ TEST(Config, EnvironmentNamesAreMotiondbUpperCase) {
   EXPECT_EQ(c->log_format, "json");
 }
 
+TEST(Config, EnvNameAndFlagNameOfEveryKey) {
+  EXPECT_EQ(ConfigEnvName("tokens_file"), "MOTIONDB_TOKENS_FILE");
+  EXPECT_EQ(ConfigFlagName("tokens_file"), "--tokens-file");
+  for (const std::string& key : ConfigKeys()) {
+    // The variable the help names is the one ConfigFromEnvironment reads.
+    const std::string name = ConfigEnvName(key);
+    auto env = ConfigFromEnvironment([&](const char* n) -> const char* {
+      return name == n ? "x" : nullptr;
+    });
+    EXPECT_EQ(env.count(key), 1u) << name;
+  }
+  ServerConfig defaults;
+  EXPECT_EQ(defaults.max_values, 64'000'000);
+  EXPECT_EQ(defaults.upload_idle_timeout_seconds, 30);
+}
+
 TEST(Config, FileParsesJsonWithCommentsAndRejectsUnknownKeys) {
   auto ok = ParseConfigFile(R"({ // the daemon
       "listen": "127.0.0.1:7000", "max_frames": 500 })");
@@ -72,6 +88,11 @@ TEST(Config, ValidityMatrix) {
       {"max_clip_bytes", "-5"},
       {"max_frames", "1e6"},
       {"max_frames", "0"},
+      // Caps a backend could not store (storage/motion_codec.h kMaxStoredMotionValues).
+      {"max_clip_bytes", "1000000001"},
+      {"max_values", "117647056"},
+      {"max_values", "0"},
+      {"upload_idle_timeout_seconds", "-1"},
       {"shutdown_grace_seconds", "-1"},
       {"sqlite_synchronous", "lazy"},
       {"reader_connections", "0"},

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <spdlog/sinks/ostream_sink.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -132,7 +133,48 @@ TEST_F(ServiceTest, UploadIsContentAddressedAndDownloadReturnsTheSameBytes) {
   }
   ASSERT_TRUE(reader->Finish().ok());
   EXPECT_EQ(got, bytes);
-  EXPECT_EQ(messages, static_cast<int>((bytes.size() + 63) / 64));
+  // 64 is below the floor of 64 KiB (proto DownloadClipRequest.chunk_bytes): one message.
+  EXPECT_EQ(messages, 1);
+}
+
+// chain_walk.bvh with its data rows repeated to `frames` frames.
+std::string LongWalk(int frames) {
+  const std::string walk = Fixture("chain_walk.bvh");
+  const std::size_t rows_at = walk.find('\n', walk.find("Frame Time:")) + 1;
+  std::string rows = walk.substr(rows_at);
+  if (!rows.empty() && rows.back() != '\n') rows += '\n';
+  const int per = static_cast<int>(std::count(rows.begin(), rows.end(), '\n'));
+  std::string text = walk.substr(0, rows_at);
+  text.replace(text.find("Frames: 12"), 10, "Frames: " + std::to_string(frames));
+  for (int f = 0; f < frames; f += per) text += rows;
+  return text;
+}
+
+TEST_F(ServiceTest, DownloadClipChunkBytesHasAFloor) {
+  // ~300 KB, stored compressed (storage/source_codec.h): chunk_bytes = 1 once made one message
+  // per byte, each decompressing the whole source again.
+  const std::string bytes = LongWalk(12 * 600);
+  ASSERT_GT(bytes.size(), 200000u);
+  v1::UploadClipResponse up;
+  ASSERT_TRUE(Upload("long walk", bytes, &up).ok());
+  for (int asked : {1, 1000, 65536, 100000}) {
+    grpc::ClientContext ctx;
+    v1::DownloadClipRequest req;
+    req.set_id(up.id());
+    req.set_chunk_bytes(asked);
+    auto reader = stub_->DownloadClip(&ctx, req);
+    v1::DownloadClipResponse msg;
+    std::string got;
+    int messages = 0;
+    while (reader->Read(&msg)) {
+      ++messages;
+      got += msg.chunk();
+    }
+    ASSERT_TRUE(reader->Finish().ok());
+    EXPECT_EQ(got, bytes);
+    const std::size_t chunk = std::max<std::size_t>(asked, 65536);
+    EXPECT_EQ(messages, static_cast<int>((bytes.size() + chunk - 1) / chunk)) << asked;
+  }
 }
 
 TEST_F(ServiceTest, EveryCallIsLoggedWithIdMethodCodeAndLatency) {

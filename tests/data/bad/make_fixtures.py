@@ -231,6 +231,28 @@ CASES = [
      "17:9", "exceeds the limit of 10000000 frames"),
     ("nesting_too_deep", nested(300), "exhausted", "774:1",
      "nesting depth 257 exceeds the limit of 256"),
+    # The rule for numbers (engine/numeric_limits.h): finite but outside |value| <= 1e9 or a
+    # frame time outside 1e-4 .. 1e3 s. Each once poisoned a library's ranking with NaN or inf.
+    ("value_near_max_double", sub(ROW0, "0 1.7e308 0 0 0 0 1 2 3\n"), "invalid", "19:3",
+     "frame 0, channel 1: '1.7e308' is outside |value| <= 1e9"),
+    ("value_near_min_double", sub(ROW1, "0 91 0 -1e308 0 0 2 3 4\n"), "invalid", "20:8",
+     "frame 1, channel 3: '-1e308' is outside |value| <= 1e9"),
+    ("root_position_1e160", sub(ROW0, "1e160 90 0 0 0 0 1 2 3\n"), "invalid", "19:1",
+     "frame 0, channel 0: '1e160' is outside |value| <= 1e9"),
+    ("root_position_1e200", sub(ROW1, "0 91 1e200 1 0 0 2 3 4\n"), "invalid", "20:6",
+     "frame 1, channel 2: '1e200' is outside |value| <= 1e9"),
+    ("value_just_over_limit", sub(ROW0, "1000000001 90 0 0 0 0 1 2 3\n"), "invalid", "19:1",
+     "frame 0, channel 0: '1000000001' is outside |value| <= 1e9"),
+    ("offset_1e200", sub("\t\tOFFSET 0 5 0", "\t\tOFFSET 0 1e200 0"), "invalid", "8:12",
+     "OFFSET y '1e200' is outside |value| <= 1e9"),
+    ("end_site_offset_huge", sub("\t\t\tOFFSET 0 5 0", "\t\t\tOFFSET -2e9 5 0"), "invalid",
+     "12:11", "OFFSET x '-2e9' is outside |value| <= 1e9"),
+    ("frame_time_1e-300", sub("0.0333333", "1e-300"), "invalid", "18:13",
+     "frame time '1e-300' is outside 1e-4 .. 1e3 seconds"),
+    ("frame_time_1e-320", sub("0.0333333", "1e-320"), "invalid", "18:13",
+     "frame time '1e-320' is outside 1e-4 .. 1e3 seconds"),
+    ("frame_time_too_long", sub("0.0333333", "10000"), "invalid", "18:13",
+     "frame time '10000' is outside 1e-4 .. 1e3 seconds"),
 ]
 
 

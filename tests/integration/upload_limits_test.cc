@@ -1,0 +1,123 @@
+// Upload caps and timeouts through the real daemon (docs/security.md "Limits", "Timeouts"):
+// a clip past max_values is refused at its Frames: line before any row is read, caps that could
+// not all be stored are refused at start, and idle upload streams are closed with their memory
+// handed back.
+#include <thread>
+
+#include "tests/integration/rel_support.h"
+
+namespace motiondb::testing {
+namespace {
+
+// A hierarchy of `joints` joints of 6 channels, Frames: `frames`, and only two rows: the cap
+// must refuse it from the header, never from the rows.
+std::string Claim(int joints, long long frames) {
+  std::string t =
+      "HIERARCHY\nROOT J0\n{\nOFFSET 0 0 0\n"
+      "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n";
+  for (int j = 1; j < joints; ++j) {
+    t += "JOINT J" + std::to_string(j) +
+         "\n{\nOFFSET 0 1 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation "
+         "Yrotation\n";
+  }
+  t += "End Site\n{\nOFFSET 0 1 0\n}\n";
+  for (int j = 0; j < joints; ++j) t += "}\n";
+  t += "MOTION\nFrames: " + std::to_string(frames) + "\nFrame Time: 0.0083333\n";
+  std::string row;
+  for (int c = 0; c < 6 * joints; ++c) row += "0 ";
+  row.back() = '\n';
+  return t + row + row;
+}
+
+TEST(UploadLimits, PastMaxValuesIsRefusedAtTheFramesLine) {
+  TempDir dir("upload_limits_values");
+  Daemon d(dir.path() / "db.sqlite", dir.path() / "daemon.log");
+  ASSERT_TRUE(d.Start());
+  Rpc rpc(d.address());
+  // 1,000,000 x 120 = 120M values: its motion blob could not be stored (it once took the daemon
+  // to 2.59 GB and then failed with INTERNAL "string or blob too big").
+  const std::string text = Claim(20, 1'000'000);
+  const grpc::Status s = rpc.Upload("claim.bvh", text);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << Describe(s);
+  const int frames_line = 5 + 4 * 19 + 4 + 20 + 2;  // header, 19 JOINTs, End Site, braces
+  EXPECT_EQ(s.error_message(),
+            std::to_string(frames_line) +
+                ":9: Frames: 1000000 x 120 channels exceeds the limit of 64000000 values");
+  // At the cap's edge the claim is checked against the rows instead.
+  const grpc::Status edge = rpc.Upload("edge.bvh", Claim(10, 1'000'000));
+  EXPECT_EQ(edge.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << Describe(edge);
+  EXPECT_NE(edge.error_message().find("Frames: says 1000000 but the data has 2 rows"),
+            std::string::npos);
+  EXPECT_EQ(rpc.ClipCount(), 0);
+}
+
+TEST(UploadLimits, CapsThatCannotBeStoredAreRefusedAtStart) {
+  TempDir dir("upload_limits_start");
+  for (const std::vector<std::string>& flags :
+       {std::vector<std::string>{"--max-values", "117647056"},
+        std::vector<std::string>{"--max-clip-bytes", "1000000001"}}) {
+    const std::string cmd = ShellQuote((BinDir() / "motiondbd").string()) +
+                            " --listen 127.0.0.1:0 --db " +
+                            ShellQuote((dir.path() / "db.sqlite").string()) + " " + flags[0] + " " +
+                            flags[1] + " >/dev/null 2>&1 </dev/null";
+    const int status = std::system(cmd.c_str());
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2) << flags[0];
+  }
+}
+
+TEST(UploadLimits, IdleUploadStreamsAreClosedAndTheirMemoryReleased) {
+  TempDir dir("upload_limits_idle");
+  Daemon d(dir.path() / "db.sqlite", dir.path() / "daemon.log");
+  ASSERT_TRUE(d.Start({"--upload-idle-timeout-seconds", "1"}));
+  Rpc rpc(d.address());
+  const long base_kib = RssKib(d.pid());
+  constexpr int kStreams = 24;
+  constexpr int kMb = 4;
+  const std::string mb(1 << 20, 'x');
+  struct Open {
+    grpc::ClientContext ctx;
+    v1::UploadClipResponse resp;
+    std::unique_ptr<grpc::ClientWriter<v1::UploadClipRequest>> writer;
+  };
+  std::vector<std::unique_ptr<Open>> streams;
+  for (int i = 0; i < kStreams; ++i) {
+    auto o = std::make_unique<Open>();
+    Rpc::SetTimeout(o->ctx, std::chrono::seconds(60));
+    o->writer = rpc.stub().UploadClip(&o->ctx, &o->resp);
+    v1::UploadClipRequest h;
+    h.mutable_header()->set_name("idle");
+    ASSERT_TRUE(o->writer->Write(h));
+    for (int k = 0; k < kMb; ++k) {
+      v1::UploadClipRequest c;
+      c.set_chunk(mb);
+      ASSERT_TRUE(o->writer->Write(c));
+    }
+    streams.push_back(std::move(o));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const long open_kib = RssKib(d.pid());
+  // Never WritesDone: the client stays silent; the server must close each stream by itself.
+  const auto t0 = std::chrono::steady_clock::now();
+  for (auto& o : streams) {
+    const grpc::Status s = o->writer->Finish();
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::CANCELLED) << Describe(s);
+  }
+  const double closed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_LT(closed_s, 20.0);                                     // not the client's 60 s deadline
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // the watchdog trims the heap
+  const long after_kib = RssKib(d.pid());
+  std::printf(
+      "[ measured ] %d idle streams x %d MB: VmRSS start %ld MB, open %ld MB, %.1f s "
+      "later all closed, then %ld MB\n",
+      kStreams, kMb, base_kib / 1024, open_kib / 1024, closed_s, after_kib / 1024);
+  EXPECT_GT(open_kib - base_kib, kStreams * kMb * 1024 / 2) << "the streams' bytes were held";
+  EXPECT_LT(after_kib - base_kib, kStreams * kMb * 1024 / 4) << "the memory was not released";
+  EXPECT_NE(d.LogText().find("closed by the server: no message for 1.0 s"), std::string::npos)
+      << d.LogText();
+  EXPECT_EQ(rpc.ClipCount(), 0);
+  EXPECT_EQ(d.Stop(), 0);
+}
+
+}  // namespace
+}  // namespace motiondb::testing
