@@ -11,7 +11,7 @@ Starts the real daemon on a scratch SQLite library and prints:
      clients got.
 
 Usage (from the build tree's parent; needs build/bin/motiondbd and build/python):
-  flock /work/bench.lock python3 benchmarks/upload_memory.py [--build build] [--idle-timeout 10]
+  flock LOCK python3 benchmarks/upload_memory.py [--build build] [--idle-timeout 10]
 """
 import argparse
 import os
@@ -91,13 +91,15 @@ def upload(stub, pb, data, chunk=1 << 20, timeout=600):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--build", default="build")
+    ap.add_argument("--python", default="", help="the generated motiondb.v1 package's parent "
+                    "(default: BUILD/python)")
     ap.add_argument("--frames", type=int, default=1_000_000)
     ap.add_argument("--channels", type=int, default=60)
     ap.add_argument("--streams", type=int, default=200)
     ap.add_argument("--stream-mb", type=int, default=4)
     ap.add_argument("--idle-timeout", type=int, default=10)
     args = ap.parse_args()
-    sys.path.insert(0, os.path.join(args.build, "python"))
+    sys.path.insert(0, args.python or os.path.join(args.build, "python"))
     import grpc
     from motiondb.v1 import motiondb_pb2 as pb
     from motiondb.v1 import motiondb_pb2_grpc as pb_grpc

@@ -49,8 +49,8 @@ grpc::Status MotionDbService::UploadClips(
       NewClip& clip = clips.emplace_back();
       slot.header = std::move(*msg.mutable_header());
       more = false;
-      while (stream->Read(&msg)) {
-        watch.Touch();
+      // The idle clock runs only while the server waits in Read (stream_watchdog.h).
+      for (watch.Touch(); stream->Read(&msg); watch.Touch()) {
         if (msg.has_header()) {
           more = true;
           break;

@@ -62,8 +62,9 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
                                      : "the first message has neither a header nor a chunk");
   }
   *header = msg.header();
-  while (reader->Read(&msg)) {
-    watch.Touch();
+  // The idle clock runs only while the server waits in Read: the time it spends appending a
+  // chunk is not the client's silence.
+  for (watch.Touch(); reader->Read(&msg); watch.Touch()) {
     if (ctx->IsCancelled()) return StreamCut(ctx, watch, watchdog);
     if (!msg.has_chunk()) {
       return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
