@@ -5,6 +5,7 @@
 find_package(benchmark REQUIRED)
 set(ENGINE_BENCHMARKS
   analyze_benchmark
+  auto_cut_benchmark
   blend_benchmark
   bvh_parse_benchmark
   distance_benchmark

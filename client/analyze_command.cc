@@ -8,7 +8,8 @@
 // tree_depth, character_height (file units), rig, joints (file order) [{name, depth, weight,
 // energy, energy_x, energy_y, energy_z, cluster, canonical, may_rise, may_fall, lower, upper,
 // speed, scale_min, scale_max, speed_min, speed_max} (client/signature_report.h)],
-// clusters [{index, joints (names), energy, stddev}] with index 0 = major, major (names),
+// clusters [{index, joints (names), energy, stddev}] with index 0 = major, major (names; empty
+// for a clip without motion), motion (false when every joint energy <= 1e-9),
 // settings {energy, normalize, clusters ("auto" or K as asked), k (clusters used), limits}.
 // may_rise is null when unbounded (the major group). Without --json: the same report as
 // `show` (client/signature_report.h), major group first. Exit codes: 0 success, 2 bad input
@@ -73,6 +74,7 @@ int RunAnalyze(const AnalyzeArgs& args, const GlobalOptions& global) {
   view.energy_mode = EnergyModeName(s.mode);
   view.normalization = NormalizationName(s.normalization);
   view.version = s.version;
+  view.motion = s.HasMotion();
   for (std::size_t i = 0; i < s.joints.size(); ++i) {
     SignatureView::Joint j;
     j.name = s.joint_names[i];
@@ -133,6 +135,7 @@ int RunAnalyze(const AnalyzeArgs& args, const GlobalOptions& global) {
         {"joints", joints},
         {"clusters", clusters},
         {"major", s.MajorJointNames()},
+        {"motion", s.HasMotion()},
         {"settings",
          {{"energy", EnergyModeName(s.mode)},
           {"normalize", NormalizationName(s.normalization)},

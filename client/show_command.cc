@@ -25,6 +25,7 @@ SignatureView ViewOf(const v1::ClipInfo& c, const v1::Signature& s) {
   v.energy_mode = EnergyModeText(s.settings().energy_mode());
   v.normalization = NormalizationText(s.settings().normalization());
   v.version = s.version();
+  v.motion = s.major_joints_size() > 0;  // a clip without motion has no major group
   for (const auto& j : s.joints()) {
     SignatureView::Joint x;
     x.name = j.name();

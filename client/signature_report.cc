@@ -1,5 +1,7 @@
 #include "client/signature_report.h"
 
+#include "engine/grouping.h"
+
 #include <cstdio>
 
 #include "client/rpc_client.h"
@@ -104,9 +106,14 @@ void PrintSignatureReport(const SignatureView& s) {
       "\nEdit limits: a joint stays in its group while its energy stays in ENERGY_RANGE, i.e. "
       "while its motion is\nscaled by a factor in MOTION_SCALE (energy is proportional to angular "
       "speed) or its mean angular speed\nstays in DEG_PER_S_RANGE.\n");
+  if (!s.motion) {
+    std::printf("no motion: every joint energy is at most %g, so there is no major group\n",
+                kNoMotionEnergy);
+  }
   for (std::size_t i = 0; i < s.clusters.size(); ++i) {
     const auto& cl = s.clusters[i];
-    std::printf("cluster %zu%s: EC %s, sigma %s, %zu joints\n", i, i == 0 ? " (major)" : "",
+    std::printf("cluster %zu%s: EC %s, sigma %s, %zu joints\n", i,
+                i == 0 && s.motion ? " (major)" : "",
                 FormatDouble(cl.energy, 4).c_str(), FormatDouble(cl.stddev, 4).c_str(),
                 cl.joints.size());
   }

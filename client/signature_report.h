@@ -50,6 +50,9 @@ struct SignatureView {
   int version = 0;
   std::vector<Joint> joints;
   std::vector<Cluster> clusters;  // clusters[0] the major group
+  // False for a clip without motion (every joint energy <= kNoMotionEnergy): it has no major
+  // group, and clusters[0] is then just the one cluster of all joints.
+  bool motion = true;
 };
 
 // Derived per-joint figures (all +infinity where unbounded, NaN where undefined: E = 0).

@@ -14,6 +14,7 @@ add_library(motiondb_engine STATIC
   kinematics.cc
   kmeans.cc
   motion_features.cc
+  numeric_limits.cc
   ranking.cc
   retrieval_eval.cc
   rhythm_features.cc

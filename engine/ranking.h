@@ -67,8 +67,8 @@ double GroupScaleFloor(FeatureGroup g);
 
 // Per group, the median GroupDistance over pairs of `library` (all pairs up to 512 entries,
 // else 512 entries spread evenly over the library: deterministic), raised to GroupScaleFloor.
-// A group whose median is 0 (e.g. every clip lacks it) gets its floor, or 1 without one.
-// Fewer than 2 entries: DefaultRankingScales().
+// A group whose scale is still below kMinRankingScale (numeric_limits.h; e.g. every clip lacks
+// the group) gets scale 1. Fewer than 2 entries: DefaultRankingScales().
 RankingScales LibraryScales(std::span<const std::vector<double>> library);
 
 struct RankingOptions {
@@ -101,7 +101,8 @@ class RankingIndex {
                             const RankingOptions& options = {});
 
   // Every library entry except `self` (the query's own index when it is in the library),
-  // ascending by distance, ties by index.
+  // ascending by distance, ties by index. A NaN distance (only a stored row from before the
+  // rule for numbers can give one) sorts after every number.
   std::vector<RankedEntry> Rank(std::span<const double> query,
                                 std::optional<std::size_t> self = std::nullopt) const;
 

@@ -31,6 +31,7 @@ add_library(motiondb_server STATIC
   signature_backfill.cc
   similarity_handler.cc
   status_mapping.cc
+  stream_watchdog.cc
   text_validation.cc
   tls.cc
   web_http.cc

@@ -22,6 +22,7 @@ add_library(motiondb_storage STATIC
   row_codec.cc
   signature_codec.cc
   source_codec.cc
+  spare_file.cc
   sql_repository.cc
   postgres/pg_connection.cc
   postgres/pg_schema.cc

@@ -38,6 +38,7 @@ motiondb_test_suite(engine_tests engine SOURCES
   engine/kinematics_test.cc
   engine/kmeans_test.cc
   engine/motion_features_test.cc
+  engine/numeric_limits_test.cc
   engine/ranking_test.cc
   engine/retrieval_eval_test.cc
   engine/rhythm_features_test.cc
@@ -98,9 +99,11 @@ motiondb_test_suite(integration_tests integration SOURCES
   integration/full_disk_test.cc
   integration/load_test.cc
   integration/metrics_test.cc
+  integration/numeric_rule_test.cc
   integration/plot_test.cc
   integration/replicas_test.cc
   integration/security_test.cc
+  integration/upload_limits_test.cc
   LIBS motiondb_engine motiondb_proto nlohmann_json::nlohmann_json)
 add_dependencies(integration_tests motiondbd motiondb)
 # plot_test reads the PNGs with cairo; metrics_test scrapes /metrics with cpp-httplib.
