@@ -40,6 +40,7 @@ find_package(Threads REQUIRED)
 add_subdirectory(engine)
 add_subdirectory(proto)
 add_subdirectory(storage)
+add_subdirectory(search)
 add_subdirectory(server)
 add_subdirectory(client)
 

@@ -1,11 +1,16 @@
 // motiondb similar ID | --file FILE [--limit N] [--rule joints|cardinality]
-//                     [--order verdict-first|distance]
+//                     [--order verdict-first|distance] [--tag K=V]... [--include-derived]
+//                     [--mirrored]
 // Clips ranked by the server's ranking distance: by default strictly similar (the paper's
-// verdict) first, then the rest; --order distance ranks by distance alone.
-// --json: {query, results: [{id, name, similar, delta_energy, distance, mapping}]}, best first;
-// query is the clip id, or the file path with --file.
+// verdict) first, then the rest; --order distance ranks by distance alone. --tag keeps clips
+// with every K=V tag (as list --tag), --include-derived keeps stored blends (left out by
+// default), --mirrored also searches with the left/right mirror of the query (those results
+// are marked "mirror").
+// --json: {query, results: [{id, name, similar, delta_energy, distance, mapping, mirrored}]},
+// best first; query is the clip id, or the file path with --file.
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "client/commands.h"
@@ -20,6 +25,9 @@ struct SimilarArgs {
   int limit = 10;
   std::string rule = "joints";
   std::string order = "verdict-first";
+  std::vector<std::string> tags;
+  bool include_derived = false;
+  bool mirrored = false;
 };
 
 int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
@@ -43,6 +51,14 @@ int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
   } else {
     return ReportUsageError("--order must be verdict-first or distance");
   }
+  std::map<std::string, std::string> tags;
+  std::string bad;
+  if (!ParseTags(args.tags, &tags, &bad)) {
+    return ReportUsageError("--tag expects K=V, got \"" + bad + "\"");
+  }
+  for (const auto& [k, v] : tags) (*req.mutable_tags())[k] = v;
+  req.set_include_derived(args.include_derived);
+  req.set_mirrored(args.mirrored);
   std::string query = args.id;
   if (!args.file.empty()) {
     std::ifstream in(args.file, std::ios::binary);
@@ -67,7 +83,8 @@ int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
                          {"similar", r.similar()},
                          {"delta_energy", Num(r.delta_energy())},
                          {"distance", Num(r.distance())},
-                         {"mapping", r.mapping()}});
+                         {"mapping", r.mapping()},
+                         {"mirrored", r.mirrored()}});
     }
     std::printf("%s\n", nlohmann::json{{"query", query}, {"results", results}}.dump(2).c_str());
     return 0;
@@ -75,13 +92,19 @@ int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
   std::vector<std::vector<std::string>> rows;
   int rank = 0;
   for (const auto& r : resp.results()) {
-    rows.push_back({std::to_string(++rank), r.similar() ? "yes" : "no",
-                    FormatDouble(r.delta_energy()), FormatDouble(r.distance()), r.clip().name(),
-                    r.clip().id()});
+    std::vector<std::string> row = {std::to_string(++rank),
+                                    r.similar() ? "yes" : "no",
+                                    FormatDouble(r.delta_energy()),
+                                    FormatDouble(r.distance()),
+                                    r.clip().name(),
+                                    r.clip().id()};
+    if (args.mirrored) row.insert(row.begin() + 2, r.mirrored() ? "mirror" : "");
+    rows.push_back(std::move(row));
   }
+  std::vector<std::string> header = {"#", "SIMILAR", "DELTA_E", "DISTANCE", "NAME", "ID"};
+  if (args.mirrored) header.insert(header.begin() + 2, "FOUND_BY");
   std::printf("query: %s\n", query.c_str());
-  std::fputs(FormatTable({"#", "SIMILAR", "DELTA_E", "DISTANCE", "NAME", "ID"}, rows).c_str(),
-             stdout);
+  std::fputs(FormatTable(header, rows).c_str(), stdout);
   return 0;
 }
 
@@ -96,6 +119,11 @@ void RegisterSimilarCommand(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--rule", args->rule, "joints (the paper) or cardinality");
   cmd->add_option("--order", args->order,
                   "verdict-first (default: strictly similar first) or distance");
+  cmd->add_option("--tag", args->tags, "Only clips with tag K=V (repeatable; all must match)");
+  cmd->add_flag("--include-derived", args->include_derived,
+                "Also return stored blends (clips with parent clips)");
+  cmd->add_flag("--mirrored", args->mirrored,
+                "Also search with the left/right mirror of the query (results marked mirror)");
   cmd->callback([args, &global] { global.exit_code = RunSimilar(*args, global); });
 }
 

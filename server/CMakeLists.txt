@@ -1,7 +1,7 @@
 # motiondbd: thin gRPC adapters over engine + storage.
 file(GLOB SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 list(FILTER SERVER_SOURCES EXCLUDE REGEX ".*/main\\.cc$")
-if(NOT SERVER_SOURCES OR NOT TARGET motiondb_proto OR NOT TARGET motiondb_storage)
+if(NOT SERVER_SOURCES OR NOT TARGET motiondb_proto OR NOT TARGET motiondb_search)
   return()
 endif()
 find_package(gRPC CONFIG REQUIRED)
@@ -13,7 +13,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_library(motiondb_server STATIC ${SERVER_SOURCES})
 target_include_directories(motiondb_server PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(motiondb_server PUBLIC motiondb_engine motiondb_storage motiondb_proto
+target_link_libraries(motiondb_server PUBLIC motiondb_engine motiondb_storage motiondb_search
+  motiondb_proto
   gRPC::grpc++_reflection spdlog::spdlog nlohmann_json::nlohmann_json)
 target_link_libraries(motiondb_server PRIVATE PkgConfig::HTTPLIB)
 add_executable(motiondbd ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)

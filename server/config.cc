@@ -109,6 +109,11 @@ Status Apply(ServerConfig& c, const std::string& key, const std::string& v) {
       return InvalidArgument("expected host:port or empty, got \"" + v + "\"");
     }
     c.metrics_listen = v;
+  } else if (key == "ann_min_clips") {
+    return set_int(c.ann_min_clips, 1, std::int64_t{1} << 40);
+  } else if (key == "ann_clip_store") {
+    MOTIONDB_RETURN_IF_ERROR(OneOf(v, {"true", "false"}));
+    c.ann_clip_store = v == "true";
   } else {
     return InvalidArgument("unknown setting");
   }
@@ -136,7 +141,9 @@ const std::vector<std::string>& ConfigKeys() {
                                                 "tls_client_ca",
                                                 "tokens_file",
                                                 "insecure",
-                                                "metrics_listen"};
+                                                "metrics_listen",
+                                                "ann_min_clips",
+                                                "ann_clip_store"};
   return keys;
 }
 

@@ -48,6 +48,12 @@ struct ServerConfig {
   bool insecure = false;
   // Prometheus text metrics over HTTP on host:port (GET /metrics); empty: off.
   std::string metrics_listen;
+  // FindSimilar (docs/search.md): libraries with at least ann_min_clips signatures (for the
+  // queried settings) are answered from the candidate index, smaller ones ranked exactly.
+  // ann_clip_store false makes the index's answers read their results from the database
+  // instead of its in-memory clip store and feature file (for comparisons; slower).
+  std::int64_t ann_min_clips = 20000;
+  bool ann_clip_store = true;
 };
 
 // The keys, in documentation order.

@@ -41,7 +41,10 @@ Result<std::unique_ptr<Daemon>> Daemon::Start(const ServerConfig& config, Log& l
   limits.max_batch_clips = config.max_batch_clips;
   limits.max_batch_bytes = config.max_batch_bytes;
   limits.upload_threads = config.upload_threads;
-  d->service_ = std::make_unique<MotionDbService>(*d->repo_, log, limits);
+  search::SearchOptions search;
+  search.min_clips = config.ann_min_clips;
+  search.ann.keep_answers = config.ann_clip_store;
+  d->service_ = std::make_unique<MotionDbService>(*d->repo_, log, limits, search);
   d->authorizer_ = std::move(authorizer);
   d->service_->set_authorizer(d->authorizer_.get());
   if (!config.metrics_listen.empty()) {

@@ -7,11 +7,13 @@
 
 namespace motiondb::server {
 
-MotionDbService::MotionDbService(Repository& repo, Log& log, ServiceLimits limits)
+MotionDbService::MotionDbService(Repository& repo, Log& log, ServiceLimits limits,
+                                 search::SearchOptions search)
     : repo_(repo),
       log_(log),
       limits_(limits),
       started_(std::chrono::steady_clock::now()),
+      ranking_(search),
       upload_pool_(limits.upload_threads > 0
                        ? limits.upload_threads
                        // The calling gRPC thread works too: cores - 1 workers fill the cores.

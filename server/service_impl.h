@@ -2,7 +2,7 @@
 // repository, and map the result's Status once (status_mapping.h). Every call is logged as one
 // line (request id, method, status code, latency). Thread-safe: the repository is; the service
 // holds immutable settings, an atomic request counter and the FindSimilar ranking cache
-// (ranking_cache.h: mutex-guarded, invalidated by every change of the stored clips).
+// (search/ranking_cache.h: mutex-guarded, invalidated by every change of the stored clips).
 #pragma once
 
 #include <atomic>
@@ -11,11 +11,11 @@
 
 #include "engine/bvh_reader.h"
 #include "motiondb/v1/motiondb.grpc.pb.h"
+#include "search/ranking_cache.h"
 #include "server/auth.h"
 #include "server/blend_cache.h"
 #include "server/logging.h"
 #include "server/metrics.h"
-#include "server/ranking_cache.h"
 #include "server/signature_backfill.h"
 #include "server/work_pool.h"
 #include "storage/repository.h"
@@ -34,8 +34,10 @@ struct ServiceLimits {
 
 class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
  public:
-  // repo and log must outlive the service.
-  MotionDbService(Repository& repo, Log& log, ServiceLimits limits);
+  // repo and log must outlive the service. `search` says how FindSimilar chooses its path
+  // (search/ranking_cache.h; the config's ann_* settings).
+  MotionDbService(Repository& repo, Log& log, ServiceLimits limits,
+                  search::SearchOptions search = {});
 
   using Ctx = grpc::ServerContext;
   grpc::Status UploadClip(Ctx* ctx, grpc::ServerReader<v1::UploadClipRequest>* reader,
@@ -85,10 +87,10 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   const ServiceLimits limits_;
   const std::chrono::steady_clock::time_point started_;
   std::atomic<std::uint64_t> next_request_id_{1};
-  RankingCache ranking_;        // the library's RankingIndex per settings, for FindSimilar
-  BlendCache blend_cache_;      // decoded clips and output buffers for Blend (blend_cache.h)
-  WorkPool upload_pool_;        // parses and analyzes the clips of an UploadClips group
-  Metrics* metrics_ = nullptr;  // not owned; null when metrics are off
+  search::RankingCache ranking_;  // FindSimilar's paths and their state (search/)
+  BlendCache blend_cache_;        // decoded clips and output buffers for Blend (blend_cache.h)
+  WorkPool upload_pool_;          // parses and analyzes the clips of an UploadClips group
+  Metrics* metrics_ = nullptr;    // not owned; null when metrics are off
   const Authorizer* authorizer_ = nullptr;  // not owned; null: no token checks
   // Last member: its thread stops (and joins) before everything above is destroyed.
   SignatureBackfill backfill_;  // signatures of the current default settings, for old clips

@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "engine/signature.h"
+#include "storage/candidate_store.h"
 
 namespace motiondb::server {
 
@@ -17,7 +18,10 @@ void SignatureBackfill::Run(std::stop_token stop) {
   const SignatureSettings settings;  // the current default: what FindSimilar ranks by
   auto stats = repo_.GetStats();
   if (!stats.ok() || stats->clips == 0) return;
-  auto counted = repo_.CountSignatures(settings);
+  // A backend without a CandidateStore cannot count cheaply: walk the clips.
+  CandidateStore* store = repo_.candidates();
+  auto counted = store ? store->CountSignatures(settings)
+                       : Result<std::int64_t>(FailedPrecondition("no count"));
   if (counted.ok() && *counted >= stats->clips) return;  // nothing to do: the usual start
 
   const auto start = std::chrono::steady_clock::now();

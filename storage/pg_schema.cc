@@ -102,7 +102,7 @@ INSERT INTO library_generation(value) VALUES (0);
 )sql";
 
 // The log of signature_features changes for a candidate index kept outside the database
-// (server/ann_index.h), as in the SQLite schema v4: every insert, update and delete of a row
+// (search/ann_index.h), as in the SQLite schema v4: every insert, update and delete of a row
 // appends (seq, settings, clip_id), whoever the writer is.
 //
 // The catch: a reader remembers the last seq it applied and later asks for the changes after

@@ -22,7 +22,7 @@
 //      (one counter bumped by every write, read by replicas to see each other's changes).
 //   2  feature_changes(seq, settings, clip_id), appended at commit by a deferred trigger on
 //      signature_features, with seq values in commit order (pg_schema.cc says how), for the
-//      candidate index (server/ann_index.h) of each replica to catch up from.
+//      candidate index (search/ann_index.h) of each replica to catch up from.
 //   3  clip_sources.codec (storage/source_codec.h: 0 raw, 1 zstd), as SQLite's version 5;
 //      existing rows stay raw.
 #pragma once

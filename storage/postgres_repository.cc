@@ -9,6 +9,7 @@
 #include <condition_variable>
 #include <mutex>
 
+#include "storage/candidate_store.h"
 #include "storage/clip_validation.h"
 #include "storage/content_id.h"
 #include "storage/motion_codec.h"
@@ -126,7 +127,7 @@ Status InsertSignature(PgConnection& db, const std::string& clip_id, const Encod
   return r.ok() ? Status::Ok() : r.status();
 }
 
-class PostgresRepositoryImpl final : public Repository {
+class PostgresRepositoryImpl final : public Repository, public CandidateStore {
  public:
   static Result<std::unique_ptr<Repository>> Open(const PostgresOptions& options);
 
@@ -153,6 +154,8 @@ class PostgresRepositoryImpl final : public Repository {
   Result<std::vector<Signature>> GetClipSignatures(std::string_view id) override;
   Result<std::int64_t> Generation() override;
 
+  // Candidate-index support (storage/candidate_store.h).
+  CandidateStore* candidates() override { return this; }
   Result<std::int64_t> CountSignatures(const SignatureSettings& settings) override;
   Result<std::int64_t> ForEachFeaturesWithSeq(
       const SignatureSettings& settings,
@@ -908,7 +911,7 @@ Result<std::int64_t> PostgresRepositoryImpl::ForEachFeaturesWithSeq(
   return seq;
 }
 
-Result<Repository::FeatureChanges> PostgresRepositoryImpl::FeatureChangesSince(
+Result<CandidateStore::FeatureChanges> PostgresRepositoryImpl::FeatureChangesSince(
     const SignatureSettings& settings, std::int64_t after_seq) {
   Result<std::unique_ptr<Lease>> lease = Acquire();
   if (!lease.ok()) return lease.status();

@@ -1,8 +1,8 @@
 // The repository: where clips, their motion data, skeletons and signatures live.
 //
 // A small abstract interface in the LevelDB style: the server codes against Repository only;
-// the SQLite implementation (storage/sqlite_repository.h, SqliteRepository::Open) is one backend
-// and a second one can slot in behind the same interface.
+// the SQLite (storage/sqlite_repository.h) and PostgreSQL (storage/postgres_repository.h)
+// backends implement it; storage/open_repository.h opens either from a --db value.
 //
 // Conventions for every method:
 // - Errors are values. kInvalidArgument for bad input (names, tags, ids, page tokens),
@@ -34,6 +34,8 @@
 #include "engine/status.h"
 
 namespace motiondb {
+
+class CandidateStore;  // storage/candidate_store.h
 
 // Limits on what PutClip accepts (kInvalidArgument beyond them).
 inline constexpr std::size_t kMaxClipNameBytes = 1024;  // name: 1..1024 bytes, any bytes but NUL
@@ -163,7 +165,7 @@ struct FeatureRow {
 };
 
 // One stored signature's row of the paper-criterion index (clip_major), for a candidate index
-// that answers the criterion from memory (server/paper_index.h).
+// that answers the criterion from memory (search/paper_index.h, storage/candidate_store.h).
 struct MajorRow {
   std::string clip_id;
   std::string major_key;      // MajorNameKey (storage/schema.h)
@@ -259,48 +261,10 @@ class Repository {
 
   virtual Result<RepositoryStats> GetStats() = 0;
 
-  // --- For a candidate index kept outside the repository (server/ann_index.h). A backend
-  // without them answers kFailedPrecondition and the caller ranks exactly.
-
-  // The file the repository lives in ("" when it has none): the index is persisted beside it.
-  virtual std::string DatabasePath() const { return {}; }
-  // How many signatures are stored with these settings.
-  virtual Result<std::int64_t> CountSignatures(const SignatureSettings& settings);
-  // min(CountSignatures, at_most), reading at most `at_most` index entries: deciding whether a
-  // library is large costs the same at a million clips as at twenty thousand (the default
-  // counts them all).
-  virtual Result<std::int64_t> CountSignaturesUpTo(const SignatureSettings& settings,
-                                                   std::int64_t at_most);
-  // ForEachFeatures, and the last feature change (FeatureChangesSince) its snapshot contains.
-  virtual Result<std::int64_t> ForEachFeaturesWithSeq(
-      const SignatureSettings& settings, const std::function<Status(const FeatureRow&)>& fn);
-  // Clips whose feature row for these settings was added, replaced or removed after change
-  // `after_seq`, each once, and the last change seen. The caller re-reads each clip's features
-  // (GetFeatures; absent = removed).
-  struct FeatureChanges {
-    std::vector<std::string> clip_ids;
-    std::int64_t last_seq = 0;
-  };
-  virtual Result<FeatureChanges> FeatureChangesSince(const SignatureSettings& settings,
-                                                     std::int64_t after_seq);
-  // The feature vectors of these clips for these settings, in order; nullopt for a clip (or a
-  // signature) that is not stored. One read snapshot.
-  virtual Result<std::vector<std::optional<std::vector<double>>>> GetFeatures(
-      const SignatureSettings& settings, std::span<const std::string> ids);
-  // Metadata plus the signature for `settings` of each clip, in order; nullopt where absent.
-  // One read snapshot.
-  virtual Result<std::vector<std::optional<StoredClip>>> GetClipsWithSignature(
-      std::span<const std::string> ids, const SignatureSettings& settings);
-  // Every clip's paper-criterion row for these settings (any order; one read snapshot), and
-  // the rows of these clips, in order (nullopt where absent).
-  virtual Status ForEachMajor(const SignatureSettings& settings,
-                              const std::function<Status(const MajorRow&)>& fn);
-  virtual Result<std::vector<std::optional<MajorRow>>> GetMajors(const SignatureSettings& settings,
-                                                                 std::span<const std::string> ids);
-  // FindPaperSimilar, at most `limit` candidates (the smallest delta_energy first): bounded
-  // work however many clips share the major set.
-  virtual Result<std::vector<PaperCandidate>> FindPaperSimilarTop(const Signature& query,
-                                                                  MajorMatch match, int limit);
+  // What a candidate index kept outside the repository reads (storage/candidate_store.h);
+  // nullptr when the backend has none (its libraries are ranked exactly). Owned by the
+  // repository, valid for its lifetime.
+  virtual CandidateStore* candidates() { return nullptr; }
 
   // --- For copying a library between backends and for replicas sharing one database.
 

@@ -132,7 +132,7 @@ Status MigrateToV3(Database& db) {
 
 // A log of signature_features rows added and removed, kept by triggers so every writer (this
 // build, an older one, a bulk loader) records its changes. A candidate index persisted outside
-// the database (server/ann_index.h) remembers the last seq it covers and replays the rest.
+// the database (search/ann_index.h) remembers the last seq it covers and replays the rest.
 // The log holds no features: the index re-reads the row (absent = removed).
 Status MigrateToV4(Database& db) {
   return db.Exec(R"sql(

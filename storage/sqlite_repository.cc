@@ -10,6 +10,7 @@
 #include <mutex>
 
 #include "storage/byte_io.h"
+#include "storage/candidate_store.h"
 #include "storage/clip_validation.h"
 #include "storage/content_id.h"
 #include "storage/motion_codec.h"
@@ -136,7 +137,7 @@ Status InsertSignature(Database& db, const std::string& clip_id, const EncodedSi
   return st.Run();
 }
 
-class SqliteRepositoryImpl final : public Repository {
+class SqliteRepositoryImpl final : public Repository, public CandidateStore {
  public:
   static Result<std::unique_ptr<Repository>> Open(const SqliteOptions& options);
 
@@ -161,7 +162,8 @@ class SqliteRepositoryImpl final : public Repository {
   Result<StoredSkeleton> GetSkeleton(std::string_view skeleton_id) override;
   Result<RepositoryStats> GetStats() override;
 
-  // Candidate-index support (defined at the end of the file).
+  // Candidate-index support (storage/candidate_store.h; defined at the end of the file).
+  CandidateStore* candidates() override { return this; }
   std::string DatabasePath() const override { return path_; }
   Result<std::int64_t> CountSignatures(const SignatureSettings& settings) override;
   Result<std::int64_t> CountSignaturesUpTo(const SignatureSettings& settings,
@@ -1019,7 +1021,7 @@ Result<std::int64_t> SqliteRepositoryImpl::ForEachFeaturesWithSeq(
   }
 }
 
-Result<Repository::FeatureChanges> SqliteRepositoryImpl::FeatureChangesSince(
+Result<CandidateStore::FeatureChanges> SqliteRepositoryImpl::FeatureChangesSince(
     const SignatureSettings& settings, std::int64_t after_seq) {
   Lease lease = Acquire();
   Result<Transaction> tx = Transaction::Begin(lease.db(), Transaction::Mode::kDeferred);

@@ -28,6 +28,8 @@ if(TARGET motiondb_storage)
 endif()
 if(TARGET motiondb_server)
   motiondb_test_suite(server_tests server motiondb_server)
+  # The search library's tests; some answer through an in-process daemon, hence the server.
+  motiondb_test_suite(search_tests search motiondb_search motiondb_server)
 endif()
 # Integration tests run the real binaries (motiondbd, motiondb) as child processes.
 file(GLOB INTEGRATION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cc)

@@ -356,6 +356,35 @@ class CorpusTest(unittest.TestCase):
         self.assertEqual(hits[0].clip.id, walk.id)
         self.assertEqual(hits[0].distance, 0.0)
 
+    @needs_corpus
+    def test_similar_filters_and_mirrored(self):
+        styles = ["proud", "tired", "old", "sad"]  # not uploaded by the other tests
+        ids = {}
+        for i, style in enumerate(styles):
+            path = os.path.join(BANDAI, "dataset-1_walk_%s_001.bvh" % style)
+            ids[style] = self.db.upload(path, name="filters-" + style,
+                                        tags={"filters": "on", "half": "ab"[i % 2]}).id
+        q = ids["proud"]
+        # Tags: only clips with every tag; `limit` of them when enough match.
+        hits = self.db.similar(q, limit=1, order="distance", tags={"filters": "on", "half": "b"})
+        self.assertEqual(len(hits), 1)
+        self.assertEqual(self.db.get(hits[0].clip.id).tags["half"], "b")
+        self.assertEqual(len(self.db.similar(q, tags={"filters": "on"}, limit=10)), 3)
+        # A stored blend of the query is left out unless include_derived.
+        blend = self.db.blend(q, ids["tired"], cut_a=30, cut_b=10, store=True,
+                              store_name="filters-blend", tags={"filters": "on"})
+        plain = [r.clip.id for r in self.db.similar(q, tags={"filters": "on"}, limit=10)]
+        self.assertNotIn(blend.stored_clip_id, plain)
+        derived = [r.clip.id for r in self.db.similar(q, tags={"filters": "on"}, limit=10,
+                                                      include_derived=True)]
+        self.assertIn(blend.stored_clip_id, derived)
+        # Mirrored: the query's mirror is searched too; results say which found them.
+        both = self.db.similar(q, tags={"filters": "on"}, limit=10, mirrored=True)
+        self.assertEqual(len(both), 3)
+        self.assertNotIn(q, [r.clip.id for r in both])
+        self.assertTrue(all(isinstance(r.mirrored, bool) for r in both))
+        self.assertFalse(any(r.mirrored for r in self.db.similar(q, limit=10)))
+
 
 def _openssl(*args, cwd):
     subprocess.run(["openssl"] + list(args), cwd=cwd, check=True, capture_output=True)

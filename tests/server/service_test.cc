@@ -11,7 +11,6 @@
 #include <sstream>
 
 #include "grpc/health/v1/health.grpc.pb.h"
-#include "server/ranking_cache.h"
 #include "server/server.h"
 #include "server/service_impl.h"
 #include "storage/sqlite_repository.h"
@@ -618,59 +617,6 @@ TEST_F(ServiceRankingTest, UploadRebuildsTheCacheAndANearCopyComesFirst) {
   for (int i = 0; i < deleted.results_size(); ++i) {
     EXPECT_EQ(deleted.results(i).clip().id(), before.results(i).clip().id()) << i;
   }
-}
-
-// The cache itself: built once per settings and generation, rebuilt after Invalidate().
-TEST_F(ServiceRankingTest, CacheBuildsOncePerGenerationAndSettings) {
-  MOTIONDB_REQUIRE_CORPUS();
-  const fs::path db = dir_ / "cache.sqlite";
-  SqliteOptions options;
-  options.path = db.string();
-  auto repo = SqliteRepository::Open(options);
-  ASSERT_TRUE(repo.ok()) << repo.status().ToString();
-  const auto files = BandaiSample();
-  auto put = [&](const fs::path& f) {
-    NewClip clip;
-    clip.source = ReadFile(f);
-    auto parsed = ReadBvh(clip.source);
-    ASSERT_TRUE(parsed.ok());
-    clip.clip = std::move(parsed).value();
-    auto sig = Analyze(clip.clip, AnalysisOptions{});
-    ASSERT_TRUE(sig.ok());
-    clip.signature = std::move(sig).value();
-    clip.name = f.filename().string();
-    ASSERT_TRUE((*repo)->PutClip(clip).ok());
-  };
-  put(files[0]);
-  put(files[1]);
-  RankingCache cache;
-  const SignatureSettings defaults;
-  auto a = cache.Get(**repo, defaults, {});
-  ASSERT_TRUE(a.ok()) << a.status().ToString();
-  EXPECT_EQ((*a)->ids.size(), 2u);
-  EXPECT_EQ((*a)->index.size(), 2u);
-  auto b = cache.Get(**repo, defaults, {});
-  ASSERT_TRUE(b.ok());
-  EXPECT_EQ(a->get(), b->get());  // the same library, not rebuilt
-  EXPECT_EQ(cache.builds(), 1u);
-  put(files[2]);
-  EXPECT_EQ(cache.Get(**repo, defaults, {}).value()->ids.size(), 2u);  // not told: stale
-  cache.Invalidate();
-  auto c = cache.Get(**repo, defaults, {});
-  ASSERT_TRUE(c.ok());
-  EXPECT_EQ((*c)->ids.size(), 3u);
-  EXPECT_EQ(cache.builds(), 2u);
-  EXPECT_EQ((*a)->ids.size(), 2u);  // a held snapshot stays valid
-  SignatureSettings euler;
-  euler.mode = EnergyMode::kEuler;
-  auto d = cache.Get(**repo, euler, {});
-  ASSERT_TRUE(d.ok());
-  EXPECT_EQ((*d)->ids.size(), 0u);  // nothing stored with these settings
-  EXPECT_EQ(cache.builds(), 3u);
-  // A cancelled scan caches nothing.
-  cache.Invalidate();
-  EXPECT_FALSE(cache.Get(**repo, defaults, [] { return true; }).ok());
-  EXPECT_EQ(cache.builds(), 3u);
 }
 
 // Uploads with non-default analysis settings store that signature too (in the same

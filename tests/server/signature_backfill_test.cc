@@ -13,6 +13,7 @@
 #include "engine/bvh_reader.h"
 #include "engine/signature.h"
 #include "server/server.h"
+#include "storage/candidate_store.h"
 #include "storage/sqlite_repository.h"
 #include "tests/test_support.h"
 
@@ -53,7 +54,7 @@ TEST(SignatureBackfillTest, ClipsWithOnlyOlderSignaturesBecomeRankable) {
       ++n;
     }
     ASSERT_EQ(ids.size(), 6u);
-    ASSERT_EQ(*(*repo)->CountSignatures(SignatureSettings{}), 0);
+    ASSERT_EQ(*(*repo)->candidates()->CountSignatures(SignatureSettings{}), 0);
   }
 
   std::ostringstream lines;
@@ -87,7 +88,7 @@ TEST(SignatureBackfillTest, ClipsWithOnlyOlderSignaturesBecomeRankable) {
 
   auto repo = SqliteRepository::Open(SqliteOptions{db});
   ASSERT_TRUE(repo.ok());
-  EXPECT_EQ(*(*repo)->CountSignatures(SignatureSettings{}), 6);
+  EXPECT_EQ(*(*repo)->candidates()->CountSignatures(SignatureSettings{}), 6);
   fs::remove_all(dir);
 }
 

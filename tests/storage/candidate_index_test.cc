@@ -1,5 +1,5 @@
-// The Repository methods a candidate index kept outside the database uses (storage/
-// repository.h: CountSignatures, ForEachFeaturesWithSeq, FeatureChangesSince, GetFeatures,
+// The CandidateStore methods a candidate index kept outside the database uses (storage/
+// candidate_store.h: CountSignatures, ForEachFeaturesWithSeq, FeatureChangesSince, GetFeatures,
 // GetClipsWithSignature, FindPaperSimilarTop), on every backend; and, on PostgreSQL, that a
 // change committed after a later-started one is not skipped by a reader of the change log.
 #include <gtest/gtest.h>
@@ -9,6 +9,7 @@
 #include <set>
 #include <thread>
 
+#include "storage/candidate_store.h"
 #include "storage/postgres_repository.h"
 #include "tests/storage/storage_fixtures.h"
 
@@ -56,18 +57,18 @@ class CandidateIndexTest : public ::testing::TestWithParam<testing::Backend> {
 };
 
 TEST_P(CandidateIndexTest, CountSignaturesCountsPerSettings) {
-  EXPECT_EQ(*repo_->CountSignatures({}), 0);
+  EXPECT_EQ(*repo_->candidates()->CountSignatures({}), 0);
   NewClip a = MakeNewClip("a", 1);
   const std::string id = Put(a);
   Put(MakeNewClip("b", 2));
   Signature euler = MakeSignature(a.clip, {2}, 5.0, 0.5, 9);
   euler.mode = EnergyMode::kEuler;
   ASSERT_TRUE(repo_->PutSignature(id, euler).ok());
-  EXPECT_EQ(*repo_->CountSignatures({}), 2);
-  EXPECT_EQ(*repo_->CountSignatures(EulerSettings()), 1);
+  EXPECT_EQ(*repo_->candidates()->CountSignatures({}), 2);
+  EXPECT_EQ(*repo_->candidates()->CountSignatures(EulerSettings()), 1);
   ASSERT_TRUE(repo_->DeleteClip(id).ok());
-  EXPECT_EQ(*repo_->CountSignatures({}), 1);
-  EXPECT_EQ(*repo_->CountSignatures(EulerSettings()), 0);
+  EXPECT_EQ(*repo_->candidates()->CountSignatures({}), 1);
+  EXPECT_EQ(*repo_->candidates()->CountSignatures(EulerSettings()), 0);
 }
 
 // What an index does: scan once with the seq, then replay the log: inserts, a replaced
@@ -80,15 +81,16 @@ TEST_P(CandidateIndexTest, ScanWithSeqThenChangesSinceReplaysEveryChange) {
     ids.push_back(Put(clips.back()));
   }
   std::map<std::string, std::vector<double>> scanned;
-  Result<std::int64_t> seq0 = repo_->ForEachFeaturesWithSeq({}, [&](const FeatureRow& row) {
-    scanned[row.clip_id].assign(row.features.begin(), row.features.end());
-    return Status::Ok();
-  });
+  Result<std::int64_t> seq0 =
+      repo_->candidates()->ForEachFeaturesWithSeq({}, [&](const FeatureRow& row) {
+        scanned[row.clip_id].assign(row.features.begin(), row.features.end());
+        return Status::Ok();
+      });
   ASSERT_TRUE(seq0.ok()) << seq0.status().ToString();
   EXPECT_EQ(scanned.size(), 4u);
   EXPECT_EQ(scanned[ids[2]], clips[2].signature.features);
   // Nothing changed since the scan.
-  Result<Repository::FeatureChanges> none = repo_->FeatureChangesSince({}, *seq0);
+  Result<CandidateStore::FeatureChanges> none = repo_->candidates()->FeatureChangesSince({}, *seq0);
   ASSERT_TRUE(none.ok()) << none.status().ToString();
   EXPECT_TRUE(none->clip_ids.empty());
   EXPECT_EQ(none->last_seq, *seq0);
@@ -103,14 +105,15 @@ TEST_P(CandidateIndexTest, ScanWithSeqThenChangesSinceReplaysEveryChange) {
   euler.mode = EnergyMode::kEuler;
   ASSERT_TRUE(repo_->PutSignature(ids[3], euler).ok());  // another settings key
 
-  Result<Repository::FeatureChanges> changes = repo_->FeatureChangesSince({}, *seq0);
+  Result<CandidateStore::FeatureChanges> changes =
+      repo_->candidates()->FeatureChangesSince({}, *seq0);
   ASSERT_TRUE(changes.ok()) << changes.status().ToString();
   std::vector<std::string> expected = {ids[0], ids[1], added_id};
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(changes->clip_ids, expected) << "each changed clip once, ordered by id";
   EXPECT_GT(changes->last_seq, *seq0);
 
-  auto features = repo_->GetFeatures({}, changes->clip_ids);
+  auto features = repo_->candidates()->GetFeatures({}, changes->clip_ids);
   ASSERT_TRUE(features.ok()) << features.status().ToString();
   ASSERT_EQ(features->size(), 3u);
   for (std::size_t i = 0; i < expected.size(); ++i) {
@@ -123,26 +126,28 @@ TEST_P(CandidateIndexTest, ScanWithSeqThenChangesSinceReplaysEveryChange) {
     }
   }
   // The euler change is in its own settings' log only.
-  Result<Repository::FeatureChanges> euler_changes =
-      repo_->FeatureChangesSince(EulerSettings(), *seq0);
+  Result<CandidateStore::FeatureChanges> euler_changes =
+      repo_->candidates()->FeatureChangesSince(EulerSettings(), *seq0);
   ASSERT_TRUE(euler_changes.ok());
   EXPECT_EQ(euler_changes->clip_ids, std::vector<std::string>{ids[3]});
   // Caught up: nothing more after the last seq.
-  Result<Repository::FeatureChanges> after = repo_->FeatureChangesSince({}, changes->last_seq);
+  Result<CandidateStore::FeatureChanges> after =
+      repo_->candidates()->FeatureChangesSince({}, changes->last_seq);
   ASSERT_TRUE(after.ok());
   EXPECT_TRUE(after->clip_ids.empty());
   EXPECT_EQ(after->last_seq, std::max(changes->last_seq, euler_changes->last_seq));
   // A new scan reports a seq at least as far as the log.
-  Result<std::int64_t> seq1 =
-      repo_->ForEachFeaturesWithSeq({}, [](const FeatureRow&) { return Status::Ok(); });
+  Result<std::int64_t> seq1 = repo_->candidates()->ForEachFeaturesWithSeq(
+      {}, [](const FeatureRow&) { return Status::Ok(); });
   ASSERT_TRUE(seq1.ok());
   EXPECT_GE(*seq1, changes->last_seq);
   // The callback's status stops the scan and is returned.
   int calls = 0;
-  Result<std::int64_t> stopped = repo_->ForEachFeaturesWithSeq({}, [&](const FeatureRow&) {
-    ++calls;
-    return Status(StatusCode::kResourceExhausted, "stop");
-  });
+  Result<std::int64_t> stopped =
+      repo_->candidates()->ForEachFeaturesWithSeq({}, [&](const FeatureRow&) {
+        ++calls;
+        return Status(StatusCode::kResourceExhausted, "stop");
+      });
   EXPECT_EQ(stopped.status().code(), StatusCode::kResourceExhausted);
   EXPECT_EQ(calls, 1);
 }
@@ -157,7 +162,7 @@ TEST_P(CandidateIndexTest, GetFeaturesAndClipsInTheOrderAsked) {
   const std::string absent(64, 'f');
   const std::vector<std::string> ids = {idb, absent, "not-an-id", ida, idb};
 
-  auto features = repo_->GetFeatures({}, ids);
+  auto features = repo_->candidates()->GetFeatures({}, ids);
   ASSERT_TRUE(features.ok()) << features.status().ToString();
   ASSERT_EQ(features->size(), ids.size());
   EXPECT_EQ((*features)[0], b.signature.features);
@@ -165,9 +170,9 @@ TEST_P(CandidateIndexTest, GetFeaturesAndClipsInTheOrderAsked) {
   EXPECT_FALSE((*features)[2].has_value());
   EXPECT_EQ((*features)[3], a.signature.features);
   EXPECT_EQ((*features)[4], b.signature.features);
-  EXPECT_TRUE(repo_->GetFeatures({}, {})->empty());
+  EXPECT_TRUE(repo_->candidates()->GetFeatures({}, {})->empty());
 
-  auto clips = repo_->GetClipsWithSignature(ids, {});
+  auto clips = repo_->candidates()->GetClipsWithSignature(ids, {});
   ASSERT_TRUE(clips.ok()) << clips.status().ToString();
   ASSERT_EQ(clips->size(), ids.size());
   ASSERT_TRUE((*clips)[0].has_value());
@@ -194,7 +199,7 @@ TEST_P(CandidateIndexTest, GetFeaturesAndClipsInTheOrderAsked) {
   ASSERT_TRUE((*clips)[0]->info.provenance.has_value());
   EXPECT_EQ((*clips)[0]->info.provenance->parameters_json, "{\"cut_a\":3}");
   // No signature for these settings: absent.
-  auto euler = repo_->GetClipsWithSignature(ids, EulerSettings());
+  auto euler = repo_->candidates()->GetClipsWithSignature(ids, EulerSettings());
   ASSERT_TRUE(euler.ok());
   for (const auto& c : *euler) EXPECT_FALSE(c.has_value());
 }
@@ -221,7 +226,8 @@ TEST_P(CandidateIndexTest, FindPaperSimilarTopIsTheHeadOfFindPaperSimilar) {
       ASSERT_TRUE(all.ok()) << all.status().ToString();
       longest = std::max(longest, all->size());
       for (int limit : {0, 1, 3, 10, 1000}) {
-        Result<std::vector<PaperCandidate>> top = repo_->FindPaperSimilarTop(q, match, limit);
+        Result<std::vector<PaperCandidate>> top =
+            repo_->candidates()->FindPaperSimilarTop(q, match, limit);
         ASSERT_TRUE(top.ok()) << top.status().ToString();
         const std::size_t n = std::min<std::size_t>(limit, all->size());
         ASSERT_EQ(top->size(), n) << "limit " << limit;
@@ -234,8 +240,9 @@ TEST_P(CandidateIndexTest, FindPaperSimilarTopIsTheHeadOfFindPaperSimilar) {
     }
   }
   EXPECT_GT(longest, 10u) << "the data should make some long candidate lists";
-  EXPECT_EQ(repo_->FindPaperSimilarTop(queries[0], MajorMatch::kNames, -1).status().code(),
-            StatusCode::kInvalidArgument);
+  EXPECT_EQ(
+      repo_->candidates()->FindPaperSimilarTop(queries[0], MajorMatch::kNames, -1).status().code(),
+      StatusCode::kInvalidArgument);
 }
 
 // Writers on two instances (two processes' worth of connections) while a reader follows the
@@ -251,7 +258,7 @@ TEST_P(CandidateIndexTest, AFollowerOfTheLogMissesNoConcurrentWrite) {
   std::mutex written_mu;
   std::int64_t seq = 0;
   auto follow = [&] {
-    Result<Repository::FeatureChanges> c = repo_->FeatureChangesSince({}, seq);
+    Result<CandidateStore::FeatureChanges> c = repo_->candidates()->FeatureChangesSince({}, seq);
     if (!c.ok()) {
       ++failures;
       return;
@@ -303,7 +310,7 @@ TEST(PostgresFeatureChangesTest, ATransactionCommittingLateIsNotSkipped) {
   Repository& repo = **opened;
   const std::string early = repo.PutClip(MakeNewClip("early", 1))->id;
   Result<std::int64_t> seq0 =
-      repo.ForEachFeaturesWithSeq({}, [](const FeatureRow&) { return Status::Ok(); });
+      repo.candidates()->ForEachFeaturesWithSeq({}, [](const FeatureRow&) { return Status::Ok(); });
   ASSERT_TRUE(seq0.ok());
 
   // Connection 1: an open transaction that rewrites early's feature row.
@@ -318,12 +325,13 @@ TEST(PostgresFeatureChangesTest, ATransactionCommittingLateIsNotSkipped) {
 
   // Connection 2 (the repository's pool): an upload that starts later and commits first.
   const std::string later = repo.PutClip(MakeNewClip("later", 2))->id;
-  Result<Repository::FeatureChanges> first = repo.FeatureChangesSince({}, *seq0);
+  Result<CandidateStore::FeatureChanges> first = repo.candidates()->FeatureChangesSince({}, *seq0);
   ASSERT_TRUE(first.ok()) << first.status().ToString();
   EXPECT_EQ(first->clip_ids, std::vector<std::string>{later});
 
   ASSERT_TRUE(slow->Run("COMMIT").ok());
-  Result<Repository::FeatureChanges> second = repo.FeatureChangesSince({}, first->last_seq);
+  Result<CandidateStore::FeatureChanges> second =
+      repo.candidates()->FeatureChangesSince({}, first->last_seq);
   ASSERT_TRUE(second.ok()) << second.status().ToString();
   EXPECT_EQ(second->clip_ids, std::vector<std::string>{early})
       << "the late commit's change was numbered before a seq the reader had passed";
@@ -338,7 +346,7 @@ TEST(PostgresFeatureChangesTest, ARolledBackChangeIsNotLogged) {
   ASSERT_TRUE(opened.ok()) << opened.status().ToString();
   Repository& repo = **opened;
   const std::string id = repo.PutClip(MakeNewClip("kept", 1))->id;
-  Result<Repository::FeatureChanges> base = repo.FeatureChangesSince({}, 0);
+  Result<CandidateStore::FeatureChanges> base = repo.candidates()->FeatureChangesSince({}, 0);
   ASSERT_TRUE(base.ok());
   Result<PgConnection> c = lib.Connect();
   ASSERT_TRUE(c.ok());
@@ -346,7 +354,8 @@ TEST(PostgresFeatureChangesTest, ARolledBackChangeIsNotLogged) {
   ASSERT_TRUE(
       c->Exec("DELETE FROM signature_features WHERE clip_id = $1", PgParams().Text(id)).ok());
   ASSERT_TRUE(c->Run("ROLLBACK").ok());
-  Result<Repository::FeatureChanges> after = repo.FeatureChangesSince({}, base->last_seq);
+  Result<CandidateStore::FeatureChanges> after =
+      repo.candidates()->FeatureChangesSince({}, base->last_seq);
   ASSERT_TRUE(after.ok());
   EXPECT_TRUE(after->clip_ids.empty());
   EXPECT_EQ(lib.CountRows("feature_changes"), 1);

@@ -1,10 +1,11 @@
-// The SQLite repository's read methods for the in-memory candidate index (server/ann_index.h):
+// The SQLite repository's read methods for the in-memory candidate index (search/ann_index.h):
 // the bounded count, the clip_major rows (ForEachMajor, GetMajors) and GetSignature's two kinds
 // of absence.
 #include <gtest/gtest.h>
 
 #include <map>
 
+#include "storage/candidate_store.h"
 #include "storage/schema.h"
 #include "storage/sqlite_repository.h"
 #include "tests/storage/storage_fixtures.h"
@@ -43,14 +44,14 @@ TEST(CandidateSupportTest, CountUpToStopsAtTheBound) {
   const std::vector<Stored> stored = PutSome(**repo, 7);
   ASSERT_EQ(stored.size(), 7u);
   const SignatureSettings settings = SignatureSettings::Of(stored[0].signature);
-  EXPECT_EQ(*(*repo)->CountSignatures(settings), 7);
-  EXPECT_EQ(*(*repo)->CountSignaturesUpTo(settings, 3), 3);
-  EXPECT_EQ(*(*repo)->CountSignaturesUpTo(settings, 7), 7);
-  EXPECT_EQ(*(*repo)->CountSignaturesUpTo(settings, 100), 7);
-  EXPECT_EQ(*(*repo)->CountSignaturesUpTo(settings, 0), 0);
+  EXPECT_EQ(*(*repo)->candidates()->CountSignatures(settings), 7);
+  EXPECT_EQ(*(*repo)->candidates()->CountSignaturesUpTo(settings, 3), 3);
+  EXPECT_EQ(*(*repo)->candidates()->CountSignaturesUpTo(settings, 7), 7);
+  EXPECT_EQ(*(*repo)->candidates()->CountSignaturesUpTo(settings, 100), 7);
+  EXPECT_EQ(*(*repo)->candidates()->CountSignaturesUpTo(settings, 0), 0);
   SignatureSettings other = settings;
   other.mode = EnergyMode::kEuler;
-  EXPECT_EQ(*(*repo)->CountSignaturesUpTo(other, 100), 0);
+  EXPECT_EQ(*(*repo)->candidates()->CountSignaturesUpTo(other, 100), 0);
 }
 
 TEST(CandidateSupportTest, MajorRowsAreThoseOfTheStoredSignatures) {
@@ -62,6 +63,7 @@ TEST(CandidateSupportTest, MajorRowsAreThoseOfTheStoredSignatures) {
   const SignatureSettings settings = SignatureSettings::Of(stored[0].signature);
   std::map<std::string, MajorRow> scanned;
   ASSERT_TRUE((*repo)
+                  ->candidates()
                   ->ForEachMajor(settings,
                                  [&](const MajorRow& r) {
                                    scanned[r.clip_id] = r;
@@ -73,7 +75,7 @@ TEST(CandidateSupportTest, MajorRowsAreThoseOfTheStoredSignatures) {
   for (const Stored& s : stored) ids.push_back(s.id);
   ASSERT_TRUE((*repo)->DeleteClip(ids[4]).ok());
   ids.push_back(std::string(64, 'a'));  // never stored
-  auto got = (*repo)->GetMajors(settings, ids);
+  auto got = (*repo)->candidates()->GetMajors(settings, ids);
   ASSERT_TRUE(got.ok()) << got.status().ToString();
   ASSERT_EQ(got->size(), 6u);
   for (int i = 0; i < 4; ++i) {

@@ -5,6 +5,7 @@
 
 #include <thread>
 
+#include "storage/candidate_store.h"
 #include "storage/pg_schema.h"
 #include "storage/postgres_repository.h"
 #include "tests/storage/storage_fixtures.h"
@@ -104,7 +105,8 @@ TEST(PostgresSchemaTest, VersionOneLibraryGetsTheChangeLog) {
   clip.signature = testing::MakeSignature(clip.clip, {0}, 2.0, 0.5);
   ASSERT_TRUE((*repo)->PutClip(clip).ok());
   EXPECT_EQ(QueryInt(*c, "SELECT count(*) FROM feature_changes"), 1);
-  Result<Repository::FeatureChanges> changes = (*repo)->FeatureChangesSince({}, 0);
+  Result<CandidateStore::FeatureChanges> changes =
+      (*repo)->candidates()->FeatureChangesSince({}, 0);
   ASSERT_TRUE(changes.ok()) << changes.status().ToString();
   EXPECT_EQ(changes->clip_ids.size(), 1u);
 }

@@ -412,18 +412,23 @@ class Client:
             recommendation=r.recommendation)
 
     def similar(self, clip_or_path, limit=10, order="verdict_first", rule=None, settings=None,
-                timeout=None):
+                tags=None, include_derived=False, mirrored=False, timeout=None):
         """Clips like this one (SimilarResponse, iterable over SimilarResult).
 
         clip_or_path: a stored clip (id or ClipInfo; it is left out of the results), a path to
         a BVH file, or BVH bytes (analysed, not stored). limit: 1..1000. order:
         "verdict_first" (the paper's strictly similar clips first, then by distance; the
         server's default) or "distance" (ranking distance alone). rule: "joints" (default) or
-        "cardinality". settings: AnalysisSettings for a file or bytes query.
+        "cardinality". settings: AnalysisSettings for a file or bytes query. tags: only clips
+        having every one of these key = value tags (as list(tags=)); include_derived: also
+        stored blends (left out by default); mirrored: also search with the query's left/right
+        mirror (those results have mirrored=True).
         """
         req = pb.FindSimilarRequest(limit=limit, order=_choose(_ORDER, order, "order"),
                                     rule=_choose(_RULE, rule, "rule"),
-                                    settings=_settings_pb(settings))
+                                    settings=_settings_pb(settings), tags=dict(tags or {}),
+                                    include_derived=bool(include_derived),
+                                    mirrored=bool(mirrored))
         path = None
         if isinstance(clip_or_path, (bytes, bytearray, memoryview)):
             req.bvh = bytes(clip_or_path)
@@ -443,7 +448,8 @@ class Client:
         return t.SimilarResponse(query=r.query, results=[
             t.SimilarResult(clip=_clip(x.clip), similar=x.similar, delta_energy=x.delta_energy,
                             distance=x.distance, mapping=x.mapping,
-                            unmatched_joints=list(x.unmatched_joints)) for x in r.results])
+                            unmatched_joints=list(x.unmatched_joints),
+                            mirrored=x.mirrored) for x in r.results])
 
     def blend(self, a, b, cut_a, cut_b, before=10, after=10, align=True, store=False,
               store_name="", tags=None, omit_bvh=False, timeout=None):

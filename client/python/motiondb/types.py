@@ -132,13 +132,15 @@ class UploadProgress:
 class SimilarResult:
     """One FindSimilar result: the paper's verdict (similar), |EC difference| of the major
     groups (energy units), the ranking distance (>= 0, dimensionless), how joints were matched
-    ("name" or "canonical:<rigA>-><rigB>") and the joints left out of the match."""
+    ("name" or "canonical:<rigA>-><rigB>"), the joints left out of the match, and whether it
+    was found through the query's left/right mirror (similar(..., mirrored=True))."""
     clip: ClipInfo
     similar: bool
     delta_energy: float
     distance: float
     mapping: str
     unmatched_joints: List[str]
+    mirrored: bool = False
 
 
 @dataclass

@@ -1,7 +1,9 @@
-// The candidate index behind FindSimilar on large libraries (server/ann_index.h,
-// server/ranking_cache.h), on real parts: a SQLite file, synthetic clips drawn from the corpus
+// The candidate index behind FindSimilar on large libraries (search/ann_index.h,
+// search/ranking_cache.h), on real parts: a SQLite file, synthetic clips drawn from the corpus
 // as motiondb-fill draws them, and a real daemon with the index forced on small libraries
-// (MOTIONDB_ANN_MIN_CLIPS=1).
+// (config ann_min_clips 1).
+#include "search/ann_index.h"
+
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 #include <spdlog/sinks/null_sink.h>
@@ -19,14 +21,18 @@
 #include "benchmarks/fill_synthesis.h"
 #include "engine/bvh_writer.h"
 #include "engine/ranking.h"
-#include "server/ann_index.h"
-#include "server/ranking_cache.h"
+#include "search/ranking_cache.h"
 #include "server/server.h"
 #include "storage/sqlite_repository.h"
+#include "tests/search/forwarding_repository.h"
 #include "tests/test_support.h"
 
-namespace motiondb::server {
+namespace motiondb::search {
 namespace {
+
+using server::Daemon;
+using server::Log;
+using server::ServerConfig;
 
 namespace fs = std::filesystem;
 
@@ -105,7 +111,7 @@ std::vector<std::string> AnnTop(const AnnIndex& index, Repository& repo, std::sp
   approx.resize(std::min(approx.size(), AnnExact(k)));
   std::vector<std::string> ids;
   for (const auto& a : approx) ids.push_back(a.second);
-  auto f = repo.GetFeatures(SignatureSettings{}, ids);
+  auto f = repo.candidates()->GetFeatures(SignatureSettings{}, ids);
   EXPECT_TRUE(f.ok());
   std::vector<std::pair<double, std::string>> scored;
   for (std::size_t i = 0; i < ids.size(); ++i) {
@@ -141,7 +147,7 @@ double Recall(const std::vector<std::string>& got, const std::vector<std::string
 // Recall@10 of the candidate path against the exact fused ranking, on 6,000 synthetic clips
 // drawn like motiondb-fill's (long form: MOTIONDB_ANN_TEST_CLIPS=N); then the index follows an
 // upload and a delete (CatchUp from the feature_changes log) and survives Save / Load.
-TEST(AnnScaleTest, CandidatePathRecallAndIndexKeptCurrent) {
+TEST(AnnIndexTest, CandidatePathRecallAndIndexKeptCurrent) {
   MOTIONDB_REQUIRE_CORPUS();
   const auto templates = Templates();
   ASSERT_GE(templates.size(), 100u);
@@ -154,7 +160,7 @@ TEST(AnnScaleTest, CandidatePathRecallAndIndexKeptCurrent) {
   const Library lib = LoadAll(*repo);
   ASSERT_EQ(lib.ids.size(), static_cast<std::size_t>(n));
 
-  auto built = AnnIndex::Build(*repo, SignatureSettings{}, AnnOptions{}, nullptr);
+  auto built = AnnIndex::Build(*repo->candidates(), SignatureSettings{}, AnnOptions{}, nullptr);
   ASSERT_TRUE(built.ok()) << built.status().ToString();
   AnnIndex& index = **built;
   EXPECT_EQ(index.size(), lib.ids.size());
@@ -186,7 +192,7 @@ TEST(AnnScaleTest, CandidatePathRecallAndIndexKeptCurrent) {
     auto sig = repo->GetSignature(lib.ids[i], SignatureSettings{});
     ASSERT_TRUE(sig.ok()) << sig.status().ToString();
     for (MajorMatch m : {MajorMatch::kNames, MajorMatch::kCanonical}) {
-      auto want = repo->FindPaperSimilarTop(*sig, m, 50);
+      auto want = repo->candidates()->FindPaperSimilarTop(*sig, m, 50);
       auto got = index.PaperTop(*sig, m, 50);
       ASSERT_TRUE(want.ok() && got.ok());
       std::vector<std::string> want_ids;
@@ -205,18 +211,18 @@ TEST(AnnScaleTest, CandidatePathRecallAndIndexKeptCurrent) {
   // An upload: the new clip is found as its own nearest after CatchUp; a delete removes it.
   const std::vector<std::string> added = FillSynthetic(*repo, templates, 1, 99);
   ASSERT_EQ(added.size(), 1u);
-  auto added_features = repo->GetFeatures(SignatureSettings{}, added);
+  auto added_features = repo->candidates()->GetFeatures(SignatureSettings{}, added);
   ASSERT_TRUE(added_features.ok() && (*added_features)[0]);
   const std::vector<double> f = *(*added_features)[0];
   EXPECT_NE(index.Search(f, 1).front().id, added[0]);  // not yet caught up
-  auto caught = index.CatchUp(*repo);
+  auto caught = index.CatchUp(*repo->candidates());
   ASSERT_TRUE(caught.ok()) << caught.status().ToString();
   EXPECT_EQ(*caught, 1u);
   EXPECT_EQ(index.Search(f, 1).front().id, added[0]);
   EXPECT_EQ(index.size(), lib.ids.size() + 1);
   ASSERT_TRUE(repo->DeleteClip(added[0]).ok());
   ASSERT_TRUE(repo->DeleteClip(lib.ids[0]).ok());
-  caught = index.CatchUp(*repo);
+  caught = index.CatchUp(*repo->candidates());
   ASSERT_TRUE(caught.ok());
   EXPECT_EQ(*caught, 2u);
   EXPECT_EQ(index.size(), lib.ids.size() - 1);
@@ -225,7 +231,7 @@ TEST(AnnScaleTest, CandidatePathRecallAndIndexKeptCurrent) {
   {
     auto sig0 = repo->GetSignature(lib.ids[1], SignatureSettings{});
     ASSERT_TRUE(sig0.ok());
-    auto want = repo->FindPaperSimilarTop(*sig0, MajorMatch::kNames, 50);
+    auto want = repo->candidates()->FindPaperSimilarTop(*sig0, MajorMatch::kNames, 50);
     auto got = index.PaperTop(*sig0, MajorMatch::kNames, 50);
     ASSERT_TRUE(want.ok() && got.ok());
     std::vector<std::string> want_ids;
@@ -277,14 +283,14 @@ TEST(AnnScaleTest, CandidatePathRecallAndIndexKeptCurrent) {
     fs::rename(codes + ".keep", codes);
   }
   const std::vector<std::string> later = FillSynthetic(*repo, templates, 1, 123);
-  auto later_f = repo->GetFeatures(SignatureSettings{}, later);
-  ASSERT_TRUE((*loaded)->CatchUp(*repo).ok());
+  auto later_f = repo->candidates()->GetFeatures(SignatureSettings{}, later);
+  ASSERT_TRUE((*loaded)->CatchUp(*repo->candidates()).ok());
   EXPECT_EQ((*loaded)->Search(*(*later_f)[0], 1).front().id, later[0]);
   {
     // The loaded index read its paper rows at its first CatchUp, the later clip's included.
     auto sig = repo->GetSignature(later[0], SignatureSettings{});
     ASSERT_TRUE(sig.ok());
-    auto want = repo->FindPaperSimilarTop(*sig, MajorMatch::kNames, 50);
+    auto want = repo->candidates()->FindPaperSimilarTop(*sig, MajorMatch::kNames, 50);
     auto got = (*loaded)->PaperTop(*sig, MajorMatch::kNames, 50);
     ASSERT_TRUE(want.ok() && got.ok());
     std::vector<std::string> want_ids;
@@ -300,71 +306,21 @@ TEST(AnnScaleTest, CandidatePathRecallAndIndexKeptCurrent) {
   fs::remove_all(dir);
 }
 
-// A backend without the clip_major reads (as PostgreSQL had none when this was written): every
+// A backend without the clip_major reads (the optional part of CandidateStore): every
 // call forwards to a real SQLite repository except ForEachMajor / GetMajors, which answer as
-// Repository's defaults do. The index still builds and catches up; PaperTop says
+// CandidateStore's defaults do. The index still builds and catches up; PaperTop says
 // kFailedPrecondition, so FindSimilar asks FindPaperSimilarTop instead.
-class WithoutMajorRows final : public Repository {
+class WithoutMajorRows final : public ForwardingRepository {
  public:
-  explicit WithoutMajorRows(Repository& r) : r_(r) {}
-  Result<PutResult> PutClip(const NewClip& c) override { return r_.PutClip(c); }
-  Result<StoredClip> GetClip(std::string_view id) override { return r_.GetClip(id); }
-  Result<Clip> GetClipData(std::string_view id) override { return r_.GetClipData(id); }
-  Result<std::string> GetClipSource(std::string_view id) override { return r_.GetClipSource(id); }
-  Result<std::string> ReadClipSource(std::string_view id, std::int64_t o, std::int64_t n) override {
-    return r_.ReadClipSource(id, o, n);
+  using ForwardingRepository::ForwardingRepository;
+  Status ForEachMajor(const SignatureSettings& s,
+                      const std::function<Status(const MajorRow&)>& fn) override {
+    return CandidateStore::ForEachMajor(s, fn);
   }
-  Result<ClipPage> ListClips(const ListClipsRequest& q) override { return r_.ListClips(q); }
-  Status DeleteClip(std::string_view id) override { return r_.DeleteClip(id); }
-  Status PutSignature(std::string_view id, const Signature& s) override {
-    return r_.PutSignature(id, s);
-  }
-  Result<Signature> GetSignature(std::string_view id, const SignatureSettings& s) override {
-    return r_.GetSignature(id, s);
-  }
-  Result<std::vector<PaperCandidate>> FindPaperSimilar(const Signature& q, MajorMatch m) override {
-    return r_.FindPaperSimilar(q, m);
-  }
-  Status ForEachFeatures(const SignatureSettings& s,
-                         const std::function<Status(const FeatureRow&)>& fn) override {
-    return r_.ForEachFeatures(s, fn);
-  }
-  Status ForEachSignature(
-      const SignatureSettings& s,
-      const std::function<Status(std::string_view, const Signature&)>& fn) override {
-    return r_.ForEachSignature(s, fn);
-  }
-  Result<StoredSkeleton> GetSkeleton(std::string_view id) override { return r_.GetSkeleton(id); }
-  Result<RepositoryStats> GetStats() override { return r_.GetStats(); }
-  std::string DatabasePath() const override { return r_.DatabasePath(); }
-  Result<std::int64_t> CountSignatures(const SignatureSettings& s) override {
-    return r_.CountSignatures(s);
-  }
-  Result<std::int64_t> ForEachFeaturesWithSeq(
-      const SignatureSettings& s, const std::function<Status(const FeatureRow&)>& fn) override {
-    return r_.ForEachFeaturesWithSeq(s, fn);
-  }
-  Result<FeatureChanges> FeatureChangesSince(const SignatureSettings& s, std::int64_t a) override {
-    return r_.FeatureChangesSince(s, a);
-  }
-  Result<std::vector<std::optional<std::vector<double>>>> GetFeatures(
+  Result<std::vector<std::optional<MajorRow>>> GetMajors(
       const SignatureSettings& s, std::span<const std::string> ids) override {
-    return r_.GetFeatures(s, ids);
+    return CandidateStore::GetMajors(s, ids);
   }
-  Result<std::vector<std::optional<StoredClip>>> GetClipsWithSignature(
-      std::span<const std::string> ids, const SignatureSettings& s) override {
-    return r_.GetClipsWithSignature(ids, s);
-  }
-  Result<std::vector<PaperCandidate>> FindPaperSimilarTop(const Signature& q, MajorMatch m,
-                                                          int limit) override {
-    return r_.FindPaperSimilarTop(q, m, limit);
-  }
-  Result<std::vector<Signature>> GetClipSignatures(std::string_view id) override {
-    return r_.GetClipSignatures(id);
-  }
-
- private:
-  Repository& r_;
 };
 
 // Long form on a filled library's persisted index (BENCHMARKS.md "Similarity at scale"):
@@ -372,7 +328,7 @@ class WithoutMajorRows final : public Repository {
 // MOTIONDB_ANN_RECALL_QUERIES (default 20) and MOTIONDB_ANN_RECALL_EF (comma-separated ef_search
 // values, default the AnnOptions one). The exact top 10 of each query is a scan of every
 // feature row (~2 s a query at 1M); the candidate path is the handler's, by label.
-TEST(AnnScaleTest, RecallOnAPersistedLibrary) {
+TEST(AnnIndexTest, RecallOnAPersistedLibrary) {
   const char* base = std::getenv("MOTIONDB_ANN_RECALL_BASE");
   if (!base) GTEST_SKIP() << "set MOTIONDB_ANN_RECALL_BASE to measure a persisted library";
   int queries = 20;
@@ -453,7 +409,105 @@ TEST(AnnScaleTest, RecallOnAPersistedLibrary) {
   }
 }
 
-TEST(AnnScaleTest, BackendWithoutMajorRowsFallsBackToTheRepository) {
+std::vector<int> IntList(const char* v, std::vector<int> fallback) {
+  if (!v) return fallback;
+  std::vector<int> out;
+  for (std::string_view rest = v; !rest.empty();) {
+    const std::size_t comma = rest.find(',');
+    out.push_back(std::atoi(std::string(rest.substr(0, comma)).c_str()));
+    rest = comma == std::string_view::npos ? "" : rest.substr(comma + 1);
+  }
+  return out;
+}
+
+// Long form: what recall@10 costs, on a filled library (motiondb-fill) given by
+// MOTIONDB_ANN_RECALL_DB. For each embedding size in MOTIONDB_ANN_RECALL_DIMS (default 40) the
+// index is built in memory (its feature rows in a scratch file), then for each graph candidate
+// count in MOTIONDB_ANN_RECALL_CANDIDATES (default 100) and each re-ranked count in
+// MOTIONDB_ANN_RECALL_EXACT (default 15) the handler's steps (graph, approximate codes, exact
+// re-rank of the best few) are scored against the exact fused top 10 of
+// MOTIONDB_ANN_RECALL_QUERIES (default 50) stored clips.
+TEST(AnnIndexTest, RecallAgainstCandidatesAndDims) {
+  const char* db = std::getenv("MOTIONDB_ANN_RECALL_DB");
+  if (!db) GTEST_SKIP() << "set MOTIONDB_ANN_RECALL_DB to a filled library to measure";
+  const int queries = IntList(std::getenv("MOTIONDB_ANN_RECALL_QUERIES"), {50})[0];
+  const std::vector<int> dims = IntList(std::getenv("MOTIONDB_ANN_RECALL_DIMS"), {40});
+  const std::vector<int> candidates = IntList(std::getenv("MOTIONDB_ANN_RECALL_CANDIDATES"), {100});
+  const std::vector<int> exacts = IntList(std::getenv("MOTIONDB_ANN_RECALL_EXACT"), {15});
+  auto repo = OpenRepo(db);
+  ASSERT_TRUE(repo);
+  const fs::path dir = FreshDir("recall");
+  using Label = AnnIndex::Label;
+  for (int dim : dims) {
+    AnnOptions options;
+    options.dims = dim;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto built = AnnIndex::Build(*repo->candidates(), SignatureSettings{}, options, nullptr,
+                                 (dir / ("d" + std::to_string(dim))).string());
+    ASSERT_TRUE(built.ok()) << built.status().ToString();
+    const double build_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const AnnIndex& index = **built;
+    const std::size_t n = index.size();
+    std::vector<Label> all(n);
+    std::iota(all.begin(), all.end(), Label{0});
+    std::mt19937 rng(5);
+    std::uniform_int_distribution<Label> pick(0, static_cast<Label>(n - 1));
+    std::vector<Label> self;
+    std::vector<std::vector<double>> features;
+    std::vector<std::set<Label>> truth;
+    for (int q = 0; q < queries; ++q) {
+      const Label l = pick(rng);
+      const std::vector<std::string> id = {index.IdOf(l)};
+      auto f = repo->candidates()->GetFeatures(SignatureSettings{}, id);
+      ASSERT_TRUE(f.ok() && (*f)[0]);
+      const std::vector<std::optional<double>> d = index.ExactByLabel(*(*f)[0], all);
+      std::vector<std::pair<double, Label>> scored;
+      for (Label o = 0; o < n; ++o) {
+        if (o != l && d[o]) scored.push_back({*d[o], o});
+      }
+      std::partial_sort(scored.begin(), scored.begin() + 10, scored.end());
+      std::set<Label> top;
+      for (int i = 0; i < 10; ++i) top.insert(scored[i].second);
+      self.push_back(l);
+      features.push_back(std::move(*(*f)[0]));
+      truth.push_back(std::move(top));
+    }
+    for (int c : candidates) {
+      for (int e : exacts) {
+        double recall = 0;
+        for (std::size_t q = 0; q < self.size(); ++q) {
+          std::vector<std::pair<double, Label>> approx;
+          for (const auto& h : index.SearchLabels(features[q], static_cast<std::size_t>(c) + 1)) {
+            if (h.label != self[q]) approx.push_back({h.approx, h.label});
+          }
+          std::sort(approx.begin(), approx.end());
+          approx.resize(std::min(approx.size(), static_cast<std::size_t>(e)));
+          std::vector<Label> labels;
+          for (const auto& a : approx) labels.push_back(a.second);
+          const auto d = index.ExactByLabel(features[q], labels);
+          std::vector<std::pair<double, Label>> scored;
+          for (std::size_t i = 0; i < labels.size(); ++i) {
+            if (d[i]) scored.push_back({*d[i], labels[i]});
+          }
+          std::sort(scored.begin(), scored.end());
+          int hit = 0;
+          for (std::size_t i = 0; i < std::min<std::size_t>(10, scored.size()); ++i) {
+            hit += truth[q].count(scored[i].second);
+          }
+          recall += hit / 10.0;
+        }
+        std::printf(
+            "recall %zu clips dims %d (built in %.1f s) candidates %d re-ranked %d: "
+            "recall@10 %.4f over %zu queries\n",
+            n, dim, build_s, c, e, recall / self.size(), self.size());
+      }
+    }
+  }
+  fs::remove_all(dir);
+}
+
+TEST(AnnIndexTest, BackendWithoutMajorRowsFallsBackToTheRepository) {
   MOTIONDB_REQUIRE_CORPUS();
   const auto templates = Templates();
   const fs::path dir = FreshDir("nomajors");
@@ -478,67 +532,69 @@ TEST(AnnScaleTest, BackendWithoutMajorRowsFallsBackToTheRepository) {
 
 // The cache builds the index once, persists it, and a new cache (a restarted daemon) loads the
 // file instead of reading the signatures, then replays what changed meanwhile.
-TEST(AnnScaleTest, RestartLoadsThePersistedIndexAndReplaysChanges) {
+TEST(AnnIndexTest, RestartLoadsThePersistedIndexAndReplaysChanges) {
   MOTIONDB_REQUIRE_CORPUS();
   const auto templates = Templates();
   const fs::path dir = FreshDir("restart");
   auto repo = OpenRepo(dir / "db.sqlite");
   ASSERT_TRUE(repo);
   const auto ids = FillSynthetic(*repo, templates, 500, 3);
-  AnnConfig config;
+  SearchOptions config;
   config.min_clips = 400;
-  // Sanitizer builds take far longer than the daemon's 5 s to build the index; this test checks
+  // Sanitizer builds take far longer than the default 1 s wait to build the index; this test checks
   // what is built and loaded, not how long a query waits.
   config.wait_ms = 10 * 60 * 1000;
   {
-    RankingCache small(AnnConfig{});  // default threshold: 500 clips rank exactly
-    auto c = small.Candidates(*repo, SignatureSettings{}, nullptr);
+    RankingCache small(SearchOptions{});  // default threshold: 500 clips rank exactly
+    auto c = small.Plan(*repo, SignatureSettings{}, nullptr);
     ASSERT_TRUE(c.ok());
-    EXPECT_EQ(*c, nullptr);
+    EXPECT_EQ(c->path, SearchPath::kExact);
+    EXPECT_EQ(c->index, nullptr);
   }
   {
     RankingCache cache(config);
     cache.Warm(*repo);
-    auto c = cache.Candidates(*repo, SignatureSettings{}, nullptr);
+    auto c = cache.Plan(*repo, SignatureSettings{}, nullptr);
     ASSERT_TRUE(c.ok()) << c.status().ToString();
-    ASSERT_NE(*c, nullptr);
-    EXPECT_EQ((*c)->size(), 500u);
+    ASSERT_EQ(c->path, SearchPath::kIndex);
+    ASSERT_NE(c->index, nullptr);
+    EXPECT_EQ(c->index->size(), 500u);
     EXPECT_EQ(cache.ann_builds(), 1u);
     EXPECT_EQ(cache.ann_loads(), 0u);
   }
   ASSERT_TRUE(repo->DeleteClip(ids[0]).ok());  // while "the daemon is down"
   {
     RankingCache cache(config);
-    auto c = cache.Candidates(*repo, SignatureSettings{}, nullptr);
+    auto c = cache.Plan(*repo, SignatureSettings{}, nullptr);
     ASSERT_TRUE(c.ok()) << c.status().ToString();
-    ASSERT_NE(*c, nullptr);
+    ASSERT_EQ(c->path, SearchPath::kIndex);
+    ASSERT_NE(c->index, nullptr);
     EXPECT_EQ(cache.ann_builds(), 0u);  // loaded, not rebuilt from the signatures
     EXPECT_EQ(cache.ann_loads(), 1u);
-    EXPECT_EQ((*c)->size(), 499u);  // the delete was replayed
+    EXPECT_EQ(c->index->size(), 499u);  // the delete was replayed
     // A change through the service's path: Invalidate, then the next query catches up.
     const auto more = FillSynthetic(*repo, templates, 1, 77);
     cache.Invalidate();
-    c = cache.Candidates(*repo, SignatureSettings{}, nullptr);
+    c = cache.Plan(*repo, SignatureSettings{}, nullptr);
     ASSERT_TRUE(c.ok());
-    EXPECT_EQ((*c)->size(), 500u);
+    EXPECT_EQ(c->index->size(), 500u);
   }
   fs::remove_all(dir);
 }
 
-// FindSimilar through a real daemon with the index forced on (MOTIONDB_ANN_MIN_CLIPS=1) over the
+// FindSimilar through a real daemon with the index forced on (ann_min_clips 1) over the
 // whole corpus: near copies (resampled to 60 fps, trimmed 10 %) of Bandai clips uploaded later
 // find their original first, and the CMU 01_01 pair ranks each other first, as on the exact path.
-TEST(AnnScaleTest, DaemonOnTheIndexFindsNearCopiesAndTheCmuPairFirst) {
+TEST(AnnIndexTest, DaemonOnTheIndexFindsNearCopiesAndTheCmuPairFirst) {
   MOTIONDB_REQUIRE_CORPUS();
   const fs::path dir = FreshDir("daemon");
-  ::setenv("MOTIONDB_ANN_MIN_CLIPS", "1", 1);
   ServerConfig config;
   config.listen = "127.0.0.1:0";
   config.db = (dir / "db.sqlite").string();
+  config.ann_min_clips = 1;
   Log log(std::make_shared<spdlog::logger>("test", std::make_shared<spdlog::sinks::null_sink_mt>()),
           false);
   auto daemon = Daemon::Start(config, log);
-  ::unsetenv("MOTIONDB_ANN_MIN_CLIPS");
   ASSERT_TRUE(daemon.ok()) << daemon.status().ToString();
   auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string((*daemon)->port()),
                                      grpc::InsecureChannelCredentials());
@@ -559,8 +615,8 @@ TEST(AnnScaleTest, DaemonOnTheIndexFindsNearCopiesAndTheCmuPairFirst) {
     EXPECT_TRUE(st.ok()) << name << ": " << st.error_message();
     return resp.id();
   };
-  // While the index is still being built the daemon answers UNAVAILABLE ("retry"); a client
-  // retries, as this one does (for up to 10 minutes: sanitizer builds are slow).
+  // While the index is still being built the daemon answers from the scan path; UNAVAILABLE
+  // would be retried (for up to 10 minutes: sanitizer builds are slow).
   auto first = [&](const std::string& id) {
     const auto give_up = std::chrono::steady_clock::now() + std::chrono::minutes(10);
     for (;;) {
@@ -628,4 +684,4 @@ TEST(AnnScaleTest, DaemonOnTheIndexFindsNearCopiesAndTheCmuPairFirst) {
 }
 
 }  // namespace
-}  // namespace motiondb::server
+}  // namespace motiondb::search

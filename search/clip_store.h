@@ -24,9 +24,10 @@
 
 #include "engine/similarity.h"
 #include "engine/status.h"
+#include "search/similar_filter.h"
 #include "storage/repository.h"
 
-namespace motiondb::server {
+namespace motiondb::search {
 
 class ClipStore {
  public:
@@ -52,6 +53,13 @@ class ClipStore {
   // mapping, the major group as the only cluster); features and everything else left empty.
   // Requires Has(label).
   Signature QuerySignature(std::uint32_t label) const;
+
+  // Whether the entry passes `filter` (its tags and provenance). Requires Has(label).
+  bool Matches(std::uint32_t label, const SimilarFilter& filter) const {
+    const Entry& e = entries_[label];
+    const bool derived = e.provenance != kNone && !provenances_[e.provenance].parent_ids.empty();
+    return filter.Matches(tags_[e.tags], derived);
+  }
 
   std::size_t size() const { return live_; }
   // Bytes held (records, arena, interned values), for the memory figures.
@@ -112,4 +120,4 @@ class ClipStore {
   std::size_t live_ = 0;
 };
 
-}  // namespace motiondb::server
+}  // namespace motiondb::search

@@ -1,4 +1,4 @@
-#include "server/ann_index.h"
+#include "search/ann_index.h"
 
 // hnswlib's SSE path prefetches the entry after the last link of a list (hnswalg.h
 // searchBaseLayer: *(datal + j + 1)), a 4-byte read past a malloc'ed link list. It is only a
@@ -27,13 +27,13 @@
 #include <thread>
 
 #include "engine/raw_bytes.h"
-#include "server/clip_store.h"
-#include "server/feature_file.h"
-#include "server/paper_index.h"
+#include "search/clip_store.h"
+#include "search/feature_file.h"
+#include "search/paper_index.h"
 #include "storage/clip_validation.h"
 #include "storage/schema.h"
 
-namespace motiondb::server {
+namespace motiondb::search {
 
 namespace {
 
@@ -214,7 +214,7 @@ std::size_t AnnIndex::size() const {
 std::int64_t AnnIndex::seq() const { return seq_.load(); }
 bool AnnIndex::dirty() const { return dirty_.load(); }
 
-Result<std::unique_ptr<AnnIndex>> AnnIndex::Build(Repository& repo,
+Result<std::unique_ptr<AnnIndex>> AnnIndex::Build(CandidateStore& store,
                                                   const SignatureSettings& settings,
                                                   const AnnOptions& options,
                                                   const std::function<bool()>& cancelled,
@@ -250,7 +250,7 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Build(Repository& repo,
     codes.resize(c + w);
     index->embedding_.Encode(f, std::span<std::uint8_t>(codes.data() + c, w));
   };
-  Result<std::int64_t> seq = repo.ForEachFeaturesWithSeq(settings, [&](const FeatureRow& row) {
+  Result<std::int64_t> seq = store.ForEachFeaturesWithSeq(settings, [&](const FeatureRow& row) {
     if (cancelled && cancelled()) return Unavailable("cancelled");
     Key key;
     if (!ToKey(row.clip_id, key)) return Internal("stored clip id is not hex: " + row.clip_id);
@@ -334,8 +334,8 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Build(Repository& repo,
     index->graph_->features = std::move(*file);
   }
   index->features_filled_ = true;
-  MOTIONDB_RETURN_IF_ERROR(index->FillPaperIndex(repo));
-  if (options.keep_answers) MOTIONDB_RETURN_IF_ERROR(index->FillStore(repo));
+  MOTIONDB_RETURN_IF_ERROR(index->FillPaperIndex(store));
+  if (options.keep_answers) MOTIONDB_RETURN_IF_ERROR(index->FillStore(store));
   index->store_filled_ = true;
   return index;
 }
@@ -349,14 +349,14 @@ std::optional<std::uint32_t> AnnIndex::LiveLabel(const std::string& id) const {
   return label;
 }
 
-Status AnnIndex::FillStore(Repository& repo) {
+Status AnnIndex::FillStore(CandidateStore& store) {
   Graph& g = *graph_;
   std::vector<std::string> ids;
   std::vector<std::uint32_t> labels;
   bool reserved = false;
   auto flush = [&]() -> Status {
     if (ids.empty()) return Status::Ok();
-    auto clips = repo.GetClipsWithSignature(ids, settings_);
+    auto clips = store.GetClipsWithSignature(ids, settings_);
     if (!clips.ok()) return clips.status();
     std::size_t name_bytes = 0;
     for (std::size_t i = 0; i < ids.size(); ++i) {
@@ -385,7 +385,7 @@ Status AnnIndex::FillStore(Repository& repo) {
   return Status::Ok();
 }
 
-Status AnnIndex::FillFeatures(Repository& repo) {
+Status AnnIndex::FillFeatures(CandidateStore& store) {
   Graph& g = *graph_;
   features_filled_ = true;
   if (base_.empty()) return Status::Ok();  // no file: the caller reads the repository
@@ -395,23 +395,25 @@ Status AnnIndex::FillFeatures(Repository& repo) {
                 static_cast<unsigned long long>(token_));
   auto w = FeatureFile::Writer::Create(base_ + suffix, FlatFeatureSize(), token_);
   if (!w.ok()) return w.status();
-  Status s = repo.ForEachFeatures(settings_, [&](const FeatureRow& row) -> Status {
-    Key key;
-    if (!ToKey(row.clip_id, key)) return Status::Ok();
-    const std::optional<std::uint32_t> label = g.labels.Find(key, g.keys);
-    if (!label || static_cast<int>(row.features.size()) != FlatFeatureSize()) return Status::Ok();
-    return (*w)->Write(*label, row.features);
-  });
-  if (!s.ok()) return s;
+  Result<std::int64_t> s =
+      store.ForEachFeaturesWithSeq(settings_, [&](const FeatureRow& row) -> Status {
+        Key key;
+        if (!ToKey(row.clip_id, key)) return Status::Ok();
+        const std::optional<std::uint32_t> label = g.labels.Find(key, g.keys);
+        if (!label || static_cast<int>(row.features.size()) != FlatFeatureSize())
+          return Status::Ok();
+        return (*w)->Write(*label, row.features);
+      });
+  if (!s.ok()) return s.status();
   auto file = (*w)->Finish(g.keys.size());
   if (!file.ok()) return file.status();
   g.features = std::move(*file);
   return Status::Ok();
 }
 
-Status AnnIndex::FillPaperIndex(Repository& repo) {
+Status AnnIndex::FillPaperIndex(CandidateStore& store) {
   Graph& g = *graph_;
-  Status s = repo.ForEachMajor(settings_, [&](const MajorRow& row) -> Status {
+  Status s = store.ForEachMajor(settings_, [&](const MajorRow& row) -> Status {
     const std::optional<std::uint32_t> label = LiveLabel(row.clip_id);
     if (!label) return Status::Ok();  // not indexed (yet), or deleted
     g.paper.Put(*label, row);
@@ -734,19 +736,20 @@ void AnnIndex::Remove(const std::string& id) {
   --g.live;
 }
 
-Result<std::size_t> AnnIndex::CatchUp(Repository& repo) {
+Result<std::size_t> AnnIndex::CatchUp(CandidateStore& store) {
   std::lock_guard serial(catch_up_mu_);
   {
     // After Load: the parts the files did not hold (an older format, a damaged or missing
     // file) are read once. The index is not handed out yet, so holding the lock is free.
     std::unique_lock lock(mu_);
     const bool derive = !paper_filled_ || !store_filled_ || !features_filled_;
-    if (!paper_filled_) MOTIONDB_RETURN_IF_ERROR(FillPaperIndex(repo));
-    if (!store_filled_) MOTIONDB_RETURN_IF_ERROR(FillStore(repo));
-    if (!features_filled_) MOTIONDB_RETURN_IF_ERROR(FillFeatures(repo));
+    if (!paper_filled_) MOTIONDB_RETURN_IF_ERROR(FillPaperIndex(store));
+    if (!store_filled_) MOTIONDB_RETURN_IF_ERROR(FillStore(store));
+    if (!features_filled_) MOTIONDB_RETURN_IF_ERROR(FillFeatures(store));
     if (derive) dirty_ = true;  // saved with the parts next time
   }
-  Result<Repository::FeatureChanges> changes = repo.FeatureChangesSince(settings_, seq_.load());
+  Result<CandidateStore::FeatureChanges> changes =
+      store.FeatureChangesSince(settings_, seq_.load());
   if (!changes.ok()) return changes.status();
   if (changes->clip_ids.empty()) {
     seq_ = changes->last_seq;
@@ -754,15 +757,15 @@ Result<std::size_t> AnnIndex::CatchUp(Repository& repo) {
   }
   // Read the current rows outside the graph lock; a change committed after this read has a
   // larger seq than last_seq and is applied by the next CatchUp.
-  auto rows = repo.GetFeatures(settings_, changes->clip_ids);
+  auto rows = store.GetFeatures(settings_, changes->clip_ids);
   if (!rows.ok()) return rows.status();
   Result<std::vector<std::optional<MajorRow>>> majors =
       std::vector<std::optional<MajorRow>>(changes->clip_ids.size());
-  if (paper_supported_) majors = repo.GetMajors(settings_, changes->clip_ids);
+  if (paper_supported_) majors = store.GetMajors(settings_, changes->clip_ids);
   if (!majors.ok()) return majors.status();
   Result<std::vector<std::optional<StoredClip>>> clips =
       std::vector<std::optional<StoredClip>>(changes->clip_ids.size());
-  if (options_.keep_answers) clips = repo.GetClipsWithSignature(changes->clip_ids, settings_);
+  if (options_.keep_answers) clips = store.GetClipsWithSignature(changes->clip_ids, settings_);
   if (!clips.ok()) return clips.status();
   {
     std::unique_lock lock(mu_);
@@ -983,6 +986,22 @@ std::vector<std::optional<AnnIndex::Described>> AnnIndex::DescribeByLabel(
   return out;
 }
 
+std::vector<AnnIndex::FilterVerdict> AnnIndex::FilterByLabel(std::span<const Label> labels,
+                                                             const SimilarFilter& filter) const {
+  std::vector<FilterVerdict> out(labels.size(), FilterVerdict::kFails);
+  std::shared_lock lock(mu_);
+  const Graph& g = *graph_;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (!g.IsLive(labels[i])) continue;
+    if (!g.store.Has(labels[i])) {
+      out[i] = FilterVerdict::kUnknown;
+    } else if (g.store.Matches(labels[i], filter)) {
+      out[i] = FilterVerdict::kPasses;
+    }
+  }
+  return out;
+}
+
 std::size_t AnnIndex::stored_clips() const {
   std::shared_lock lock(mu_);
   return graph_->store.size();
@@ -993,4 +1012,4 @@ bool AnnIndex::has_feature_rows() const {
   return graph_->features.is_open();
 }
 
-}  // namespace motiondb::server
+}  // namespace motiondb::search

@@ -1,24 +1,26 @@
 // The stored library as FindSimilar ranks it: every signature with one settings key, in clip id
 // order, and a RankingIndex built over their features. Building the index costs O(n^2)
-// distances, so the service keeps the last one per settings key and rebuilds it only when the
+// distances, so the cache keeps the last one per settings key and rebuilds it only when the
 // library changed.
 //
 // Invalidation is by generation: the service calls Invalidate() after every successful change
-// of the stored clips (an upload that created a clip, a stored blend, a delete). Get() rebuilds
-// an entry whose generation is older than the current one.
+// of the stored clips (an upload that created a clip, a stored blend, a delete), and
+// Repository::Generation() moves with every write another process commits to a shared
+// database (PostgreSQL replicas). Get() rebuilds an entry older than either.
 //
-// Large libraries (at least AnnConfig::min_clips signatures with one settings key) are not
-// ranked this way: Candidates() hands out an AnnIndex (ann_index.h) instead, loaded from the
-// file persisted beside the database or built once, in the background (Warm starts it at
-// startup, so the daemon serves health checks while it loads), and caught up from the
-// database's feature_changes log after every change. Small libraries keep the exact path, so
-// the retrieval figures (eval-retrieval, engine tests) are those of RankingIndex.
+// Large libraries (at least SearchOptions::min_clips signatures with one settings key) are not
+// ranked this way: Plan() hands out an AnnIndex (ann_index.h) instead, loaded from the files
+// persisted beside the database or built once, in the background (Warm starts it at startup,
+// so the daemon serves health checks while it loads), and caught up from the database's
+// feature_changes log after every change. While it loads, Plan() says kScan: the query is
+// answered by one exact pass over the feature rows (similar_search.h). Small libraries keep
+// the exact path, so the retrieval figures (eval-retrieval, engine tests) are those of
+// RankingIndex.
 //
 // Thread-safe: one mutex guards the entries; a rebuild happens under it (concurrent queries
 // wait instead of building the same index twice). Get() hands out a shared_ptr to an immutable
 // library, so ranking runs outside the lock and an entry replaced meanwhile stays alive for
-// the queries still using it. Changes made to the repository by another process are not seen
-// until this service changes the library itself.
+// the queries still using it.
 #pragma once
 
 #include <atomic>
@@ -35,39 +37,57 @@
 #include "engine/ranking.h"
 #include "engine/signature.h"
 #include "engine/status.h"
-#include "server/ann_index.h"
+#include "search/ann_index.h"
+#include "storage/candidate_store.h"
 #include "storage/repository.h"
 
-namespace motiondb::server {
+namespace motiondb::search {
 
 // One snapshot of the library for one settings key. ids[i] is the clip of signatures[i];
-// index was built from signatures[i].features in the same order.
+// index was built from signatures[i].features in the same order. tag_set[i] indexes tag_sets
+// (the clip's tags) and derived[i] says whether it is a stored blend, for the filters
+// (similar_search.h); a clip the listing did not see (deleted during the build) has
+// tag_set[i] == kNoTags and matches no filter.
 struct RankedLibrary {
+  static constexpr std::uint32_t kNoTags = 0xffffffffu;
   std::vector<std::string> ids;
   std::vector<Signature> signatures;
   RankingIndex index;
+  std::vector<std::uint32_t> tag_set;
+  std::vector<Tags> tag_sets;
+  std::vector<bool> derived;
 };
 
-// When FindSimilar uses the candidate index.
-struct AnnConfig {
-  // Libraries with at least this many signatures (for the queried settings) use it.
+// How FindSimilar chooses and runs its path (the daemon's config: ann_min_clips,
+// ann_clip_store; server/config.h).
+struct SearchOptions {
+  // Libraries with at least this many signatures (for the queried settings) use the candidate
+  // index.
   std::int64_t min_clips = 20000;
-  AnnOptions options;
+  AnnOptions ann;
   // Write the index next to the database after building it and, if it changed, on destruction.
   bool persist = true;
-  // How long a query waits for an index that is still loading before UNAVAILABLE.
-  int wait_ms = 5000;
-  // Defaults, with min_clips from MOTIONDB_ANN_MIN_CLIPS when that is set (tests force the
-  // index on small libraries with it; an unparsable value is ignored), and
-  // options.keep_answers false when MOTIONDB_ANN_CLIP_STORE=0 (answers read from the database,
-  // to compare with the answers from memory).
-  static AnnConfig FromEnvironment();
+  // How long a query waits for an index that is still loading before it is answered by the
+  // scan path instead.
+  int wait_ms = 1000;
+};
+
+// Which way a query is answered (similar_search.h).
+enum class SearchPath {
+  kExact,  // small library: RankingIndex over all of it (Get)
+  kIndex,  // large library: the candidate index
+  kScan,   // large library whose index is not ready: one pass over the feature rows
+};
+
+struct SearchPlan {
+  SearchPath path = SearchPath::kExact;
+  std::shared_ptr<AnnIndex> index;  // set for kIndex
 };
 
 class RankingCache {
  public:
-  explicit RankingCache(AnnConfig config = AnnConfig::FromEnvironment());
-  // Stops background loading and saves every changed candidate index (see AnnConfig::persist).
+  explicit RankingCache(SearchOptions options = {});
+  // Stops background loading and saves every changed candidate index (see SearchOptions::persist).
   ~RankingCache();
   RankingCache(const RankingCache&) = delete;
   RankingCache& operator=(const RankingCache&) = delete;
@@ -92,11 +112,12 @@ class RankingCache {
   // once. `repo` must outlive the cache.
   void Warm(Repository& repo, const SignatureSettings& settings = {});
 
-  // The candidate index for `settings`, caught up with the repository's changes; nullptr when
-  // the library is small (rank exactly with Get). Waits up to AnnConfig::wait_ms (polling
-  // `cancelled`) while it loads, then kUnavailable.
-  Result<std::shared_ptr<AnnIndex>> Candidates(Repository& repo, const SignatureSettings& settings,
-                                               const std::function<bool()>& cancelled);
+  // The path for `settings`: kExact when the library is small (rank with Get), kIndex with
+  // the candidate index caught up with the repository's changes, or kScan while the index is
+  // still loading after waiting up to SearchOptions::wait_ms (polling `cancelled`). An index
+  // whose build failed gives that error.
+  Result<SearchPlan> Plan(Repository& repo, const SignatureSettings& settings,
+                          const std::function<bool()>& cancelled);
 
   // For tests and diagnostics: how many candidate indexes were built from the signatures and
   // how many were loaded from files.
@@ -119,10 +140,10 @@ class RankingCache {
   // Caller holds ann_mu_.
   void DecideLocked(Repository& repo, const SignatureSettings& settings, AnnSlot& slot,
                     std::uint64_t generation);
-  void LoadInBackground(Repository& repo, const SignatureSettings& settings,
+  void LoadInBackground(CandidateStore& store, const SignatureSettings& settings,
                         const std::string& base);
 
-  const AnnConfig config_;
+  const SearchOptions config_;
   std::atomic<bool> stopping_{false};
   std::atomic<std::uint64_t> ann_builds_{0};
   std::atomic<std::uint64_t> ann_loads_{0};
@@ -146,4 +167,4 @@ class RankingCache {
   std::uint64_t builds_ = 0;              // guarded by mu_
 };
 
-}  // namespace motiondb::server
+}  // namespace motiondb::search

@@ -1,14 +1,14 @@
-#include "server/ranking_cache.h"
+#include "search/ranking_cache.h"
 
 #include <malloc.h>
 
 #include <algorithm>
 #include <chrono>
-#include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <utility>
 
-namespace motiondb::server {
+namespace motiondb::search {
 
 Result<std::shared_ptr<const RankedLibrary>> RankingCache::Get(
     Repository& repo, const SignatureSettings& settings, const std::function<bool()>& cancelled) {
@@ -38,6 +38,28 @@ Result<std::shared_ptr<const RankedLibrary>> RankingCache::Get(
   features.reserve(library->signatures.size());
   for (const Signature& s : library->signatures) features.push_back(s.features);
   library->index = RankingIndex::Build(features);
+  // The filters' fields (tags, derived) of every clip, from the listing: one pass of pages.
+  library->tag_set.assign(library->ids.size(), RankedLibrary::kNoTags);
+  library->derived.assign(library->ids.size(), false);
+  std::map<Tags, std::uint32_t> tag_ids;
+  ListClipsRequest list;
+  list.page_size = 1000;
+  do {
+    if (cancelled && cancelled()) return Unavailable("cancelled");
+    Result<ClipPage> page = repo.ListClips(list);
+    if (!page.ok()) return page.status();
+    for (const ClipInfo& info : page->clips) {
+      auto at = std::lower_bound(library->ids.begin(), library->ids.end(), info.id);
+      if (at == library->ids.end() || *at != info.id) continue;  // no signature with these settings
+      const std::size_t i = static_cast<std::size_t>(at - library->ids.begin());
+      auto [t, added] =
+          tag_ids.try_emplace(info.tags, static_cast<std::uint32_t>(library->tag_sets.size()));
+      if (added) library->tag_sets.push_back(info.tags);
+      library->tag_set[i] = t->second;
+      library->derived[i] = info.provenance && !info.provenance->parent_ids.empty();
+    }
+    list.page_token = page->next_page_token;
+  } while (!list.page_token.empty());
 
   if (it == entries_.end() && entries_.size() >= kMaxEntries) {
     auto oldest = std::min_element(
@@ -59,20 +81,7 @@ std::uint64_t RankingCache::builds() const {
   return builds_;
 }
 
-AnnConfig AnnConfig::FromEnvironment() {
-  AnnConfig c;
-  if (const char* v = std::getenv("MOTIONDB_ANN_MIN_CLIPS")) {
-    char* end = nullptr;
-    const long long n = std::strtoll(v, &end, 10);
-    if (end != v && *end == '\0' && n >= 0) c.min_clips = n;
-  }
-  if (const char* v = std::getenv("MOTIONDB_ANN_CLIP_STORE")) {
-    if (std::string(v) == "0") c.options.keep_answers = false;
-  }
-  return c;
-}
-
-RankingCache::RankingCache(AnnConfig config) : config_(config) {}
+RankingCache::RankingCache(SearchOptions options) : config_(options) {}
 
 RankingCache::~RankingCache() {
   stopping_ = true;
@@ -90,17 +99,17 @@ RankingCache::~RankingCache() {
   }
 }
 
-void RankingCache::LoadInBackground(Repository& repo, const SignatureSettings& settings,
+void RankingCache::LoadInBackground(CandidateStore& store, const SignatureSettings& settings,
                                     const std::string& base) {
   auto cancelled = [this] { return stopping_.load(); };
   Result<std::unique_ptr<AnnIndex>> index =
       base.empty() ? Result<std::unique_ptr<AnnIndex>>(NotFound("kept in memory only"))
-                   : AnnIndex::Load(base, settings, config_.options);
+                   : AnnIndex::Load(base, settings, config_.ann);
   if (index.ok()) {
     ann_loads_.fetch_add(1);
   } else {
     // Absent, damaged or made for another layout: build it from the signatures.
-    index = AnnIndex::Build(repo, settings, config_.options, cancelled,
+    index = AnnIndex::Build(store, settings, config_.ann, cancelled,
                             config_.persist ? base : std::string());
     if (index.ok()) {
       ann_builds_.fetch_add(1);
@@ -111,7 +120,7 @@ void RankingCache::LoadInBackground(Repository& repo, const SignatureSettings& s
   const std::uint64_t generation = generation_.load(std::memory_order_acquire);
   Status status = index.ok() ? Status::Ok() : index.status();
   if (index.ok()) {
-    Result<std::size_t> caught = (*index)->CatchUp(repo);
+    Result<std::size_t> caught = (*index)->CatchUp(store);
     if (!caught.ok()) status = caught.status();
     // A loaded index whose files lacked parts (an older format, a damaged file) derived them
     // in that catch-up: save them now, so the next start answers from the files at once.
@@ -143,22 +152,24 @@ void RankingCache::DecideLocked(Repository& repo, const SignatureSettings& setti
   slot.generation = generation;
   slot.state = AnnSlot::State::kExact;
   // A repository without a file (PostgreSQL) gets an index in memory only: each replica builds
-  // its own and catches up from the shared change log. A backend without the candidate-index
-  // methods fails the count and stays exact.
-  slot.base = AnnIndex::BasePath(repo.DatabasePath(), settings);
+  // its own and catches up from the shared change log. A backend without a CandidateStore
+  // stays exact.
+  CandidateStore* store = repo.candidates();
+  if (store == nullptr) return;
+  slot.base = AnnIndex::BasePath(store->DatabasePath(), settings);
   std::error_code ec;
   bool large = !slot.base.empty() && std::filesystem::exists(slot.base + ".meta", ec);
   if (!large) {
     // Bounded: this runs before the daemon serves, and a full count of a million rows
     // takes over a second.
     const std::int64_t enough = std::max<std::int64_t>(config_.min_clips, 2);
-    Result<std::int64_t> count = repo.CountSignaturesUpTo(settings, enough);
+    Result<std::int64_t> count = store->CountSignaturesUpTo(settings, enough);
     large = count.ok() && *count >= enough;
   }
   if (!large) return;
   slot.state = AnnSlot::State::kLoading;
   workers_.emplace_back(
-      [this, &repo, settings, base = slot.base] { LoadInBackground(repo, settings, base); });
+      [this, store, settings, base = slot.base] { LoadInBackground(*store, settings, base); });
 }
 
 void RankingCache::Warm(Repository& repo, const SignatureSettings& settings) {
@@ -166,9 +177,8 @@ void RankingCache::Warm(Repository& repo, const SignatureSettings& settings) {
   DecideLocked(repo, settings, ann_[settings.Key()], generation_.load(std::memory_order_acquire));
 }
 
-Result<std::shared_ptr<AnnIndex>> RankingCache::Candidates(Repository& repo,
-                                                           const SignatureSettings& settings,
-                                                           const std::function<bool()>& cancelled) {
+Result<SearchPlan> RankingCache::Plan(Repository& repo, const SignatureSettings& settings,
+                                      const std::function<bool()>& cancelled) {
   const std::string key = settings.Key();
   std::shared_ptr<AnnIndex> index;
   const std::uint64_t generation = generation_.load(std::memory_order_acquire);
@@ -189,23 +199,26 @@ Result<std::shared_ptr<AnnIndex>> RankingCache::Candidates(Repository& repo,
         std::chrono::steady_clock::now() + std::chrono::milliseconds(config_.wait_ms);
     while (slot.state == AnnSlot::State::kLoading) {
       if ((cancelled && cancelled()) || std::chrono::steady_clock::now() >= deadline) {
-        return Unavailable("the similarity index of this large library is still loading; retry");
+        return SearchPlan{SearchPath::kScan, nullptr};
       }
       ann_cv_.wait_for(lock, std::chrono::milliseconds(50));
     }
-    if (slot.state == AnnSlot::State::kExact) return std::shared_ptr<AnnIndex>();
+    if (slot.state == AnnSlot::State::kExact) return SearchPlan{};
     if (slot.state == AnnSlot::State::kFailed) return slot.error;
     index = slot.index;
-    if (slot.generation == generation && slot.repo_generation == *repo_generation) return index;
+    if (slot.generation == generation && slot.repo_generation == *repo_generation) {
+      return SearchPlan{SearchPath::kIndex, index};
+    }
   }
   // The library changed since the index last caught up: apply the logged changes.
-  Result<std::size_t> caught = index->CatchUp(repo);
+  // kIndex implies the repository has a CandidateStore (DecideLocked).
+  Result<std::size_t> caught = index->CatchUp(*repo.candidates());
   if (!caught.ok()) return caught.status();
   std::lock_guard lock(ann_mu_);
   AnnSlot& slot = ann_[key];
   if (slot.generation < generation) slot.generation = generation;
   if (slot.repo_generation < *repo_generation) slot.repo_generation = *repo_generation;
-  return index;
+  return SearchPlan{SearchPath::kIndex, index};
 }
 
-}  // namespace motiondb::server
+}  // namespace motiondb::search

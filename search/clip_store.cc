@@ -1,11 +1,11 @@
-#include "server/clip_store.h"
+#include "search/clip_store.h"
 
 #include <cstring>
 #include <limits>
 
 #include "engine/raw_bytes.h"
 
-namespace motiondb::server {
+namespace motiondb::search {
 
 namespace {
 
@@ -379,4 +379,4 @@ void ClipStore::Reindex() {
   }
 }
 
-}  // namespace motiondb::server
+}  // namespace motiondb::search

@@ -1,4 +1,4 @@
-#include "server/feature_file.h"
+#include "search/feature_file.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -10,7 +10,7 @@
 #include <cstring>
 #include <utility>
 
-namespace motiondb::server {
+namespace motiondb::search {
 
 namespace {
 
@@ -229,4 +229,4 @@ Status FeatureFile::SaveTo(const std::string& path, std::uint64_t rows, std::uin
   return Status::Ok();
 }
 
-}  // namespace motiondb::server
+}  // namespace motiondb::search

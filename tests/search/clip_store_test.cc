@@ -1,7 +1,7 @@
-// FindSimilar's answers from the candidate index's memory (server/clip_store.h, the feature
-// rows of server/feature_file.h) equal the answers read from the database
-// (MOTIONDB_ANN_CLIP_STORE=0), through a real daemon with the index forced on
-// (MOTIONDB_ANN_MIN_CLIPS=1) over real corpus clips: after the files of an index without them
+// FindSimilar's answers from the candidate index's memory (search/clip_store.h, the feature
+// rows of search/feature_file.h) equal the answers read from the database
+// (config ann_clip_store false), through a real daemon with the index forced on
+// (ann_min_clips 1) over real corpus clips: after the files of an index without them
 // (derived), after uploads and deletes, after a restart from the persisted files (loaded, not
 // derived), with a damaged store file and with an index of the previous format (both derived
 // again).
@@ -20,12 +20,16 @@
 
 #include "engine/bvh_reader.h"
 #include "engine/bvh_writer.h"
-#include "server/ann_index.h"
+#include "search/ann_index.h"
 #include "server/server.h"
 #include "tests/test_support.h"
 
-namespace motiondb::server {
+namespace motiondb::search {
 namespace {
+
+using server::Daemon;
+using server::Log;
+using server::ServerConfig;
 
 namespace fs = std::filesystem;
 
@@ -33,14 +37,12 @@ class Running {
  public:
   // A daemon on `db` with the index forced on; answers from the database when !from_memory.
   Running(const std::string& db, bool from_memory) {
-    ::setenv("MOTIONDB_ANN_MIN_CLIPS", "1", 1);
-    if (!from_memory) ::setenv("MOTIONDB_ANN_CLIP_STORE", "0", 1);
     ServerConfig config;
     config.listen = "127.0.0.1:0";
     config.db = db;
+    config.ann_min_clips = 1;
+    config.ann_clip_store = from_memory;
     auto d = Daemon::Start(config, log_);
-    ::unsetenv("MOTIONDB_ANN_MIN_CLIPS");
-    ::unsetenv("MOTIONDB_ANN_CLIP_STORE");
     EXPECT_TRUE(d.ok()) << d.status().ToString();
     if (!d.ok()) return;
     daemon_ = std::move(*d);
@@ -141,7 +143,7 @@ void ExpectEqualAnswers(const std::vector<v1::FindSimilarResponse>& got,
   EXPECT_GT(similar, 0) << when;                         // verdicts of both kinds compared
 }
 
-TEST(AnnAnswerTest, AnswersFromMemoryEqualTheDatabaseReadOnes) {
+TEST(ClipStoreTest, AnswersFromMemoryEqualTheDatabaseReadOnes) {
   MOTIONDB_REQUIRE_CORPUS();
   const fs::path dir =
       fs::temp_directory_path() / ("motiondb_ann_answer_" + std::to_string(::getpid()));
@@ -224,7 +226,7 @@ TEST(AnnAnswerTest, AnswersFromMemoryEqualTheDatabaseReadOnes) {
   EXPECT_NE(fs::file_size(base + ".store"), store_size - 1);
   EXPECT_NE(fs::last_write_time(base + ".store"), store_time);
   {
-    // 6. A format-2 meta (session 3's files: no token, no store/paper/feature files): the
+    // 6. A format-2 meta (no token, no store/paper/feature files): the
     // graph and codes are used, the rest derived.
     std::ifstream in(base + ".meta", std::ios::binary);
     std::string meta((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -251,4 +253,4 @@ TEST(AnnAnswerTest, AnswersFromMemoryEqualTheDatabaseReadOnes) {
 }
 
 }  // namespace
-}  // namespace motiondb::server
+}  // namespace motiondb::search

@@ -22,9 +22,9 @@
 // (feature_file.h) next to the database; Load reads them back without touching the
 // signatures. The last four carry the meta's token and label count: one that does not match
 // (damaged, older, or left by a crash between the renames) is derived again from the database
-// at the first CatchUp, as are those of a format-2 index (session 3's files). The database's
-// feature_changes log (schema v4) says what changed since: CatchUp re-reads those clips' features
-// and inserts, replaces or marks deleted.
+// at the first CatchUp, as are those of an index of format 2 (which had none of them). The
+// database's feature_changes log (schema v4) says what changed since: CatchUp re-reads those clips'
+// features and inserts, replaces or marks deleted.
 //
 // Thread-safe: Search runs concurrently with other searches; CatchUp serialises with itself
 // and takes an exclusive lock only while it edits the graph.
@@ -48,9 +48,10 @@
 #include "engine/candidate_embedding.h"
 #include "engine/similarity.h"
 #include "engine/status.h"
-#include "storage/repository.h"
+#include "search/similar_filter.h"
+#include "storage/candidate_store.h"
 
-namespace motiondb::server {
+namespace motiondb::search {
 
 struct AnnOptions {
   int dims = 40;              // embedding size
@@ -63,8 +64,8 @@ struct AnnOptions {
   int fit_sample = 4096;  // clips the embedding is fitted on (the first by id: random)
   int build_threads = 2;  // insertion threads for Build (hnswlib locks per node)
   // Keep the clip store and the feature rows (the answers from memory). false: every answer
-  // reads its results from the repository, as before they existed (for comparisons and
-  // tests; RankingCache sets it from MOTIONDB_ANN_CLIP_STORE=0).
+  // reads its results from the repository (config ann_clip_store: false; for comparisons and
+  // tests).
   bool keep_answers = true;
 };
 
@@ -92,7 +93,7 @@ class AnnIndex {
   // With a `base` path (AnnIndex::BasePath) the exact feature rows are written beside the
   // database as they stream (under a temporary name until Save); without one they are not
   // kept and the caller reads them from the repository.
-  static Result<std::unique_ptr<AnnIndex>> Build(Repository& repo,
+  static Result<std::unique_ptr<AnnIndex>> Build(CandidateStore& store,
                                                  const SignatureSettings& settings,
                                                  const AnnOptions& options,
                                                  const std::function<bool()>& cancelled,
@@ -110,7 +111,7 @@ class AnnIndex {
   // Applies every feature change logged after seq(); returns how many clips it synced. The
   // first call after Load derives the parts the files lacked (paper rows, clip store, feature
   // rows) from the repository.
-  Result<std::size_t> CatchUp(Repository& repo);
+  Result<std::size_t> CatchUp(CandidateStore& store);
 
   struct Hit {
     std::string id;
@@ -120,11 +121,11 @@ class AnnIndex {
   };
   // Up to k live entries nearest to the features' embedding, nearest first.
   std::vector<Hit> Search(std::span<const double> features, std::size_t k) const;
-  // Repository::FindPaperSimilarTop answered from memory: ids of the indexed clips that pass
+  // CandidateStore::FindPaperSimilarTop answered from memory: ids of the indexed clips that pass
   // the paper criterion against `query` by `match`, at most `limit`, the smallest EC
   // difference first (ties by id). kInvalidArgument for a query without a finite major group.
   // kFailedPrecondition when the repository has no ForEachMajor / GetMajors (the caller asks
-  // Repository::FindPaperSimilarTop instead): see has_paper_rows().
+  // CandidateStore::FindPaperSimilarTop instead): see has_paper_rows().
   Result<std::vector<std::string>> PaperTop(const Signature& query, MajorMatch match,
                                             int limit) const;
   // Whether PaperTop answers from memory (false on a backend without the clip_major reads).
@@ -172,6 +173,14 @@ class AnnIndex {
                                                    std::span<const Label> labels) const;
   std::vector<std::optional<double>> ExactByLabel(std::span<const double> features,
                                                   std::span<const Label> labels) const;
+  // Whether each label's clip passes `filter`, from the clip store (no repository read).
+  enum class FilterVerdict : std::uint8_t {
+    kFails,  // fails it, or the label's clip is deleted
+    kPasses,
+    kUnknown,  // the clip store has no entry (ann.keep_answers off): the caller checks
+  };
+  std::vector<FilterVerdict> FilterByLabel(std::span<const Label> labels,
+                                           const SimilarFilter& filter) const;
   // Described::info.id is filled.
   std::vector<std::optional<Described>> DescribeByLabel(const Signature& query,
                                                         std::span<const Label> labels,
@@ -197,9 +206,9 @@ class AnnIndex {
   Status Upsert(const std::string& id, std::span<const double> features,
                 const std::optional<MajorRow>& major, const std::optional<StoredClip>& clip);
   void Remove(const std::string& id);
-  Status FillPaperIndex(Repository& repo);  // every clip_major row of the indexed clips
-  Status FillStore(Repository& repo);       // every indexed clip's ClipInfo and signature
-  Status FillFeatures(Repository& repo);    // every indexed clip's feature row, into a file
+  Status FillPaperIndex(CandidateStore& store);  // every clip_major row of the indexed clips
+  Status FillStore(CandidateStore& store);       // every indexed clip's ClipInfo and signature
+  Status FillFeatures(CandidateStore& store);    // every indexed clip's feature row, into a file
   std::optional<std::uint32_t> LiveLabel(const std::string& id) const;  // mu_ held
 
   SignatureSettings settings_;
@@ -218,4 +227,4 @@ class AnnIndex {
   std::atomic<bool> paper_supported_{true};  // false: the backend lacks ForEachMajor
 };
 
-}  // namespace motiondb::server
+}  // namespace motiondb::search

@@ -22,7 +22,7 @@
 #include "engine/status.h"
 #include "storage/repository.h"
 
-namespace motiondb::server {
+namespace motiondb::search {
 
 class PaperIndex {
  public:
@@ -77,4 +77,4 @@ class PaperIndex {
   std::size_t live_ = 0;
 };
 
-}  // namespace motiondb::server
+}  // namespace motiondb::search

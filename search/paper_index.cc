@@ -1,4 +1,4 @@
-#include "server/paper_index.h"
+#include "search/paper_index.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 
 #include "engine/raw_bytes.h"
 
-namespace motiondb::server {
+namespace motiondb::search {
 
 std::uint32_t PaperIndex::Intern(const std::string& key) {
   auto [it, added] = key_ids_.emplace(key, static_cast<std::uint32_t>(key_ids_.size()));
@@ -141,4 +141,4 @@ Result<PaperIndex> PaperIndex::Deserialize(std::string_view in) {
   return p;
 }
 
-}  // namespace motiondb::server
+}  // namespace motiondb::search

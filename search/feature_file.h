@@ -23,7 +23,7 @@
 
 #include "engine/status.h"
 
-namespace motiondb::server {
+namespace motiondb::search {
 
 class FeatureFile {
  public:
@@ -84,4 +84,4 @@ class FeatureFile {
   std::unordered_map<std::uint64_t, std::vector<double>> changed_;
 };
 
-}  // namespace motiondb::server
+}  // namespace motiondb::search
