@@ -358,7 +358,9 @@ Result<std::vector<SimilarResult>> RankByScan(Repository& repo, CandidateStore& 
     std::size_t near = 0;  // results from the heap, not only from the paper rows
     for (const SimilarResult& r : results) near += in_heap.count(r.info.id);
     if (near >= limit || everything) {
-      SortResults(request.order, results);
+      std::sort(results.begin(), results.end(),
+                [](const auto& a, const auto& b) { return a.info.id < b.info.id; });
+      SortResults(request.order, results);  // ties in id order, as on the other paths
       if (results.size() > limit) results.resize(limit);
       return results;
     }
@@ -396,10 +398,7 @@ bool Before(ResultOrder order, const SimilarResult& a, const SimilarResult& b) {
   if (order == ResultOrder::kVerdictFirst && a.comparison.similar != b.comparison.similar) {
     return a.comparison.similar;
   }
-  if (a.comparison.distance != b.comparison.distance) {
-    return a.comparison.distance < b.comparison.distance;
-  }
-  return a.info.id < b.info.id;
+  return a.comparison.distance < b.comparison.distance;
 }
 
 }  // namespace

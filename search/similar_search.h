@@ -67,7 +67,10 @@ Result<SimilarAnswer> FindSimilar(Repository& repo, RankingCache& cache,
                                   const std::function<bool()>& cancelled);
 
 // The one ordering of every path's results: with kVerdictFirst the clips the paper's verdict
-// calls similar first; then by ranking distance ascending, ties by clip id.
+// calls similar first; then by ranking distance ascending. Stable: ties keep the order they
+// come in, which every path gives in clip id order (the exact path's RankingIndex::Rank also
+// keeps the entry nearest by the fused distance first at an equal distance: a near duplicate
+// stays at rank 1).
 void SortResults(ResultOrder order, std::vector<SimilarResult>& results);
 
 }  // namespace motiondb::search
