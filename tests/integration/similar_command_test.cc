@@ -41,9 +41,8 @@ void CheckFiltersAndMirror(bool index) {
   up = RunCli(d.address(), {"upload", "--recursive", (corpus / "variety").string()}, dir.path());
   ASSERT_EQ(up.exit_code, 0) << up.err;
   std::set<std::string> tagged;
-  for (const json& c :
-       RunJson(d, {"list", "--tag", "set=b1", "--limit", "1000"}, dir.path())["clips"])
-    tagged.insert(c["id"].get<std::string>());
+  const json listed = RunJson(d, {"list", "--tag", "set=b1", "--limit", "1000"}, dir.path());
+  for (const json& c : listed["clips"]) tagged.insert(c["id"].get<std::string>());
   ASSERT_EQ(tagged.size(), 90u);
   const std::string q = *tagged.begin();
 
