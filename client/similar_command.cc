@@ -1,12 +1,17 @@
 // motiondb similar ID | --file FILE [--limit N] [--rule joints|cardinality]
-//                     [--order distance|verdict-first]
+//                     [--order distance|verdict-first] [--tag K=V]... [--include-derived]
+//                     [--mirrored]
 // Clips ranked by the server's ranking distance, nearest first (--order distance, the
 // default); --order verdict-first puts strictly similar clips (the paper's verdict) first, then
-// the rest. Every result says whether it passes the verdict.
-// --json: {query, results: [{id, name, similar, delta_energy, distance, mapping}]}, best first;
-// query is the clip's full id (the handle resolved), or the file path with --file.
+// the rest. Every result says whether it passes the verdict. --tag keeps clips with every K=V
+// tag (as list --tag), --include-derived keeps stored blends (left out by default),
+// --mirrored also searches with the left/right mirror of the query (those results are marked
+// "mirror").
+// --json: {query, results: [{id, name, similar, delta_energy, distance, mapping, mirrored}]},
+// best first; query is the clip's full id (the handle resolved), or the file path with --file.
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "client/commands.h"
@@ -22,6 +27,9 @@ struct SimilarArgs {
   int limit = 10;
   std::string rule = "joints";
   std::string order = "distance";
+  std::vector<std::string> tags;
+  bool include_derived = false;
+  bool mirrored = false;
 };
 
 int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
@@ -45,6 +53,14 @@ int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
   } else {
     return ReportUsageError("--order must be verdict-first or distance");
   }
+  std::map<std::string, std::string> tags;
+  std::string bad;
+  if (!ParseTags(args.tags, &tags, &bad)) {
+    return ReportUsageError("--tag expects K=V, got \"" + bad + "\"");
+  }
+  for (const auto& [k, v] : tags) (*req.mutable_tags())[k] = v;
+  req.set_include_derived(args.include_derived);
+  req.set_mirrored(args.mirrored);
   std::string query = args.id;
   if (!args.file.empty()) {
     std::string bytes, error;
@@ -69,7 +85,8 @@ int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
                          {"similar", r.similar()},
                          {"delta_energy", Num(r.delta_energy())},
                          {"distance", Num(r.distance())},
-                         {"mapping", r.mapping()}});
+                         {"mapping", r.mapping()},
+                         {"mirrored", r.mirrored()}});
     }
     std::printf("%s\n", nlohmann::json{{"query", query}, {"results", results}}.dump(2).c_str());
     return 0;
@@ -77,9 +94,14 @@ int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
   std::vector<std::vector<std::string>> rows;
   int rank = 0;
   for (const auto& r : resp.results()) {
-    rows.push_back({std::to_string(++rank), r.similar() ? "yes" : "no",
-                    FormatDouble(r.delta_energy()), FormatDouble(r.distance()),
-                    ShortId(r.clip().id()), r.clip().name()});
+    std::vector<std::string> row = {std::to_string(++rank),
+                                    r.similar() ? "yes" : "no",
+                                    FormatDouble(r.delta_energy()),
+                                    FormatDouble(r.distance()),
+                                    ShortId(r.clip().id()),
+                                    r.clip().name()};
+    if (args.mirrored) row.insert(row.begin() + 2, r.mirrored() ? "mirror" : "");
+    rows.push_back(std::move(row));
   }
   if (by_handle) {
     // The query's name, for the reader (a handle may have been an id prefix).
@@ -93,8 +115,9 @@ int RunSimilar(const SimilarArgs& args, const GlobalOptions& global) {
   } else {
     std::printf("query: %s\n", query.c_str());
   }
-  std::fputs(FormatTable({"#", "SIMILAR", "DELTA_E", "DISTANCE", "ID", "NAME"}, rows).c_str(),
-             stdout);
+  std::vector<std::string> header = {"#", "SIMILAR", "DELTA_E", "DISTANCE", "ID", "NAME"};
+  if (args.mirrored) header.insert(header.begin() + 2, "FOUND_BY");
+  std::fputs(FormatTable(header, rows).c_str(), stdout);
   return 0;
 }
 
@@ -110,6 +133,11 @@ void RegisterSimilarCommand(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--rule", args->rule, "joints (the paper) or cardinality");
   cmd->add_option("--order", args->order,
                   "distance (default: nearest first) or verdict-first (strictly similar first)");
+  cmd->add_option("--tag", args->tags, "Only clips with tag K=V (repeatable; all must match)");
+  cmd->add_flag("--include-derived", args->include_derived,
+                "Also return stored blends (clips with parent clips)");
+  cmd->add_flag("--mirrored", args->mirrored,
+                "Also search with the left/right mirror of the query (results marked mirror)");
   cmd->callback([args, &global] { global.exit_code = RunSimilar(*args, global); });
 }
 

@@ -13,6 +13,7 @@ add_library(motiondb_engine STATIC
   joint_mapping.cc
   kinematics.cc
   kmeans.cc
+  mirror.cc
   motion_features.cc
   numeric_limits.cc
   ranking.cc

@@ -8,23 +8,18 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_library(motiondb_server STATIC
   analysis_handlers.cc
-  ann_index.cc
   auth.cc
   batch_upload_handler.cc
   blend_cache.cc
   blend_handler.cc
   clip_handle.cc
   clip_handlers.cc
-  clip_store.cc
   config.cc
-  feature_file.cc
   logging.cc
   metrics.cc
   metrics_http.cc
-  paper_index.cc
   poses_handler.cc
   proto_convert.cc
-  ranking_cache.cc
   server.cc
   service_impl.cc
   service_support.cc
@@ -37,7 +32,8 @@ add_library(motiondb_server STATIC
   web_http.cc
   work_pool.cc)
 target_include_directories(motiondb_server PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(motiondb_server PUBLIC motiondb_engine motiondb_storage motiondb_proto
+target_link_libraries(motiondb_server PUBLIC motiondb_engine motiondb_storage motiondb_search
+  motiondb_proto
   gRPC::grpc++_reflection spdlog::spdlog nlohmann_json::nlohmann_json)
 target_link_libraries(motiondb_server PRIVATE PkgConfig::HTTPLIB)
 add_executable(motiondbd main.cc)

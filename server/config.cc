@@ -128,6 +128,11 @@ Status Apply(ServerConfig& c, const std::string& key, const std::string& v) {
     c.web_root = v;
   } else if (key == "web_three_root") {
     c.web_three_root = v;
+  } else if (key == "ann_min_clips") {
+    return set_int(c.ann_min_clips, 1, std::int64_t{1} << 40);
+  } else if (key == "ann_clip_store") {
+    MOTIONDB_RETURN_IF_ERROR(OneOf(v, {"true", "false"}));
+    c.ann_clip_store = v == "true";
   } else {
     return InvalidArgument("unknown setting");
   }
@@ -160,7 +165,9 @@ const std::vector<std::string>& ConfigKeys() {
                                                 "metrics_listen",
                                                 "web_listen",
                                                 "web_root",
-                                                "web_three_root"};
+                                                "web_three_root",
+                                                "ann_min_clips",
+                                                "ann_clip_store"};
   return keys;
 }
 

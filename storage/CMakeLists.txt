@@ -8,6 +8,7 @@ pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 # libzstd (Debian libzstd-dev) for stored clip sources (source_codec).
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 add_library(motiondb_storage STATIC
+  candidate_store.cc
   clip_encoding.cc
   clip_validation.cc
   content_id.cc

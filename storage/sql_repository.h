@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "storage/candidate_store.h"
 #include "storage/list_query.h"
 #include "storage/page_token.h"
 #include "storage/paper_query.h"
@@ -27,8 +28,9 @@ inline constexpr const char* kPageTokenSecretKey = "page_token_secret";
 // ReadClipSource returns at most this many bytes per call.
 inline constexpr std::int64_t kMaxSourceChunk = std::int64_t{64} << 20;
 
-class SqlRepository : public Repository {
+class SqlRepository : public Repository, public CandidateStore {
  public:
+  CandidateStore* candidates() override { return this; }
   Result<Clip> GetClipData(std::string_view id) override;
   Result<std::string> GetClipSource(std::string_view id) override;
   Result<std::string> ReadClipSource(std::string_view id, std::int64_t offset,

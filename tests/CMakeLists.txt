@@ -37,6 +37,7 @@ motiondb_test_suite(engine_tests engine SOURCES
   engine/joint_mapping_test.cc
   engine/kinematics_test.cc
   engine/kmeans_test.cc
+  engine/mirror_test.cc
   engine/motion_features_test.cc
   engine/numeric_limits_test.cc
   engine/ranking_test.cc
@@ -69,8 +70,6 @@ motiondb_test_suite(storage_tests storage SOURCES
   storage/sqlite/sqlite_repository_test.cc
   LIBS motiondb_storage)
 motiondb_test_suite(server_tests server SOURCES
-  server/ann_answer_test.cc
-  server/ann_scale_test.cc
   server/auth_test.cc
   server/blend_cache_test.cc
   server/clip_handle_test.cc
@@ -87,6 +86,13 @@ motiondb_test_suite(server_tests server SOURCES
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SERVER_TEST_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 target_link_libraries(server_tests PRIVATE PkgConfig::SERVER_TEST_HTTPLIB)
+# The search library's tests; some answer through an in-process daemon, hence the server.
+motiondb_test_suite(search_tests search SOURCES
+  search/ann_index_test.cc
+  search/clip_store_test.cc
+  search/ranking_cache_test.cc
+  search/similar_search_test.cc
+  LIBS motiondb_search motiondb_server)
 # Integration tests run the real binaries (motiondbd, motiondb) as child processes.
 motiondb_test_suite(integration_tests integration SOURCES
   integration/bad_request_test.cc
@@ -103,6 +109,7 @@ motiondb_test_suite(integration_tests integration SOURCES
   integration/plot_test.cc
   integration/replicas_test.cc
   integration/security_test.cc
+  integration/similar_command_test.cc
   integration/upload_limits_test.cc
   LIBS motiondb_engine motiondb_proto nlohmann_json::nlohmann_json)
 add_dependencies(integration_tests motiondbd motiondb)

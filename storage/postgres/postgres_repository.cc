@@ -10,6 +10,7 @@
 #include <mutex>
 
 #include "storage/clip_encoding.h"
+#include "storage/candidate_store.h"
 #include "storage/clip_validation.h"
 #include "storage/connection_pool.h"
 #include "storage/content_id.h"
@@ -99,6 +100,7 @@ class PostgresRepositoryImpl final : public SqlRepository {
   Result<std::vector<Signature>> GetClipSignatures(std::string_view id) override;
   Result<std::int64_t> Generation() override;
 
+  // Candidate-index support (storage/candidate_store.h).
   Result<std::int64_t> CountSignatures(const SignatureSettings& settings) override;
   Result<std::int64_t> ForEachFeaturesWithSeq(
       const SignatureSettings& settings,
@@ -787,7 +789,7 @@ Result<std::int64_t> PostgresRepositoryImpl::ForEachFeaturesWithSeq(
   return seq;
 }
 
-Result<Repository::FeatureChanges> PostgresRepositoryImpl::FeatureChangesSince(
+Result<CandidateStore::FeatureChanges> PostgresRepositoryImpl::FeatureChangesSince(
     const SignatureSettings& settings, std::int64_t after_seq) {
   MOTIONDB_ASSIGN_OR_RETURN(Lease lease, Acquire());
   PgConnection& db = lease.db();

@@ -10,6 +10,7 @@
 #include <mutex>
 
 #include "storage/clip_encoding.h"
+#include "storage/candidate_store.h"
 #include "storage/clip_validation.h"
 #include "storage/connection_pool.h"
 #include "storage/row_codec.h"
@@ -101,7 +102,7 @@ class SqliteRepositoryImpl final : public SqlRepository {
       const std::function<Status(std::string_view, const Signature&)>& fn) override;
   Result<RepositoryStats> GetStats() override;
 
-  // Candidate-index support (defined at the end of the file).
+  // Candidate-index support (storage/candidate_store.h; defined at the end of the file).
   std::string DatabasePath() const override { return path_; }
   Result<std::int64_t> CountSignatures(const SignatureSettings& settings) override;
   Result<std::int64_t> CountSignaturesUpTo(const SignatureSettings& settings,
@@ -842,7 +843,7 @@ Result<std::int64_t> SqliteRepositoryImpl::ForEachFeaturesWithSeq(
   }
 }
 
-Result<Repository::FeatureChanges> SqliteRepositoryImpl::FeatureChangesSince(
+Result<CandidateStore::FeatureChanges> SqliteRepositoryImpl::FeatureChangesSince(
     const SignatureSettings& settings, std::int64_t after_seq) {
   Lease lease = Acquire();
   MOTIONDB_ASSIGN_OR_RETURN(Transaction tx,

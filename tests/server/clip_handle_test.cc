@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "storage/sqlite_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 #include "tests/storage/storage_fixtures.h"
 
 namespace motiondb::server {

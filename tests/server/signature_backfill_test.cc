@@ -15,6 +15,7 @@
 #include "engine/motion_features.h"
 #include "engine/signature.h"
 #include "server/server.h"
+#include "storage/candidate_store.h"
 #include "storage/sqlite/sqlite_repository.h"
 #include "tests/test_support.h"
 
@@ -56,7 +57,7 @@ TEST(SignatureBackfillTest, ClipsWithOnlyOlderSignaturesBecomeRankable) {
       ++n;
     }
     ASSERT_EQ(ids.size(), 6u);
-    ASSERT_EQ(*(*repo)->CountSignatures(SignatureSettings{}), 0);
+    ASSERT_EQ(*(*repo)->candidates()->CountSignatures(SignatureSettings{}), 0);
   }
 
   std::ostringstream lines;
@@ -90,7 +91,7 @@ TEST(SignatureBackfillTest, ClipsWithOnlyOlderSignaturesBecomeRankable) {
 
   auto repo = SqliteRepository::Open(SqliteOptions{db});
   ASSERT_TRUE(repo.ok());
-  EXPECT_EQ(*(*repo)->CountSignatures(SignatureSettings{}), 6);
+  EXPECT_EQ(*(*repo)->candidates()->CountSignatures(SignatureSettings{}), 6);
   for (const std::string& id : ids) {
     auto sig = (*repo)->GetSignature(id, SignatureSettings{});
     ASSERT_TRUE(sig.ok()) << sig.status().ToString();

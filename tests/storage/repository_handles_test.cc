@@ -5,8 +5,8 @@
 #include <algorithm>
 
 #include "storage/content_id.h"
-#include "storage/postgres_repository.h"
-#include "storage/sqlite_repository.h"
+#include "storage/postgres/postgres_repository.h"
+#include "storage/sqlite/sqlite_repository.h"
 #include "tests/storage/storage_fixtures.h"
 
 namespace motiondb {

@@ -434,7 +434,7 @@ class Client:
             recommendation=r.recommendation)
 
     def similar(self, clip_or_path, limit=10, order="distance", rule=None, settings=None,
-                timeout=None):
+                tags=None, include_derived=False, mirrored=False, timeout=None):
         """Clips like this one (SimilarResponse, iterable over SimilarResult).
 
         clip_or_path: a stored clip (a handle: id, id prefix or name, or a ClipInfo; it is
@@ -442,11 +442,16 @@ class Client:
         existing file), or BVH bytes (analysed, not stored). limit: 1..1000. order:
         "distance" (nearest first by ranking distance; the default) or "verdict_first" (the
         paper's strictly similar clips first, then by distance). rule: "joints" (default) or
-        "cardinality". settings: AnalysisSettings for a file or bytes query.
+        "cardinality". settings: AnalysisSettings for a file or bytes query. tags: only clips
+        having every one of these key = value tags (as list(tags=)); include_derived: also
+        stored blends (left out by default); mirrored: also search with the query's left/right
+        mirror (those results have mirrored=True).
         """
         req = pb.FindSimilarRequest(limit=limit, order=_choose(_ORDER, order, "order"),
                                     rule=_choose(_RULE, rule, "rule"),
-                                    settings=_settings_pb(settings))
+                                    settings=_settings_pb(settings), tags=dict(tags or {}),
+                                    include_derived=bool(include_derived),
+                                    mirrored=bool(mirrored))
         path = None
         if isinstance(clip_or_path, (bytes, bytearray, memoryview)):
             req.bvh = bytes(clip_or_path)
@@ -466,7 +471,8 @@ class Client:
         return t.SimilarResponse(query=r.query, results=[
             t.SimilarResult(clip=_clip(x.clip), similar=x.similar, delta_energy=x.delta_energy,
                             distance=x.distance, mapping=x.mapping,
-                            unmatched_joints=list(x.unmatched_joints)) for x in r.results])
+                            unmatched_joints=list(x.unmatched_joints),
+                            mirrored=x.mirrored) for x in r.results])
 
     def blend(self, a, b, cut_a=None, cut_b=None, before=10, after=10, align=True, store=False,
               store_name="", tags=None, omit_bvh=False, auto_cut=False, cut_a_range=None,

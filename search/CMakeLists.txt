@@ -1,0 +1,12 @@
+# motiondb_search: how FindSimilar is answered (docs/search.md): the exact ranking of a small
+# library, the candidate index of a large one, its clip store, feature file and paper lists,
+# and the filters. Engine and storage only: no gRPC, no proto types.
+add_library(motiondb_search STATIC
+  ann_index.cc
+  clip_store.cc
+  feature_file.cc
+  paper_index.cc
+  ranking_cache.cc
+  similar_search.cc)
+target_include_directories(motiondb_search PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(motiondb_search PUBLIC motiondb_engine motiondb_storage Threads::Threads)
