@@ -71,7 +71,7 @@ int LoadClip(const std::string& src, const GlobalOptions& global, Clip* clip, st
   v1::ClipInfo info;
   grpc::Status st = DownloadClip(*stub, src, &bytes, &info);
   if (!st.ok() && st.error_code() == grpc::StatusCode::NOT_FOUND) {
-    return Fail(src + ": no such file, and " + st.error_message());
+    return Fail(src + ": no such file, and NOT_FOUND: " + st.error_message());
   }
   if (!st.ok()) return ReportRpcError(st, global);
   auto read = ReadBvh(bytes);

@@ -129,21 +129,42 @@ TEST(PlotSkeleton, JointsAndBonesAreWhereForwardKinematicsPutsThem) {
     const WorldPose pose = ComputeWorldPose(*clip, frame);
     const auto& joints = j["joints"];
     ASSERT_EQ(joints.size(), pose.joint_positions.size());
-    // The plot is orthographic with one scale: front x = s X + a, y = -s Y + b; side x = s Z + c.
-    // Fit a, b, c from the mean and s from the reported scale, then every joint must fit.
+    // The plot is orthographic with one scale, in the character's own frame: lateral L = the
+    // moving root's rest X turned by the pose and laid on the floor, forward F = L x Y. Front
+    // x = s (P.L) + a, y = -s Y + b; side x = s (P.F) + c. Fit a, b, c from the mean and s from
+    // the reported scale, then every joint must fit. A static root (Bandai's joint_Root) is
+    // not drawn, so it is left out.
     const double s = j["scale"];
     ASSERT_GT(s, 0);
-    double a = 0, b = 0, c = 0;
-    const double n = static_cast<double>(joints.size());
+    const int root = std::max(0, MovingRootJoint(*clip));
+    Vec3 lat = Rotate(pose.joint_rotations[root], Vec3{1, 0, 0});
+    lat[1] = 0;
+    const double len = std::sqrt(lat[0] * lat[0] + lat[2] * lat[2]);
+    if (len < 0.2) {
+      lat = {1, 0, 0};
+    } else {
+      lat = {lat[0] / len, 0, lat[2] / len};
+    }
+    const Vec3 fwd{-lat[2], 0, lat[0]};  // L x Y
+    auto along = [](const Vec3& p, const Vec3& d) {
+      return p[0] * d[0] + p[1] * d[1] + p[2] * d[2];
+    };
+    auto drawn = [&](std::size_t i) {
+      return clip->skeleton.joints[i].parent >= 0 || static_cast<int>(i) == root;
+    };
+    double a = 0, b = 0, c = 0, n = 0;
+    for (std::size_t i = 0; i < joints.size(); ++i) n += drawn(i) ? 1 : 0;
     for (std::size_t i = 0; i < joints.size(); ++i) {
+      if (!drawn(i)) continue;
       const auto& p = pose.joint_positions[i];
-      a += (joints[i]["front"][0].get<double>() - s * p[0]) / n;
+      a += (joints[i]["front"][0].get<double>() - s * along(p, lat)) / n;
       b += (joints[i]["front"][1].get<double>() + s * p[1]) / n;
-      c += (joints[i]["side"][0].get<double>() - s * p[2]) / n;
+      c += (joints[i]["side"][0].get<double>() - s * along(p, fwd)) / n;
     }
     for (std::size_t i = 0; i < joints.size(); ++i) {
+      if (!drawn(i)) continue;
       const auto& p = pose.joint_positions[i];
-      const double fx = s * p[0] + a, fy = -s * p[1] + b, sx = s * p[2] + c;
+      const double fx = s * along(p, lat) + a, fy = -s * p[1] + b, sx = s * along(p, fwd) + c;
       EXPECT_NEAR(joints[i]["front"][0].get<double>(), fx, 0.01) << joints[i]["name"];
       EXPECT_NEAR(joints[i]["front"][1].get<double>(), fy, 0.01) << joints[i]["name"];
       EXPECT_NEAR(joints[i]["side"][0].get<double>(), sx, 0.01) << joints[i]["name"];
@@ -164,10 +185,11 @@ TEST(PlotSkeleton, JointsAndBonesAreWhereForwardKinematicsPutsThem) {
     int checked = 0;
     for (std::size_t i = 0; i < clip->skeleton.joints.size(); ++i) {
       const int parent = clip->skeleton.joints[i].parent;
-      if (parent < 0) continue;
+      if (parent < 0 || !drawn(static_cast<std::size_t>(parent))) continue;
       const auto& p = pose.joint_positions[i];
       const auto& q = pose.joint_positions[parent];
-      const double x0 = s * p[0] + a, y0 = -s * p[1] + b, x1 = s * q[0] + a, y1 = -s * q[1] + b;
+      const double x0 = s * along(p, lat) + a, y0 = -s * p[1] + b;
+      const double x1 = s * along(q, lat) + a, y1 = -s * q[1] + b;
       if (std::hypot(x1 - x0, y1 - y0) < 16) continue;
       const auto pixel = png.At(static_cast<int>((x0 + x1) / 2), static_cast<int>((y0 + y1) / 2));
       EXPECT_LT(pixel[0] + pixel[1] + pixel[2], 3 * 200)
