@@ -30,7 +30,7 @@ struct ServerConfig {
   std::int64_t max_clip_bytes = 512ll << 20;
   std::int64_t max_frames = 1'000'000;          // largest frame count of a clip
   // Largest frames x channels of a clip, refused with RESOURCE_EXHAUSTED at its Frames: line.
-  // At most 117,647,055 (storage/motion_codec.h: the motion blob must fit one stored value);
+  // At most 117,647,056 (storage/motion_codec.h: the motion blob must fit one stored value);
   // the daemon's memory for one upload is about source bytes + 3.2 x 8 bytes a value
   // (docs/security.md "Limits").
   std::int64_t max_values = 64'000'000;

@@ -41,7 +41,7 @@ constexpr long long MaxEncodedMotionBytes(long long n) { return 18 + (n + 1) / 2
 // (1,000,000,000 bytes; PostgreSQL's bytea allows 1 GiB). A clip's source and its motion blob
 // must each fit.
 inline constexpr long long kMaxStoredValueBytes = 1'000'000'000;
-// The most motion values (frames x channels) whose blob always fits: 117,647,055.
+// The most motion values (frames x channels) whose blob always fits: 117,647,056.
 inline constexpr long long kMaxStoredMotionValues = (kMaxStoredValueBytes - 18 - 1) * 2 / 17;
 static_assert(MaxEncodedMotionBytes(kMaxStoredMotionValues) <= kMaxStoredValueBytes);
 static_assert(MaxEncodedMotionBytes(kMaxStoredMotionValues + 2) > kMaxStoredValueBytes);

@@ -54,7 +54,7 @@ TEST(UploadLimits, PastMaxValuesIsRefusedAtTheFramesLine) {
 TEST(UploadLimits, CapsThatCannotBeStoredAreRefusedAtStart) {
   TempDir dir("upload_limits_start");
   for (const std::vector<std::string>& flags :
-       {std::vector<std::string>{"--max-values", "117647056"},
+       {std::vector<std::string>{"--max-values", "117647057"},
         std::vector<std::string>{"--max-clip-bytes", "1000000001"}}) {
     const std::string cmd = ShellQuote((BinDir() / "motiondbd").string()) +
                             " --listen 127.0.0.1:0 --db " +

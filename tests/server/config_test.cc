@@ -90,7 +90,7 @@ TEST(Config, ValidityMatrix) {
       {"max_frames", "0"},
       // Caps a backend could not store (storage/motion_codec.h kMaxStoredMotionValues).
       {"max_clip_bytes", "1000000001"},
-      {"max_values", "117647056"},
+      {"max_values", "117647057"},
       {"max_values", "0"},
       {"upload_idle_timeout_seconds", "-1"},
       {"shutdown_grace_seconds", "-1"},
