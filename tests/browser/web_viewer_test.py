@@ -92,7 +92,8 @@ class Cli:
         return json.loads(self.run(*args))
 
     def clips(self, *args):
-        return self.json("list", *args)["clips"]
+        # Every matching clip (list prints one page unless told --all).
+        return self.json("list", "--all", *args)["clips"]
 
 
 def main():

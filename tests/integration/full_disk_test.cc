@@ -124,8 +124,9 @@ TEST(FullDisk, FullDiskRefusesUploadsCleanlyReadsWorkAndFreeingSpaceRecovers) {
     ASSERT_GT(filled, 0);
     // Each refused upload is a clean RESOURCE_EXHAUSTED saying the disk is full.
     const std::string bytes = BvhVariant(big, cycle + 1);
+    const std::string name = "big_" + std::to_string(cycle) + ".bvh";  // names are unique
     for (int attempt = 0; attempt < 3; ++attempt) {
-      const grpc::Status s = rpc.Upload("big.bvh", bytes);
+      const grpc::Status s = rpc.Upload(name, bytes);
       EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << Describe(s);
       EXPECT_NE(s.error_message().find("disk full"), std::string::npos) << Describe(s);
       if (attempt == 0) {
@@ -141,7 +142,7 @@ TEST(FullDisk, FullDiskRefusesUploadsCleanlyReadsWorkAndFreeingSpaceRecovers) {
     // Space freed: the same daemon, with no restart, stores the clip.
     fs::remove(filler);
     v1::UploadClipResponse r;
-    const grpc::Status s = rpc.Upload("big.bvh", bytes, &r);
+    const grpc::Status s = rpc.Upload(name, bytes, &r);
     ASSERT_TRUE(s.ok()) << "after freeing space: " << Describe(s);
     EXPECT_TRUE(r.created());
     kept.emplace_back(r.id(), bytes);

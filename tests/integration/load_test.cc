@@ -81,9 +81,11 @@ TEST(Load, SixtyFourClientsMixedCallsAllSucceedAndMemoryStaysFlat) {
         const auto t0 = Clock::now();
         grpc::Status s;
         switch (m) {
-          case kUpload:
-            s = rpc.Upload("load.bvh", upload_pool[rng() % upload_pool.size()]);
-            break;
+          case kUpload: {
+            // One name per distinct clip: names are unique, the same bytes may come again.
+            const std::size_t k = rng() % upload_pool.size();
+            s = rpc.Upload("load_" + std::to_string(k) + ".bvh", upload_pool[k]);
+          } break;
           case kSimilar: {
             grpc::ClientContext ctx;
             Rpc::SetTimeout(ctx, std::chrono::seconds(60));

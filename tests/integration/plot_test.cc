@@ -242,7 +242,9 @@ TEST(PlotErrors, BadInputSaysWhatAndWhere) {
   const std::vector<Case> cases = {
       {{"plot", "skeleton", walk, "--frame", "100000", "-o", out}, 2, "--frame 100000 is outside"},
       {{"plot", "skeleton", walk, "--up", "w", "-o", out}, 2, "--up"},
-      {{"plot", "energy", "/no/such/clip.bvh", "-o", out}, 2, "/no/such/clip.bvh: no such file"},
+      {{"plot", "energy", "/no/such/clip.bvh", "-o", out},
+       2,
+       "/no/such/clip.bvh: No such file or directory"},
       {{"plot", "energy", (TestDataDir() / "server" / "bad_channel.bvh").string(), "-o", out},
        2,
        "bad_channel.bvh:"},

@@ -308,9 +308,11 @@ TEST_F(ServiceTest, TooManyFramesIsResourceExhausted) {
 TEST_F(ServiceTest, IdValidityMatrix) {
   const std::string unknown(64, 'a');
   const std::pair<std::string, grpc::StatusCode> ids[] = {
+      // A clip is named by a handle (server/clip_handle.h): an empty one is malformed; any
+      // other that matches no id, id prefix or name is simply not found.
       {"", grpc::StatusCode::INVALID_ARGUMENT},
-      {"xyz", grpc::StatusCode::INVALID_ARGUMENT},
-      {std::string(64, 'A'), grpc::StatusCode::INVALID_ARGUMENT},
+      {"xyz", grpc::StatusCode::NOT_FOUND},
+      {std::string(64, 'A'), grpc::StatusCode::NOT_FOUND},
       {unknown, grpc::StatusCode::NOT_FOUND},
   };
   for (const auto& [id, code] : ids) {
@@ -757,7 +759,8 @@ TEST_F(ServiceTest, BlendValidityMatrix) {
   EXPECT_EQ(blend(a, a, 1, 4).error_code(), grpc::StatusCode::INVALID_ARGUMENT);   // t1 < 0
   EXPECT_EQ(blend(a, a, 6, 11).error_code(), grpc::StatusCode::INVALID_ARGUMENT);  // past B
   EXPECT_EQ(blend(a, std::string(64, 'b'), 6, 4).error_code(), grpc::StatusCode::NOT_FOUND);
-  EXPECT_EQ(blend("short", a, 6, 4).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(blend("short", a, 6, 4).error_code(), grpc::StatusCode::NOT_FOUND);  // no such name
+  EXPECT_EQ(blend("", a, 6, 4).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(ClipCount(), 2);
 }
 

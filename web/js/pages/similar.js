@@ -8,10 +8,9 @@ import { clipPicker } from './picker.js';
 
 const MAX_VIEW_POSE_BYTES = 8 << 20;  // per result view: longer clips are sampled with a stride
 
-// The FindSimilar filters (tags, derived clips) and the request fields that carry them. Empty
-// while the proto has no such fields; name them here ({tags: 'tags', derived: 'include_derived'})
-// and the filter inputs appear and are sent.
-export const SIMILAR_FILTER_FIELDS = {};
+// The FindSimilar filters (tags, derived clips) and the request fields that carry them
+// (FindSimilarRequest.tags, .include_derived).
+export const SIMILAR_FILTER_FIELDS = { tags: 'tags', derived: 'include_derived' };
 
 export function buildSimilarRequest(form) {
   const req = { clip_id: form.id, limit: form.limit, rule: form.rule, order: form.order };
@@ -30,8 +29,8 @@ export async function similarPage(main, [id]) {
   const limit = h('select', { id: 'similar-limit' }, [3, 5, 8, 12].map((n) => h('option', { value: n, selected: n === 5 }, n + ' results')));
   const rule = h('select', { id: 'similar-rule' }, h('option', { value: 'SIMILARITY_RULE_JOINTS' }, 'rule: joints (paper)'),
     h('option', { value: 'SIMILARITY_RULE_CARDINALITY' }, 'rule: cardinality'));
-  const order = h('select', { id: 'similar-order' }, h('option', { value: 'SIMILAR_ORDER_VERDICT_FIRST' }, 'verdict first'),
-    h('option', { value: 'SIMILAR_ORDER_DISTANCE' }, 'by distance'));
+  const order = h('select', { id: 'similar-order' }, h('option', { value: 'SIMILAR_ORDER_DISTANCE' }, 'nearest first'),
+    h('option', { value: 'SIMILAR_ORDER_VERDICT_FIRST' }, 'verdict first'));
   const tagFilter = h('input', { id: 'similar-tags', placeholder: 'only tags: key=value', hidden: !SIMILAR_FILTER_FIELDS.tags });
   const derived = h('input', { type: 'checkbox', id: 'similar-derived' });
   const derivedLabel = h('label', { hidden: !SIMILAR_FILTER_FIELDS.derived }, derived, ' include derived clips');
