@@ -23,10 +23,11 @@ ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 600 -LE '^too
 # MOTIONDB_TEST_POSTGRES): the PostgreSQL variants of the storage suite (ctest names
 # parametrised tests "Suite.Test/postgres  # GetParam() = ...", hence the "( |$)"), then the
 # whole integration suite again, every daemon on a PostgreSQL schema of its own
-# (tests/integration/daemon_harness.h). Left out there: the Python client (its daemon is
-# SQLite; the protocol is the same) and FullDisk (about a SQLite file on a full tmpfs).
+# (tests/integration/daemon_harness.h). Left out there: the Python client and the README's
+# example (their daemons are SQLite; the protocol is the same) and FullDisk (about a SQLite
+# file on a full tmpfs).
 scripts/with-postgres.sh bash -c '
   ctest --test-dir "$1" --output-on-failure -j "$2" --timeout 600 -L "^storage$" \
     -R "/postgres( |$)|^Postgres|^LibraryCopy" &&
   ctest --test-dir "$1" --output-on-failure -j "$2" --timeout 600 -L "^integration$" \
-    -E "^python_client$|^FullDisk"' pg-pass "$build" "$jobs"
+    -E "^python_client$|^FullDisk|^readme_example$"' pg-pass "$build" "$jobs"
