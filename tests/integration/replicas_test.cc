@@ -360,6 +360,7 @@ TEST_F(ReplicasTest, RacingUploadsGiveOneClipAndABlendIsVisibleEverywhereAtOnce)
     fs.set_clip_id(query);
     fs.set_limit(1000);
     fs.set_order(v1::SIMILAR_ORDER_DISTANCE);
+    fs.set_include_derived(true);  // the stored blend is a derived clip
     v1::FindSimilarResponse out;
     grpc::ClientContext c;
     Rpc::SetTimeout(c, std::chrono::seconds(30));
