@@ -38,12 +38,11 @@ const std::map<std::string, std::string>& JsonFields() {
       {"delete", "{id, name, deleted}"},
       {"download", "{id, name, path, bytes}"},
       {"stats", "{clips, frames, skeletons, database_bytes, uptime_seconds, version}"},
-      {"similar", "{query, results: [{id, name, similar, delta_energy, distance, mapping}]}"},
+      {"similar",
+       "{query, results: [{id, name, similar, delta_energy, distance, mapping, mirrored}]}"},
       {"recommend",
        "{id, name, major_joints, minor_joints: [{name, cluster, energy, may_rise, "
        "may_fall, lower, upper, scale_min, scale_max}], recommendation}"},
-      {"bench-similar", "{queries, qps, latency_ms: {p50, p90, p99, max}, ...}"},
-      {"bench-upload", "{clips, bytes, seconds, clips_per_s, mb_per_s, streams, ...}"},
       {"health", "{server, service, status}"},
   };
   return fields;

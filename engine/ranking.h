@@ -1,7 +1,7 @@
 // The ranking distance behind FindSimilar: a fusion of per-group feature distances
 // (motion_features.h), each divided by its typical value over the library, optionally refined
 // by k-reciprocal re-ranking, with the paper's verdict (similarity.h) ordering strictly similar
-// clips first (METHOD.md §4).
+// clips first (docs/method.md §4).
 //
 // Why a fusion: each group alone ranks poorly (the per-axis energies give P@5 ~0.69 on the
 // labelled Bandai set) and the groups are in unrelated units. Dividing a group's distance by
@@ -128,11 +128,11 @@ struct SimilarMatch {
 // The order of a FindSimilar answer.
 enum class ResultOrder {
   // Default: by RankingIndex::Rank's distance alone; the paper's verdict is reported on each
-  // result but does not reorder. (Putting strictly similar clips first, as METHOD.md §4 reads,
+  // result but does not reorder. (Putting strictly similar clips first, as docs/method.md §4 reads,
   // costs top-1 on the Bandai set, 0.833 -> 0.800, and breaks near duplicates: a resampled or
   // noisy copy often fails the verdict against its original while another clip passes it.)
   kDistance,
-  // METHOD.md §4 literally: strictly similar first, then the rest, each part by distance.
+  // docs/method.md §4 literally: strictly similar first, then the rest, each part by distance.
   kVerdictFirst,
 };
 

@@ -1,4 +1,4 @@
-// libFuzzer target: ReadBvh on arbitrary bytes (METHOD.md §1), with caps small enough that no
+// libFuzzer target: ReadBvh on arbitrary bytes (docs/method.md §1), with caps small enough that no
 // input can make it allocate more than a few hundred MB. On every input it checks the reader's
 // contract, and on every accepted input it also runs the rest of what an upload does:
 //   - a rejection is kInvalidArgument or kResourceExhausted, and an kInvalidArgument names a

@@ -124,7 +124,7 @@ TEST(AnalysisFastPathTest, PartialPoseEqualsFullPoseForItsJoints) {
   }
 }
 
-// The rotvec amounts as METHOD.md §2 states them, one joint at a time.
+// The rotvec amounts as docs/method.md §2 states them, one joint at a time.
 Vec3 PlainRotvecAmount(const Clip& clip, int joint) {
   const Motion& m = clip.motion;
   Vec3 v{0, 0, 0};

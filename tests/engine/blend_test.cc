@@ -72,7 +72,7 @@ double CurveB(int f, int ch) {
   return 30 * std::cos(0.07 * f + 2 * ch) - 2 * ch + 0.8 * f * (ch == 6);
 }
 
-// METHOD.md §5 for one channel, written from the text: the value of the output at frame f of
+// docs/method.md §5 for one channel, written from the text: the value of the output at frame f of
 // the window [t1, t2], from the clips as given (no unwrapping, no alignment).
 double FormulaValue(const Clip& a, const Clip& b, const BlendOptions& o, int f, int ch) {
   const int na = o.before, nb = o.after, t0 = o.cut_a, t1 = t0 - na, t2 = t0 + nb;

@@ -145,7 +145,7 @@ TEST(BvhCorpusTest, EveryFileRoundTripsWithin1e5At6Digits) {
 }
 
 // Bandai: the real ROOT joint_Root, Hips below it, Spine with OFFSET 15.7357 0 0 and an
-// Xposition channel that repeats it (METHOD.md §1: position channels replace the OFFSET).
+// Xposition channel that repeats it (docs/method.md §1: position channels replace the OFFSET).
 TEST(BvhCorpusTest, BandaiSpineOffsetAndPositionChannels) {
   MOTIONDB_REQUIRE_CORPUS();
   const auto path = testing::CorpusDir() / "labelled/bandai-namco-1/dataset-1_walk_normal_001.bvh";

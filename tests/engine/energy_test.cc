@@ -1,4 +1,4 @@
-// Joint energy (METHOD.md §2) on a hand-made 2-joint clip whose energies are worked out on
+// Joint energy (docs/method.md §2) on a hand-made 2-joint clip whose energies are worked out on
 // paper below, plus the edge cases the method fixes (no rotation channels, one frame, no End
 // Site) and the range-of-motion table's parser.
 #include "engine/energy.h"

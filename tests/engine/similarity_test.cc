@@ -1,4 +1,4 @@
-// Similarity (METHOD.md §4): the paper's verdict under both rules, name vs canonical matching,
+// Similarity (docs/method.md §4): the paper's verdict under both rules, name vs canonical matching,
 // the signature distance, and the ranking quality it gives on the labelled Bandai set.
 #include "engine/similarity.h"
 

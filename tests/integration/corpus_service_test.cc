@@ -132,7 +132,7 @@ TEST(CorpusService, EndToEnd) {
   EXPECT_EQ(by_file["results"][0]["distance"], 0.0);
   EXPECT_EQ(by_file["results"][0]["similar"], true);
 
-  // How good the ranking is on the labelled set, measured here (METHOD.md section 4).
+  // How good the ranking is on the labelled set, measured here (docs/method.md section 4).
   {
     int same = 0, total = 0;
     // Every third labelled clip as a query (both Bandai sessions, every action) keeps this

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Independent reference for METHOD.md sections 2-3 (joint energy and grouping).
+"""Independent reference for docs/method.md sections 2-3 (joint energy and grouping).
 
 Written apart from the C++ engine to check it: its own BVH tokenizer, rotation MATRICES
 (not quaternions) for the rotvec mode, its own axis-angle extraction, and a plain dynamic
@@ -254,7 +254,7 @@ def kmeans_1d(values, k):
 
 
 def auto_k(values, max_k=6, fraction=0.10):
-    """METHOD.md section 3's automatic rule as documented in engine/grouping.h."""
+    """docs/method.md section 3's automatic rule as documented in engine/grouping.h."""
     distinct = len(set(values))
     if distinct <= 1:
         return 1

@@ -15,7 +15,7 @@ and must give the same joints (names, order), the same frame count and, at six s
 (the first, the blend window t1, t0, mid, t2, the last; or first, thirds, last), world joint
 positions within 1e-3 (file units) of the engine's.
 
-three.js adds each joint's OFFSET to its position channel values, where METHOD.md §1 (and
+three.js adds each joint's OFFSET to its position channel values, where docs/method.md §1 (and
 Blender) let the values replace the OFFSET. On files whose joints carry position channels and a
 non-zero OFFSET on that axis (the Bandai clips: every joint), three.js's raw positions therefore
 differ; they are printed, and the check requires that three.js with the OFFSET taken back out of
