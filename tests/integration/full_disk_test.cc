@@ -7,6 +7,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <memory>
 
 #include "tests/integration/rel_support.h"
 
@@ -72,15 +73,24 @@ CliResult RunDaemonExpectingExit(const fs::path& db, const fs::path& scratch) {
   return r;
 }
 
-TEST(FullDisk, FullDiskRefusesUploadsCleanlyReadsWorkAndFreeingSpaceRecovers) {
-  MOTIONDB_REQUIRE_CORPUS();
-  TempDir dir("full_disk");
-  TmpfsMount mnt(dir.path() / "mnt", "8m");
-  if (!mnt.mounted()) {
-    GTEST_SKIP() << "cannot mount a tmpfs here (" << mnt.error()
-                 << "); this test needs root or CAP_SYS_ADMIN";
+// Each test gets an 8 MB tmpfs at dir/mnt to fill, and the database path on it.
+class FullDisk : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    MOTIONDB_REQUIRE_CORPUS();
+    mnt_ = std::make_unique<TmpfsMount>(dir.path() / "mnt", "8m");
+    if (!mnt_->mounted()) {
+      GTEST_SKIP() << "cannot mount a tmpfs here (" << mnt_->error()
+                   << "); this test needs root or CAP_SYS_ADMIN";
+    }
   }
+
+  TempDir dir{"full_disk"};
+  std::unique_ptr<TmpfsMount> mnt_;  // unmounted before dir is removed
   const fs::path db = dir.path() / "mnt" / "db.sqlite";
+};
+
+TEST_F(FullDisk, FullDiskRefusesUploadsCleanlyReadsWorkAndFreeingSpaceRecovers) {
   // The log stays off the small disk: a full disk must not silence the daemon. SQLite even on
   // a PostgreSQL run: the test is about the library's own file filling a disk (a PostgreSQL
   // server's full disk is the server's to handle; the client side maps its SQLSTATE class 53
@@ -153,14 +163,14 @@ TEST(FullDisk, FullDiskRefusesUploadsCleanlyReadsWorkAndFreeingSpaceRecovers) {
 
   // Read-only: the kernel refuses to remount read-only while the daemon holds its files open
   // for writing (EBUSY), so the daemon is stopped first and started on the read-only mount.
-  ASSERT_TRUE(mnt.Remount(true)) << mnt.error();
+  ASSERT_TRUE(mnt_->Remount(true)) << mnt_->error();
   const CliResult ro = RunDaemonExpectingExit(db, dir.path());
   EXPECT_NE(ro.exit_code, 0);
   EXPECT_NE(ro.exit_code, 124) << "the daemon hung on a read-only database";
   EXPECT_NE(ro.err.find("read-only"), std::string::npos) << ro.err;
   std::printf("[ measured ] started on a read-only file system: exit %d: %s\n", ro.exit_code,
               ro.err.substr(0, 300).c_str());
-  ASSERT_TRUE(mnt.Remount(false)) << mnt.error();
+  ASSERT_TRUE(mnt_->Remount(false)) << mnt_->error();
   ASSERT_TRUE(d.Start());
   Rpc back(d.address());
   EXPECT_EQ(back.ClipCount(), static_cast<long long>(kept.size()));
@@ -173,15 +183,7 @@ TEST(FullDisk, FullDiskRefusesUploadsCleanlyReadsWorkAndFreeingSpaceRecovers) {
 // DeleteClip on a full disk: SQLite writes the delete to the WAL before it frees a page, so on a
 // disk without a free byte it failed and the API could not make room. The spare file beside
 // the database (storage/spare_file.h) gives the delete that room.
-TEST(FullDisk, DeleteClipWorksOnAFullDisk) {
-  MOTIONDB_REQUIRE_CORPUS();
-  TempDir dir("full_disk_delete");
-  TmpfsMount mnt(dir.path() / "mnt", "8m");
-  if (!mnt.mounted()) {
-    GTEST_SKIP() << "cannot mount a tmpfs here (" << mnt.error()
-                 << "); this test needs root or CAP_SYS_ADMIN";
-  }
-  const fs::path db = dir.path() / "mnt" / "db.sqlite";
+TEST_F(FullDisk, DeleteClipWorksOnAFullDisk) {
   // SQLite even on a PostgreSQL run: the test is about the library's own file on a full disk.
   Daemon d(db, dir.path() / "daemon.log", DaemonDb::kSqliteFile);
   ASSERT_TRUE(d.Start());
