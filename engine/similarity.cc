@@ -44,6 +44,38 @@ Keys MajorKeys(const CompareSide& s, std::span<const std::string> keys, const Ke
   return out;
 }
 
+// CompareSides of two sides whose joint names are the same sequence (one rig, the common case
+// in a library): matched by name, every named joint shared, so only the major sets' names and
+// the energies decide. The general path gives the same Comparison, with more sorting.
+Comparison CompareSameNames(const CompareSide& a, const CompareSide& b, SimilarityRule rule) {
+  Comparison c;
+  c.mapping = "name";
+  for (const std::string& n : a.joint_names) {
+    if (n.empty()) c.unmatched_joints.push_back("a:");
+  }
+  for (const std::string& n : b.joint_names) {
+    if (n.empty()) c.unmatched_joints.push_back("b:");
+  }
+  c.delta_energy = std::abs(a.major_energy - b.major_energy);
+  const bool close = c.delta_energy <= std::min(a.major_stddev, b.major_stddev);
+  if (rule == SimilarityRule::kCardinality) {
+    c.similar = close && a.major_joints.size() == b.major_joints.size();
+    return c;
+  }
+  auto major_names = [](const CompareSide& s) {
+    Keys out;
+    for (int j : s.major_joints) {
+      if (!s.joint_names[j].empty()) out.push_back(s.joint_names[j]);
+    }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+  };
+  const Keys major_a = major_names(a);
+  c.similar = close && !major_a.empty() && major_a == major_names(b);
+  return c;
+}
+
 }  // namespace
 
 CompareSide SideOf(const Signature& s) {
@@ -71,6 +103,10 @@ Comparison Compare(const Signature& a, const Signature& b, SimilarityRule rule) 
 Comparison CompareSides(const CompareSide& a, const CompareSide& b, SimilarityRule rule) {
   Comparison c;
   if (!a.has_major || !b.has_major) return c;
+  if (std::equal(a.joint_names.begin(), a.joint_names.end(), b.joint_names.begin(),
+                 b.joint_names.end())) {
+    return CompareSameNames(a, b, rule);
+  }
 
   // Same rig family (at least half of the smaller skeleton's names shared): match by name.
   const Keys names_b = SortedUnique(b.joint_names);

@@ -214,12 +214,16 @@ Result<std::vector<SimilarResult>> RankByIndex(CandidateStore& repo, const AnnIn
     return a.fused != b.fused ? a.fused < b.fused : a.key < b.key;
   };
   auto id_of = [&](const Pool& p) { return p.label ? index.IdOf(*p.label) : p.id; };
-  std::sort(pool.begin(), pool.end(), by_rank);
   // With the cardinality rule the index cannot answer the verdict: order the whole pool by it.
   const bool verdict_of_pool =
       order == ResultOrder::kVerdictFirst && rule == SimilarityRule::kCardinality;
   const std::size_t exact = AnnExact(static_cast<std::size_t>(limit));
-  if (!verdict_of_pool && pool.size() > exact) pool.resize(exact);
+  if (!verdict_of_pool && pool.size() > exact) {
+    // Only which ones are re-ranked matters here (they are sorted after the re-rank).
+    std::nth_element(pool.begin(), pool.begin() + static_cast<std::ptrdiff_t>(exact), pool.end(),
+                     by_rank);
+    pool.resize(exact);
+  }
   {
     // Exact re-rank: the fused distance with the scales frozen in the index, on the exact
     // feature rows the index keeps beside the database (one pread a clip); rows it lacks are

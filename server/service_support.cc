@@ -16,6 +16,17 @@ CancelCheck CancelCheckOf(grpc::ServerContext* ctx) {
       [ctx] { return ctx->IsCancelled() || ctx->deadline() <= std::chrono::system_clock::now(); };
 }
 
+CancelCheck ReadCancelCheckOf(grpc::ServerContext* ctx) {
+  const auto deadline = ctx->deadline();
+  return [ctx, deadline, next = std::chrono::steady_clock::now() + kReadCancelPoll]() mutable {
+    if (deadline <= std::chrono::system_clock::now()) return true;
+    const auto now = std::chrono::steady_clock::now();
+    if (now < next) return false;
+    next = now + kReadCancelPoll;
+    return ctx->IsCancelled();
+  };
+}
+
 grpc::Status WriteStatus(grpc::ServerContext* ctx, const Status& status, std::string_view context) {
   if (status.code() == StatusCode::kCancelled) return Cancelled(ctx);
   return ToGrpcStatus(status, context);

@@ -33,6 +33,12 @@ grpc::Status Cancelled(grpc::ServerContext* ctx);
 // The storage write's CancelCheck for this call (storage/repository.h): true once the client
 // has gone or the call's deadline has passed.
 CancelCheck CancelCheckOf(grpc::ServerContext* ctx);
+// The same for a read that is short unless it scans or waits (FindSimilar): the deadline, a
+// clock read, every time; whether the client has gone at most once per kReadCancelPoll.
+// IsCancelled on the synchronous API polls the call's completion queue (a syscall and a lock):
+// asked twice it was ~15 % of an indexed FindSimilar's time at a million clips.
+constexpr std::chrono::milliseconds kReadCancelPoll{2};
+CancelCheck ReadCancelCheckOf(grpc::ServerContext* ctx);
 // ToGrpcStatus of a storage write's status, but Cancelled(ctx) (CANCELLED or
 // DEADLINE_EXCEEDED) when the write was withdrawn by CancelCheckOf(ctx).
 grpc::Status WriteStatus(grpc::ServerContext* ctx, const Status& status,

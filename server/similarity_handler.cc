@@ -1,5 +1,6 @@
 // FindSimilar: the request converted for the search library (search/similar_search.h), its
 // answer converted back. Which path answers (exact, candidate index, scan) is the library's.
+#include <chrono>
 #include <optional>
 
 #include "search/similar_search.h"
@@ -64,10 +65,14 @@ grpc::Status MotionDbService::FindSimilar(Ctx* ctx, const v1::FindSimilarRequest
         return GrpcError(grpc::StatusCode::INVALID_ARGUMENT, "set clip_id or bvh");
     }
 
-    auto answer =
-        search::FindSimilar(repo_, ranking_, search, [ctx] { return ctx->IsCancelled(); });
-    if (ctx->IsCancelled()) return Cancelled(ctx);
-    if (!answer.ok()) return ToGrpcStatus(answer.status());
+    // An answer that is ready is sent: a client that has gone meanwhile discards it.
+    auto answer = search::FindSimilar(repo_, ranking_, search, ReadCancelCheckOf(ctx));
+    if (!answer.ok()) {
+      if (ctx->IsCancelled() || ctx->deadline() <= std::chrono::system_clock::now()) {
+        return Cancelled(ctx);
+      }
+      return ToGrpcStatus(answer.status());
+    }
     response->set_query(search.clip_id);
     for (const search::SimilarResult& res : answer->results) {
       const Comparison& cmp = res.comparison;

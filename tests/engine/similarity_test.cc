@@ -159,6 +159,54 @@ TEST(SimilarityTest, RealClipsSameRigAndCrossRig) {
   EXPECT_EQ(std::count(x.unmatched_joints.begin(), x.unmatched_joints.end(), "a:Hips"), 0);
 }
 
+// Sides with the same joint names in the same order take a shorter path in CompareSides; it
+// must give what the general matching gives. The general path is reached with B's joints in
+// another order (names, canonical names and major joints permuted alike: the same sets).
+TEST(SimilarityTest, SameNamesPathMatchesTheGeneralMatching) {
+  MOTIONDB_REQUIRE_CORPUS();
+  const fs::path dir = testing::CorpusDir() / "labelled/bandai-namco-1";
+  std::vector<Signature> sigs;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().extension() == ".bvh") sigs.push_back(AnalyzeFile(e.path()));
+    if (sigs.size() == 24) break;
+  }
+  ASSERT_GE(sigs.size(), 2u);
+  int similar = 0, compared = 0;
+  for (const Signature& a : sigs) {
+    for (const Signature& b : sigs) {
+      ASSERT_EQ(a.joint_names, b.joint_names);  // one rig
+      const std::size_t n = b.joint_names.size();
+      std::vector<std::string> names(n), canonical(n);
+      std::vector<int> at(n);  // new index of joint j: reversed
+      for (std::size_t j = 0; j < n; ++j) {
+        at[j] = static_cast<int>(n - 1 - j);
+        names[at[j]] = b.joint_names[j];
+        canonical[at[j]] = b.mapping.canonical[j];
+      }
+      CompareSide permuted = SideOf(b);
+      permuted.joint_names = names;
+      permuted.canonical = canonical;
+      std::vector<int> major;
+      for (int j : permuted.major_joints) major.push_back(at[j]);
+      permuted.major_joints = major;
+      for (SimilarityRule rule : {SimilarityRule::kJoints, SimilarityRule::kCardinality}) {
+        const Comparison fast = CompareSides(SideOf(a), SideOf(b), rule);
+        const Comparison general = CompareSides(SideOf(a), permuted, rule);
+        EXPECT_EQ(fast.similar, general.similar);
+        EXPECT_EQ(fast.delta_energy, general.delta_energy);
+        EXPECT_EQ(fast.mapping, general.mapping);
+        EXPECT_EQ(fast.cross_rig, general.cross_rig);
+        EXPECT_EQ(fast.unmatched_joints, general.unmatched_joints);
+        similar += fast.similar ? 1 : 0;
+        ++compared;
+      }
+    }
+  }
+  // Both verdicts occur, so the comparison is not vacuous.
+  EXPECT_GT(similar, 0);
+  EXPECT_LT(similar, compared);
+}
+
 // Ranking quality of the pairwise SignatureDistance (default scales, no re-ranking) on the
 // labelled set: for each clip, the share of its 5 nearest other clips with the same action
 // (chance = 14/89 = 0.16). The library ranking (RankSimilar) is pinned in retrieval_eval_test;
