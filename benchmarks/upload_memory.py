@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Peak memory of motiondbd under the upload caps (docs/security.md "Limits").
 
-Starts the real daemon on a scratch SQLite library and prints:
+Starts the real daemon on a scratch SQLite library (or on the PostgreSQL library --db names) and
+prints:
   1. the daemon's peak RSS (VmHWM) for one upload at the value cap: FRAMES x CHANNELS (default
      1,000,000 x 60 = 60M values, 114 MB of BVH), and whether it stored;
   2. the same for 1,000,000 x 120 (past max_values: refused with RESOURCE_EXHAUSTED at its
@@ -12,6 +13,7 @@ Starts the real daemon on a scratch SQLite library and prints:
 
 Usage (from the build tree's parent; needs build/bin/motiondbd and build/python):
   flock LOCK python3 benchmarks/upload_memory.py [--build build] [--idle-timeout 10]
+  scripts/with-postgres.sh bash -c 'python3 benchmarks/upload_memory.py --db "$MOTIONDB_TEST_POSTGRES"'
 """
 import argparse
 import os
@@ -59,11 +61,11 @@ def make_bvh(frames, channels):
 
 
 class Daemon:
-    def __init__(self, build, scratch, extra):
+    def __init__(self, build, scratch, db, extra):
         self.log = os.path.join(scratch, "daemon.log")
         self.proc = subprocess.Popen(
             [os.path.join(build, "bin", "motiondbd"), "--listen", "127.0.0.1:0", "--db",
-             os.path.join(scratch, "db.sqlite")] + extra,
+             db or os.path.join(scratch, "db.sqlite")] + extra,
             stderr=open(self.log, "w"), stdout=subprocess.DEVNULL)
         deadline = time.time() + 30
         self.port = None
@@ -98,6 +100,7 @@ def main():
     ap.add_argument("--streams", type=int, default=200)
     ap.add_argument("--stream-mb", type=int, default=4)
     ap.add_argument("--idle-timeout", type=int, default=10)
+    ap.add_argument("--db", default="", help="a PostgreSQL URI (default: a scratch SQLite file)")
     args = ap.parse_args()
     sys.path.insert(0, args.python or os.path.join(args.build, "python"))
     import grpc
@@ -105,7 +108,7 @@ def main():
     from motiondb.v1 import motiondb_pb2_grpc as pb_grpc
 
     with tempfile.TemporaryDirectory(prefix="motiondb_upload_memory_") as scratch:
-        d = Daemon(args.build, scratch, ["--upload-idle-timeout-seconds", str(args.idle_timeout)])
+        d = Daemon(args.build, scratch, args.db, ["--upload-idle-timeout-seconds", str(args.idle_timeout)])
         opts = [("grpc.max_send_message_length", 64 << 20),
                 ("grpc.max_receive_message_length", 64 << 20)]
         channel = grpc.insecure_channel("127.0.0.1:%d" % d.port, options=opts)

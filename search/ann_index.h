@@ -12,7 +12,7 @@
 // It also keeps what a query's answer needs, so that a large library's FindSimilar reads
 // nothing from the database when the query is a stored clip: every clip's ClipInfo and the
 // fields Compare reads (clip_store.h, ~72 bytes + the name a clip), and every clip's exact
-// feature row in a file beside the database (feature_file.h; the exact re-rank reads 15 rows
+// feature row in a file beside the database (feature_file.h; the exact re-rank reads 30 rows
 // with one pread each). A clip missing from either (a backend without a file, a clip caught
 // up from the log whose rows were not readable) is read from the repository by the caller.
 //

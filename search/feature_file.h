@@ -1,5 +1,5 @@
 // The exact ranking features of every clip in a candidate index (ann_index.h), by label, in a
-// flat file beside the database: a query's exact re-rank reads its 15 rows with one pread each
+// flat file beside the database: a query's exact re-rank reads its 30 rows with one pread each
 // (1,664 bytes at 208 features) instead of two SQLite B-tree descents and a blob decode, and
 // the daemon's memory does not grow by the 1.6 GB the rows take at a million clips (they live
 // in the OS page cache, shared and reclaimable).
