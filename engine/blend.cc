@@ -130,6 +130,43 @@ int AlignmentRoot(const Clip& a, const Clip& b) {
   return a.skeleton.joints[rb].depth < a.skeleton.joints[ra].depth ? rb : ra;
 }
 
+// What root alignment adds to each channel of B (0 where it moves nothing), the joint it moves
+// and the offset by axis: the one alignment of Blend and PlainCut.
+struct RootAlignment {
+  int joint = -1;
+  Vec3 offset{0, 0, 0};
+  std::vector<double> column_offset;
+};
+
+RootAlignment AlignRoot(const Clip& a, const Clip& b, const BlendOptions& options) {
+  RootAlignment r;
+  r.column_offset.assign(a.motion.channels, 0.0);
+  if (!options.align_root) return r;
+  r.joint = AlignmentRoot(a, b);
+  if (r.joint < 0) return r;
+  const Joint& root = a.skeleton.joints[r.joint];
+  for (std::size_t k = 0; k < root.channels.size(); ++k) {
+    const ChannelType c = root.channels[k];
+    if (!IsPosition(c) || AxisOf(c) == options.up_axis) continue;
+    const int col = root.first_channel + static_cast<int>(k);
+    r.column_offset[col] = a.motion.at(options.cut_a, col) - b.motion.at(options.cut_b, col);
+    r.offset[AxisOf(c)] = r.column_offset[col];
+  }
+  return r;
+}
+
+// Row f of the plain cut (blend.h: PlainCut) into `out`: A's row before cut_a, then B's from
+// cut_b with the root alignment added.
+void PlainCutRow(const Motion& a, const Motion& b, const BlendOptions& options,
+                 const RootAlignment& align, int f, std::span<double> out) {
+  if (f < options.cut_a) {
+    std::copy_n(a.frame(f).begin(), out.size(), out.begin());
+    return;
+  }
+  const std::span<const double> row = b.frame(options.cut_b + f - options.cut_a);
+  for (std::size_t c = 0; c < out.size(); ++c) out[c] = row[c] + align.column_offset[c];
+}
+
 }  // namespace
 
 Status CheckBlendCompatible(const Clip& a, const Clip& b) {
@@ -226,8 +263,6 @@ Status BlendInto(const Clip& a, const Clip& b, const BlendOptions& options, Blen
   const int tail_frames = mb.frames - tail_first_b;
 
   r.quality = BlendQuality{};
-  r.root_joint = -1;
-  r.root_offset = {0, 0, 0};
   r.offsets = MeasureOffsetDifference(a, b, options.offset_tolerance);
   r.t0 = t0;
   r.t1 = t1;
@@ -247,20 +282,10 @@ Status BlendInto(const Clip& a, const Clip& b, const BlendOptions& options, Blen
 
   // What is added to each channel of B: the root alignment offset (before the formulas, so the
   // window blends towards the aligned B) and, for rotations, the whole turns of the unwrapping.
-  std::vector<double> b_offset(channels, 0.0);
-  if (options.align_root) {
-    r.root_joint = AlignmentRoot(a, b);
-    if (r.root_joint >= 0) {
-      const Joint& root = a.skeleton.joints[r.root_joint];
-      for (std::size_t k = 0; k < root.channels.size(); ++k) {
-        const ChannelType c = root.channels[k];
-        if (!IsPosition(c) || AxisOf(c) == options.up_axis) continue;
-        const int col = root.first_channel + static_cast<int>(k);
-        b_offset[col] = ma.at(t0, col) - mb.at(cut_b, col);
-        r.root_offset[AxisOf(c)] = b_offset[col];
-      }
-    }
-  }
+  const RootAlignment align = AlignRoot(a, b, options);
+  const std::vector<double>& b_offset = align.column_offset;
+  r.root_joint = align.joint;
+  r.root_offset = align.offset;
 
   std::vector<double> c1(na + 1), c2(nb + 1);
   std::vector<bool> rotation(channels, false);
@@ -326,14 +351,35 @@ Status BlendInto(const Clip& a, const Clip& b, const BlendOptions& options, Blen
   }
   const double dt = ma.frame_time;
   r.quality.blend_peak = PeakAngularAcceleration(r.clip, t1, t2);
+  std::vector<double> cut_row(channels);
   r.quality.cut_peak = PeakOverRows(a.skeleton, dt, frames, t1, t2, [&](int f) {
-    return f < t0 ? ma.frame(f) : mb.frame(cut_b + f - t0);
+    PlainCutRow(ma, mb, options, align, f, cut_row);
+    return std::span<const double>(cut_row);
   });
   if (options.measure_sources) {
     r.quality.source_a_peak = PeakAngularAcceleration(a, 0, ma.frames - 1);
     r.quality.source_b_peak = PeakAngularAcceleration(b, 0, mb.frames - 1);
   }
   return Status::Ok();
+}
+
+Result<Clip> PlainCut(const Clip& a, const Clip& b, const BlendOptions& options) {
+  MOTIONDB_RETURN_IF_ERROR(ValidateWindow(a, b, options));
+  MOTIONDB_RETURN_IF_ERROR(CheckBlendCompatible(a, b));
+  const RootAlignment align = AlignRoot(a, b, options);
+  Clip cut;
+  cut.skeleton = a.skeleton;
+  Motion& m = cut.motion;
+  m.frames = options.cut_a + b.motion.frames - options.cut_b;
+  m.channels = a.motion.channels;
+  m.frame_time = a.motion.frame_time;
+  m.values.resize(static_cast<std::size_t>(m.frames) * m.channels);
+  for (int f = 0; f < m.frames; ++f) PlainCutRow(a.motion, b.motion, options, align, f, m.frame(f));
+  // As for Blend: root alignment can move B's root outside the rule for numbers.
+  if (Status numbers = ValidateClipNumbers(cut, "the plain cut"); !numbers.ok()) {
+    return FailedPrecondition(numbers.message());
+  }
+  return cut;
 }
 
 }  // namespace motiondb

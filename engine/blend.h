@@ -5,7 +5,9 @@
 // t1..t2, then B[cut_b + after + 1 ..]: cut_a + (B.frames - cut_b) frames in all.
 // Rotation channels are unwrapped (C1 and C2 each continuous, C2 shifted by whole turns so P2 is
 // within 180 degrees of P1). With align_root, B's horizontal root translation is offset so that
-// B's root at cut_b stands where A's root stands at cut_a.
+// B's root at cut_b stands where A's root stands at cut_a: the offset goes to the moving root's
+// own position channels, which are in its parent's frame, so under a rotated parent the axes
+// moved are the parent's axes other than up_axis, not the world's.
 //
 // Per channel, with C1(f) = A[f], C2(f) = B[cut_b + f - t0], NA = before, NB = after:
 //   CP1 = C1(t1), P1 = C1(t0), P2 = C2(t0), CP2 = C2(t2)
@@ -58,7 +60,7 @@ struct BlendOptions {
 // defined (0 if none). Wrap-around and Euler-order artefacts do not show: only rotations count.
 struct BlendQuality {
   double blend_peak = 0;     // the output, f in [t1, t2]
-  double cut_peak = 0;       // a plain cut (A[0..cut_a-1] then B[cut_b..]), f in [t1, t2]
+  double cut_peak = 0;       // the plain cut (PlainCut, same options), f in [t1, t2]
   double source_a_peak = 0;  // the whole of A
   double source_b_peak = 0;  // the whole of B
 };
@@ -87,6 +89,18 @@ struct BlendResult {
 // (numeric_limits.h: e.g. root alignment moves B's root past |value| <= 1e9), naming the joint,
 // channel and frame. A result is always finite and reads back with ReadBvh.
 Result<BlendResult> Blend(const Clip& a, const Clip& b, const BlendOptions& options);
+
+// The plain cut Blend is measured against (BlendQuality::cut_peak): A[0..cut_a-1] then
+// B[cut_b..] with no blending, cut_a + (B.frames - cut_b) frames, A's skeleton and frame time.
+// B's frames get Blend's root alignment for the same options (the same root_joint and
+// root_offset added to the same channels) and nothing else: with no window there is no
+// unwrapping, so no whole turns are added. From t2 + 1 on it is Blend's output pose for pose:
+// position channels equal, rotation channels equal or whole turns apart.
+// Errors are Blend's for the same options (the window is checked too, though it shapes only
+// cut_peak: a request valid for one is valid for the other); when root alignment moves B outside
+// the rule for numbers the kFailedPrecondition message names "the plain cut", the joint, channel
+// and frame. A result is always finite and reads back with ReadBvh.
+Result<Clip> PlainCut(const Clip& a, const Clip& b, const BlendOptions& options);
 
 // As Blend, into `out`, reusing its motion array's memory: on long clips the first touch of a
 // fresh output array costs more than the blend itself. On an error found before blending (the

@@ -10,6 +10,7 @@
 
 #include "engine/bvh_reader.h"
 #include "engine/bvh_writer.h"
+#include "engine/kinematics.h"
 #include "engine/rotation.h"
 #include "tests/test_support.h"
 
@@ -370,16 +371,18 @@ TEST(BlendTest, InvalidParametersAreRefusedNamingTheParameterAndRange) {
       {"up axis", bad_up, "up_axis must be 0 (x), 1 (y) or 2 (z), got 3"},
       {"offset tolerance", bad_tolerance, "offset_tolerance"},
   };
+  // PlainCut validates the same options with the same messages.
   for (const Case& c : cases) {
-    auto r = Blend(a, b, c.o);
-    ASSERT_FALSE(r.ok()) << c.what;
-    EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument) << c.what;
-    EXPECT_NE(r.status().message().find(c.message), std::string::npos)
-        << c.what << ": " << r.status().message();
+    for (const Status& st : {Blend(a, b, c.o).status(), PlainCut(a, b, c.o).status()}) {
+      ASSERT_FALSE(st.ok()) << c.what;
+      EXPECT_EQ(st.code(), StatusCode::kInvalidArgument) << c.what;
+      EXPECT_NE(st.message().find(c.message), std::string::npos) << c.what << ": " << st.message();
+    }
   }
   // The edges of every range are accepted.
   for (const BlendOptions& o : {opt(1, 0, 1, 1), opt(39, 0, 39, 29), opt(39, 28, 1, 1)}) {
     EXPECT_TRUE(Blend(a, b, o).ok()) << o.cut_a << " " << o.cut_b;
+    EXPECT_TRUE(PlainCut(a, b, o).ok()) << o.cut_a << " " << o.cut_b;
   }
   const Clip one = MakeClip(s, 1, CurveB);
   auto r = Blend(a, one, opt(20, 0, 5, 1));
@@ -452,15 +455,16 @@ TEST(BlendTest, IncompatibleClipsAreRefusedNamingTheFirstDifference) {
     // Keep B's motion array consistent with its (possibly changed) layout.
     b.motion.channels = b.skeleton.channel_count;
     b.motion.values.resize(static_cast<std::size_t>(b.motion.frames) * b.motion.channels);
-    auto r = Blend(a, b, Options(20, 5, 5, 5, true));
-    if (std::string(c.message).empty()) {
-      EXPECT_TRUE(r.ok()) << c.what << ": " << r.status().ToString();
-      continue;
+    const BlendOptions o = Options(20, 5, 5, 5, true);
+    for (const Status& st : {Blend(a, b, o).status(), PlainCut(a, b, o).status()}) {
+      if (std::string(c.message).empty()) {
+        EXPECT_TRUE(st.ok()) << c.what << ": " << st.ToString();
+        continue;
+      }
+      ASSERT_FALSE(st.ok()) << c.what;
+      EXPECT_EQ(st.code(), StatusCode::kFailedPrecondition) << c.what;
+      EXPECT_NE(st.message().find(c.message), std::string::npos) << c.what << ": " << st.message();
     }
-    ASSERT_FALSE(r.ok()) << c.what;
-    EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition) << c.what;
-    EXPECT_NE(r.status().message().find(c.message), std::string::npos)
-        << c.what << ": " << r.status().message();
   }
 }
 
@@ -559,6 +563,109 @@ TEST(BlendTest, BlendIsSmootherThanAPlainCut) {
   ASSERT_TRUE(without.ok());
   EXPECT_EQ(without->quality.source_a_peak, 0);
   EXPECT_EQ(without->quality.blend_peak, with->quality.blend_peak);
+}
+
+// --- The plain cut ---------------------------------------------------------------------------
+
+// ThreeJointSkeleton's clips with Root tilted 30 degrees about x in every frame (its position
+// channels still constant zero, so Hips stays the moving root): Hips' position channels are in
+// the tilted frame, where "horizontal" x/z is not the world's x/z.
+double Tilted(double value, int ch) { return ch == 4 ? 30.0 : value; }
+
+TEST(PlainCutTest, IsAThenBWithBlendsRootAlignmentUnderARotatedParent) {
+  const Skeleton s = ThreeJointSkeleton();
+  const Clip a = MakeClip(s, 40, [](int f, int ch) { return Tilted(CurveA(f, ch), ch); });
+  // B's Hips starts elsewhere: +500 on x and z, +7 on y (the up axis, not aligned).
+  const Clip b = MakeClip(s, 36, [](int f, int ch) {
+    return Tilted(CurveB(f, ch) + (ch == 6 || ch == 8 ? 500 : 0) + (ch == 7 ? 7 : 0), ch);
+  });
+  const BlendOptions o = Options(20, 5, 6, 6, true);
+  auto blended = Blend(a, b, o);
+  ASSERT_TRUE(blended.ok()) << blended.status().ToString();
+  auto cut = PlainCut(a, b, o);
+  ASSERT_TRUE(cut.ok()) << cut.status().ToString();
+  const Motion& m = cut->motion;
+  ASSERT_EQ(m.frames, 20 + 36 - 5);
+  EXPECT_EQ(m.frames, blended->clip.motion.frames);
+  EXPECT_EQ(m.channels, s.channel_count);
+  EXPECT_EQ(m.frame_time, a.motion.frame_time);
+  ASSERT_EQ(blended->root_joint, 1);
+  const Vec3 offset = blended->root_offset;
+  EXPECT_NEAR(offset[0], a.motion.at(20, 6) - b.motion.at(5, 6), 1e-12);
+  EXPECT_EQ(offset[1], 0);
+  // A's frames, then B's moved by Blend's offset on Hips' x and z channels, nothing else.
+  for (int f = 0; f < m.frames; ++f) {
+    for (int ch = 0; ch < m.channels; ++ch) {
+      const double want = f < o.cut_a
+                              ? a.motion.at(f, ch)
+                              : b.motion.at(o.cut_b + f - o.cut_a, ch) + (ch == 6   ? offset[0]
+                                                                          : ch == 8 ? offset[2]
+                                                                                    : 0);
+      ASSERT_EQ(m.at(f, ch), want) << "frame " << f << " channel " << ch;
+    }
+  }
+  // Blend's output before t1 and after t2 is the plain cut: the blend only changes the window.
+  for (int f = 0; f < m.frames; ++f) {
+    if (f >= blended->t1 && f <= blended->t2) continue;
+    for (int ch = 0; ch < m.channels; ++ch) {
+      ASSERT_NEAR(blended->clip.motion.at(f, ch), m.at(f, ch), 1e-9) << f << " " << ch;
+    }
+  }
+  // cut_peak is measured on this clip.
+  EXPECT_DOUBLE_EQ(blended->quality.cut_peak,
+                   PeakAngularAcceleration(*cut, blended->t1, blended->t2));
+  // The case a world-space shift gets wrong: at t0 Hips' channels stand on A's, but the parent's
+  // tilt carries B's 7 units of local y into world z, so in the world B's root is not moved
+  // onto A's horizontally; shifting B's world positions by the root difference is another clip.
+  const WorldPose at_a = ComputeWorldPose(a, 20), at_cut = ComputeWorldPose(*cut, 20);
+  EXPECT_NEAR(m.at(20, 6), a.motion.at(20, 6), 1e-9);
+  EXPECT_NEAR(m.at(20, 8), a.motion.at(20, 8), 1e-9);
+  EXPECT_NEAR(at_cut.joint_positions[1][0], at_a.joint_positions[1][0], 1e-9);
+  EXPECT_GT(std::fabs(at_cut.joint_positions[1][2] - at_a.joint_positions[1][2]), 1);
+
+  // Written and read back: the same frames to the precision written.
+  auto reread = ReadBvh(WriteBvh(*cut));
+  ASSERT_TRUE(reread.ok()) << reread.status().ToString();
+  ASSERT_EQ(reread->motion.frames, m.frames);
+  for (std::size_t i = 0; i < m.values.size(); ++i) {
+    ASSERT_NEAR(reread->motion.values[i], m.values[i], 1e-4) << i;
+  }
+
+  // Alignment off: B's own values; Z up: y and x move, z does not, as in Blend.
+  BlendOptions off = o;
+  off.align_root = false;
+  auto unaligned = PlainCut(a, b, off);
+  ASSERT_TRUE(unaligned.ok());
+  EXPECT_EQ(unaligned->motion.at(30, 6), b.motion.at(15, 6));
+  BlendOptions z_up = o;
+  z_up.up_axis = 2;
+  auto bz = Blend(a, b, z_up);
+  auto cz = PlainCut(a, b, z_up);
+  ASSERT_TRUE(bz.ok() && cz.ok());
+  EXPECT_EQ(cz->motion.at(30, 7), b.motion.at(15, 7) + bz->root_offset[1]);
+  EXPECT_EQ(cz->motion.at(30, 8), b.motion.at(15, 8));
+}
+
+TEST(PlainCutTest, AddsNoWholeTurnsAndIsBlendsPoseAfterTheWindow) {
+  const Skeleton s = ThreeJointSkeleton();
+  const int spine_z = 12;
+  // A stands at 179, B at -179 (2 degrees apart): Blend moves B's tail by a whole turn.
+  const Clip a = MakeClip(s, 20, [&](int f, int ch) { return ch == spine_z ? 179.0 : 0.0; });
+  const Clip b = MakeClip(s, 20, [&](int f, int ch) { return ch == spine_z ? -179.0 : 0.0; });
+  const BlendOptions o = Options(10, 2, 5, 5, false);
+  auto blended = Blend(a, b, o);
+  auto cut = PlainCut(a, b, o);
+  ASSERT_TRUE(blended.ok() && cut.ok());
+  for (int f = blended->t2 + 1; f < cut->motion.frames; ++f) {
+    EXPECT_EQ(cut->motion.at(f, spine_z), -179) << f;
+    EXPECT_NEAR(blended->clip.motion.at(f, spine_z), 181, 1e-9) << f;
+    const WorldPose p = ComputeWorldPose(*cut, f), q = ComputeWorldPose(blended->clip, f);
+    for (std::size_t e = 0; e < p.end_site_positions.size(); ++e) {
+      for (int axis = 0; axis < 3; ++axis) {
+        EXPECT_NEAR(p.end_site_positions[e][axis], q.end_site_positions[e][axis], 1e-9);
+      }
+    }
+  }
 }
 
 // --- Hand-made BVH fixtures (tests/data/blend) ------------------------------------------------

@@ -244,6 +244,13 @@ TEST(NumericLimitsTest, BlendRefusesAResultOutsideTheRuleAndItsOutputReadsBack) 
   EXPECT_NE(refused.status().message().find("the blended clip: joint 'Hips' channel Xposition"),
             std::string::npos)
       << refused.status().message();
+  // The plain cut moves B by the same alignment and is refused alike.
+  auto cut_refused = PlainCut(a, b, o);
+  ASSERT_FALSE(cut_refused.ok());
+  EXPECT_EQ(cut_refused.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(cut_refused.status().message().find("the plain cut: joint 'Hips' channel Xposition"),
+            std::string::npos)
+      << cut_refused.status().message();
 
   o.align_root = false;  // the same clips unaligned stay inside the rule
   auto ok = Blend(a, b, o);
@@ -251,6 +258,11 @@ TEST(NumericLimitsTest, BlendRefusesAResultOutsideTheRuleAndItsOutputReadsBack) 
   auto reread = ReadBvh(WriteBvh(ok->clip));
   ASSERT_TRUE(reread.ok()) << reread.status().ToString();
   for (double v : reread->motion.values) EXPECT_TRUE(IsAcceptedValue(v));
+  auto cut = PlainCut(a, b, o);
+  ASSERT_TRUE(cut.ok()) << cut.status().ToString();
+  auto cut_reread = ReadBvh(WriteBvh(*cut));
+  ASSERT_TRUE(cut_reread.ok()) << cut_reread.status().ToString();
+  for (double v : cut_reread->motion.values) EXPECT_TRUE(IsAcceptedValue(v));
 }
 
 }  // namespace
