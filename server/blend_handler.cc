@@ -1,5 +1,7 @@
-// Blend: server-side discrete Hermite blending (METHOD 5), optionally stored with provenance.
+// Blend: server-side discrete Hermite blending (METHOD 5), or the plain cut it is measured
+// against, optionally stored with provenance.
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "engine/auto_cut.h"
 #include "engine/blend.h"
@@ -83,16 +85,24 @@ grpc::Status MotionDbService::Blend(Ctx* ctx, const v1::BlendRequest* request,
     }
     blended->quality.source_a_peak = (*a)->peak;
     blended->quality.source_b_peak = (*b)->peak;
+    // With plain_cut the output is the plain cut; the window and quality stay the blend's.
+    std::optional<Clip> plain;
+    if (request->plain_cut()) {
+      auto cut = PlainCut((*a)->clip, (*b)->clip, options);
+      if (!cut.ok()) return ToGrpcStatus(cut.status());
+      plain = std::move(cut).value();
+    }
+    const Clip& output = plain ? *plain : blended->clip;
     // The BVH text is written only when someone reads it: writing 10,000 frames costs far more
     // than blending them.
     const bool need_bvh = request->store() || !request->omit_bvh();
-    std::string bvh = need_bvh ? WriteBvh(blended->clip) : std::string();
+    std::string bvh = need_bvh ? WriteBvh(output) : std::string();
 
     response->set_t1(blended->t1);
     response->set_t0(blended->t0);
     response->set_t2(blended->t2);
-    response->set_frames(blended->clip.motion.frames);
-    response->set_frame_time(blended->clip.motion.frame_time);
+    response->set_frames(output.motion.frames);
+    response->set_frame_time(output.motion.frame_time);
     ToProto(blended->quality, response->mutable_quality());
     response->set_max_offset_difference(blended->offsets.largest);
     if (blended->offsets.largest > 0) {
@@ -115,7 +125,7 @@ grpc::Status MotionDbService::Blend(Ctx* ctx, const v1::BlendRequest* request,
       // Store what a download will return: the written BVH, parsed back, so the stored motion
       // equals the stored text to the precision written.
       auto reread = ReadBvh(bvh, ReaderLimits());
-      if (!reread.ok()) return ToGrpcStatus(reread.status(), "re-reading the blended clip");
+      if (!reread.ok()) return ToGrpcStatus(reread.status(), "re-reading the result");
       clip.clip = std::move(reread).value();
       auto sig = motiondb::Analyze(clip.clip, AnalysisOptions{});
       if (!sig.ok()) return ToGrpcStatus(sig.status());
@@ -127,7 +137,8 @@ grpc::Status MotionDbService::Blend(Ctx* ctx, const v1::BlendRequest* request,
         }
       } else {
         // A made-up name is made unique: a second blend of the same parents gets " (2)".
-        const std::string base = "blend(" + ref_a->name + "," + ref_b->name + ")";
+        const std::string base =
+            std::string(plain ? "cut(" : "blend(") + ref_a->name + "," + ref_b->name + ")";
         auto mine = repo_.FindClipsByName(base, 1);
         const bool same = mine.ok() && !mine->empty() && mine->front().id == ContentId(bvh);
         auto name = same ? Result<std::string>(base) : FreeName(repo_, base);
@@ -145,10 +156,16 @@ grpc::Status MotionDbService::Blend(Ctx* ctx, const v1::BlendRequest* request,
       for (const auto& [k, v] : request->tags()) clip.tags[k] = v;
       Provenance p;
       p.parent_ids = {ref_a->id, ref_b->id};
-      nlohmann::json params{{"operation", "blend"},      {"cut_a", options.cut_a},
-                            {"cut_b", options.cut_b},    {"before", options.before},
-                            {"after", options.after},    {"align_root", options.align_root},
+      nlohmann::json params{{"operation", plain ? "plain_cut" : "blend"},
+                            {"cut_a", options.cut_a},
+                            {"cut_b", options.cut_b},
+                            {"align_root", options.align_root},
                             {"up_axis", options.up_axis}};
+      // The window shapes a blend, not a plain cut (the same plain cut is one clip).
+      if (!plain) {
+        params["before"] = options.before;
+        params["after"] = options.after;
+      }
       if (request->auto_cut()) params["auto_cut"] = true;
       p.parameters_json = params.dump();
       clip.provenance = std::move(p);
@@ -163,7 +180,8 @@ grpc::Status MotionDbService::Blend(Ctx* ctx, const v1::BlendRequest* request,
         static_cast<std::int64_t>(bvh.size()) > limits_.max_message_bytes - kMessageOverheadBytes;
     if (too_large && !request->store()) {
       return GrpcError(grpc::StatusCode::RESOURCE_EXHAUSTED,
-                       "blended clip (" + std::to_string(bvh.size()) +
+                       std::string(plain ? "plain cut (" : "blended clip (") +
+                           std::to_string(bvh.size()) +
                            " bytes) exceeds the message cap; ask for store and DownloadClip it");
     }
     if (request->omit_bvh() || too_large) {

@@ -11,6 +11,9 @@
 #include <regex>
 #include <sstream>
 
+#include "engine/blend.h"
+#include "engine/bvh_reader.h"
+#include "engine/bvh_writer.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "server/server.h"
 #include "server/service_impl.h"
@@ -738,6 +741,77 @@ TEST_F(ServiceTest, BlendReturnsStoresAndRecordsProvenance) {
   EXPECT_EQ(stored.clip().provenance().operation(), "blend");
   EXPECT_EQ(stored.clip().provenance().parameters().at("cut_a"), "6");
   EXPECT_EQ(stored.clip().size_bytes(), static_cast<std::int64_t>(resp.bvh().size()));
+}
+
+TEST_F(ServiceTest, BlendPlainCutReturnsAndStoresTheEnginesPlainCut) {
+  const std::string a = MustUpload("chain_walk.bvh");
+  const std::string b = MustUpload("chain_sway.bvh");
+  auto request = [&](bool plain_cut) {
+    v1::BlendRequest req;
+    req.set_clip_a_id(a);
+    req.set_clip_b_id(b);
+    req.set_cut_a(6);
+    req.set_cut_b(4);
+    req.set_before(2);
+    req.set_after(3);
+    req.set_plain_cut(plain_cut);
+    return req;
+  };
+  grpc::ClientContext blend_ctx, cut_ctx;
+  v1::BlendResponse blended, cut;
+  ASSERT_TRUE(stub_->Blend(&blend_ctx, request(false), &blended).ok());
+  grpc::Status st = stub_->Blend(&cut_ctx, request(true), &cut);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  // The engine's plain cut of the same clips and options, written as the server writes it.
+  auto clip_a = ReadBvh(Fixture("chain_walk.bvh"));
+  auto clip_b = ReadBvh(Fixture("chain_sway.bvh"));
+  ASSERT_TRUE(clip_a.ok() && clip_b.ok());
+  BlendOptions options;
+  options.cut_a = 6;
+  options.cut_b = 4;
+  options.before = 2;
+  options.after = 3;
+  auto engine_cut = PlainCut(*clip_a, *clip_b, options);
+  ASSERT_TRUE(engine_cut.ok()) << engine_cut.status().ToString();
+  EXPECT_EQ(cut.bvh(), WriteBvh(*engine_cut));
+  EXPECT_NE(cut.bvh(), blended.bvh());
+  EXPECT_EQ(cut.frames(), 6 + (12 - 4));
+  // Everything but the clip is the blend's report.
+  EXPECT_EQ(cut.frames(), blended.frames());
+  EXPECT_EQ(cut.t1(), blended.t1());
+  EXPECT_EQ(cut.t2(), blended.t2());
+  EXPECT_EQ(cut.quality().cut_peak(), blended.quality().cut_peak());
+  EXPECT_EQ(cut.quality().blend_peak(), blended.quality().blend_peak());
+
+  // Checked as a blend is: a window that does not fit is refused with plain_cut too.
+  v1::BlendRequest too_wide = request(true);
+  too_wide.set_before(7);
+  grpc::ClientContext wide_ctx;
+  v1::BlendResponse refused;
+  st = stub_->Blend(&wide_ctx, too_wide, &refused);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find("before"), std::string::npos) << st.error_message();
+
+  // Stored: the plain cut, named cut(A,B), provenance "plain_cut" without a window.
+  v1::BlendRequest store = request(true);
+  store.set_store(true);
+  grpc::ClientContext store_ctx;
+  v1::BlendResponse stored;
+  st = stub_->Blend(&store_ctx, store, &stored);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(stored.bvh(), cut.bvh());
+  ASSERT_TRUE(stored.created());
+  grpc::ClientContext get_ctx;
+  v1::GetClipRequest g;
+  g.set_id(stored.stored_clip_id());
+  v1::GetClipResponse info;
+  ASSERT_TRUE(stub_->GetClip(&get_ctx, g, &info).ok());
+  EXPECT_EQ(info.clip().name(), "cut(chain_walk.bvh,chain_sway.bvh)");
+  EXPECT_EQ(info.clip().frames(), cut.frames());
+  EXPECT_EQ(info.clip().provenance().operation(), "plain_cut");
+  EXPECT_EQ(info.clip().provenance().parameters().at("cut_b"), "4");
+  EXPECT_EQ(info.clip().provenance().parameters().count("before"), 0u);
+  EXPECT_EQ(ClipCount(), 3);
 }
 
 TEST_F(ServiceTest, BlendValidityMatrix) {

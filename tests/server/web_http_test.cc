@@ -2,6 +2,7 @@
 // process: a real Daemon with web_listen on loopback, called over gRPC and over HTTP.
 #include "server/web_http.h"
 
+#include <google/protobuf/util/json_util.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 #include <httplib.h>
@@ -311,6 +312,34 @@ TEST_F(WebHttpTest, JsonCallsAreTheGrpcMethods) {
   EXPECT_EQ(down->status, 200);
   EXPECT_EQ(down->body, sway);
   EXPECT_NE(down->get_header_value("Content-Disposition").find("sway.bvh"), std::string::npos);
+
+  // Blend with plain_cut (the blend page's plain cut): the JSON field reaches the handler.
+  const std::string sway_id = stored["id"].get<std::string>();
+  v1::BlendRequest blend;
+  blend.set_clip_a_id(id);
+  blend.set_clip_b_id(sway_id);
+  blend.set_cut_a(6);
+  blend.set_cut_b(4);
+  blend.set_before(2);
+  blend.set_after(3);
+  blend.set_plain_cut(true);
+  std::string blend_json;
+  ASSERT_TRUE(google::protobuf::util::MessageToJsonString(blend, &blend_json).ok());
+  auto over_http = http_->Post("/api/v1/Blend", blend_json, "application/json");
+  ASSERT_TRUE(over_http);
+  ASSERT_EQ(over_http->status, 200) << over_http->body;
+  grpc::ClientContext blend_ctx;
+  v1::BlendResponse direct_cut;
+  ASSERT_TRUE(stub_->Blend(&blend_ctx, blend, &direct_cut).ok());
+  std::string direct_json;
+  ASSERT_TRUE(google::protobuf::util::MessageToJsonString(direct_cut, &direct_json).ok());
+  EXPECT_EQ(nlohmann::json::parse(over_http->body)["bvh"],
+            nlohmann::json::parse(direct_json)["bvh"]);
+  blend.set_plain_cut(false);
+  grpc::ClientContext blended_ctx;
+  v1::BlendResponse direct_blend;
+  ASSERT_TRUE(stub_->Blend(&blended_ctx, blend, &direct_blend).ok());
+  EXPECT_NE(direct_blend.bvh(), direct_cut.bvh()) << "the JSON call asked for the plain cut";
 }
 
 // A tokens file with one read token (`secret`) in dir.
