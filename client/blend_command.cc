@@ -1,12 +1,15 @@
 // motiondb blend: splice clip B onto clip A with the discrete Hermite blend (docs/method.md §5).
 //
 //   motiondb blend --local A.bvh B.bvh --cut-a F --cut-b F [--before N] [--after N]
-//                  [--no-align] -o OUT.bvh [--json]
+//                  [--no-align] [--plain-cut] -o OUT.bvh [--json]
 //
 // --local reads A and B from files and blends here; without it A and B name stored clips and
-// the server blends (the remote path). --json prints {a, b, cut_a, cut_b, before, after, align,
-// frames, frame_time, t1, t0, t2, quality: {blend_peak, cut_peak, source_a_peak, source_b_peak},
-// output}; quality figures are peak joint angular accelerations in deg/s^2 (engine/blend.h).
+// the server blends (the remote path). --plain-cut writes (or stores) the plain cut the blend is
+// measured against instead of the blend: A up to --cut-a, then B from --cut-b, B moved by the
+// same root alignment (engine/blend.h, PlainCut); the report is the blend's. --json prints {a, b,
+// cut_a, cut_b, before, after, align, plain_cut, frames, frame_time, t1, t0, t2, quality:
+// {blend_peak, cut_peak, source_a_peak, source_b_peak}, output}; quality figures are peak joint
+// angular accelerations in deg/s^2 (engine/blend.h).
 // Exit codes: 0 success, 1 the output could not be written, 2 bad input
 // ("error: FILE:LINE:COL: message" or "error: message" on stderr).
 #include <cstdio>
@@ -34,8 +37,9 @@ struct BlendArgs {
   int before = BlendOptions{}.before;
   int after = BlendOptions{}.after;
   bool no_align = false;
-  std::string output;  // -o
-  std::string store;   // --store NAME (remote only): keep the result on the server
+  bool plain_cut = false;  // --plain-cut: the output is the plain cut, not the blend
+  std::string output;      // -o
+  std::string store;       // --store NAME (remote only): keep the result on the server
   bool store_given = false;
   bool no_parent_tags = false;
   bool auto_cut = false;
@@ -104,8 +108,14 @@ int RunLocalBlend(const BlendArgs& args, const GlobalOptions& global) {
   auto blended = Blend(*a, *b, options);
   if (!blended.ok()) return Fail(blended.status().message());
   const BlendResult& r = *blended;
+  std::optional<Clip> plain;
+  if (args.plain_cut) {
+    auto cut = PlainCut(*a, *b, options);
+    if (!cut.ok()) return Fail(cut.status().message());
+    plain = std::move(cut).value();
+  }
 
-  if (Status st = WriteBvhFile(r.clip, args.output); !st.ok()) {
+  if (Status st = WriteBvhFile(plain ? *plain : r.clip, args.output); !st.ok()) {
     std::fprintf(stderr, "error: %s\n", st.message().c_str());
     return 1;
   }
@@ -117,6 +127,7 @@ int RunLocalBlend(const BlendArgs& args, const GlobalOptions& global) {
   report.before = options.before;
   report.after = options.after;
   report.align = options.align_root;
+  report.plain_cut = args.plain_cut;
   report.frames = r.clip.motion.frames;
   report.frame_time = r.clip.motion.frame_time;
   report.t1 = r.t1;
@@ -146,6 +157,7 @@ int RunRemote(const BlendArgs& args, const GlobalOptions& global) {
   remote.before = args.before;
   remote.after = args.after;
   remote.align = !args.no_align;
+  remote.plain_cut = args.plain_cut;
   remote.auto_cut = args.auto_cut;
   remote.cut_a_range = args.cut_a_range;
   remote.cut_b_range = args.cut_b_range;
@@ -203,6 +215,9 @@ void RegisterBlendCommand(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_flag("--no-align", args->no_align,
                 "Do not move B's horizontal root translation onto A's at the cut");
+  cmd->add_flag("--plain-cut", args->plain_cut,
+                "Write (or --store) the plain cut instead of the blend: A up to --cut-a, then B "
+                "from --cut-b, not blended, with the same root alignment");
   cmd->add_option("-o,--output", args->output, "Where to write the blended BVH");
   auto* store = cmd->add_option("--store", args->store,
                                 "Remote only: store the result on the server as NAME (unique; "

@@ -25,6 +25,7 @@ void PrintBlendReport(const BlendReport& r, const GlobalOptions& global) {
                               {"before", r.before},
                               {"after", r.after},
                               {"align", r.align},
+                              {"plain_cut", r.plain_cut},
                               {"frames", r.frames},
                               {"frame_time", r.frame_time},
                               {"t1", r.t1},
@@ -53,10 +54,18 @@ void PrintBlendReport(const BlendReport& r, const GlobalOptions& global) {
         "units; %lld frame pairs compared)\n",
         FormatDouble(r.auto_cut->cost, 3).c_str(), r.auto_cut->pairs_compared);
   }
-  std::printf(
-      "output: %d frames at %s s per frame (A frames 0..%d, blend %d..%d, then B from "
-      "frame %d)\n",
-      r.frames, FormatDouble(r.frame_time, 6).c_str(), r.t1 - 1, r.t1, r.t2, r.cut_b + r.after + 1);
+  if (r.plain_cut) {
+    std::printf(
+        "output: the plain cut, %d frames at %s s per frame (A frames 0..%d, then B from frame "
+        "%d, not blended)\n",
+        r.frames, FormatDouble(r.frame_time, 6).c_str(), r.t0 - 1, r.cut_b);
+  } else {
+    std::printf(
+        "output: %d frames at %s s per frame (A frames 0..%d, blend %d..%d, then B from "
+        "frame %d)\n",
+        r.frames, FormatDouble(r.frame_time, 6).c_str(), r.t1 - 1, r.t1, r.t2,
+        r.cut_b + r.after + 1);
+  }
   std::printf("peak angular acceleration, deg/s^2: blend %s, plain cut %s, A %s, B %s\n",
               FormatDouble(r.blend_peak, 1).c_str(), FormatDouble(r.cut_peak, 1).c_str(),
               FormatDouble(r.source_a_peak, 1).c_str(), FormatDouble(r.source_b_peak, 1).c_str());
@@ -84,6 +93,7 @@ int RunRemoteBlend(const RemoteBlendArgs& args, const GlobalOptions& global) {
   req.set_before(args.before);
   req.set_after(args.after);
   req.set_no_align(!args.align);
+  req.set_plain_cut(args.plain_cut);
   req.set_auto_cut(args.auto_cut);
   if (args.cut_a_range.set) {
     req.mutable_cut_a_range()->set_first(args.cut_a_range.first);
@@ -128,6 +138,7 @@ int RunRemoteBlend(const RemoteBlendArgs& args, const GlobalOptions& global) {
   r.before = args.before;
   r.after = args.after;
   r.align = args.align;
+  r.plain_cut = args.plain_cut;
   r.frames = resp.frames();
   r.frame_time = resp.frame_time();
   r.t1 = resp.t1();

@@ -24,6 +24,7 @@ struct RemoteBlendArgs {
   int before = 10;
   int after = 10;
   bool align = true;
+  bool plain_cut = false;  // --plain-cut: the output (and a stored clip) is the plain cut
   bool auto_cut = false;
   CutRangeArg cut_a_range, cut_b_range;
   std::string output;      // -o: where to write the BVH; empty = do not write
@@ -38,6 +39,7 @@ struct BlendReport {
   std::string a_id, b_id;  // full ids (remote), "" for files
   int cut_a = 0, cut_b = 0, before = 0, after = 0;
   bool align = true;
+  bool plain_cut = false;  // the output is the plain cut, the figures the blend's
   int frames = 0;
   double frame_time = 0;
   int t1 = 0, t0 = 0, t2 = 0;
@@ -55,9 +57,10 @@ struct BlendReport {
   bool created = false;
 };
 
-// --json: {a, b, a_id, b_id, cut_a, cut_b, before, after, align, frames, frame_time, t1, t0, t2,
-// quality: {blend_peak, cut_peak, source_a_peak, source_b_peak}, max_offset_difference,
-// max_offset_joint, auto_cut: {cut_a, cut_b, cost, pairs_compared} | null, output, stored_id}.
+// --json: {a, b, a_id, b_id, cut_a, cut_b, before, after, align, plain_cut, frames, frame_time,
+// t1, t0, t2, quality: {blend_peak, cut_peak, source_a_peak, source_b_peak},
+// max_offset_difference, max_offset_joint, auto_cut: {cut_a, cut_b, cost, pairs_compared} | null,
+// output, stored_id}.
 // Human: the same figures, one per line.
 void PrintBlendReport(const BlendReport& r, const GlobalOptions& global);
 

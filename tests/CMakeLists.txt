@@ -105,6 +105,7 @@ motiondb_test_suite(integration_tests integration SOURCES
   integration/bad_request_test.cc
   integration/bad_upload_test.cc
   integration/batch_upload_test.cc
+  integration/blend_command_test.cc
   integration/clip_handle_test.cc
   integration/corpus_service_test.cc
   integration/crash_restart_test.cc

@@ -238,6 +238,33 @@ class ClientTest(unittest.TestCase):
         self.assertIn(tagged.stored_clip_id[:12], cm.exception.message)
         self.db.delete(tagged.stored_clip_id)
 
+    def test_blend_plain_cut(self):
+        a, b = self.ids["chain_walk.bvh"], self.ids["chain_sway.bvh"]
+        blended = self.db.blend(a, b, cut_a=6, cut_b=4, before=2, after=3)
+        cut = self.db.blend(a, b, cut_a=6, cut_b=4, before=2, after=3, plain_cut=True)
+        self.assertNotEqual(bytes(cut), bytes(blended))
+        self.assertEqual((cut.frames, cut.t2, cut.quality), (6 + 12 - 4, 9, blended.quality))
+
+        def rows(text):
+            motion = text.split(b"Frame Time:")[1].splitlines()[1:]
+            return [[float(v) for v in line.split()] for line in motion if line.strip()]
+        got, walk, sway = rows(cut), rows(read(fixture("chain_walk.bvh"))), rows(
+            read(fixture("chain_sway.bvh")))
+        # A's rows, then B's from cut_b with Hips' x and z moved onto A's at the cut.
+        dx, dz = walk[6][0] - sway[4][0], walk[6][2] - sway[4][2]
+        want = walk[:6] + [[r[0] + dx, r[1], r[2] + dz] + r[3:] for r in sway[4:]]
+        self.assertEqual(len(got), len(want))
+        for g, w in zip(got, want):
+            for x, y in zip(g, w):
+                self.assertAlmostEqual(x, y, places=4)
+        stored = self.db.blend(a, b, cut_a=6, cut_b=4, before=2, after=3, plain_cut=True,
+                               store=True, omit_bvh=True)
+        info = self.db.get(stored.stored_clip_id)
+        self.assertEqual((info.name, info.provenance.operation),
+                         ("cut(chain_walk.bvh,chain_sway.bvh)", "plain_cut"))
+        self.assertEqual(self.db.download(info), bytes(cut))
+        self.db.delete(info)
+
     def test_blend_auto_cut(self):
         a, b = self.ids["chain_walk.bvh"], self.ids["chain_sway.bvh"]
         out = self.db.blend(a, b, before=2, after=2, auto_cut=True, cut_a_range=(3, 9),

@@ -484,7 +484,8 @@ class Client:
 
     def blend(self, a, b, cut_a=None, cut_b=None, before=10, after=10, align=True, store=False,
               store_name="", tags=None, omit_bvh=False, auto_cut=False, cut_a_range=None,
-              cut_b_range=None, auto_cut_window=0, parent_tags=True, timeout=None):
+              cut_b_range=None, auto_cut_window=0, parent_tags=True, plain_cut=False,
+              timeout=None):
         """Splices stored clip b onto stored clip a (docs/method.md section 5) and returns the BVH
         bytes as a BlendResult (a bytes object with quality, t1, t0, t2, frames, frame_time,
         stored_clip_id, created).
@@ -498,7 +499,10 @@ class Client:
         download(result.stored_clip_id)). auto_cut: let the server choose cut_a and cut_b (the
         frames whose poses and velocities differ least in the body's own frame), within
         cut_a_range / cut_b_range ((first, last) frames, inclusive) when given;
-        auto_cut_window: frames each side of a pair compared (0 = the server's 2).
+        auto_cut_window: frames each side of a pair compared (0 = the server's 2). plain_cut:
+        the bytes (and a stored clip, named "cut(A,B)" by default) are the plain cut the blend
+        is measured against: A up to cut_a, then B from cut_b, not blended, with the same root
+        alignment; the other figures are the blend's.
         """
         if auto_cut:
             if cut_a is not None or cut_b is not None:
@@ -513,7 +517,7 @@ class Client:
             clip_a_id=_clip_id(a, "a"), clip_b_id=_clip_id(b, "b"), cut_a=cut_a or 0,
             cut_b=cut_b or 0, before=before, after=after, no_align=not align, store=store,
             store_name=store_name, tags=dict(tags or {}), omit_bvh=omit_bvh, auto_cut=auto_cut,
-            auto_cut_window=auto_cut_window, no_parent_tags=not parent_tags)
+            auto_cut_window=auto_cut_window, no_parent_tags=not parent_tags, plain_cut=plain_cut)
         for field, rng in (("cut_a_range", cut_a_range), ("cut_b_range", cut_b_range)):
             if rng is None:
                 continue
