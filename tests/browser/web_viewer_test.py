@@ -6,6 +6,7 @@ in <build>/browser-screenshots.
 
 Fails (does not skip) when chromium, chromedriver or selenium is missing: the viewer's tests
 are part of the default suite. Skips (77) only when the corpus is absent."""
+import base64
 import json
 import math
 import os
@@ -72,6 +73,42 @@ def write_long_clip(path, joints=60, frames=10000, frame_time=1 / 60):
         lines.append(" ".join("%.3f" % v for v in row))
     with open(path, "w") as f:
         f.write("\n".join(lines) + "\n")
+
+
+def write_tilted_clip(path, other, frames=60, frame_time=1 / 30):
+    """A root tilted 30 degrees about x with the moving Hips under it; other=True: another take
+    whose Hips stands elsewhere (x and z +500, y +20 in the tilted frame)."""
+    lines = ["HIERARCHY", "ROOT Base", "{", "  OFFSET 0 0 0",
+             "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation",
+             "  JOINT Hips", "  {", "    OFFSET 0 0 0",
+             "    CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation",
+             "    JOINT Spine", "    {", "      OFFSET 0 10 0",
+             "      CHANNELS 3 Zrotation Xrotation Yrotation",
+             "      End Site", "      {", "        OFFSET 0 8 0", "      }", "    }", "  }", "}",
+             "MOTION", "Frames: %d" % frames, "Frame Time: %.7f" % frame_time]
+    for f in range(frames):
+        x, y, z = 2.0 * f, 90 + 3 * math.sin(0.3 * f), 1.5 * f
+        if other:
+            x, y, z = x + 500, y + 20, z + 500
+        row = [0, 0, 0, 0, 30, 0, x, y, z, 5 * math.sin(0.2 * f), 0, 10 * math.sin(0.1 * f),
+               20 * math.sin(0.25 * f + (2 if other else 0)), 5, 0]
+        lines.append(" ".join("%.4f" % v for v in row))
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+def get_poses(base, token, request):
+    """GetPoses over the web address, as the page calls it: (meta, float32 positions)."""
+    import array
+    import urllib.request
+    req = urllib.request.Request(base + "api/v1/GetPoses", data=json.dumps(request).encode(),
+                                 headers={"Content-Type": "application/json",
+                                          "Authorization": "Bearer " + token})
+    body = urllib.request.urlopen(req, timeout=60).read()
+    n = int.from_bytes(body[:4], "little")
+    positions = array.array("f")
+    positions.frombytes(body[4 + n:])
+    return json.loads(body[4:4 + n]), list(positions)
 
 
 class Cli:
@@ -337,6 +374,39 @@ def main():
         check(shown == [r["id"] for r in expect], "the similar page shows FindSimilar's %d ids in order" % len(expect))
         time.sleep(1.5)
         driver.save_screenshot(os.path.join(shots, "similar.png"))
+
+        # --- The plain cut shown is the engine's (the plain-cut BVH, posed by GetPoses), on a rig
+        # whose moving root has a tilted parent: there moving B's world positions by the roots'
+        # difference, as the page once did, is another clip.
+        tilted = []
+        for name, other in (("tilted_a.bvh", False), ("tilted_b.bvh", True)):
+            path = os.path.join(work, name)
+            write_tilted_clip(path, other)
+            tilted.append(json.loads(cli.run("upload", path).splitlines()[0])["id"])
+        go("/blend?a=%s&b=%s" % (tilted[0], tilted[1]))
+        wait.until(lambda dr: dr.find_elements(By.ID, "cut-b"))
+        cut_a = int(driver.find_element(By.ID, "cut-a").get_attribute("value"))
+        cut_b = int(driver.find_element(By.ID, "cut-b").get_attribute("value"))
+        driver.find_element(By.ID, "blend-preview").click()
+        wait.until(lambda dr: dr.find_elements(By.CSS_SELECTOR, "#blend-curve svg path.series.blend"))
+        probe = cut_a + 5
+        shown = driver.execute_script("""
+            const v = window.__mdb.views[0], P = v.meta.points, f = arguments[0];
+            return {frames: v.frames(), pose: Array.from(v.poses.positions.subarray(f * P * 3, (f + 1) * P * 3))};""",
+            probe)
+        cut_bvh = os.path.join(work, "tilted_cut.bvh")
+        cli.run("blend", tilted[0], tilted[1], "--cut-a", str(cut_a), "--cut-b", str(cut_b),
+                "--plain-cut", "-o", cut_bvh)
+        with open(cut_bvh, "rb") as f:
+            cut_b64 = base64.b64encode(f.read()).decode()
+        _, engine_pose = get_poses(base, tokens["read"],
+                                   {"bvh": cut_b64, "first_frame": probe, "frame_count": 1})
+        worst = max((abs(a - b) for a, b in zip(shown["pose"], engine_pose)), default=math.inf)
+        check(shown["frames"] == cut_a + 60 - cut_b and len(shown["pose"]) == len(engine_pose)
+              and worst < 1e-6,
+              "the blend page's plain cut is the engine's: %d frames (cut_a %d + 60 - cut_b %d), "
+              "frame %d within %.1g of GetPoses of the plain-cut BVH"
+              % (shown["frames"], cut_a, cut_b, probe, worst))
 
         # --- A blend is previewed, stored and listed.
         walks = [c for c in listed if c["name"].startswith("dataset-1_walk")][:2]

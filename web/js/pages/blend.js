@@ -1,6 +1,6 @@
 // Blend: pick A and B, set the cuts with scrubbers and the window sizes, watch the plain cut
-// and the blend side by side, read the quality figures and one blended channel curve (the
-// paper's Fig. 4/7), and store the result.
+// and the blend side by side (both the engine's: Blend, and Blend with plain_cut), read the
+// quality figures and one blended channel curve (the paper's Fig. 4/7), and store the result.
 import * as api from '../api.js';
 import { SkeletonView, Player } from '../skeleton_view.js';
 import { lineChart } from '../charts.js';
@@ -19,28 +19,6 @@ async function channelNames(id, count) {
     calls.push(api.poses({ clip_id: id, frame_count: 1, channels: cols }).then((p) => p.meta.channel_names));
   }
   return (await Promise.all(calls)).flat();
-}
-
-function rootAt(p, f) {
-  const j = p.meta.root_joint >= 0 ? p.meta.root_joint : 0, o = (f * p.meta.points + j) * 3;
-  return [p.positions[o], p.positions[o + 1], p.positions[o + 2]];
-}
-
-// A[0..cut_a-1] then B[cut_b..], B moved horizontally so its root at cut_b stands where A's
-// stands at cut_a (the blend's root alignment): the engine's poses, joined without blending.
-function plainCut(a, b, cutA, cutB, align) {
-  const P = a.meta.points, n = cutA + (b.meta.frame_count - cutB);
-  const out = new Float32Array(n * P * 3);
-  out.set(a.positions.subarray(0, cutA * P * 3), 0);
-  const ra = rootAt(a, cutA), rb = rootAt(b, cutB);
-  const dx = align ? ra[0] - rb[0] : 0, dz = align ? ra[2] - rb[2] : 0;
-  const src = b.positions.subarray(cutB * P * 3);
-  for (let i = 0; i < src.length; i += 3) {
-    out[cutA * P * 3 + i] = src[i] + dx;
-    out[cutA * P * 3 + i + 1] = src[i + 1];
-    out[cutA * P * 3 + i + 2] = src[i + 2] + dz;
-  }
-  return { meta: { ...a.meta, frame_count: n, total_frames: n, first_frame: 0 }, positions: out };
 }
 
 export async function blendPage(main, _args, params) {
@@ -100,15 +78,17 @@ export async function blendPage(main, _args, params) {
     };
     status.className = 'muted';
     status.textContent = 'blending…';
-    let res;
-    try { res = await api.call('Blend', req); } catch (e) {
+    // The plain cut is the engine's too: the same request with plain_cut.
+    let res, plain;
+    try {
+      [res, plain] = await Promise.all([api.call('Blend', req), api.call('Blend', { ...req, plain_cut: true })]);
+    } catch (e) {
       status.className = 'err';
       status.textContent = e.code_name + ': ' + e.message;
       return;
     }
     state.request = req;
-    const blended = await api.poses({ bvh: res.bvh });
-    const cut = plainCut(state.a.poses, state.b.poses, req.cut_a, req.cut_b, align.checked);
+    const [blended, cut] = await Promise.all([api.poses({ bvh: res.bvh }), api.poses({ bvh: plain.bvh })]);
     for (const v of state.views) v.dispose();
     if (state.player) state.player.stop();
     const q = res.quality;
@@ -144,7 +124,7 @@ export async function blendPage(main, _args, params) {
     const names = await channelNames(state.a.clip.id, state.a.clip.channels);
     const rotations = names.map((n, i) => [n, i]).filter(([n]) => /rotation$/.test(n));
     channelSelect.replaceChildren(...rotations.map(([n, i]) => h('option', { value: i }, n)));
-    const draw = () => curve(+channelSelect.value, names[+channelSelect.value], res, req, res.bvh, curveBox);
+    const draw = () => curve(+channelSelect.value, names[+channelSelect.value], res, req, plain.bvh, curveBox);
     channelSelect.addEventListener('change', draw);
     // Default: the rotation channel that changes most across the cut.
     const pick = await biggestStep(rotations.map(([, i]) => i), req);
@@ -166,23 +146,22 @@ export async function blendPage(main, _args, params) {
     return steps.length ? steps[0][0] : -1;
   }
 
-  async function curve(col, name, res, req, bvh, box) {
+  async function curve(col, name, res, req, cutBvh, box) {
     const lo = Math.max(0, res.t1 - CURVE_MARGIN), hi = Math.min(res.frames - 1, res.t2 + CURVE_MARGIN);
     const aHi = Math.min(hi, state.a.clip.frames - 1);
     const bLo = Math.max(lo, res.t0 - req.cut_b), bHi = Math.min(hi, res.t0 + state.b.clip.frames - 1 - req.cut_b);
-    const [pa, pb, pblend] = await Promise.all([
+    const around = (bvh) => api.poses({ bvh, first_frame: lo, frame_count: hi - lo + 1, channels: [col] });
+    const [pa, pb, pblend, pcut] = await Promise.all([
       api.poses({ clip_id: req.clip_a_id, first_frame: lo, frame_count: aHi - lo + 1, channels: [col] }),
       api.poses({ clip_id: req.clip_b_id, first_frame: req.cut_b + bLo - res.t0, frame_count: bHi - bLo + 1, channels: [col] }),
-      api.poses({ bvh, first_frame: lo, frame_count: hi - lo + 1, channels: [col] })]);
+      around(res.bvh), around(cutBvh)]);
     const series = (p, x0) => p.meta.channel_values.map((v, i) => [x0 + i, v]);
-    const a = series(pa, lo), b = series(pb, bLo);
-    const cutSeries = a.filter(([x]) => x < res.t0).concat(b.filter(([x]) => x >= res.t0));
     // The blend first, under the others: it equals A before t1 and B after t2.
     box.replaceChildren(lineChart([
       { name: 'blend', cls: 'blend', points: series(pblend, lo) },
-      { name: 'A ' + name, cls: 'a', points: a },
-      { name: 'B', cls: 'b', points: b },
-      { name: 'plain cut', cls: 'cut', points: cutSeries },
+      { name: 'A ' + name, cls: 'a', points: series(pa, lo) },
+      { name: 'B', cls: 'b', points: series(pb, bLo) },
+      { name: 'plain cut', cls: 'cut', points: series(pcut, lo) },
     ], [{ x: res.t1, label: 't1' }, { x: res.t0, label: 't0' }, { x: res.t2, label: 't2' }],
     { width: 900, height: 260, xLabel: 'output frame', yLabel: 'degrees' }));
   }
