@@ -194,7 +194,9 @@ TEST(NumericLimitsTest, ClipsAtTheEdgesGiveFiniteSignaturesDistancesAndRankings)
     ASSERT_EQ(ranked.size(), library.size() - 1);
     for (std::size_t i = 0; i < ranked.size(); ++i) {
       EXPECT_TRUE(std::isfinite(ranked[i].distance)) << q << " " << i;
-      if (i > 0) EXPECT_LE(ranked[i - 1].distance, ranked[i].distance) << q << " " << i;
+      if (i > 0) {
+        EXPECT_LE(ranked[i - 1].distance, ranked[i].distance) << q << " " << i;
+      }
     }
   }
 }

@@ -295,7 +295,9 @@ TEST_F(BatchUpload, CancelMidBatchStoresNothingOfTheOpenGroup) {
     ASSERT_TRUE(rpc_->Upload("again", BvhVariant(good[0].bytes, k), &again).ok());
     EXPECT_FALSE(again.created()) << k;
   }
-  if (!Query(kWholeSql).empty()) EXPECT_EQ(Query(kWholeSql), "0\n0\n");
+  if (!Query(kWholeSql).empty()) {
+    EXPECT_EQ(Query(kWholeSql), "0\n0\n");
+  }
 }
 
 TEST_F(BatchUpload, SigkillDuringABatchKeepsEveryAnsweredClipAndOnlyWholeOnes) {
@@ -341,7 +343,9 @@ TEST_F(BatchUpload, SigkillDuringABatchKeepsEveryAnsweredClipAndOnlyWholeOnes) {
   EXPECT_GE(stored, static_cast<long long>(answers.size()));
   EXPECT_LE(stored, static_cast<long long>(sent.size()));
   EXPECT_EQ(stored % 8, 0) << "a group is stored whole or not at all";
-  if (const std::string whole = Query(kWholeSql); !whole.empty()) EXPECT_EQ(whole, "0\n0\n");
+  if (const std::string whole = Query(kWholeSql); !whole.empty()) {
+    EXPECT_EQ(whole, "0\n0\n");
+  }
   std::printf("[ measured ] SIGKILL after %zu answers: %lld clips stored of %zu sent\n",
               answers.size(), stored, sent.size());
 }
