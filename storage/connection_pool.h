@@ -4,6 +4,7 @@
 #pragma once
 
 #include <condition_variable>
+#include <functional>
 #include <mutex>
 #include <utility>
 #include <vector>
@@ -33,7 +34,11 @@ class ConnectionPool {
     Conn* conn_;
   };
 
-  explicit ConnectionPool(std::vector<Conn*> connections) : free_(std::move(connections)) {}
+  // `on_release`, when given, runs on a returned connection before another call may borrow it
+  // (on the returning thread, outside the pool's lock).
+  explicit ConnectionPool(std::vector<Conn*> connections,
+                          std::function<void(Conn&)> on_release = {})
+      : free_(std::move(connections)), on_release_(std::move(on_release)) {}
   ConnectionPool(const ConnectionPool&) = delete;
   ConnectionPool& operator=(const ConnectionPool&) = delete;
 
@@ -47,6 +52,7 @@ class ConnectionPool {
 
  private:
   void Release(Conn* conn) {
+    if (on_release_) on_release_(*conn);
     {
       std::lock_guard lock(mu_);
       free_.push_back(conn);
@@ -57,6 +63,7 @@ class ConnectionPool {
   std::mutex mu_;
   std::condition_variable cv_;
   std::vector<Conn*> free_;  // GUARDED_BY(mu_)
+  const std::function<void(Conn&)> on_release_;
 };
 
 }  // namespace motiondb

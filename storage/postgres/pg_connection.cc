@@ -1,6 +1,7 @@
 #include "storage/postgres/pg_connection.h"
 
 #include <cstring>
+#include <utility>
 
 namespace motiondb {
 
@@ -202,9 +203,9 @@ Result<PgConnection> PgConnection::Connect(const std::string& conninfo) {
 PgConnection& PgConnection::operator=(PgConnection&& other) noexcept {
   if (this != &other) {
     if (conn_) PQfinish(conn_);
-    conn_ = other.conn_;
-    other.conn_ = nullptr;
+    conn_ = std::exchange(other.conn_, nullptr);
     last_sqlstate_ = std::move(other.last_sqlstate_);
+    large_io_ = std::exchange(other.large_io_, false);
   }
   return *this;
 }
@@ -219,6 +220,7 @@ Result<PgResult> PgConnection::Exec(std::string_view sql, const PgParams& params
   std::vector<unsigned> types(n);
   std::vector<const char*> values(n);
   std::vector<int> lengths(n), formats(n);
+  std::size_t sent = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const PgParams::Param& p = params.params_[i];
     types[i] = p.oid;
@@ -232,12 +234,22 @@ Result<PgResult> PgConnection::Exec(std::string_view sql, const PgParams& params
       values[i] = p.owned.c_str();
       lengths[i] = static_cast<int>(p.owned.size());
     }
+    sent += static_cast<std::size_t>(lengths[i]);
   }
+  if (sent >= kLargeIoBytes) large_io_ = true;
   const std::string text(sql);
   PGresult* raw = PQexecParams(conn_, text.c_str(), static_cast<int>(n), types.data(),
                                values.data(), lengths.data(), formats.data(),
                                /*resultFormat=*/1);
   const ExecStatusType st = raw ? PQresultStatus(raw) : PGRES_FATAL_ERROR;
+  if (st == PGRES_TUPLES_OK && !large_io_) {
+    std::size_t received = 0;
+    const int rows = PQntuples(raw), cols = PQnfields(raw);
+    for (int r = 0; r < rows; ++r) {
+      for (int c = 0; c < cols; ++c) received += static_cast<std::size_t>(PQgetlength(raw, r, c));
+    }
+    if (received >= kLargeIoBytes) large_io_ = true;
+  }
   if (st == PGRES_COMMAND_OK || st == PGRES_TUPLES_OK) return PgResult(raw);
   const char* state = raw ? PQresultErrorField(raw, PG_DIAG_SQLSTATE) : nullptr;
   last_sqlstate_ = state ? state : "";

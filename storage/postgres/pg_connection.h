@@ -24,9 +24,11 @@
 
 #include <libpq-fe.h>
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "engine/status.h"
@@ -116,7 +118,10 @@ class PgConnection {
   static Result<PgConnection> Connect(const std::string& conninfo);
 
   PgConnection() = default;
-  PgConnection(PgConnection&& other) noexcept : conn_(other.conn_) { other.conn_ = nullptr; }
+  PgConnection(PgConnection&& other) noexcept
+      : conn_(std::exchange(other.conn_, nullptr)),
+        last_sqlstate_(std::move(other.last_sqlstate_)),
+        large_io_(std::exchange(other.large_io_, false)) {}
   PgConnection& operator=(PgConnection&& other) noexcept;
   PgConnection(const PgConnection&) = delete;
   PgConnection& operator=(const PgConnection&) = delete;
@@ -134,6 +139,13 @@ class PgConnection {
   // True when the connection to the server is lost; Reset() reconnects.
   bool Broken() const { return conn_ == nullptr || PQstatus(conn_) != CONNECTION_OK; }
   Status Reset();
+  // Whether a statement sent or a result received at least kLargeIoBytes. libpq grows its
+  // send and receive buffers to the largest message and frees them only with the connection,
+  // so after a 480 MB upload an idle connection would keep ~500 MB: its owner replaces such a
+  // connection with a fresh one when it is returned (postgres_repository.cc).
+  static constexpr std::size_t kLargeIoBytes = 32 << 20;
+  bool holds_large_buffers() const { return large_io_; }
+  int backend_pid() const { return conn_ ? PQbackendPID(conn_) : 0; }  // for tests
 
  private:
   friend class PgTransaction;
@@ -142,6 +154,7 @@ class PgConnection {
   void RollbackKeepingState();
   PGconn* conn_ = nullptr;
   std::string last_sqlstate_;
+  bool large_io_ = false;
 };
 
 class PgTransaction {

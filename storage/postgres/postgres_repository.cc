@@ -148,7 +148,7 @@ class PostgresRepositoryImpl final : public SqlRepository {
       : SqlRepository(std::move(secret)),
         options_(std::move(options)),
         conns_(std::move(conns)),
-        pool_(Pointers(conns_)) {}
+        pool_(Pointers(conns_), [this](PgConnection& c) { ShedLargeBuffers(c); }) {}
 
   static std::vector<PgConnection*> Pointers(
       const std::vector<std::unique_ptr<PgConnection>>& conns) {
@@ -158,6 +158,10 @@ class PostgresRepositoryImpl final : public SqlRepository {
   }
   // Borrows a connection, reconnecting one the server dropped.
   Result<Lease> Acquire();
+  // A returned connection that carried a large value is replaced by a fresh session, which
+  // frees libpq's grown buffers (PgConnection::holds_large_buffers). Should the server not
+  // answer, the old one is kept (it is asked again at its next return).
+  void ShedLargeBuffers(PgConnection& conn) const;
 
   Result<ClipInfo> LoadInfo(PgConnection& db, std::string_view id);
   Status LoadTags(PgConnection& db, std::vector<ClipInfo>& infos);
@@ -190,6 +194,12 @@ Result<std::unique_ptr<PgConnection>> ConnectSession(const PostgresOptions& opti
   auto out = std::make_unique<PgConnection>(std::move(conn));
   MOTIONDB_RETURN_IF_ERROR(SetUpSession(*out, options));
   return out;
+}
+
+void PostgresRepositoryImpl::ShedLargeBuffers(PgConnection& conn) const {
+  if (!conn.holds_large_buffers()) return;
+  Result<std::unique_ptr<PgConnection>> fresh = ConnectSession(options_);
+  if (fresh.ok()) conn = std::move(**fresh);
 }
 
 Result<PostgresRepositoryImpl::Lease> PostgresRepositoryImpl::Acquire() {

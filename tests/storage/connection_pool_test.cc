@@ -28,6 +28,16 @@ TEST(ConnectionPoolTest, LeasesAreExclusiveAndReturned) {
   EXPECT_NE(&c.db(), &d.db());
 }
 
+TEST(ConnectionPoolTest, OnReleaseRunsBeforeTheConnectionIsLentAgain) {
+  int a = 0;
+  ConnectionPool<int> pool({&a}, [](int& conn) { conn = 7; });  // e.g. replace its session
+  {
+    auto lease = pool.Acquire();
+    EXPECT_EQ(lease.db(), 0);
+  }
+  EXPECT_EQ(pool.Acquire().db(), 7);
+}
+
 TEST(ConnectionPoolTest, AcquireWaitsForAReturnedConnection) {
   int only = 7;
   ConnectionPool<int> pool({&only});

@@ -166,7 +166,9 @@ TEST_P(BatchPutTest, GenerationMovesWhenTheBatchCreatesClips) {
   for (const auto& r : repo_->PutClips(batch)) ASSERT_TRUE(r.ok());
   Result<std::int64_t> g1 = repo_->Generation();
   ASSERT_TRUE(g1.ok());
-  if (GetParam() == testing::Backend::kPostgres) EXPECT_GT(*g1, *g0);
+  if (GetParam() == testing::Backend::kPostgres) {
+    EXPECT_GT(*g1, *g0);
+  }
   // A batch of already stored clips changes nothing.
   for (const auto& r : repo_->PutClips(batch)) ASSERT_TRUE(r.ok() && !r->created);
   Result<std::int64_t> g2 = repo_->Generation();

@@ -1,5 +1,6 @@
 // The PostgreSQL schema: versioning in schema_version, migration exactly once when several
-// processes open at once, refusal of a newer schema, and the paper-criterion indexes.
+// processes open at once, refusal of a newer schema, and the paper-criterion indexes; and the
+// connection's note of a large value sent or received (its buffers are shed on return).
 // Skipped unless MOTIONDB_TEST_POSTGRES is set (scripts/with-postgres.sh).
 #include "storage/postgres/pg_schema.h"
 
@@ -258,6 +259,28 @@ TEST(PostgresChangeLogTest, PrunedBelowTheLiveReplicasPositionsOnly) {
   ASSERT_TRUE(pruned.ok());
   EXPECT_EQ(pruned->deleted, 1);
   EXPECT_EQ(QueryInt(*c, "SELECT count(*) FROM feature_changes"), 0);
+}
+
+TEST(PgConnectionTest, NotesALargeValueSentOrReceived) {
+  TestLibrary lib(Backend::kPostgres);
+  MOTIONDB_REQUIRE_BACKEND(lib);
+  ASSERT_TRUE(lib.Open().ok());
+  const std::string small(1 << 20, 'x');
+  const std::string large(PgConnection::kLargeIoBytes, 'x');
+  {
+    Result<PgConnection> c = lib.Connect();
+    ASSERT_TRUE(c.ok()) << c.status().ToString();
+    ASSERT_TRUE(c->Exec("SELECT length($1::bytea)", PgParams().Bytea(small)).ok());
+    EXPECT_FALSE(c->holds_large_buffers());
+    ASSERT_TRUE(c->Exec("SELECT length($1::bytea)", PgParams().Bytea(large)).ok());
+    EXPECT_TRUE(c->holds_large_buffers()) << "sent";
+  }
+  Result<PgConnection> c = lib.Connect();
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  ASSERT_TRUE(c->Exec("SELECT convert_to(repeat('x', $1), 'UTF8')",
+                      PgParams().Int4(static_cast<std::int32_t>(PgConnection::kLargeIoBytes)))
+                  .ok());
+  EXPECT_TRUE(c->holds_large_buffers()) << "received";
 }
 
 }  // namespace
