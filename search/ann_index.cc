@@ -1,18 +1,5 @@
 #include "search/ann_index.h"
 
-// hnswlib's SSE path prefetches the entry after the last link of a list (hnswalg.h
-// searchBaseLayer: *(datal + j + 1)), a 4-byte read past a malloc'ed link list. It is only a
-// prefetch address and stays inside malloc's 16-byte granule, but AddressSanitizer reports it;
-// sanitizer builds use hnswlib's plain loops instead.
-#if defined(__SANITIZE_ADDRESS__)
-#define NO_MANUAL_VECTORIZATION
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define NO_MANUAL_VECTORIZATION
-#endif
-#endif
-#include <hnswlib/hnswlib.h>
-
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -26,9 +13,12 @@
 #include <random>
 #include <thread>
 
+#include "engine/large_buffer.h"
 #include "engine/raw_bytes.h"
 #include "search/clip_store.h"
 #include "search/feature_file.h"
+#include "search/hnsw_file.h"
+#include "search/hnswlib_include.h"
 #include "search/paper_index.h"
 #include "storage/clip_validation.h"
 #include "storage/paper_query.h"
@@ -596,10 +586,10 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
   graph->keys.resize(count);
   for (std::uint64_t i = 0; i < count; ++i)
     std::memcpy(graph->keys[i].data(), in.data() + i * 32, 32);
-  try {
-    graph->hnsw = std::make_unique<hnswlib::HierarchicalNSW<float>>(&graph->space, base + ".hnsw");
-  } catch (const std::exception& e) {
-    return InvalidArgument(base + ".hnsw: " + e.what());
+  {
+    auto loaded = LoadHnswGraph(base + ".hnsw", &graph->space);
+    if (!loaded.ok()) return loaded.status();
+    graph->hnsw = std::move(loaded).value();
   }
   if (graph->hnsw->cur_element_count != count) {
     return InvalidArgument(base + ".hnsw holds " + std::to_string(graph->hnsw->cur_element_count) +
@@ -621,6 +611,8 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
       return InvalidArgument(base + ".codes: not the feature codes of this index");
     }
     graph->code_size = width;
+    graph->codes.reserve(count * width);
+    AdviseHugePages(graph->codes.data(), graph->codes.capacity());
     graph->codes.resize(count * width);
     in_codes.read(reinterpret_cast<char*>(graph->codes.data()),
                   static_cast<std::streamsize>(graph->codes.size()));
