@@ -17,7 +17,6 @@ namespace {
 struct Slot {
   v1::UploadHeader header;
   grpc::Status error;  // OK while the clip is still good
-  std::string id;      // ContentId of its bytes, once prepared
 };
 
 void SetError(const grpc::Status& s, v1::UploadClipsResponse* out) {
@@ -95,8 +94,8 @@ grpc::Status MotionDbService::UploadClips(
           slots[i].error = PrepareUpload(slots[i].header, clips[i]);
           if (!slots[i].error.ok()) return;
           // Names are unique (clip_handle.h): against the library here, within the group below.
-          slots[i].id = ContentId(clips[i].source);
-          if (Status taken = CheckNameFree(repo_, clips[i].name, slots[i].id); !taken.ok()) {
+          clips[i].id = ContentId(clips[i].source);  // hashed once: PutClips uses it too
+          if (Status taken = CheckNameFree(repo_, clips[i].name, clips[i].id); !taken.ok()) {
             slots[i].error = ToGrpcStatus(taken, "name");
           }
         } catch (const std::exception& e) {
@@ -108,8 +107,8 @@ grpc::Status MotionDbService::UploadClips(
       std::map<std::string, std::string, std::less<>> group_names;  // name -> id, earlier clips
       for (std::size_t i = 0; i < slots.size(); ++i) {
         if (!slots[i].error.ok()) continue;
-        auto [at, inserted] = group_names.emplace(clips[i].name, slots[i].id);
-        if (!inserted && at->second != slots[i].id) {
+        auto [at, inserted] = group_names.emplace(clips[i].name, clips[i].id);
+        if (!inserted && at->second != clips[i].id) {
           slots[i].error =
               GrpcError(grpc::StatusCode::ALREADY_EXISTS,
                         "name: an earlier clip of this call is named \"" + clips[i].name + "\" (" +

@@ -18,7 +18,8 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
         ReadClipStream(ctx, reader, watchdog_, limits_.max_clip_bytes, &header, &clip.source);
     if (!read.ok()) return read;
     if (grpc::Status bad = PrepareUpload(header, clip); !bad.ok()) return bad;
-    if (Status taken = CheckNameFree(repo_, clip.name, ContentId(clip.source)); !taken.ok()) {
+    clip.id = ContentId(clip.source);  // hashed once: PutClip uses it too
+    if (Status taken = CheckNameFree(repo_, clip.name, clip.id); !taken.ok()) {
       return ToGrpcStatus(taken, "name");
     }
     // A deadline that passed (or a client that left) while the clip was parsed and analyzed:

@@ -48,8 +48,9 @@ Result<PreparedClip> PrepareClip(const NewClip& in,
   Result<std::string> motion_blob = EncodeMotion(motion);
   if (!motion_blob.ok()) return motion_blob.status();
   p.motion_blob = std::move(motion_blob).value();
-  p.id = ContentId(in.source);
+  p.id = in.id.empty() ? ContentId(in.source) : in.id;
   if (p.id.empty()) return Internal("SHA-256 failed");
+  if (!IsWellFormedId(p.id)) return InvalidArgument("the clip's id is not 64 lowercase hex digits");
   if (encode_source(p.id)) p.source = EncodeSource(in.source);
   p.hierarchy = EncodeHierarchy(skeleton);
   p.skeleton_id = ContentId(p.hierarchy);

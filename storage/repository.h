@@ -88,6 +88,10 @@ struct NewClip {
   std::string name;
   Tags tags;
   std::string source;
+  // ContentId(source) when the caller has it already (the upload handlers hash the bytes for
+  // the name check), so the put does not hash them again; "" = the put computes it. A caller
+  // that sets it must have computed it from exactly `source`.
+  std::string id;
   Clip clip;
   Signature signature;
   std::optional<Provenance> provenance;

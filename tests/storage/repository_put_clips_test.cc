@@ -174,6 +174,24 @@ TEST_P(BatchPutTest, GenerationMovesWhenTheBatchCreatesClips) {
   EXPECT_EQ(*g2, *g1);
 }
 
+TEST_P(BatchPutTest, AnIdTheCallerHashedIsUsedAndAMalformedOneRefused) {
+  std::vector<NewClip> batch;
+  batch.push_back(MakeBatchClip("hashed", 1));
+  batch[0].id = ContentId(batch[0].source);
+  batch.push_back(MakeBatchClip("malformed", 2));
+  batch[1].id = "not-an-id";
+  batch.push_back(MakeBatchClip("unhashed", 3));
+  std::vector<Result<PutResult>> out = repo_->PutClips(batch);
+  ASSERT_EQ(out.size(), 3u);
+  ASSERT_TRUE(out[0].ok()) << out[0].status().ToString();
+  EXPECT_EQ(out[0]->id, batch[0].id);
+  ASSERT_FALSE(out[1].ok());
+  EXPECT_EQ(out[1].status().code(), StatusCode::kInvalidArgument);
+  ASSERT_TRUE(out[2].ok()) << out[2].status().ToString();
+  EXPECT_EQ(out[2]->id, ContentId(batch[2].source));
+  EXPECT_EQ(lib_.CountRows("clips"), 2);
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, BatchPutTest,
                          ::testing::Values(testing::Backend::kSqlite, testing::Backend::kPostgres),
                          testing::BackendParamName);
