@@ -23,7 +23,7 @@ EncodedSignature EncodeForStorage(const Signature& s) {
   return e;
 }
 
-Result<PreparedClip> PrepareClip(const NewClip& in,
+Result<PreparedClip> PrepareClip(const NewClip& in, SourceEncoder& sources,
                                  const std::function<bool(const std::string&)>& encode_source) {
   MOTIONDB_RETURN_IF_ERROR(ValidateClipName(in.name));
   MOTIONDB_RETURN_IF_ERROR(ValidateTags(in.tags));
@@ -51,7 +51,7 @@ Result<PreparedClip> PrepareClip(const NewClip& in,
   p.id = in.id.empty() ? ContentId(in.source) : in.id;
   if (p.id.empty()) return Internal("SHA-256 failed");
   if (!IsWellFormedId(p.id)) return InvalidArgument("the clip's id is not 64 lowercase hex digits");
-  if (encode_source(p.id)) p.source = EncodeSource(in.source);
+  if (encode_source(p.id)) p.source = sources.Encode(in.source);
   p.hierarchy = EncodeHierarchy(skeleton);
   p.skeleton_id = ContentId(p.hierarchy);
   p.canonical = EncodeNameList(in.signature.mapping.canonical);

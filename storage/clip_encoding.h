@@ -42,10 +42,11 @@ struct PreparedClip {
   EncodedSignature sig;
   std::vector<EncodedSignature> extras;
 };
-// Validates and encodes `in`. `encode_source(id)` says whether to compress the source: false
-// for a clip the backend stores already (it is written as nothing), which spares a re-sent clip
-// the compression; a stale answer is harmless either way.
-Result<PreparedClip> PrepareClip(const NewClip& in,
+// Validates and encodes `in`, compressing its source with `sources` (one encoder serves a
+// whole batch). `encode_source(id)` says whether to compress the source: false for a clip the
+// backend stores already (it is written as nothing), which spares a re-sent clip the
+// compression; a stale answer is harmless either way.
+Result<PreparedClip> PrepareClip(const NewClip& in, SourceEncoder& sources,
                                  const std::function<bool(const std::string&)>& encode_source);
 
 }  // namespace motiondb

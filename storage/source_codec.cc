@@ -25,29 +25,43 @@ Status Corrupt(std::string_view clip_id, const std::string& what) {
 
 }  // namespace
 
-EncodedSource EncodeSource(std::string_view source) {
+struct SourceEncoder::Context {
+  std::unique_ptr<ZSTD_CCtx, CCtxFree> cctx;
+};
+
+SourceEncoder::SourceEncoder() = default;
+SourceEncoder::~SourceEncoder() = default;
+
+EncodedSource SourceEncoder::Encode(std::string_view source) {
   EncodedSource out;
   if (source.size() < kMinCompressedSourceBytes || source.size() > kMaxCompressedSourceBytes) {
     return out;
   }
-  std::unique_ptr<ZSTD_CCtx, CCtxFree> cctx(ZSTD_createCCtx());
-  if (!cctx) return out;  // out of memory: store it raw, which is always valid
-  if (ZSTD_isError(ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_compressionLevel, kZstdLevel)) ||
-      ZSTD_isError(ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_checksumFlag, 1)) ||
-      ZSTD_isError(ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_contentSizeFlag, 1))) {
-    return out;
+  if (!context_) {
+    std::unique_ptr<ZSTD_CCtx, CCtxFree> cctx(ZSTD_createCCtx());
+    if (!cctx) return out;  // out of memory: store it raw, which is always valid
+    // The parameters stick to the context across frames (ZSTD_compress2 resets the session
+    // only).
+    if (ZSTD_isError(ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_compressionLevel, kZstdLevel)) ||
+        ZSTD_isError(ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_checksumFlag, 1)) ||
+        ZSTD_isError(ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_contentSizeFlag, 1))) {
+      return out;
+    }
+    context_ = std::make_unique<Context>(Context{std::move(cctx)});
   }
   // Worth it only when it saves an eighth; the buffer is sized to that limit, so a clip that
   // does not compress fails fast with dstSize_tooSmall instead of being copied.
   std::string frame(source.size() - source.size() / 8, '\0');
-  const std::size_t n =
-      ZSTD_compress2(cctx.get(), frame.data(), frame.size(), source.data(), source.size());
+  const std::size_t n = ZSTD_compress2(context_->cctx.get(), frame.data(), frame.size(),
+                                       source.data(), source.size());
   if (ZSTD_isError(n)) return out;
   frame.resize(n);
   out.codec = SourceCodec::kZstd;
   out.bytes = std::move(frame);
   return out;
 }
+
+EncodedSource EncodeSource(std::string_view source) { return SourceEncoder().Encode(source); }
 
 Result<std::string> DecodeSource(std::string_view stored, std::int64_t byte_size,
                                  std::string_view clip_id) {

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -34,6 +35,25 @@ struct EncodedSource {
   SourceCodec codec = SourceCodec::kRaw;
   std::string bytes;  // the zstd frame when codec == kZstd
 };
+
+// Encodes sources for storage, one zstd context kept across calls: setting a context up costs
+// about a tenth of compressing a 41 KB clip, so a batch of clips shares one. One thread at a
+// time.
+class SourceEncoder {
+ public:
+  SourceEncoder();
+  ~SourceEncoder();
+  SourceEncoder(const SourceEncoder&) = delete;
+  SourceEncoder& operator=(const SourceEncoder&) = delete;
+
+  EncodedSource Encode(std::string_view source);
+
+ private:
+  struct Context;
+  std::unique_ptr<Context> context_;  // made on the first source worth compressing
+};
+
+// One source, with a context of its own.
 EncodedSource EncodeSource(std::string_view source);
 
 // The original bytes of a stored kZstd row; `byte_size` is clips.byte_size (at most

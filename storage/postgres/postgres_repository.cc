@@ -267,10 +267,10 @@ struct PgPreparedPut : PreparedClip {
   std::int64_t created_ms = 0;
 };
 
-Result<PgPreparedPut> PreparePgPut(const NewClip& in) {
+Result<PgPreparedPut> PreparePgPut(const NewClip& in, SourceEncoder& sources) {
   PgPreparedPut p;
   MOTIONDB_ASSIGN_OR_RETURN(static_cast<PreparedClip&>(p),
-                            PrepareClip(in, [](const std::string&) { return true; }));
+                            PrepareClip(in, sources, [](const std::string&) { return true; }));
   p.created_ms = in.created_unix_ms > 0 ? in.created_unix_ms : NowUnixMs();
   return p;
 }
@@ -340,7 +340,8 @@ Result<PutResult> InsertPgPut(PgConnection& db, const PgPreparedPut& p) {
 
 Result<PutResult> PostgresRepositoryImpl::PutClip(const NewClip& in, const CancelCheck& cancelled) {
   // Validate and encode everything before borrowing a connection.
-  MOTIONDB_ASSIGN_OR_RETURN(const PgPreparedPut p, PreparePgPut(in));
+  SourceEncoder sources;
+  MOTIONDB_ASSIGN_OR_RETURN(const PgPreparedPut p, PreparePgPut(in, sources));
   MOTIONDB_ASSIGN_OR_RETURN(Lease lease, Acquire());
   PgConnection& db = lease.db();
   {
@@ -377,7 +378,8 @@ std::vector<Result<PutResult>> PostgresRepositoryImpl::PutClips(std::span<const 
                                                                 const CancelCheck& cancelled) {
   std::vector<Result<PgPreparedPut>> prepared;
   prepared.reserve(clips.size());
-  for (const NewClip& clip : clips) prepared.push_back(PreparePgPut(clip));
+  SourceEncoder sources;
+  for (const NewClip& clip : clips) prepared.push_back(PreparePgPut(clip, sources));
   std::vector<Result<PutResult>> out;
   out.reserve(clips.size());
   for (const auto& p : prepared) {

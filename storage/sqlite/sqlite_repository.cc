@@ -198,7 +198,7 @@ class SqliteRepositoryImpl final : public SqlRepository {
   // rolled back and written again without it.
   struct PendingPut;
   static constexpr std::size_t kMaxGroup = 64;
-  Result<PreparedClip> PreparePut(const NewClip& in);
+  Result<PreparedClip> PreparePut(const NewClip& in, SourceEncoder& sources);
   bool StoredAlready(std::string_view id);  // on a reader; may be stale (a hint only)
   Result<PutResult> InsertPrepared(const PreparedClip& p);  // inside the open transaction
   void WriteGroup(const std::vector<PendingPut*>& group);
@@ -332,7 +332,8 @@ struct SqliteRepositoryImpl::PendingPut {
 };
 
 Result<PutResult> SqliteRepositoryImpl::PutClip(const NewClip& in, const CancelCheck& cancelled) {
-  MOTIONDB_ASSIGN_OR_RETURN(const PreparedClip prepared, PreparePut(in));
+  SourceEncoder sources;
+  MOTIONDB_ASSIGN_OR_RETURN(const PreparedClip prepared, PreparePut(in, sources));
   PendingPut me{&prepared, &cancelled};
   std::unique_lock lock(group_mu_);
   group_queue_.push_back(&me);
@@ -373,8 +374,9 @@ std::vector<Result<PutResult>> SqliteRepositoryImpl::PutClips(std::span<const Ne
   prepared.reserve(clips.size());
   std::vector<PendingPut> pending;
   pending.reserve(clips.size());
+  SourceEncoder sources;
   for (const NewClip& clip : clips) {
-    prepared.push_back(PreparePut(clip));
+    prepared.push_back(PreparePut(clip, sources));
     if (prepared.back().ok()) pending.push_back(PendingPut{&*prepared.back(), &cancelled});
   }
   if (!pending.empty()) {
@@ -446,10 +448,10 @@ void SqliteRepositoryImpl::WriteGroup(const std::vector<PendingPut*>& group) {
   }  // ~Transaction of a round not committed: ROLLBACK
 }
 
-Result<PreparedClip> SqliteRepositoryImpl::PreparePut(const NewClip& in) {
+Result<PreparedClip> SqliteRepositoryImpl::PreparePut(const NewClip& in, SourceEncoder& sources) {
   // Validate and encode everything before queueing for the writer. A clip stored already is
   // written as nothing (InsertPrepared finds it): spare a re-sent clip the compression.
-  return PrepareClip(in, [this](const std::string& id) { return !StoredAlready(id); });
+  return PrepareClip(in, sources, [this](const std::string& id) { return !StoredAlready(id); });
 }
 
 bool SqliteRepositoryImpl::StoredAlready(std::string_view id) {

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <vector>
 
 #include "storage/content_id.h"
 #include "storage/sqlite/sqlite_handle.h"
@@ -47,6 +48,26 @@ TEST(SourceCodecTest, CompressesWhereItPaysAndRoundTrips) {
     Result<std::string> back = DecodeSource(e.bytes, static_cast<std::int64_t>(n), "id");
     ASSERT_TRUE(back.ok()) << back.status().ToString();
     EXPECT_EQ(*back, text);
+  }
+}
+
+TEST(SourceCodecTest, OneEncoderServesManySourcesAsFreshOnesWould) {
+  // Its context carries nothing from one frame to the next: not after a source that did not
+  // pay (a failed compression) either.
+  SourceEncoder encoder;
+  const std::vector<std::string> sources = {BvhLikeText(41 << 10), RandomBytes(64 << 10, 3),
+                                            BvhLikeText(2000), BvhLikeText(300 << 10),
+                                            BvhLikeText(41 << 10)};
+  for (std::size_t i = 0; i < sources.size(); ++i) {
+    const EncodedSource shared = encoder.Encode(sources[i]);
+    const EncodedSource fresh = EncodeSource(sources[i]);
+    EXPECT_EQ(shared.codec, fresh.codec) << i;
+    EXPECT_EQ(shared.bytes, fresh.bytes) << i;
+    if (shared.codec != SourceCodec::kZstd) continue;
+    Result<std::string> back =
+        DecodeSource(shared.bytes, static_cast<std::int64_t>(sources[i].size()), "id");
+    ASSERT_TRUE(back.ok()) << back.status().ToString();
+    EXPECT_EQ(*back, sources[i]) << i;
   }
 }
 
