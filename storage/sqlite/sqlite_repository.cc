@@ -428,8 +428,16 @@ void SqliteRepositoryImpl::WriteGroup(const std::vector<PendingPut*>& group) {
     // others written again (rare: only a call cancelled inside its write costs the re-run).
     std::vector<PendingPut*> kept;
     bool undo = false;
+    // The clips of one PutClips share its check: it is asked once, not once a clip (a gRPC
+    // cancellation check takes the call's locks).
+    const CancelCheck* asked = nullptr;
+    bool asked_cancelled = false;
     for (PendingPut* p : live) {
-      if (*p->cancelled && (*p->cancelled)()) {
+      if (p->cancelled != asked) {
+        asked = p->cancelled;
+        asked_cancelled = *asked && (*asked)();
+      }
+      if (asked_cancelled) {
         if (p->result.ok() && p->result->created) undo = true;
         p->result = Cancelled("cancelled before the write committed; nothing was stored");
       } else {
