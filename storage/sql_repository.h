@@ -75,7 +75,8 @@ class SqlRepository : public Repository, public CandidateStore {
   virtual Status ReadClipPage(const ListClipsQuery& q, std::vector<ClipInfo>& clips, bool& more,
                               std::optional<std::int64_t>& total) = 0;
   // Runs q.sql (a SELECT of clips' id and name ending in "LIMIT <placeholder after q.params>")
-  // with q.params, then q.page_size as the limit, and appends the rows to `out`.
+  // with q.params, then q.page_size as the limit, and appends the rows to `out`. q.sql is one
+  // of the few fixed texts of the clip-handle lookups, so a backend may keep it prepared.
   virtual Status ReadClipRefs(const ListClipsQuery& q, std::vector<ClipRef>& out) = 0;
   // The n-th bound parameter of a ListClipsQuery in this dialect (?n, $n).
   virtual std::string Placeholder(int n) const = 0;

@@ -687,14 +687,16 @@ Status SqliteRepositoryImpl::ReadClipPage(const ListClipsQuery& q, std::vector<C
 
 Status SqliteRepositoryImpl::ReadClipRefs(const ListClipsQuery& q, std::vector<ClipRef>& out) {
   Lease lease = Acquire();
-  MOTIONDB_ASSIGN_OR_RETURN(Statement st, lease.db().Prepare(q.sql));
+  // Cached: only the clip-handle lookups come here, a few fixed texts, and the name lookup
+  // runs for every uploaded clip.
+  MOTIONDB_ASSIGN_OR_RETURN(CachedStatement st, lease.db().Cached(q.sql));
   int at = 1;
-  for (const ListClipsQuery::Param& p : q.params) st.BindText(at++, p.value);
-  st.BindInt(at, q.page_size);
+  for (const ListClipsQuery::Param& p : q.params) st->BindText(at++, p.value);
+  st->BindInt(at, q.page_size);
   for (;;) {
-    MOTIONDB_ASSIGN_OR_RETURN(const bool row, st.Step());
+    MOTIONDB_ASSIGN_OR_RETURN(const bool row, st->Step());
     if (!row) break;
-    out.push_back({std::string(st.Text(0)), std::string(st.Text(1))});
+    out.push_back({std::string(st->Text(0)), std::string(st->Text(1))});
   }
   return Status::Ok();
 }
