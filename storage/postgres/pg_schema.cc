@@ -167,16 +167,22 @@ CREATE TABLE feature_changes_pruned(
 INSERT INTO feature_changes_pruned(through) VALUES (0);
 )sql";
 
+// As SQLite's version 6: two indexes that repeated a primary key's columns in the other order,
+// a random-place row each for every new clip; the primary keys serve their lookups (the
+// foreign-key actions of a deleted signature, GetMajors), and ForEachMajor reads a settings'
+// rows in any order.
+constexpr const char* kSchemaV5 = R"sql(
+DROP INDEX IF EXISTS clip_major_by_settings;
+DROP INDEX IF EXISTS signature_features_by_clip;
+)sql";
+
 struct Migration {
   int version;      // the version the database has after this migration
   const char* sql;  // constant DDL
 };
 
 constexpr Migration kMigrations[] = {
-    {1, kSchemaV1},
-    {2, kSchemaV2},
-    {3, kSchemaV3},
-    {4, kSchemaV4},
+    {1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}, {4, kSchemaV4}, {5, kSchemaV5},
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kPgSchemaVersion);
 

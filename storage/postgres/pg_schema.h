@@ -6,7 +6,7 @@
 // leaves the previous version intact (PostgreSQL DDL is transactional). A database whose
 // version is newer than kPgSchemaVersion is refused (kFailedPrecondition).
 //
-// Semantics are those of the SQLite schema (storage/sqlite/schema.h) at its version 5, with two
+// Semantics are those of the SQLite schema (storage/sqlite/schema.h) at its version 6, with two
 // PostgreSQL-specific choices:
 // - Names, tag values, provenance parameters, rig names and major keys are bytea, because the
 //   repository accepts any bytes but NUL there and a UTF8 database rejects invalid UTF-8 in
@@ -30,13 +30,15 @@
 //      feature_changes: the log is pruned below every live replica's position
 //      (CandidateStore::PruneFeatureChanges), and a replica whose position was pruned past
 //      rebuilds its index.
+//   5  drops the indexes clip_major_by_settings and signature_features_by_clip, as SQLite's
+//      version 6: the primary keys answer the same lookups.
 #pragma once
 
 #include "storage/postgres/pg_connection.h"
 
 namespace motiondb {
 
-inline constexpr int kPgSchemaVersion = 4;
+inline constexpr int kPgSchemaVersion = 5;
 
 // The schema version of the current search_path's library (0 = no motiondb tables yet).
 Result<int> PgSchemaVersion(PgConnection& conn);

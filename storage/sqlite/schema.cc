@@ -163,13 +163,25 @@ Status MigrateToV5(Database& db) {
   return db.Exec("ALTER TABLE clip_sources ADD COLUMN codec INTEGER NOT NULL DEFAULT 0");
 }
 
+// Two indexes that repeated a primary key's columns in the other order. Every new clip wrote
+// a row at a random place in each (its id leads or follows the settings), 6-8 % of a small
+// clip's ingest CPU. What they served, the primary keys serve: the foreign-key actions of a
+// deleted signature find its signature_features row by (settings, clip_id), GetMajors reads
+// clip_major by (clip_id, settings), and ForEachMajor reads a settings' rows in any order.
+Status MigrateToV6(Database& db) {
+  return db.Exec(
+      "DROP INDEX IF EXISTS clip_major_by_settings;"
+      "DROP INDEX IF EXISTS signature_features_by_clip;");
+}
+
 struct Migration {
   int version;  // the version the database has after this migration
   Status (*apply)(Database&);
 };
 
 constexpr Migration kMigrations[] = {
-    {1, MigrateToV1}, {2, MigrateToV2}, {3, MigrateToV3}, {4, MigrateToV4}, {5, MigrateToV5},
+    {1, MigrateToV1}, {2, MigrateToV2}, {3, MigrateToV3},
+    {4, MigrateToV4}, {5, MigrateToV5}, {6, MigrateToV6},
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion);
 

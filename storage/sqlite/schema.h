@@ -16,6 +16,8 @@
 //      and delete of signature_features (also the ON DELETE CASCADE of a clip), so an index
 //      kept outside the database can catch up without scanning.
 //   5  clip_sources.codec (storage/source_codec.h: 0 raw, 1 zstd); existing rows stay raw.
+//   6  drops the indexes clip_major_by_settings and signature_features_by_clip: the primary
+//      keys answer the same lookups, and each new clip no longer writes their rows.
 #pragma once
 
 #include <string>
@@ -26,7 +28,7 @@
 
 namespace motiondb {
 
-inline constexpr int kSchemaVersion = 5;
+inline constexpr int kSchemaVersion = 6;
 
 // Reads PRAGMA user_version.
 Result<int> SchemaVersion(Database& db);

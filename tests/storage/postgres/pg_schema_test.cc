@@ -188,6 +188,72 @@ TEST(PostgresSchemaTest, PaperQueriesUseTheIndexes) {
   }
 }
 
+// Version 5 drops the two indexes that repeated a primary key in another column order, on a
+// library at version 4 that has them; the lookups they served use the primary keys, and a
+// clip still deletes with all its rows.
+TEST(PostgresSchemaTest, VersionFiveDropsTheIndexesThePrimaryKeysServe) {
+  TestLibrary lib(Backend::kPostgres);
+  MOTIONDB_REQUIRE_BACKEND(lib);
+  std::string id;
+  std::string settings;
+  {
+    Result<std::unique_ptr<Repository>> repo = lib.Open();
+    ASSERT_TRUE(repo.ok()) << repo.status().ToString();
+    // Enough clips of one settings that a lookup of one clip is cheaper by its key than by
+    // the settings' range of another index.
+    std::vector<NewClip> clips(100);
+    for (std::size_t i = 0; i < clips.size(); ++i) {
+      clips[i].name = "written by version 4 #" + std::to_string(i);
+      clips[i].source = "bytes of version 4 #" + std::to_string(i);
+      clips[i].clip = testing::MakeClip(4, 10, 3);
+      clips[i].signature = testing::MakeSignature(clips[i].clip, {0}, 2.0, 0.5);
+    }
+    settings = SignatureSettings::Of(clips[0].signature).Key();
+    for (const Result<PutResult>& put : (*repo)->PutClips(clips)) {
+      ASSERT_TRUE(put.ok()) << put.status().ToString();
+      if (id.empty()) id = put->id;
+    }
+  }
+  Result<PgConnection> c = lib.Connect();
+  ASSERT_TRUE(c.ok());
+  ASSERT_TRUE(
+      c->Run("CREATE INDEX clip_major_by_settings ON clip_major(settings, clip_id); "
+             "CREATE INDEX signature_features_by_clip ON signature_features(clip_id, settings); "
+             "UPDATE schema_version SET version = 4")
+          .ok());
+  Result<std::unique_ptr<Repository>> repo = lib.Open();
+  ASSERT_TRUE(repo.ok()) << repo.status().ToString();
+  EXPECT_EQ(*PgSchemaVersion(*c), kPgSchemaVersion);
+  EXPECT_EQ(QueryInt(*c,
+                     "SELECT count(*) FROM pg_indexes WHERE schemaname = current_schema() AND "
+                     "indexname IN ('clip_major_by_settings', 'signature_features_by_clip')"),
+            0);
+
+  // What a deleted signature's ON DELETE CASCADE looks up (the same in clip_major as
+  // GetMajors). Sequential scans off: on a tiny table the planner rightly prefers them.
+  ASSERT_TRUE(c->Run("ANALYZE signature_features, clip_major; SET enable_seqscan = off; "
+                     "SET enable_bitmapscan = off")
+                  .ok());
+  for (auto [sql, index] :
+       {std::pair{"SELECT 1 FROM signature_features WHERE clip_id = $1 AND settings = $2",
+                  "signature_features_pkey"},
+        std::pair{"SELECT 1 FROM clip_major WHERE clip_id = $1 AND settings = $2",
+                  "clip_major_pkey"}}) {
+    Result<PgResult> plan =
+        c->Exec(std::string("EXPLAIN ") + sql, PgParams().Text(id).Text(settings));
+    ASSERT_TRUE(plan.ok()) << plan.status().ToString();
+    std::string text;
+    for (int i = 0; i < plan->rows(); ++i) text += plan->String(i, 0) + "\n";
+    EXPECT_NE(text.find(std::string("Scan using ") + index), std::string::npos) << sql << "\n"
+                                                                                << text;
+  }
+
+  ASSERT_TRUE((*repo)->DeleteClip(id).ok());
+  for (const char* table : {"signatures", "signature_features", "clip_major"}) {
+    EXPECT_EQ(QueryInt(*c, (std::string("SELECT count(*) FROM ") + table).c_str()), 99) << table;
+  }
+}
+
 // The change log (schema version 4): pruned below the smallest position of the replicas
 // recorded within the stale timeout, "hold" keeping it where it is, a reader behind the pruned
 // point told so, and an emptied log still giving readers its last seq.

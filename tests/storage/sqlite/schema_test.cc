@@ -4,6 +4,7 @@
 
 #include "storage/content_id.h"
 #include "storage/paper_query.h"
+#include "storage/row_codec.h"
 #include "storage/sqlite/sqlite_repository.h"
 #include "tests/storage/storage_fixtures.h"
 #include "tests/test_support.h"
@@ -164,6 +165,67 @@ TEST(SchemaTest, MigratesPinnedVersion4DatabaseWithRawSources) {
   ASSERT_TRUE(*st->Step());
   EXPECT_EQ(st->Text(0), put->id);
   EXPECT_EQ(st->Int(1), 1);
+}
+
+// The query plan of `sql` (EXPLAIN QUERY PLAN's detail column, one line a step).
+std::string PlanOf(Database& db, const std::string& sql) {
+  Result<Statement> st = db.Prepare("EXPLAIN QUERY PLAN " + sql);
+  EXPECT_TRUE(st.ok()) << st.status().ToString();
+  std::string plan;
+  while (st.ok()) {
+    Result<bool> row = st->Step();
+    if (!row.ok() || !*row) break;
+    plan += std::string(st->Text(3)) + "\n";
+  }
+  return plan;
+}
+
+// Version 6 drops the two indexes that repeated a primary key in another column order; the
+// lookups they served use the primary keys, and a clip of the migrated file still deletes
+// with all its rows.
+TEST(SchemaTest, Version6DropsTheIndexesThePrimaryKeysServe) {
+  TempDir dir;
+  const std::string path = dir.File("v4.sqlite");
+  ExecFile(path, testing::ReadFile(testing::TestDataDir() / "storage" / "schema_v4.sql"));
+  const std::string id = "bce179510f60ba1f2102fe8ba17fd201760e446e001ea31f5b8117dd836345c5";
+  SqliteOptions o;
+  o.path = path;
+  Result<std::unique_ptr<Repository>> opened = SqliteRepository::Open(o);
+  ASSERT_TRUE(opened.ok()) << opened.status().ToString();
+  EXPECT_EQ(VersionOf(path), kSchemaVersion);
+  Result<Database> db = Database::Open(path, SQLITE_OPEN_READONLY, 1000);
+  ASSERT_TRUE(db.ok());
+  {
+    Result<Statement> dropped = db->Prepare(
+        "SELECT count(*) FROM sqlite_master WHERE type = 'index' AND name IN "
+        "('clip_major_by_settings', 'signature_features_by_clip')");
+    ASSERT_TRUE(dropped.ok() && *dropped->Step());
+    EXPECT_EQ(dropped->Int(0), 0);
+  }  // its read ends here: the counts below see the delete
+
+  // What a deleted signature's ON DELETE CASCADE looks up (the same in clip_major as GetMajors).
+  const std::pair<std::string, const char*> lookups[] = {
+      {"SELECT 1 FROM signature_features WHERE clip_id = ?1 AND settings = ?2",
+       "sqlite_autoindex_signature_features_1 (settings=? AND clip_id=?)"},
+      {std::string("SELECT ") + kMajorColumns +
+           " FROM clip_major WHERE clip_id = ?1 AND settings = ?2",
+       "sqlite_autoindex_clip_major_1 (clip_id=? AND settings=?)"},
+  };
+  for (const auto& [sql, index] : lookups) {
+    const std::string plan = PlanOf(*db, sql);
+    EXPECT_NE(plan.find(std::string("INDEX ") + index), std::string::npos) << sql << "\n" << plan;
+  }
+
+  Repository& repo = **opened;
+  ASSERT_TRUE(repo.DeleteClip(id).ok());
+  for (const char* table : {"signatures", "signature_features", "clip_major"}) {
+    Result<Statement> left =
+        db->Prepare(std::string("SELECT count(*) FROM ") + table + " WHERE clip_id = ?1");
+    ASSERT_TRUE(left.ok());
+    left->BindText(1, id);
+    ASSERT_TRUE(*left->Step());
+    EXPECT_EQ(left->Int(0), 0) << table;
+  }
 }
 
 TEST(SchemaTest, RefusesNewerSchema) {
