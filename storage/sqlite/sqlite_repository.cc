@@ -191,8 +191,8 @@ class SqliteRepositoryImpl final : public SqlRepository {
 
   // PutClip, as group commit: each call validates and encodes its clip on its own thread
   // (PreparePut), then queues it; whichever caller finds no batch being written becomes the
-  // leader and writes every queued clip (up to kMaxGroup) in one transaction, each inside its
-  // own SAVEPOINT so a failing clip is undone alone; every caller is answered only after that
+  // leader and writes every queued clip (up to kMaxGroup) in one transaction (a clip that fails
+  // inside its inserts is undone alone: WriteGroup); every caller is answered only after that
   // COMMIT returned. Concurrent uploads thus share one commit instead of one each. Right before
   // the COMMIT each clip's CancelCheck is asked; when one has given up, the transaction is
   // rolled back and written again without it.
@@ -259,11 +259,12 @@ Result<std::unique_ptr<Repository>> SqliteRepositoryImpl::Open(const SqliteOptio
     // the file for every group. WAL mode keeps the cache across transactions (one writer).
     MOTIONDB_RETURN_IF_ERROR(
         w.Exec(("PRAGMA cache_size = -" + std::to_string(kWriterCacheKiB)).c_str()));
-    // A clip's rows are written inside a SAVEPOINT (one failed clip is undone alone), and SQLite
-    // journals the prior content of every page a savepoint changes. Past 64 KiB that journal
-    // goes to a temporary file, two write syscalls a page: a quarter of the write syscalls of a
-    // small-clip ingest. In memory it holds one clip's changed pages at a time (~0.2 MB for
-    // a small clip; at most the clip's size when it fills pages a delete freed). After the
+    // A round of clips written again after one failed has a SAVEPOINT a clip (WriteGroup), and
+    // SQLite journals the prior content of every page a savepoint changes. Past 64 KiB that
+    // journal goes to a temporary file, two write syscalls a page (when every clip had one, a
+    // quarter of the write syscalls of a small-clip ingest). In memory it holds one clip's
+    // changed pages at a time (~0.2 MB for a small clip; at most the clip's size when it fills
+    // pages a delete freed). After the
     // migrations, so their index builds still sort on disk. SQLITE_CONFIG_STMTJRNL_SPILL would
     // bound it, but SQLite 3.40 fails a large DELETE (SQLITE_FULL) once such a journal spills.
     MOTIONDB_RETURN_IF_ERROR(w.Exec("PRAGMA temp_store = MEMORY"));
@@ -367,7 +368,7 @@ Result<PutResult> SqliteRepositoryImpl::PutClip(const NewClip& in, const CancelC
 std::vector<Result<PutResult>> SqliteRepositoryImpl::PutClips(std::span<const NewClip> clips,
                                                               const CancelCheck& cancelled) {
   // Validated and encoded on this thread; the ones that pass are written as one group (one
-  // transaction, a SAVEPOINT each), serialised with the group-commit leaders by write_mu_.
+  // transaction, WriteGroup), serialised with the group-commit leaders by write_mu_.
   std::vector<Result<PutResult>> out;
   out.reserve(clips.size());
   std::vector<Result<PreparedClip>> prepared;
@@ -405,11 +406,20 @@ void SqliteRepositoryImpl::WriteGroup(const std::vector<PendingPut*>& group) {
   auto fail_all = [&](const Status& s) {
     for (PendingPut* p : live) p->result = s;
   };
+  // A clip that passed PrepareClip almost never fails inside its inserts, so a round first
+  // writes the clips without a SAVEPOINT each (one costs ~8 % of a small clip's ingest: SQLite
+  // copies every page the clip changes into the savepoint's journal). When a clip does fail,
+  // the round is rolled back and written again with one SAVEPOINT a clip, so the failed clip is
+  // undone alone.
+  bool savepoint_each = false;
   while (!live.empty()) {
     Result<Transaction> tx = Transaction::Begin(writer_, Transaction::Mode::kImmediate);
     if (!tx.ok()) return fail_all(tx.status());
+    bool failed_without_savepoint = false;
     for (PendingPut* p : live) {
-      if (Status s = writer_.ExecCached("SAVEPOINT put_clip"); !s.ok()) return fail_all(s);
+      if (savepoint_each) {
+        if (Status s = writer_.ExecCached("SAVEPOINT put_clip"); !s.ok()) return fail_all(s);
+      }
       p->result = InsertPrepared(*p->put);
       if (!p->result.ok()) {
         if (sqlite3_get_autocommit(writer_.get())) {
@@ -417,10 +427,20 @@ void SqliteRepositoryImpl::WriteGroup(const std::vector<PendingPut*>& group) {
           // written before this one in the group are gone too.
           return fail_all(p->result.status());
         }
+        if (!savepoint_each) {
+          failed_without_savepoint = true;
+          break;
+        }
         // Undo this clip alone; the others stay in the transaction.
         if (Status s = writer_.ExecCached("ROLLBACK TO put_clip"); !s.ok()) return fail_all(s);
       }
-      if (Status s = writer_.ExecCached("RELEASE put_clip"); !s.ok()) return fail_all(s);
+      if (savepoint_each) {
+        if (Status s = writer_.ExecCached("RELEASE put_clip"); !s.ok()) return fail_all(s);
+      }
+    }
+    if (failed_without_savepoint) {
+      savepoint_each = true;
+      continue;  // ~Transaction: ROLLBACK, then the same clips again, a SAVEPOINT each
     }
     // Last, right before the COMMIT: a caller that gave up while its clip was written (its
     // deadline passed, its client left) is answered kCancelled and its clip is not stored.
