@@ -14,8 +14,8 @@
 //
 // Connection settings, chosen for ingest (docs/storage.md): new files get 16 KiB pages (a
 // small clip's rows and blobs take ~3 pages instead of ~9, and the WAL and its checkpoint cost
-// syscalls per page); the writer keeps a 16 MiB page cache and its temporary files (a clip's
-// savepoint journal) in memory. None of them changes what a crash may lose.
+// syscalls per page); the writer keeps a 16 MiB page cache and its temporary files (statement
+// and savepoint journals) in memory. None of them changes what a crash may lose.
 #pragma once
 
 #include <memory>
