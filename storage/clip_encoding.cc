@@ -23,7 +23,7 @@ EncodedSignature EncodeForStorage(const Signature& s) {
   return e;
 }
 
-Result<PreparedClip> PrepareClip(const NewClip& in,
+Result<PreparedClip> PrepareClip(const NewClip& in, SourceEncoder& sources,
                                  const std::function<bool(const std::string&)>& encode_source) {
   MOTIONDB_RETURN_IF_ERROR(ValidateClipName(in.name));
   MOTIONDB_RETURN_IF_ERROR(ValidateTags(in.tags));
@@ -48,9 +48,10 @@ Result<PreparedClip> PrepareClip(const NewClip& in,
   Result<std::string> motion_blob = EncodeMotion(motion);
   if (!motion_blob.ok()) return motion_blob.status();
   p.motion_blob = std::move(motion_blob).value();
-  p.id = ContentId(in.source);
+  p.id = in.id.empty() ? ContentId(in.source) : in.id;
   if (p.id.empty()) return Internal("SHA-256 failed");
-  if (encode_source(p.id)) p.source = EncodeSource(in.source);
+  if (!IsWellFormedId(p.id)) return InvalidArgument("the clip's id is not 64 lowercase hex digits");
+  if (encode_source(p.id)) p.source = sources.Encode(in.source);
   p.hierarchy = EncodeHierarchy(skeleton);
   p.skeleton_id = ContentId(p.hierarchy);
   p.canonical = EncodeNameList(in.signature.mapping.canonical);
