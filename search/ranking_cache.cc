@@ -260,6 +260,9 @@ void RankingCache::StartLoadLocked(CandidateStore& store, const SignatureSetting
                                    AnnSlot& slot, bool rebuild) {
   slot.state = AnnSlot::State::kLoading;
   slot.settings = settings;
+  std::error_code ec;
+  slot.from_files =
+      !rebuild && !slot.base.empty() && std::filesystem::exists(slot.base + ".meta", ec);
   workers_.emplace_back([this, &store, settings, base = slot.base, rebuild] {
     LoadInBackground(store, settings, base, rebuild);
   });
@@ -412,7 +415,8 @@ Result<SearchPlan> RankingCache::Plan(Repository& repo, const SignatureSettings&
     }
     DecideLocked(repo, settings, slot, generation);
     const auto deadline =
-        std::chrono::steady_clock::now() + std::chrono::milliseconds(config_.wait_ms);
+        std::chrono::steady_clock::now() +
+        std::chrono::milliseconds(slot.from_files ? config_.load_wait_ms : config_.wait_ms);
     while (slot.state == AnnSlot::State::kLoading) {
       if ((cancelled && cancelled()) || std::chrono::steady_clock::now() >= deadline) {
         return SearchPlan{SearchPath::kScan, nullptr};

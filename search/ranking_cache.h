@@ -90,9 +90,12 @@ struct SearchOptions {
   AnnOptions ann;
   // Write the index next to the database after building it and, if it changed, on destruction.
   bool persist = true;
-  // How long a query waits for an index that is still loading before it is answered by the
-  // scan path instead.
+  // How long a query waits for an index that is still being built before it is answered by
+  // the scan path instead.
   int wait_ms = 1000;
+  // The same for an index read from its files (a restart): that takes seconds (3.6 s at a
+  // million clips), and the scan it would answer by instead takes longer (~11 s there).
+  int load_wait_ms = 10000;
   // The folder the candidate index files live in (IndexDir: one process's own), named
   // library-<CandidateStore::LibraryId>.ann-<settings>.*; "" = beside the database file, or in
   // memory only (rebuilt at every start) for a repository without a file.
@@ -156,7 +159,8 @@ class RankingCache {
 
   // The path for `settings`: kExact when the library is small (rank with Get), kIndex with
   // the candidate index caught up with the repository's changes, or kScan while the index is
-  // still loading after waiting up to SearchOptions::wait_ms (polling `cancelled`). An index
+  // still loading after waiting up to SearchOptions::wait_ms, or load_wait_ms while it is read
+  // from its files (polling `cancelled`). An index
   // whose build failed gives that error.
   Result<SearchPlan> Plan(Repository& repo, const SignatureSettings& settings,
                           const std::function<bool()>& cancelled);
@@ -188,6 +192,7 @@ class RankingCache {
     Status error;
     std::string base;  // file base path; "" = in memory only (a repository without a file)
     SignatureSettings settings;
+    bool from_files = false;  // kLoading: read from its files, not built
   };
   // Caller holds ann_mu_.
   void DecideLocked(Repository& repo, const SignatureSettings& settings, AnnSlot& slot,

@@ -554,6 +554,51 @@ TEST(AnnIndexTest, RestartLoadsThePersistedIndexAndReplaysChanges) {
   fs::remove_all(dir);
 }
 
+// A query during a restart's load from files waits for it (load_wait_ms) instead of taking the
+// scan path after wait_ms: at a million clips the load takes seconds, the scan longer.
+TEST(AnnIndexTest, AQueryWaitsForALoadFromFilesButNotForABuild) {
+  MOTIONDB_REQUIRE_CORPUS();
+  const auto templates = Templates();
+  const fs::path dir = FreshDir("load-wait");
+  auto repo = OpenRepo(dir / "db.sqlite");
+  ASSERT_TRUE(repo);
+  FillSynthetic(*repo, templates, 450, 9);
+  SearchOptions config;
+  config.min_clips = 400;
+  config.wait_ms = 10 * 60 * 1000;
+  {
+    RankingCache cache(config);  // builds and saves the files
+    cache.Warm(*repo);
+    auto c = cache.Plan(*repo, SignatureSettings{}, nullptr);
+    ASSERT_TRUE(c.ok()) << c.status().ToString();
+    ASSERT_EQ(c->path, SearchPath::kIndex);
+  }
+  config.wait_ms = 0;  // a build would be answered by the scan at once
+  for (const int load_wait_ms : {10 * 60 * 1000, 0}) {
+    config.load_wait_ms = load_wait_ms;
+    HeldCatchUp held(*repo);  // the load's catch-up waits until released
+    RankingCache cache(config);
+    cache.Warm(held);
+    std::thread release([&held] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+      held.Release();
+    });
+    const auto t0 = std::chrono::steady_clock::now();
+    auto c = cache.Plan(held, SignatureSettings{}, nullptr);
+    const auto waited = std::chrono::steady_clock::now() - t0;
+    release.join();
+    ASSERT_TRUE(c.ok()) << c.status().ToString();
+    EXPECT_EQ(cache.ann_loads(), 1u);
+    if (load_wait_ms > 0) {
+      EXPECT_EQ(c->path, SearchPath::kIndex) << "waited for the load";
+      EXPECT_GE(waited, std::chrono::milliseconds(250));
+    } else {
+      EXPECT_EQ(c->path, SearchPath::kScan) << "load_wait_ms 0: scanned meanwhile";
+    }
+  }
+  fs::remove_all(dir);
+}
+
 // FindSimilar through a real daemon with the index forced on (ann_min_clips 1) over the
 // whole corpus: near copies (resampled to 60 fps, trimmed 10 %) of Bandai clips uploaded later
 // find their original first, and the CMU 01_01 pair ranks each other first, as on the exact path.

@@ -130,4 +130,19 @@ class HeldBuild final : public ForwardingRepository {
   std::atomic<bool> released_{false};
 };
 
+// Holds the change-log read (FeatureChangesSince: every catch-up, the one after a load from
+// files among them) until Release.
+class HeldCatchUp final : public ForwardingRepository {
+ public:
+  using ForwardingRepository::ForwardingRepository;
+  Result<FeatureChanges> FeatureChangesSince(const SignatureSettings& s, std::int64_t a) override {
+    while (!released_) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    return c_.FeatureChangesSince(s, a);
+  }
+  void Release() { released_ = true; }
+
+ private:
+  std::atomic<bool> released_{false};
+};
+
 }  // namespace motiondb::search
