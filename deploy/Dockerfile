@@ -27,7 +27,7 @@ FROM debian:bookworm-slim AS runtime
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       libgrpc++1.51 libgrpc29 libprotobuf32 libsqlite3-0 libssl3 libspdlog1.10 libfmt9 \
-      libcairo2 libcpp-httplib0.11 libpq5 libhwy1 fonts-dejavu-core ca-certificates \
+      libcairo2 libcpp-httplib0.11 libpq5 libhwy1 liburing2 fonts-dejavu-core ca-certificates \
  && rm -rf /var/lib/apt/lists/*
 RUN groupadd --system --gid 10001 motiondb \
  && useradd --system --uid 10001 --gid motiondb --home-dir /var/lib/motiondb \

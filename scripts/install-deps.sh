@@ -17,6 +17,9 @@ PACKAGES=(
   libfast-float-dev systemd
   # Highway: the SIMD lanes of the engine's rotation math (engine/rotation_simd.cc).
   libhwy-dev
+  # liburing: a FindSimilar re-rank's feature rows in one io_uring submission
+  # (search/batch_reader.h).
+  liburing-dev
   # The web viewer (docs/web.md): three.js served by motiondbd; its browser tests run Debian's
   # chromium headless through chromedriver and python3-selenium.
   libjs-three chromium chromium-driver python3-selenium

@@ -3,6 +3,7 @@
 # and the filters. Engine and storage only: no gRPC, no proto types.
 add_library(motiondb_search STATIC
   ann_index.cc
+  batch_reader.cc
   clip_store.cc
   feature_file.cc
   index_dir.cc
@@ -10,4 +11,9 @@ add_library(motiondb_search STATIC
   ranking_cache.cc
   similar_search.cc)
 target_include_directories(motiondb_search PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(motiondb_search PUBLIC motiondb_engine motiondb_storage Threads::Threads)
+# liburing (Debian liburing-dev): a re-rank's feature rows in one io_uring submission
+# (batch_reader.h).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBURING REQUIRED IMPORTED_TARGET liburing)
+target_link_libraries(motiondb_search PUBLIC motiondb_engine motiondb_storage Threads::Threads
+                      PRIVATE PkgConfig::LIBURING)

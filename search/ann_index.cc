@@ -972,13 +972,23 @@ std::vector<std::optional<double>> AnnIndex::ApproxByLabel(std::span<const doubl
 std::vector<std::optional<double>> AnnIndex::ExactByLabel(std::span<const double> features,
                                                           std::span<const Label> labels) const {
   std::vector<std::optional<double>> out(labels.size());
-  std::vector<double> row(FlatFeatureSize());
+  const std::size_t width = static_cast<std::size_t>(FlatFeatureSize());
   std::shared_lock lock(mu_);
   const Graph& g = *graph_;
   if (!g.features.is_open()) return out;
+  std::vector<std::uint64_t> rows;
+  std::vector<std::size_t> at;  // index into labels
   for (std::size_t i = 0; i < labels.size(); ++i) {
-    if (!g.IsLive(labels[i]) || !g.features.Read(labels[i], row)) continue;
-    out[i] = FusedDistance(features, row, embedding_.scales());
+    if (!g.IsLive(labels[i])) continue;
+    rows.push_back(labels[i]);
+    at.push_back(i);
+  }
+  std::vector<double> values(rows.size() * width);
+  const std::vector<bool> found = g.features.ReadRows(rows, values);
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    if (!found[k]) continue;
+    out[at[k]] = FusedDistance(features, std::span<const double>(values.data() + k * width, width),
+                               embedding_.scales());
   }
   return out;
 }

@@ -31,19 +31,6 @@ Status Errno(const std::string& what, const std::string& path) {
   return Unavailable(what + " " + path + ": " + std::strerror(errno));
 }
 
-bool PreadAll(int fd, void* buf, std::size_t n, off_t at) {
-  auto* p = static_cast<char*>(buf);
-  while (n > 0) {
-    const ssize_t r = ::pread(fd, p, n, at);
-    if (r < 0 && errno == EINTR) continue;
-    if (r <= 0) return false;
-    p += r;
-    n -= static_cast<std::size_t>(r);
-    at += r;
-  }
-  return true;
-}
-
 bool PwriteAll(int fd, const void* buf, std::size_t n, off_t at) {
   const auto* p = static_cast<const char*>(buf);
   while (n > 0) {
@@ -73,6 +60,7 @@ FeatureFile& FeatureFile::operator=(FeatureFile&& o) noexcept {
     token_ = o.token_;
     temporary_ = std::exchange(o.temporary_, false);
     changed_ = std::move(o.changed_);
+    reader_ = std::move(o.reader_);
   }
   return *this;
 }
@@ -169,6 +157,37 @@ bool FeatureFile::Read(std::uint64_t row, std::span<double> out) const {
   if (fd_ < 0 || row >= rows_) return false;
   return PreadAll(fd_, out.data(), out.size_bytes(),
                   static_cast<off_t>(sizeof(Header) + row * width_ * sizeof(double)));
+}
+
+std::vector<bool> FeatureFile::ReadRows(std::span<const std::uint64_t> rows,
+                                        std::span<double> out) const {
+  std::vector<bool> found(rows.size(), false);
+  if (out.size() != rows.size() * static_cast<std::size_t>(width_)) return found;
+  const std::size_t row_bytes = static_cast<std::size_t>(width_) * sizeof(double);
+  std::vector<ReadPiece> pieces;
+  std::vector<std::size_t> piece_of;  // index into rows
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    double* dest = out.data() + i * static_cast<std::size_t>(width_);
+    if (!changed_.empty()) {
+      auto it = changed_.find(rows[i]);
+      if (it != changed_.end()) {
+        std::memcpy(dest, it->second.data(), row_bytes);
+        found[i] = true;
+        continue;
+      }
+    }
+    if (fd_ < 0 || rows[i] >= rows_) continue;
+    pieces.push_back({static_cast<off_t>(sizeof(Header) + rows[i] * row_bytes), row_bytes, dest});
+    piece_of.push_back(i);
+  }
+  if (reader_ && reader_->Read(fd_, pieces)) {
+    for (std::size_t i : piece_of) found[i] = true;
+  } else {
+    for (std::size_t k = 0; k < pieces.size(); ++k) {  // one by one: which rows failed
+      found[piece_of[k]] = PreadAll(fd_, pieces[k].out, row_bytes, pieces[k].offset);
+    }
+  }
+  return found;
 }
 
 void FeatureFile::Set(std::uint64_t row, std::span<const double> features) {

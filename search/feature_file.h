@@ -1,7 +1,8 @@
 // The exact ranking features of every clip in a candidate index (ann_index.h), by label, in a
-// flat file beside the database: a query's exact re-rank reads its 30 rows with one pread each
-// (1,664 bytes at 208 features) instead of two SQLite B-tree descents and a blob decode, and
-// the daemon's memory does not grow by the 1.6 GB the rows take at a million clips (they live
+// flat file beside the database: a query's exact re-rank reads its 30 rows (1,664 bytes each at
+// 208 features) in one batch (batch_reader.h) instead of two SQLite B-tree descents and a blob
+// decode a row, and the daemon's memory does not grow by the 1.6 GB the rows take at a million
+// clips (they live
 // in the OS page cache, shared and reclaimable).
 //
 // Rows changed after the file was written (CatchUp: uploads, deletes, stored blends) are kept
@@ -23,6 +24,7 @@
 #include <vector>
 
 #include "engine/status.h"
+#include "search/batch_reader.h"
 
 namespace motiondb::search {
 
@@ -67,6 +69,9 @@ class FeatureFile {
   // Row `row` into out (width values): the in-memory replacement if Set, else the file's row.
   // False for a row beyond the file and never Set, or when the read fails.
   bool Read(std::uint64_t row, std::span<double> out) const;
+  // Read for many rows at once (an exact re-rank's): row i into out[i * width, (i + 1) * width),
+  // the file's rows in one batch (batch_reader.h). Which rows were found, as Read says.
+  std::vector<bool> ReadRows(std::span<const std::uint64_t> rows, std::span<double> out) const;
   // Replaces row `row` (may be past the file's end: a clip added since).
   void Set(std::uint64_t row, std::span<const double> features);
   // Makes `path` hold rows [0, rows) with every Set applied: renames the file this reads when
@@ -89,6 +94,7 @@ class FeatureFile {
   std::uint64_t token_ = 0;  // the index's token in the file's header
   bool temporary_ = false;   // written by Writer under a temporary name: removed unless saved
   std::unordered_map<std::uint64_t, std::vector<double>> changed_;
+  std::unique_ptr<BatchReader> reader_ = std::make_unique<BatchReader>();  // null once moved from
 };
 
 }  // namespace motiondb::search

@@ -26,6 +26,7 @@
 
 #include "engine/large_buffer.h"
 #include "engine/status.h"
+#include "search/batch_reader.h"
 #include "search/hnswlib_include.h"
 
 namespace motiondb::search {
@@ -47,18 +48,6 @@ class Fd {
  private:
   int fd_;
 };
-
-inline bool PreadAll(int fd, char* out, std::size_t bytes, off_t at) {
-  while (bytes > 0) {
-    const ssize_t n = ::pread(fd, out, bytes, at);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return false;
-    out += n;
-    bytes -= static_cast<std::size_t>(n);
-    at += n;
-  }
-  return true;
-}
 
 // One field of saveIndex's header, in its member's own type (hnswlib writes each as raw bytes).
 template <typename T>

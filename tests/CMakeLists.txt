@@ -92,6 +92,7 @@ target_link_libraries(server_tests PRIVATE PkgConfig::SERVER_TEST_HTTPLIB ZLIB::
 # The search library's tests; some answer through an in-process daemon, hence the server.
 motiondb_test_suite(search_tests search SOURCES
   search/ann_index_test.cc
+  search/batch_reader_test.cc
   search/clip_store_test.cc
   search/index_dir_test.cc
   search/postgres_ranking_cache_test.cc
