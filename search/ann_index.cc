@@ -583,11 +583,16 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
     return InvalidArgument(base + ".meta: truncated id table");
   }
   auto graph = std::make_unique<Graph>(index->embedding_.dims());
+  // Room for the clips a restart catches up (and later uploads) without growing the per-label
+  // buffers: a vector that grows doubles and holds both copies for a moment (at a million
+  // clips the codes alone are 200 MB). Memory reserved and not yet used is not resident.
+  const std::size_t room = count + count / 8 + 1024;
+  graph->keys.reserve(room);
   graph->keys.resize(count);
   for (std::uint64_t i = 0; i < count; ++i)
     std::memcpy(graph->keys[i].data(), in.data() + i * 32, 32);
   {
-    auto loaded = LoadHnswGraph(base + ".hnsw", &graph->space);
+    auto loaded = LoadHnswGraph(base + ".hnsw", &graph->space, room);
     if (!loaded.ok()) return loaded.status();
     graph->hnsw = std::move(loaded).value();
   }
@@ -611,7 +616,7 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
       return InvalidArgument(base + ".codes: not the feature codes of this index");
     }
     graph->code_size = width;
-    graph->codes.reserve(count * width);
+    graph->codes.reserve(room * width);
     AdviseHugePages(graph->codes.data(), graph->codes.capacity());
     graph->codes.resize(count * width);
     in_codes.read(reinterpret_cast<char*>(graph->codes.data()),
@@ -643,6 +648,7 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
       auto store = ClipStore::Read(**in_store);
       if (store.ok()) {
         graph->store = std::move(*store);
+        graph->store.Reserve(room, 0);
         index->store_filled_ = true;
       }
     }

@@ -60,10 +60,11 @@ bool Take(std::string_view& in, T& field) {
 
 }  // namespace hnsw_file_detail
 
+// Room for at least `min_capacity` nodes (hnswlib's max_elements) before the graph must grow.
 // kInvalidArgument, naming the file, when it is missing, truncated or not a graph of `space`'s
 // dimensions (the caller builds the index anew); kResourceExhausted when memory runs out.
 inline Result<std::unique_ptr<hnswlib::HierarchicalNSW<float>>> LoadHnswGraph(
-    const std::string& path, hnswlib::SpaceInterface<float>* space) {
+    const std::string& path, hnswlib::SpaceInterface<float>* space, std::size_t min_capacity = 0) {
   using namespace hnsw_file_detail;
   auto bad = [&](const std::string& what) { return InvalidArgument(path + ": " + what); };
   Fd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
@@ -115,6 +116,7 @@ inline Result<std::unique_ptr<hnswlib::HierarchicalNSW<float>>> LoadHnswGraph(
   if (count > 0 && (g->enterpoint_node_ >= count || g->maxlevel_ < 0)) {
     return bad("damaged entry point");
   }
+  g->max_elements_ = std::max<std::size_t>(g->max_elements_, min_capacity);
   const std::size_t capacity = g->max_elements_;
 
   // Level 0: one block of `capacity` nodes, the first `count` read in one piece.
