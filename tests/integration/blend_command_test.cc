@@ -13,14 +13,6 @@ namespace {
 
 using nlohmann::json;
 
-json RunJson(const Daemon& d, std::vector<std::string> args, const fs::path& scratch) {
-  args.insert(args.begin(), "--json");
-  CliResult r = RunCli(d.address(), args, scratch);
-  EXPECT_EQ(r.exit_code, 0) << args[1] << ": " << r.err;
-  if (r.exit_code != 0) return json();
-  return json::parse(r.out);
-}
-
 std::vector<std::string> Args(std::vector<std::string> head, std::vector<std::string> tail) {
   head.insert(head.end(), tail.begin(), tail.end());
   return head;

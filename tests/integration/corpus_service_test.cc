@@ -22,14 +22,6 @@ std::vector<json> JsonLines(const std::string& text) {
   return out;
 }
 
-json RunJson(const Daemon& d, std::vector<std::string> args, const fs::path& scratch) {
-  args.insert(args.begin(), "--json");
-  CliResult r = RunCli(d.address(), args, scratch);
-  EXPECT_EQ(r.exit_code, 0) << args[1] << ": " << r.err;
-  if (r.exit_code != 0) return json();
-  return json::parse(r.out);
-}
-
 // The default order: nearest first by ranking distance.
 void ExpectRanked(const json& results) {
   for (std::size_t i = 1; i < results.size(); ++i) {

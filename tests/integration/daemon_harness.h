@@ -22,6 +22,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <string>
 #include <thread>
@@ -276,5 +277,16 @@ class Daemon {
   std::vector<std::pair<std::string, std::string>> env_;
   std::shared_ptr<grpc::ChannelCredentials> credentials_ = grpc::InsecureChannelCredentials();
 };
+
+// `motiondb --json ARGS...` against `d`: its output parsed, or null (with a test failure)
+// when the command failed.
+inline nlohmann::json RunJson(const Daemon& d, std::vector<std::string> args,
+                              const fs::path& scratch) {
+  args.insert(args.begin(), "--json");
+  CliResult r = RunCli(d.address(), args, scratch);
+  EXPECT_EQ(r.exit_code, 0) << args[1] << ": " << r.err;
+  if (r.exit_code != 0) return nlohmann::json();
+  return nlohmann::json::parse(r.out);
+}
 
 }  // namespace motiondb::testing

@@ -12,14 +12,6 @@ namespace {
 
 using nlohmann::json;
 
-json RunJson(const Daemon& d, std::vector<std::string> args, const fs::path& scratch) {
-  args.insert(args.begin(), "--json");
-  CliResult r = RunCli(d.address(), args, scratch);
-  EXPECT_EQ(r.exit_code, 0) << args[1] << ": " << r.err;
-  if (r.exit_code != 0) return json();
-  return json::parse(r.out);
-}
-
 std::set<std::string> Ids(const json& similar) {
   std::set<std::string> out;
   for (const json& r : similar["results"]) out.insert(r["id"].get<std::string>());
