@@ -37,7 +37,7 @@ class BatchReader {
   // Reads every piece whole from `fd`; false when one cannot be read (an I/O error, or past
   // the end of the file).
   bool Read(int fd, std::span<const ReadPiece> pieces);
-  // Whether the last Read could use io_uring (for the benchmarks' notes and tests).
+  // False once io_uring could not be set up here (every Read is pread from then on).
   bool uses_io_uring() const { return !unavailable_.load(); }
 
  private:

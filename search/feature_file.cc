@@ -146,17 +146,7 @@ Result<FeatureFile> FeatureFile::Writer::Finish(std::uint64_t rows) {
 }
 
 bool FeatureFile::Read(std::uint64_t row, std::span<double> out) const {
-  if (out.size() != static_cast<std::size_t>(width_)) return false;
-  if (!changed_.empty()) {
-    auto it = changed_.find(row);
-    if (it != changed_.end()) {
-      std::memcpy(out.data(), it->second.data(), out.size_bytes());
-      return true;
-    }
-  }
-  if (fd_ < 0 || row >= rows_) return false;
-  return PreadAll(fd_, out.data(), out.size_bytes(),
-                  static_cast<off_t>(sizeof(Header) + row * width_ * sizeof(double)));
+  return ReadRows(std::span<const std::uint64_t>(&row, 1), out)[0];
 }
 
 std::vector<bool> FeatureFile::ReadRows(std::span<const std::uint64_t> rows,
