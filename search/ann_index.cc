@@ -639,6 +639,7 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
       auto paper = PaperIndex::Deserialize(bytes);
       if (paper.ok()) {
         graph->paper = std::move(*paper);
+        graph->paper.Reserve(room);
         index->paper_filled_ = true;
       }
     }
@@ -648,7 +649,9 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
       auto store = ClipStore::Read(**in_store);
       if (store.ok()) {
         graph->store = std::move(*store);
-        graph->store.Reserve(room, 0);
+        // Names too, at their mean length: 40-50 MB of them at a million clips.
+        graph->store.Reserve(room, graph->store.name_bytes() / std::max<std::uint64_t>(count, 1) *
+                                       room);
         index->store_filled_ = true;
       }
     }

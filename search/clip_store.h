@@ -41,6 +41,7 @@ class ClipStore {
     entries_.reserve(labels);
     names_.reserve(name_bytes);
   }
+  std::size_t name_bytes() const { return names_.size(); }
   bool Has(std::uint32_t label) const {
     return label < entries_.size() && entries_[label].rig != kNone;
   }

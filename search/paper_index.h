@@ -28,6 +28,9 @@ class PaperIndex {
  public:
   // Sets (or replaces) the row of `label`. The row's clip_id is not used.
   void Put(std::uint32_t label, const MajorRow& row);
+  // Room for labels below `labels` without growing the entry table (which would briefly hold
+  // two copies of it: 24 MB each at a million clips).
+  void Reserve(std::size_t labels) { entries_.reserve(labels); }
   // Forgets `label` (nothing when it has no row).
   void Remove(std::uint32_t label);
 

@@ -3,6 +3,7 @@
 // the message; after the matrix the server still answers and nothing was stored.
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <climits>
 #include <functional>
 #include <regex>
@@ -564,8 +565,9 @@ TEST_F(BadRequest, DeadlineCutStreamsAreLoggedAsSuchAndNeverCommit) {
     EXPECT_EQ(rpc_->ClipCount(), 3);
   }
   // A 24 MB clip with deadlines that pass while it is sent, parsed or analyzed: a quarter and
-  // a third of the time the same upload takes without a deadline (measured on the second one:
-  // the first also grows the daemon's heap).
+  // a third of the time the same upload takes without a deadline (the faster of two measured
+  // uploads after a first one, which also grows the daemon's heap: one slow measurement, the
+  // machine busy with something else, would otherwise give deadlines the upload can meet).
   std::string big = a_text_;
   const std::string rows = big.substr(big.find('\n', big.find("Frame Time:")) + 1);
   int frames = 128;
@@ -577,10 +579,15 @@ TEST_F(BadRequest, DeadlineCutStreamsAreLoggedAsSuchAndNeverCommit) {
   big.replace(at, big.find('\n', at) - at, "Frames: " + std::to_string(frames));
   const grpc::Status first = rpc_->Upload("big.bvh", big);
   ASSERT_TRUE(first.ok()) << Describe(first);
-  const auto t0 = Clock::now();
-  const grpc::Status whole = rpc_->Upload("big2.bvh", WithFrameTime(big, "0.0333339"));
-  const auto took = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - t0);
-  ASSERT_TRUE(whole.ok()) << Describe(whole);
+  auto took = std::chrono::milliseconds::max();
+  for (const char* frame_time : {"0.0333339", "0.0333338"}) {
+    const auto t0 = Clock::now();
+    const grpc::Status whole =
+        rpc_->Upload(std::string("big-") + frame_time + ".bvh", WithFrameTime(big, frame_time));
+    took = std::min(took,
+                    std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - t0));
+    ASSERT_TRUE(whole.ok()) << Describe(whole);
+  }
   const int cut_before = DeadlineLines(daemon_.LogText());
   for (int part : {4, 3}) {
     const grpc::Status up = rpc_->Upload(
@@ -589,9 +596,9 @@ TEST_F(BadRequest, DeadlineCutStreamsAreLoggedAsSuchAndNeverCommit) {
         << "1/" << part << " of " << took.count() << " ms: " << Describe(up);
   }
   std::this_thread::sleep_for(took);  // let any late commit happen
-  EXPECT_EQ(rpc_->ClipCount(), 5);
+  EXPECT_EQ(rpc_->ClipCount(), 6);
   const std::string log = daemon_.LogText();
-  EXPECT_EQ(LoggedCalls(log, "UploadClip", "OK"), ok_before + 2) << Tail(log);
+  EXPECT_EQ(LoggedCalls(log, "UploadClip", "OK"), ok_before + 3) << Tail(log);
   EXPECT_EQ(log.find("empty stream"), std::string::npos) << Tail(log);
   EXPECT_EQ(DeadlineLines(log), cut_before + 2) << Tail(log);
 }
