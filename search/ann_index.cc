@@ -636,22 +636,18 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
     if (auto in_paper = OpenSideFile(base + ".paper", index->token_, count); in_paper.ok()) {
       std::string bytes((std::istreambuf_iterator<char>(**in_paper)),
                         std::istreambuf_iterator<char>());
-      auto paper = PaperIndex::Deserialize(bytes);
+      auto paper = PaperIndex::Deserialize(bytes, room);
       if (paper.ok()) {
         graph->paper = std::move(*paper);
-        graph->paper.Reserve(room);
         index->paper_filled_ = true;
       }
     }
   }
   if (format == kMetaFormat && options.keep_answers) {
     if (auto in_store = OpenSideFile(base + ".store", index->token_, count); in_store.ok()) {
-      auto store = ClipStore::Read(**in_store);
+      auto store = ClipStore::Read(**in_store, room);
       if (store.ok()) {
         graph->store = std::move(*store);
-        // Names too, at their mean length: 40-50 MB of them at a million clips.
-        graph->store.Reserve(room, graph->store.name_bytes() / std::max<std::uint64_t>(count, 1) *
-                                       room);
         index->store_filled_ = true;
       }
     }

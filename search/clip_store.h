@@ -41,7 +41,6 @@ class ClipStore {
     entries_.reserve(labels);
     names_.reserve(name_bytes);
   }
-  std::size_t name_bytes() const { return names_.size(); }
   bool Has(std::uint32_t label) const {
     return label < entries_.size() && entries_[label].rig != kNone;
   }
@@ -70,7 +69,10 @@ class ClipStore {
   // format). The records and names stream straight into their buffers: no second copy of the
   // ~120 MB a million clips take.
   Status Write(std::ostream& out) const;
-  static Result<ClipStore> Read(std::istream& in);
+  // With room for `room` entries (their names at the file's mean length) allocated at once,
+  // so the clips that come later do not grow the buffers: growing one holds two copies for a
+  // moment, and a buffer below malloc's mmap threshold stays resident after it is freed.
+  static Result<ClipStore> Read(std::istream& in, std::size_t room = 0);
 
  private:
   static constexpr std::uint32_t kNone = 0xffffffffu;

@@ -102,7 +102,7 @@ void PaperIndex::Write(std::ostream& out) const {
             static_cast<std::streamsize>(entries_.size() * sizeof(Entry)));
 }
 
-Result<PaperIndex> PaperIndex::Deserialize(std::string_view in) {
+Result<PaperIndex> PaperIndex::Deserialize(std::string_view in, std::size_t room) {
   std::uint32_t magic = 0, format = 0;
   std::uint64_t n = 0;
   if (!raw::Get(in, magic) || magic != kMagic || !raw::Get(in, format) || format != kFormat ||
@@ -121,6 +121,7 @@ Result<PaperIndex> PaperIndex::Deserialize(std::string_view in) {
   if (!raw::Get(in, n) || in.size() != n * sizeof(Entry)) {
     return InvalidArgument("paper rows: truncated entries");
   }
+  p.entries_.reserve(std::max<std::size_t>(room, n));
   p.entries_.resize(n);
   std::memcpy(p.entries_.data(), in.data(), in.size());
   const std::size_t keys = p.key_ids_.size();

@@ -28,9 +28,6 @@ class PaperIndex {
  public:
   // Sets (or replaces) the row of `label`. The row's clip_id is not used.
   void Put(std::uint32_t label, const MajorRow& row);
-  // Room for labels below `labels` without growing the entry table (which would briefly hold
-  // two copies of it: 24 MB each at a million clips).
-  void Reserve(std::size_t labels) { entries_.reserve(labels); }
   // Forgets `label` (nothing when it has no row).
   void Remove(std::uint32_t label);
 
@@ -49,7 +46,8 @@ class PaperIndex {
   // Writes every entry and key (the sorted lists are rebuilt from them), and reads the index
   // back from those bytes: kInvalidArgument when damaged or of another format.
   void Write(std::ostream& out) const;
-  static Result<PaperIndex> Deserialize(std::string_view bytes);
+  // With room for `room` entries allocated at once (ClipStore::Read says why).
+  static Result<PaperIndex> Deserialize(std::string_view bytes, std::size_t room = 0);
 
  private:
   static constexpr std::uint32_t kNone = 0xffffffffu;
