@@ -367,6 +367,10 @@ class Parser {
                                               " channels exceeds the limit of " +
                                               std::to_string(limits_.max_values) + " values");
     }
+    if (limits_.admit_values) {
+      Status admitted = limits_.admit_values(frames * channels);
+      if (!admitted.ok()) return Status(admitted.code(), count_token.where, admitted.message());
+    }
     const BvhToken frame_kw = lex_.Next();
     if (!IsKeyword(frame_kw, "Frame")) return Expected(frame_kw, "'Frame Time:'");
     const BvhToken time_kw = lex_.Next();

@@ -35,6 +35,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <string_view>
 
 #include "engine/clip.h"
@@ -58,6 +59,10 @@ struct BvhLimits {
   long long max_frames = 10'000'000;             // data rows
   std::size_t max_name_bytes = 1024;             // one joint name
   long long max_values = 2'000'000'000;          // frames * channels
+  // Asked at the Frames: line with frames * channels, before any row is read: a caller that
+  // budgets memory across readers (the daemon's max_upload_memory_bytes) refuses a clip there.
+  // Its error is returned with the location of the frame count. Unset: every size is admitted.
+  std::function<Status(long long values)> admit_values;
 };
 
 // Parses a whole BVH text. On success the Skeleton is in file pre-order (parents before

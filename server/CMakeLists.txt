@@ -29,6 +29,7 @@ add_library(motiondb_server STATIC
   similarity_handler.cc
   status_mapping.cc
   stream_watchdog.cc
+  upload_memory.cc
   text_validation.cc
   tls.cc
   web_http.cc

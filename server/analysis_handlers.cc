@@ -10,12 +10,13 @@ grpc::Status MotionDbService::Analyze(Ctx* ctx, grpc::ServerReader<v1::AnalyzeRe
   return Call("Analyze", ctx, [&]() -> grpc::Status {
     v1::AnalyzeHeader header;
     std::string bytes;
+    UploadMemory::Hold hold(upload_memory_);  // given back when the call ends
     grpc::Status read =
-        ReadClipStream(ctx, reader, watchdog_, limits_.max_clip_bytes, &header, &bytes);
+        ReadClipStream(ctx, reader, watchdog_, limits_.max_clip_bytes, hold, &header, &bytes);
     if (!read.ok()) return read;
     auto options = FromProto(header.settings());
     if (!options.ok()) return ToGrpcStatus(options.status());
-    auto clip = ReadBvh(bytes, ReaderLimits());
+    auto clip = ReadBvh(bytes, ReaderLimits(&hold));
     if (!clip.ok()) return ToGrpcStatus(clip.status());
     auto signature = motiondb::Analyze(*clip, *options);
     if (!signature.ok()) return ToGrpcStatus(signature.status());

@@ -2,6 +2,7 @@
 // (max_batch_clips / max_batch_bytes), each group parsed and analyzed in parallel on the
 // service's WorkPool, stored by one Repository::PutClips (one transaction), and answered clip
 // by clip in request order after its commit.
+#include <deque>
 #include <map>
 #include <string>
 #include <vector>
@@ -44,12 +45,14 @@ grpc::Status MotionDbService::UploadClips(
     const std::size_t max_clips = static_cast<std::size_t>(std::max(1, limits_.max_batch_clips));
     std::vector<Slot> slots;
     std::vector<NewClip> clips;  // clips[i] belongs to slots[i]
+    std::deque<UploadMemory::Hold> holds;  // holds[i]: what clips[i] holds (upload_memory.h)
     std::int64_t group_bytes = 0;
     int next_index = 0;  // request-stream index of slots[0]
     bool more = true;    // msg holds the header of the next clip
     while (more) {
       Slot& slot = slots.emplace_back();
       NewClip& clip = clips.emplace_back();
+      UploadMemory::Hold& hold = holds.emplace_back(upload_memory_);
       slot.header = std::move(*msg.mutable_header());
       more = false;
       // The idle clock runs only while the server waits in Read (stream_watchdog.h).
@@ -70,6 +73,15 @@ grpc::Status MotionDbService::UploadClips(
                                      std::to_string(limits_.max_clip_bytes) + " bytes)");
           group_bytes -= static_cast<std::int64_t>(clip.source.size());
           std::string().swap(clip.source);
+          hold.Release();
+          continue;
+        }
+        if (Status held = hold.Add(static_cast<std::int64_t>(chunk.size())); !held.ok()) {
+          // This clip only: the others of the group, and later ones, may still fit.
+          slot.error = GrpcError(grpc::StatusCode::RESOURCE_EXHAUSTED, held.message());
+          group_bytes -= static_cast<std::int64_t>(clip.source.size());
+          std::string().swap(clip.source);
+          hold.Release();
           continue;
         }
         group_bytes += static_cast<std::int64_t>(chunk.size());
@@ -91,7 +103,7 @@ grpc::Status MotionDbService::UploadClips(
       upload_pool_.RunAll(slots.size(), [&](std::size_t i) {
         if (!slots[i].error.ok()) return;
         try {
-          slots[i].error = PrepareUpload(slots[i].header, clips[i]);
+          slots[i].error = PrepareUpload(slots[i].header, clips[i], holds[i]);
           if (!slots[i].error.ok()) return;
           // Names are unique (clip_handle.h): against the library here, within the group below.
           clips[i].id = ContentId(clips[i].source);  // hashed once: PutClips uses it too
@@ -127,6 +139,7 @@ grpc::Status MotionDbService::UploadClips(
       // before the COMMIT).
       std::vector<Result<PutResult>> put = repo_.PutClips(good, CancelCheckOf(ctx));
       good.clear();  // the stored bytes: only the answers are kept from here
+      holds.clear();
       for (const Result<PutResult>& r : put) {
         if (!r.ok() && r.status().code() == StatusCode::kCancelled) return Cancelled(ctx);
       }

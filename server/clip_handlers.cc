@@ -14,10 +14,11 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
   return Call("UploadClip", ctx, [&]() -> grpc::Status {
     v1::UploadHeader header;
     NewClip clip;
-    grpc::Status read =
-        ReadClipStream(ctx, reader, watchdog_, limits_.max_clip_bytes, &header, &clip.source);
+    UploadMemory::Hold hold(upload_memory_);  // given back when the call ends
+    grpc::Status read = ReadClipStream(ctx, reader, watchdog_, limits_.max_clip_bytes, hold,
+                                       &header, &clip.source);
     if (!read.ok()) return read;
-    if (grpc::Status bad = PrepareUpload(header, clip); !bad.ok()) return bad;
+    if (grpc::Status bad = PrepareUpload(header, clip, hold); !bad.ok()) return bad;
     clip.id = ContentId(clip.source);  // hashed once: PutClip uses it too
     if (Status taken = CheckNameFree(repo_, clip.name, clip.id); !taken.ok()) {
       return ToGrpcStatus(taken, "name");
@@ -43,12 +44,13 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
   });
 }
 
-grpc::Status MotionDbService::PrepareUpload(const v1::UploadHeader& header, NewClip& clip) const {
+grpc::Status MotionDbService::PrepareUpload(const v1::UploadHeader& header, NewClip& clip,
+                                            UploadMemory::Hold& hold) const {
   if (auto bad = ValidateClipName("name", header.name()); !bad.ok()) return bad;
   if (auto bad = ValidateTagValues(header.tags()); !bad.ok()) return bad;
   auto options = FromProto(header.settings());
   if (!options.ok()) return ToGrpcStatus(options.status());
-  auto parsed = ReadBvh(clip.source, ReaderLimits());
+  auto parsed = ReadBvh(clip.source, ReaderLimits(&hold));
   if (!parsed.ok()) return ToGrpcStatus(parsed.status());
   clip.clip = std::move(parsed).value();
   // The stored signature always uses the default settings (the one similarity search

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "server/upload_memory.h"
 #include "storage/motion_codec.h"
 
 namespace motiondb::server {
@@ -90,6 +91,8 @@ Status Apply(ServerConfig& c, const std::string& key, const std::string& v) {
     return set_int(c.max_values, 1, kMaxStoredMotionValues);
   } else if (key == "upload_idle_timeout_seconds") {
     return set_int(c.upload_idle_timeout_seconds, 0, 86400);
+  } else if (key == "max_upload_memory_bytes") {
+    return set_int(c.max_upload_memory_bytes, 0, std::int64_t{1} << 50);
   } else if (key == "max_batch_clips") {
     return set_int(c.max_batch_clips, 1, 4096);
   } else if (key == "max_batch_bytes") {
@@ -159,6 +162,7 @@ const std::vector<std::string>& ConfigKeys() {
                                                 "max_frames",
                                                 "max_values",
                                                 "upload_idle_timeout_seconds",
+                                                "max_upload_memory_bytes",
                                                 "max_batch_clips",
                                                 "max_batch_bytes",
                                                 "upload_threads",
@@ -240,6 +244,14 @@ Result<ServerConfig> ResolveConfig(const ConfigSources& sources) {
   MOTIONDB_RETURN_IF_ERROR(apply_all(sources.env, [](const std::string& k) { return EnvName(k); }));
   MOTIONDB_RETURN_IF_ERROR(
       apply_all(sources.flags, [](const std::string& k) { return "flag " + FlagName(k); }));
+  // Every clip the caps accept must be storable: one upload at the caps fits the budget.
+  const std::int64_t one = UploadMemory::ForOneUpload(c.max_clip_bytes, c.max_values);
+  if (c.max_upload_memory_bytes != 0 && c.max_upload_memory_bytes < one) {
+    return InvalidArgument("max_upload_memory_bytes " + std::to_string(c.max_upload_memory_bytes) +
+                           " is below what one upload at the caps holds: max_clip_bytes + " +
+                           std::to_string(UploadMemory::kBytesPerValue) + " x max_values = " +
+                           std::to_string(one) + " (or 0: no limit)");
+  }
   return c;
 }
 

@@ -37,6 +37,10 @@ struct ServerConfig {
   // An upload stream (UploadClip, UploadClips, Analyze) that sends no message for this long is
   // closed and its buffered bytes freed; 0 = never.
   int upload_idle_timeout_seconds = 30;
+  // What all uploads in progress may hold together: received bytes plus 24 bytes a motion value
+  // (server/upload_memory.h); past it an upload is refused with RESOURCE_EXHAUSTED. At least
+  // max_clip_bytes + 24 x max_values (one upload at the caps), or 0 = no limit.
+  std::int64_t max_upload_memory_bytes = 4ll << 30;
   // UploadClips: clips and bytes gathered into one group (parsed in parallel, stored in one
   // transaction; a call holds at most one group in memory), and the threads that parse and
   // analyze them beside the call's own thread (0 = cores - 1, at least 1).

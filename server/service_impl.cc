@@ -41,16 +41,20 @@ MotionDbService::MotionDbService(Repository& repo, Log& log, ServiceLimits limit
                        // The calling gRPC thread works too: cores - 1 workers fill the cores.
                        : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) - 1)),
       watchdog_(limits.upload_idle_timeout),
+      upload_memory_(limits.max_upload_memory_bytes),
       backfill_(repo, log, [this] { ranking_.Invalidate(); }) {
   // A large library's candidate index loads in the background while the daemon serves.
   ranking_.Warm(repo_);
 }
 
-BvhLimits MotionDbService::ReaderLimits() const {
+BvhLimits MotionDbService::ReaderLimits(UploadMemory::Hold* hold) const {
   BvhLimits l;
   l.max_bytes = static_cast<std::size_t>(limits_.max_clip_bytes);
   l.max_frames = limits_.max_frames;
   l.max_values = limits_.max_values;
+  if (hold != nullptr) {
+    l.admit_values = [hold](long long values) { return hold->AddValues(values); };
+  }
   return l;
 }
 

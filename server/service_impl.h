@@ -18,6 +18,7 @@
 #include "server/metrics.h"
 #include "server/signature_backfill.h"
 #include "server/stream_watchdog.h"
+#include "server/upload_memory.h"
 #include "server/work_pool.h"
 #include "storage/repository.h"
 
@@ -35,6 +36,8 @@ struct ServiceLimits {
   std::int64_t max_values = 64'000'000;
   // An upload stream with no message for this long is closed (stream_watchdog.h); 0 = never.
   std::chrono::milliseconds upload_idle_timeout{30'000};
+  // What all uploads in progress may hold together (upload_memory.h); 0 = no limit.
+  std::int64_t max_upload_memory_bytes = 4ll << 30;
 };
 
 class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
@@ -84,10 +87,13 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   grpc::Status Call(const char* method, Ctx* ctx, Body&& body);
   template <typename Body>
   grpc::Status Call(const char* method, Ctx* ctx, Role needed, Body&& body);
-  BvhLimits ReaderLimits() const;
-  // UploadClip's steps after the bytes are read: validate the header, parse, analyze (stored
-  // signature and, for non-default settings, the extra one). Fills clip; thread-safe.
-  grpc::Status PrepareUpload(const v1::UploadHeader& header, NewClip& clip) const;
+  // The reader's caps; with `hold`, the clip's motion is charged to it at its Frames: line.
+  BvhLimits ReaderLimits(UploadMemory::Hold* hold = nullptr) const;
+  // UploadClip's steps after the bytes are read: validate the header, parse (its motion charged
+  // to `hold`), analyze (stored signature and, for non-default settings, the extra one). Fills
+  // clip; thread-safe.
+  grpc::Status PrepareUpload(const v1::UploadHeader& header, NewClip& clip,
+                             UploadMemory::Hold& hold) const;
 
   Repository& repo_;
   Log& log_;
@@ -98,6 +104,7 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   BlendCache blend_cache_;        // decoded clips and output buffers for Blend (blend_cache.h)
   WorkPool upload_pool_;          // parses and analyzes the clips of an UploadClips group
   StreamWatchdog watchdog_;       // closes idle upload streams
+  UploadMemory upload_memory_;    // bounds what the busy ones hold together
   Metrics* metrics_ = nullptr;    // not owned; null when metrics are off
   const Authorizer* authorizer_ = nullptr;  // not owned; null: no token checks
   // Last member: its thread stops (and joins) before everything above is destroyed.

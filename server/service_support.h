@@ -14,6 +14,7 @@
 #include "server/service_impl.h"
 #include "server/status_mapping.h"
 #include "server/stream_watchdog.h"
+#include "server/upload_memory.h"
 
 namespace motiondb::server {
 
@@ -54,14 +55,15 @@ std::string RequestId(grpc::ServerContext* ctx, std::uint64_t fallback);
 grpc::Status StreamCut(grpc::ServerContext* ctx, const StreamWatchdog::Watch& watch,
                        const StreamWatchdog& watchdog);
 
-// Reads a header-then-chunks stream (UploadClip, Analyze). The total is capped at max_bytes. A
-// stream idle for the watchdog's timeout is closed (stream_watchdog.h); a stream cut by the
+// Reads a header-then-chunks stream (UploadClip, Analyze). The total is capped at max_bytes, and
+// every chunk is charged to `hold` before it is kept (RESOURCE_EXHAUSTED past the daemon's
+// max_upload_memory_bytes, upload_memory.h). A stream idle for the watchdog's timeout is closed (stream_watchdog.h); a stream cut by the
 // client, its deadline or the watchdog is CANCELLED / DEADLINE_EXCEEDED, never taken for a
 // short or empty one.
 template <typename Request, typename Header>
 grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterface<Request>* reader,
-                            StreamWatchdog& watchdog, std::int64_t max_bytes, Header* header,
-                            std::string* bytes) {
+                            StreamWatchdog& watchdog, std::int64_t max_bytes,
+                            UploadMemory::Hold& hold, Header* header, std::string* bytes) {
   StreamWatchdog::Watch watch(watchdog, ctx);
   Request msg;
   if (!reader->Read(&msg)) {
@@ -89,6 +91,9 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
       return GrpcError(
           grpc::StatusCode::RESOURCE_EXHAUSTED,
           "clip larger than the server's max_clip_bytes (" + std::to_string(max_bytes) + " bytes)");
+    }
+    if (Status held = hold.Add(static_cast<std::int64_t>(chunk.size())); !held.ok()) {
+      return GrpcError(grpc::StatusCode::RESOURCE_EXHAUSTED, held.message());
     }
     if (bytes->empty()) {
       // The first chunk's buffer becomes the clip's (no copy; a small clip is one chunk).

@@ -79,6 +79,7 @@ motiondb_test_suite(server_tests server SOURCES
   server/signature_backfill_test.cc
   server/status_mapping_test.cc
   server/text_validation_test.cc
+  server/upload_memory_test.cc
   server/tls_test.cc
   server/web_http_test.cc
   server/work_pool_test.cc

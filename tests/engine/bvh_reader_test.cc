@@ -242,6 +242,22 @@ TEST(BvhReaderTest, FrameAndValueCaps) {
                  "Frames: 2 x 9 channels exceeds the limit of 17 values");
 }
 
+// The caller's admission of the motion's size is asked once, at the Frames: line, with
+// frames x channels, and its refusal comes back with that line and column.
+TEST(BvhReaderTest, AdmitValuesIsAskedAtTheFramesLine) {
+  BvhLimits limits;
+  std::vector<long long> asked;
+  limits.admit_values = [&](long long values) {
+    asked.push_back(values);
+    return Status::Ok();
+  };
+  EXPECT_TRUE(ReadBvh(BaseText(), limits).ok());
+  EXPECT_EQ(asked, std::vector<long long>{18});
+  limits.admit_values = [](long long) { return ResourceExhausted("no room for it now"); };
+  ExpectRejected(ReadBvh(BaseText(), limits), StatusCode::kResourceExhausted, "17:9",
+                 "no room for it now");
+}
+
 TEST(BvhReaderTest, ByteCap) {
   const std::string text = BaseText();
   BvhLimits limits;

@@ -55,6 +55,31 @@ TEST(Config, EnvNameAndFlagNameOfEveryKey) {
   ServerConfig defaults;
   EXPECT_EQ(defaults.max_values, 64'000'000);
   EXPECT_EQ(defaults.upload_idle_timeout_seconds, 30);
+  EXPECT_EQ(defaults.max_upload_memory_bytes, 4ll << 30);
+}
+
+// The upload budget holds at least one upload at the caps, so every clip they accept can be
+// stored; 0 turns it off.
+TEST(Config, UploadBudgetHoldsOneUploadAtTheCaps) {
+  ConfigSources s;
+  s.flags = {{"max_clip_bytes", "1000"}, {"max_values", "100"}};
+  s.flags["max_upload_memory_bytes"] = "3399";  // 1000 + 24 x 100 = 3400
+  auto low = ResolveConfig(s);
+  ASSERT_FALSE(low.ok());
+  EXPECT_EQ(low.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(low.status().message().find("max_clip_bytes + 24 x max_values = 3400"),
+            std::string::npos)
+      << low.status().message();
+  for (const char* ok : {"3400", "0"}) {
+    s.flags["max_upload_memory_bytes"] = ok;
+    auto c = ResolveConfig(s);
+    ASSERT_TRUE(c.ok()) << ok << ": " << c.status().ToString();
+    EXPECT_EQ(c->max_upload_memory_bytes, std::stoll(ok));
+  }
+  // The default budget fits the largest caps a backend can store.
+  ConfigSources largest;
+  largest.flags = {{"max_clip_bytes", "1000000000"}, {"max_values", "117647056"}};
+  EXPECT_TRUE(ResolveConfig(largest).ok());
 }
 
 TEST(Config, FileParsesJsonWithCommentsAndRejectsUnknownKeys) {
@@ -93,6 +118,7 @@ TEST(Config, ValidityMatrix) {
       {"max_values", "117647057"},
       {"max_values", "0"},
       {"upload_idle_timeout_seconds", "-1"},
+      {"max_upload_memory_bytes", "-1"},
       {"shutdown_grace_seconds", "-1"},
       {"sqlite_synchronous", "lazy"},
       {"reader_connections", "0"},

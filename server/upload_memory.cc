@@ -1,0 +1,35 @@
+#include "server/upload_memory.h"
+
+#include <string>
+
+namespace motiondb::server {
+namespace {
+
+std::string Mib(std::int64_t bytes) { return std::to_string((bytes + (1 << 19)) >> 20) + " MiB"; }
+
+}  // namespace
+
+Status UploadMemory::Hold::Add(std::int64_t bytes) {
+  if (bytes <= 0) return Status::Ok();
+  std::int64_t total = memory_.held_.load(std::memory_order_relaxed);
+  do {
+    if (memory_.limit_ > 0 && total + bytes > memory_.limit_) {
+      memory_.refused_.fetch_add(1, std::memory_order_relaxed);
+      return ResourceExhausted("the daemon's uploads in progress hold " + Mib(total) +
+                               " and this one needs " + Mib(bytes) +
+                               " more, past max_upload_memory_bytes (" + Mib(memory_.limit_) +
+                               "): retry when others have finished");
+    }
+  } while (!memory_.held_.compare_exchange_weak(total, total + bytes, std::memory_order_relaxed));
+  held_.fetch_add(bytes, std::memory_order_relaxed);
+  return Status::Ok();
+}
+
+Status UploadMemory::Hold::AddValues(long long values) { return Add(kBytesPerValue * values); }
+
+void UploadMemory::Hold::Release() {
+  const std::int64_t mine = held_.exchange(0, std::memory_order_relaxed);
+  if (mine != 0) memory_.held_.fetch_sub(mine, std::memory_order_relaxed);
+}
+
+}  // namespace motiondb::server

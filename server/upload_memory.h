@@ -1,0 +1,69 @@
+// The memory that uploads in progress hold, bounded for the whole daemon
+// (max_upload_memory_bytes). Every upload stream (UploadClip, each clip of UploadClips, Analyze)
+// charges its bytes as they arrive and, at its Frames: line, kBytesPerValue for every motion
+// value it will parse, analyze and store. A charge that would take the daemon's total past the
+// limit is refused: that upload fails with RESOURCE_EXHAUSTED ("retry later") and gives back what
+// it held, the others go on. However many streams clients open, and however large their clips,
+// the uploads together hold about the limit at most (StreamWatchdog closes the idle ones; this
+// bounds the busy ones).
+//
+// Thread-safe. A Hold is RAII: what one upload holds, given back when it is destroyed or
+// Release()d. limit 0: no limit (charges are still counted, for the metrics).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+
+#include "engine/status.h"
+
+namespace motiondb::server {
+
+class UploadMemory {
+ public:
+  // Bytes an upload holds per motion value while it is parsed, analyzed and stored: the parsed
+  // value (8 bytes), the analysis' working copies and the encoded motion blob. Measured peaks
+  // for one clip at the caps (BENCHMARKS.md) are source + 2.3 x 8 bytes a value on SQLite and
+  // source + 3.0 x 8 on PostgreSQL.
+  static constexpr std::int64_t kBytesPerValue = 24;
+  // What one upload at the caps charges: the least limit that still stores every clip the
+  // caps accept.
+  static constexpr std::int64_t ForOneUpload(std::int64_t max_clip_bytes, std::int64_t max_values) {
+    return max_clip_bytes + kBytesPerValue * max_values;
+  }
+
+  explicit UploadMemory(std::int64_t limit) : limit_(limit) {}
+  UploadMemory(const UploadMemory&) = delete;
+  UploadMemory& operator=(const UploadMemory&) = delete;
+
+  std::int64_t limit() const { return limit_; }
+  std::int64_t held() const { return held_.load(std::memory_order_relaxed); }
+  std::uint64_t refused_count() const { return refused_.load(std::memory_order_relaxed); }
+
+  class Hold {
+   public:
+    explicit Hold(UploadMemory& memory) : memory_(memory) {}
+    ~Hold() { Release(); }
+    Hold(const Hold&) = delete;
+    Hold& operator=(const Hold&) = delete;
+
+    // Charges `bytes` more; kResourceExhausted (nothing charged) when the daemon's uploads would
+    // then hold more than the limit.
+    Status Add(std::int64_t bytes);
+    // Add(kBytesPerValue * values): the motion a clip of `values` values will need.
+    Status AddValues(long long values);
+    // Gives back everything this hold charged.
+    void Release();
+    std::int64_t held() const { return held_.load(std::memory_order_relaxed); }
+
+   private:
+    UploadMemory& memory_;
+    std::atomic<std::int64_t> held_{0};
+  };
+
+ private:
+  const std::int64_t limit_;
+  std::atomic<std::int64_t> held_{0};
+  std::atomic<std::uint64_t> refused_{0};
+};
+
+}  // namespace motiondb::server
