@@ -101,6 +101,10 @@ def main():
     ap.add_argument("--stream-mb", type=int, default=4)
     ap.add_argument("--idle-timeout", type=int, default=10)
     ap.add_argument("--db", default="", help="a PostgreSQL URI (default: a scratch SQLite file)")
+    ap.add_argument("--max-upload-memory-mib", type=int, default=0,
+                    help="the daemon's max_upload_memory_bytes, in MiB (default: its default)")
+    ap.add_argument("--streams-only", action="store_true",
+                    help="only the streams step (not the two uploads at and past the caps)")
     args = ap.parse_args()
     sys.path.insert(0, args.python or os.path.join(args.build, "python"))
     import grpc
@@ -108,7 +112,10 @@ def main():
     from motiondb.v1 import motiondb_pb2_grpc as pb_grpc
 
     with tempfile.TemporaryDirectory(prefix="motiondb_upload_memory_") as scratch:
-        d = Daemon(args.build, scratch, args.db, ["--upload-idle-timeout-seconds", str(args.idle_timeout)])
+        flags = ["--upload-idle-timeout-seconds", str(args.idle_timeout)]
+        if args.max_upload_memory_mib:
+            flags += ["--max-upload-memory-bytes", str(args.max_upload_memory_mib << 20)]
+        d = Daemon(args.build, scratch, args.db, flags)
         opts = [("grpc.max_send_message_length", 64 << 20),
                 ("grpc.max_receive_message_length", 64 << 20)]
         channel = grpc.insecure_channel("127.0.0.1:%d" % d.port, options=opts)
@@ -116,7 +123,9 @@ def main():
         pid = d.proc.pid
         print("daemon start: VmRSS %.0f MB" % (rss_kib(pid) / 1024))
 
-        for channels, label in ((args.channels, "at the cap"), (2 * args.channels, "past the cap")):
+        caps = () if args.streams_only else ((args.channels, "at the cap"),
+                                               (2 * args.channels, "past the cap"))
+        for channels, label in caps:
             data = make_bvh(args.frames, channels)
             reset_peak(pid)
             before = rss_kib(pid)
