@@ -16,9 +16,9 @@ grpc::Status MotionDbService::Analyze(Ctx* ctx, grpc::ServerReader<v1::AnalyzeRe
     if (!read.ok()) return read;
     auto options = FromProto(header.settings());
     if (!options.ok()) return ToGrpcStatus(options.status());
-    auto clip = ReadBvh(bytes, ReaderLimits(&hold));
+    auto clip = ReadBvh(bytes, ReaderLimits(&hold), clip_parallel_);
     if (!clip.ok()) return ToGrpcStatus(clip.status());
-    auto signature = motiondb::Analyze(*clip, *options);
+    auto signature = motiondb::Analyze(*clip, *options, clip_parallel_);
     if (!signature.ok()) return ToGrpcStatus(signature.status());
     ToProto(*signature, response->mutable_signature());
     response->mutable_signature()->set_character_height(CharacterHeight(*clip));

@@ -103,7 +103,8 @@ grpc::Status MotionDbService::UploadClips(
       upload_pool_.RunAll(slots.size(), [&](std::size_t i) {
         if (!slots[i].error.ok()) return;
         try {
-          slots[i].error = PrepareUpload(slots[i].header, clips[i], holds[i]);
+          // One thread a clip: the group's clips already fill upload_threads.
+          slots[i].error = PrepareUpload(slots[i].header, clips[i], holds[i], Parallelism{});
           if (!slots[i].error.ok()) return;
           // Names are unique (clip_handle.h): against the library here, within the group below.
           clips[i].id = ContentId(clips[i].source);  // hashed once: PutClips uses it too

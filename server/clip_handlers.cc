@@ -18,7 +18,9 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
     grpc::Status read = ReadClipStream(ctx, reader, watchdog_, limits_.max_clip_bytes, hold,
                                        &header, &clip.source);
     if (!read.ok()) return read;
-    if (grpc::Status bad = PrepareUpload(header, clip, hold); !bad.ok()) return bad;
+    if (grpc::Status bad = PrepareUpload(header, clip, hold, clip_parallel_); !bad.ok()) {
+      return bad;
+    }
     clip.id = ContentId(clip.source);  // hashed once: PutClip uses it too
     if (Status taken = CheckNameFree(repo_, clip.name, clip.id); !taken.ok()) {
       return ToGrpcStatus(taken, "name");
@@ -45,24 +47,25 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
 }
 
 grpc::Status MotionDbService::PrepareUpload(const v1::UploadHeader& header, NewClip& clip,
-                                            UploadMemory::Hold& hold) const {
+                                            UploadMemory::Hold& hold,
+                                            const Parallelism& parallel) const {
   if (auto bad = ValidateClipName("name", header.name()); !bad.ok()) return bad;
   if (auto bad = ValidateTagValues(header.tags()); !bad.ok()) return bad;
   auto options = FromProto(header.settings());
   if (!options.ok()) return ToGrpcStatus(options.status());
-  auto parsed = ReadBvh(clip.source, ReaderLimits(&hold));
+  auto parsed = ReadBvh(clip.source, ReaderLimits(&hold), parallel);
   if (!parsed.ok()) return ToGrpcStatus(parsed.status());
   clip.clip = std::move(parsed).value();
   // The stored signature always uses the default settings (the one similarity search
   // compares by default); other settings are stored beside it.
-  auto signature = motiondb::Analyze(clip.clip, AnalysisOptions{});
+  auto signature = motiondb::Analyze(clip.clip, AnalysisOptions{}, parallel);
   if (!signature.ok()) return ToGrpcStatus(signature.status());
   clip.signature = std::move(signature).value();
   clip.name = header.name();
   for (const auto& [k, v] : header.tags()) clip.tags[k] = v;
   if (!IsDefault(*options)) {
     // Stored in the same transaction as the clip, so the upload stays all or nothing.
-    auto extra = motiondb::Analyze(clip.clip, *options);
+    auto extra = motiondb::Analyze(clip.clip, *options, parallel);
     if (!extra.ok()) return ToGrpcStatus(extra.status());
     clip.extra_signatures.push_back(std::move(extra).value());
   }

@@ -99,6 +99,8 @@ Status Apply(ServerConfig& c, const std::string& key, const std::string& v) {
     return set_int(c.max_batch_bytes, 1, std::int64_t{1} << 40);
   } else if (key == "upload_threads") {
     return set_int(c.upload_threads, 0, 256);
+  } else if (key == "clip_threads") {
+    return set_int(c.clip_threads, 0, 256);
   } else if (key == "shutdown_grace_seconds") {
     return set_int(c.shutdown_grace_seconds, 0, 3600);
   } else if (key == "sqlite_synchronous") {
@@ -166,6 +168,7 @@ const std::vector<std::string>& ConfigKeys() {
                                                 "max_batch_clips",
                                                 "max_batch_bytes",
                                                 "upload_threads",
+                                                "clip_threads",
                                                 "shutdown_grace_seconds",
                                                 "sqlite_synchronous",
                                                 "reader_connections",

@@ -47,6 +47,8 @@ struct ServerConfig {
   int max_batch_clips = 64;
   std::int64_t max_batch_bytes = 64ll << 20;
   int upload_threads = 0;
+  // Threads that may parse and analyze one large clip of UploadClip or Analyze (0 = one per core).
+  int clip_threads = 0;
   int shutdown_grace_seconds = 10;            // in-flight calls get this long to finish on SIGTERM
   std::string sqlite_synchronous = "normal";  // off | normal | full | extra
   int reader_connections = 4;                 // SQLite reader pool size, >= 1

@@ -48,6 +48,7 @@ Result<std::unique_ptr<Daemon>> Daemon::Start(const ServerConfig& config, Log& l
   limits.max_batch_clips = config.max_batch_clips;
   limits.max_batch_bytes = config.max_batch_bytes;
   limits.upload_threads = config.upload_threads;
+  limits.clip_threads = config.clip_threads;
   limits.max_values = config.max_values;
   limits.upload_idle_timeout = std::chrono::seconds(config.upload_idle_timeout_seconds);
   limits.max_upload_memory_bytes = config.max_upload_memory_bytes;

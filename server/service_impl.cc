@@ -40,6 +40,9 @@ MotionDbService::MotionDbService(Repository& repo, Log& log, ServiceLimits limit
                        ? limits.upload_threads
                        // The calling gRPC thread works too: cores - 1 workers fill the cores.
                        : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) - 1)),
+      clip_parallel_{limits.clip_threads > 0
+                         ? limits.clip_threads
+                         : std::max(1, static_cast<int>(std::thread::hardware_concurrency()))},
       watchdog_(limits.upload_idle_timeout),
       upload_memory_(limits.max_upload_memory_bytes),
       backfill_(repo, log, [this] { ranking_.Invalidate(); }) {

@@ -10,6 +10,7 @@
 #include <cstdint>
 
 #include "engine/bvh_reader.h"
+#include "engine/parallel.h"
 #include "motiondb/v1/motiondb.grpc.pb.h"
 #include "search/ranking_cache.h"
 #include "server/auth.h"
@@ -32,6 +33,10 @@ struct ServiceLimits {
   int max_batch_clips = 64;
   std::int64_t max_batch_bytes = 64ll << 20;
   int upload_threads = 0;  // workers beside the calling thread; 0 = cores - 1, at least 1
+  // Threads that may parse and analyze one clip of UploadClip or Analyze (a large one; the
+  // engine keeps a small one on its caller); 0 = one per core. UploadClips spreads its clips
+  // over upload_threads instead, one thread a clip.
+  int clip_threads = 0;
   // frames x channels of one clip (BvhLimits::max_values): refused at its Frames: line beyond.
   std::int64_t max_values = 64'000'000;
   // An upload stream with no message for this long is closed (stream_watchdog.h); 0 = never.
@@ -90,10 +95,10 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   // The reader's caps; with `hold`, the clip's motion is charged to it at its Frames: line.
   BvhLimits ReaderLimits(UploadMemory::Hold* hold = nullptr) const;
   // UploadClip's steps after the bytes are read: validate the header, parse (its motion charged
-  // to `hold`), analyze (stored signature and, for non-default settings, the extra one). Fills
-  // clip; thread-safe.
+  // to `hold`), analyze (stored signature and, for non-default settings, the extra one), both
+  // on `parallel`'s threads. Fills clip; thread-safe.
   grpc::Status PrepareUpload(const v1::UploadHeader& header, NewClip& clip,
-                             UploadMemory::Hold& hold) const;
+                             UploadMemory::Hold& hold, const Parallelism& parallel) const;
 
   Repository& repo_;
   Log& log_;
@@ -103,6 +108,7 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   search::RankingCache ranking_;  // FindSimilar's paths and their state (search/)
   BlendCache blend_cache_;        // decoded clips and output buffers for Blend (blend_cache.h)
   WorkPool upload_pool_;          // parses and analyzes the clips of an UploadClips group
+  const Parallelism clip_parallel_;  // one clip of UploadClip or Analyze
   StreamWatchdog watchdog_;       // closes idle upload streams
   UploadMemory upload_memory_;    // bounds what the busy ones hold together
   Metrics* metrics_ = nullptr;    // not owned; null when metrics are off

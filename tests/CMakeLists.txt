@@ -120,6 +120,7 @@ motiondb_test_suite(integration_tests integration SOURCES
   integration/replicas_test.cc
   integration/security_test.cc
   integration/similar_command_test.cc
+  integration/large_clip_test.cc
   integration/upload_limits_test.cc
   LIBS motiondb_engine motiondb_proto nlohmann_json::nlohmann_json SQLite::SQLite3)
 add_dependencies(integration_tests motiondbd motiondb)
