@@ -44,7 +44,7 @@ grpc::Status MotionDbService::UploadClips(
     }
     const std::size_t max_clips = static_cast<std::size_t>(std::max(1, limits_.max_batch_clips));
     std::vector<Slot> slots;
-    std::vector<NewClip> clips;  // clips[i] belongs to slots[i]
+    std::vector<NewClip> clips;            // clips[i] belongs to slots[i]
     std::deque<UploadMemory::Hold> holds;  // holds[i]: what clips[i] holds (upload_memory.h)
     std::int64_t group_bytes = 0;
     int next_index = 0;  // request-stream index of slots[0]
@@ -65,23 +65,22 @@ grpc::Status MotionDbService::UploadClips(
           return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
                            "a message with neither header nor chunk");
         }
-        if (!slot.error.ok()) continue;  // past the cap: read and dropped
-        const std::string& chunk = msg.chunk();
-        if (static_cast<std::int64_t>(clip.source.size() + chunk.size()) > limits_.max_clip_bytes) {
-          slot.error = GrpcError(grpc::StatusCode::RESOURCE_EXHAUSTED,
-                                 "clip larger than the server's max_clip_bytes (" +
-                                     std::to_string(limits_.max_clip_bytes) + " bytes)");
+        if (!slot.error.ok()) continue;  // refused: the rest of its bytes are read and dropped
+        // This clip only is refused: the others of the group, and later ones, go on.
+        auto refuse = [&](std::string message) {
+          slot.error = GrpcError(grpc::StatusCode::RESOURCE_EXHAUSTED, std::move(message));
           group_bytes -= static_cast<std::int64_t>(clip.source.size());
           std::string().swap(clip.source);
           hold.Release();
+        };
+        const std::string& chunk = msg.chunk();
+        if (static_cast<std::int64_t>(clip.source.size() + chunk.size()) > limits_.max_clip_bytes) {
+          refuse("clip larger than the server's max_clip_bytes (" +
+                 std::to_string(limits_.max_clip_bytes) + " bytes)");
           continue;
         }
         if (Status held = hold.Add(static_cast<std::int64_t>(chunk.size())); !held.ok()) {
-          // This clip only: the others of the group, and later ones, may still fit.
-          slot.error = GrpcError(grpc::StatusCode::RESOURCE_EXHAUSTED, held.message());
-          group_bytes -= static_cast<std::int64_t>(clip.source.size());
-          std::string().swap(clip.source);
-          hold.Release();
+          refuse(held.message());
           continue;
         }
         group_bytes += static_cast<std::int64_t>(chunk.size());

@@ -15,8 +15,8 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
     v1::UploadHeader header;
     NewClip clip;
     UploadMemory::Hold hold(upload_memory_);  // given back when the call ends
-    grpc::Status read = ReadClipStream(ctx, reader, watchdog_, limits_.max_clip_bytes, hold,
-                                       &header, &clip.source);
+    grpc::Status read =
+        ReadClipStream(ctx, reader, watchdog_, limits_.max_clip_bytes, hold, &header, &clip.source);
     if (!read.ok()) return read;
     if (grpc::Status bad = PrepareUpload(header, clip, hold, clip_parallel_); !bad.ok()) {
       return bad;

@@ -252,8 +252,8 @@ Result<ServerConfig> ResolveConfig(const ConfigSources& sources) {
   if (c.max_upload_memory_bytes != 0 && c.max_upload_memory_bytes < one) {
     return InvalidArgument("max_upload_memory_bytes " + std::to_string(c.max_upload_memory_bytes) +
                            " is below what one upload at the caps holds: max_clip_bytes + " +
-                           std::to_string(UploadMemory::kBytesPerValue) + " x max_values = " +
-                           std::to_string(one) + " (or 0: no limit)");
+                           std::to_string(UploadMemory::kBytesPerValue) +
+                           " x max_values = " + std::to_string(one) + " (or 0: no limit)");
   }
   return c;
 }

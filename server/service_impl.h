@@ -105,13 +105,13 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   const ServiceLimits limits_;
   const std::chrono::steady_clock::time_point started_;
   std::atomic<std::uint64_t> next_request_id_{1};
-  search::RankingCache ranking_;  // FindSimilar's paths and their state (search/)
-  BlendCache blend_cache_;        // decoded clips and output buffers for Blend (blend_cache.h)
-  WorkPool upload_pool_;          // parses and analyzes the clips of an UploadClips group
+  search::RankingCache ranking_;     // FindSimilar's paths and their state (search/)
+  BlendCache blend_cache_;           // decoded clips and output buffers for Blend (blend_cache.h)
+  WorkPool upload_pool_;             // parses and analyzes the clips of an UploadClips group
   const Parallelism clip_parallel_;  // one clip of UploadClip or Analyze
-  StreamWatchdog watchdog_;       // closes idle upload streams
-  UploadMemory upload_memory_;    // bounds what the busy ones hold together
-  Metrics* metrics_ = nullptr;    // not owned; null when metrics are off
+  StreamWatchdog watchdog_;          // closes idle upload streams
+  UploadMemory upload_memory_;       // bounds what the busy ones hold together
+  Metrics* metrics_ = nullptr;       // not owned; null when metrics are off
   const Authorizer* authorizer_ = nullptr;  // not owned; null: no token checks
   // Last member: its thread stops (and joins) before everything above is destroyed.
   SignatureBackfill backfill_;  // signatures of the current default settings, for old clips

@@ -57,9 +57,9 @@ grpc::Status StreamCut(grpc::ServerContext* ctx, const StreamWatchdog::Watch& wa
 
 // Reads a header-then-chunks stream (UploadClip, Analyze). The total is capped at max_bytes, and
 // every chunk is charged to `hold` before it is kept (RESOURCE_EXHAUSTED past the daemon's
-// max_upload_memory_bytes, upload_memory.h). A stream idle for the watchdog's timeout is closed (stream_watchdog.h); a stream cut by the
-// client, its deadline or the watchdog is CANCELLED / DEADLINE_EXCEEDED, never taken for a
-// short or empty one.
+// max_upload_memory_bytes, upload_memory.h). A stream idle for the watchdog's timeout is closed
+// (stream_watchdog.h); a stream cut by the client, its deadline or the watchdog is CANCELLED /
+// DEADLINE_EXCEEDED, never taken for a short or empty one.
 template <typename Request, typename Header>
 grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterface<Request>* reader,
                             StreamWatchdog& watchdog, std::int64_t max_bytes,

@@ -584,8 +584,7 @@ TEST_F(BadRequest, DeadlineCutStreamsAreLoggedAsSuchAndNeverCommit) {
     const auto t0 = Clock::now();
     const grpc::Status whole =
         rpc_->Upload(std::string("big-") + frame_time + ".bvh", WithFrameTime(big, frame_time));
-    took = std::min(took,
-                    std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - t0));
+    took = std::min(took, std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - t0));
     ASSERT_TRUE(whole.ok()) << Describe(whole);
   }
   const int cut_before = DeadlineLines(daemon_.LogText());

@@ -119,8 +119,7 @@ TEST(UploadLimits, UploadsInProgressHoldAtMostTheirBudgetTogether) {
     // Bytes past the budget: refused as they arrive, before anything reads them (not a BVH).
     const grpc::Status bytes = rpc.Upload("bytes.bvh", std::string(3 << 20, 'x'));
     EXPECT_EQ(bytes.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << Describe(bytes);
-    EXPECT_NE(bytes.error_message().find("past max_upload_memory_bytes (8 MiB)"),
-              std::string::npos)
+    EXPECT_NE(bytes.error_message().find("past max_upload_memory_bytes (8 MiB)"), std::string::npos)
         << Describe(bytes);
     // A small text whose motion would not fit: refused at its Frames: line.
     const grpc::Status motion = rpc.Upload("still.bvh", still);
@@ -135,8 +134,8 @@ TEST(UploadLimits, UploadsInProgressHoldAtMostTheirBudgetTogether) {
     grpc::ClientContext ctx;
     Rpc::SetTimeout(ctx, std::chrono::seconds(30));
     auto stream = rpc.stub().UploadClips(&ctx);
-    for (const auto& [name, text] : {std::pair<std::string, std::string>{"small", Rows(2, 10)},
-                                     {"still-in-batch", still}}) {
+    for (const auto& [name, text] :
+         {std::pair<std::string, std::string>{"small", Rows(2, 10)}, {"still-in-batch", still}}) {
       v1::UploadClipsRequest h;
       h.mutable_header()->set_name(name);
       ASSERT_TRUE(stream->Write(h));

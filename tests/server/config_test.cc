@@ -47,9 +47,8 @@ TEST(Config, EnvNameAndFlagNameOfEveryKey) {
   for (const std::string& key : ConfigKeys()) {
     // The variable the help names is the one ConfigFromEnvironment reads.
     const std::string name = ConfigEnvName(key);
-    auto env = ConfigFromEnvironment([&](const char* n) -> const char* {
-      return name == n ? "x" : nullptr;
-    });
+    auto env = ConfigFromEnvironment(
+        [&](const char* n) -> const char* { return name == n ? "x" : nullptr; });
     EXPECT_EQ(env.count(key), 1u) << name;
   }
   ServerConfig defaults;

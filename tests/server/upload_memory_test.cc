@@ -46,7 +46,8 @@ TEST(UploadMemoryTest, ConcurrentChargesStayWithinTheLimit) {
   {
     std::vector<std::thread> threads;
     std::vector<std::unique_ptr<UploadMemory::Hold>> holds;
-    for (int t = 0; t < kThreads; ++t) holds.push_back(std::make_unique<UploadMemory::Hold>(memory));
+    for (int t = 0; t < kThreads; ++t)
+      holds.push_back(std::make_unique<UploadMemory::Hold>(memory));
     for (int t = 0; t < kThreads; ++t) {
       threads.emplace_back([&, t] {
         for (int k = 0; k < kCharges; ++k) {
