@@ -591,6 +591,10 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
   graph->keys.resize(count);
   for (std::uint64_t i = 0; i < count; ++i)
     std::memcpy(graph->keys[i].data(), in.data() + i * 32, 32);
+  // The meta file is read: free its bytes (32 MB at a million clips) before the graph and the
+  // codes come in, so they are not part of the load's peak.
+  in = {};
+  std::string().swap(*meta_bytes);
   {
     auto loaded = LoadHnswGraph(base + ".hnsw", &graph->space, room);
     if (!loaded.ok()) return loaded.status();
