@@ -594,9 +594,17 @@ TEST_F(BadRequest, DeadlineCutStreamsAreLoggedAsSuchAndNeverCommit) {
     EXPECT_EQ(up.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED)
         << "1/" << part << " of " << took.count() << " ms: " << Describe(up);
   }
-  std::this_thread::sleep_for(took);  // let any late commit happen
+  // The server goes on with a cut upload until it next looks at the call (after the parse and
+  // analysis, or right before its COMMIT) and logs it then: wait for both lines (or a late OK),
+  // after which neither can still commit.
+  std::string log = daemon_.LogText();
+  for (const auto until = Clock::now() + std::chrono::seconds(30);
+       Clock::now() < until && DeadlineLines(log) < cut_before + 2 &&
+       LoggedCalls(log, "UploadClip", "OK") == ok_before + 3;
+       log = daemon_.LogText()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
   EXPECT_EQ(rpc_->ClipCount(), 6);
-  const std::string log = daemon_.LogText();
   EXPECT_EQ(LoggedCalls(log, "UploadClip", "OK"), ok_before + 3) << Tail(log);
   EXPECT_EQ(log.find("empty stream"), std::string::npos) << Tail(log);
   EXPECT_EQ(DeadlineLines(log), cut_before + 2) << Tail(log);
