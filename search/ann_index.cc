@@ -649,7 +649,7 @@ Result<std::unique_ptr<AnnIndex>> AnnIndex::Load(const std::string& base,
   }
   if (format == kMetaFormat && options.keep_answers) {
     if (auto in_store = OpenSideFile(base + ".store", index->token_, count); in_store.ok()) {
-      auto store = ClipStore::Read(**in_store, room);
+      auto store = ClipStore::Read(**in_store, count, room);
       if (store.ok()) {
         graph->store = std::move(*store);
         index->store_filled_ = true;

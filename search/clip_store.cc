@@ -306,7 +306,7 @@ Status ClipStore::Write(std::ostream& out) const {
   return Status::Ok();
 }
 
-Result<ClipStore> ClipStore::Read(std::istream& in, std::size_t room) {
+Result<ClipStore> ClipStore::Read(std::istream& in, std::size_t labels, std::size_t room) {
   auto bad = [](const char* what) { return InvalidArgument(std::string("clip store: ") + what); };
   auto get = [&in](auto& v) {
     in.read(reinterpret_cast<char*>(&v), sizeof v);
@@ -325,22 +325,13 @@ Result<ClipStore> ClipStore::Read(std::istream& in, std::size_t room) {
   if (!in.read(tables.data(), static_cast<std::streamsize>(n))) return bad("truncated tables");
   MOTIONDB_RETURN_IF_ERROR(s.ReadTables(tables));
   if (!get(n) || n > kMaxBytes) return bad("truncated names");
-  const std::uint64_t name_bytes = n;
-  std::uint64_t entries = 0;
-  {
-    // The entry count follows the names: read it first, to size the names for `room`.
-    const std::streampos names_at = in.tellg();
-    in.seekg(static_cast<std::streamoff>(n), std::ios::cur);
-    if (!get(entries) || entries > kMaxBytes / sizeof(Entry)) return bad("truncated entries");
-    in.seekg(names_at);
-  }
-  if (room > entries) {
+  if (room > labels) {
     s.entries_.reserve(room);
-    s.names_.reserve(name_bytes / std::max<std::uint64_t>(entries, 1) * room);
+    s.names_.reserve(n / std::max<std::size_t>(labels, 1) * room);
   }
   s.names_.resize(n);
   if (!in.read(s.names_.data(), static_cast<std::streamsize>(n))) return bad("truncated names");
-  if (!get(n) || n != entries) return bad("truncated entries");
+  if (!get(n) || n > kMaxBytes / sizeof(Entry)) return bad("truncated entries");
   s.entries_.resize(n);
   if (!in.read(reinterpret_cast<char*>(s.entries_.data()),
                static_cast<std::streamsize>(n * sizeof(Entry))) ||

@@ -69,10 +69,11 @@ class ClipStore {
   // format). The records and names stream straight into their buffers: no second copy of the
   // ~120 MB a million clips take.
   Status Write(std::ostream& out) const;
-  // With room for `room` entries (their names at the file's mean length) allocated at once,
-  // so the clips that come later do not grow the buffers: growing one holds two copies for a
-  // moment, and a buffer below malloc's mmap threshold stays resident after it is freed.
-  static Result<ClipStore> Read(std::istream& in, std::size_t room = 0);
+  // With room for `room` entries, and their names at the mean length over the `labels` the
+  // file was written for, allocated at once, so the clips that come later do not grow the
+  // buffers: growing one holds two copies for a moment, and a buffer below malloc's mmap
+  // threshold stays resident after it is freed.
+  static Result<ClipStore> Read(std::istream& in, std::size_t labels = 0, std::size_t room = 0);
 
  private:
   static constexpr std::uint32_t kNone = 0xffffffffu;

@@ -66,21 +66,15 @@ grpc::Status MotionDbService::UploadClips(
                            "a message with neither header nor chunk");
         }
         if (!slot.error.ok()) continue;  // refused: the rest of its bytes are read and dropped
-        // This clip only is refused: the others of the group, and later ones, go on.
-        auto refuse = [&](std::string message) {
-          slot.error = GrpcError(grpc::StatusCode::RESOURCE_EXHAUSTED, std::move(message));
+        const std::string& chunk = msg.chunk();
+        if (grpc::Status admitted =
+                AdmitChunk(clip.source.size(), chunk.size(), limits_.max_clip_bytes, hold);
+            !admitted.ok()) {
+          // This clip only is refused: the others of the group, and later ones, go on.
+          slot.error = std::move(admitted);
           group_bytes -= static_cast<std::int64_t>(clip.source.size());
           std::string().swap(clip.source);
           hold.Release();
-        };
-        const std::string& chunk = msg.chunk();
-        if (static_cast<std::int64_t>(clip.source.size() + chunk.size()) > limits_.max_clip_bytes) {
-          refuse("clip larger than the server's max_clip_bytes (" +
-                 std::to_string(limits_.max_clip_bytes) + " bytes)");
-          continue;
-        }
-        if (Status held = hold.Add(static_cast<std::int64_t>(chunk.size())); !held.ok()) {
-          refuse(held.message());
           continue;
         }
         group_bytes += static_cast<std::int64_t>(chunk.size());

@@ -32,6 +32,19 @@ grpc::Status WriteStatus(grpc::ServerContext* ctx, const Status& status, std::st
   return ToGrpcStatus(status, context);
 }
 
+grpc::Status AdmitChunk(std::size_t held_bytes, std::size_t chunk_bytes, std::int64_t max_bytes,
+                        UploadMemory::Hold& hold) {
+  if (static_cast<std::int64_t>(held_bytes + chunk_bytes) > max_bytes) {
+    return GrpcError(
+        grpc::StatusCode::RESOURCE_EXHAUSTED,
+        "clip larger than the server's max_clip_bytes (" + std::to_string(max_bytes) + " bytes)");
+  }
+  if (Status held = hold.Add(static_cast<std::int64_t>(chunk_bytes)); !held.ok()) {
+    return GrpcError(grpc::StatusCode::RESOURCE_EXHAUSTED, held.message());
+  }
+  return grpc::Status::OK;
+}
+
 grpc::Status StreamCut(grpc::ServerContext* ctx, const StreamWatchdog::Watch& watch,
                        const StreamWatchdog& watchdog) {
   if (watch.expired()) {

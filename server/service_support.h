@@ -55,6 +55,12 @@ std::string RequestId(grpc::ServerContext* ctx, std::uint64_t fallback);
 grpc::Status StreamCut(grpc::ServerContext* ctx, const StreamWatchdog::Watch& watch,
                        const StreamWatchdog& watchdog);
 
+// Whether an upload holding `held_bytes` may keep a chunk of `chunk_bytes` more: within
+// max_bytes (max_clip_bytes) and charged to `hold` (the daemon's upload budget,
+// upload_memory.h); RESOURCE_EXHAUSTED, nothing charged, otherwise.
+grpc::Status AdmitChunk(std::size_t held_bytes, std::size_t chunk_bytes, std::int64_t max_bytes,
+                        UploadMemory::Hold& hold);
+
 // Reads a header-then-chunks stream (UploadClip, Analyze). The total is capped at max_bytes, and
 // every chunk is charged to `hold` before it is kept (RESOURCE_EXHAUSTED past the daemon's
 // max_upload_memory_bytes, upload_memory.h). A stream idle for the watchdog's timeout is closed
@@ -87,13 +93,9 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
                                         : "a message with neither a header nor a chunk");
     }
     const std::string& chunk = msg.chunk();
-    if (static_cast<std::int64_t>(bytes->size() + chunk.size()) > max_bytes) {
-      return GrpcError(
-          grpc::StatusCode::RESOURCE_EXHAUSTED,
-          "clip larger than the server's max_clip_bytes (" + std::to_string(max_bytes) + " bytes)");
-    }
-    if (Status held = hold.Add(static_cast<std::int64_t>(chunk.size())); !held.ok()) {
-      return GrpcError(grpc::StatusCode::RESOURCE_EXHAUSTED, held.message());
+    if (grpc::Status admitted = AdmitChunk(bytes->size(), chunk.size(), max_bytes, hold);
+        !admitted.ok()) {
+      return admitted;
     }
     if (bytes->empty()) {
       // The first chunk's buffer becomes the clip's (no copy; a small clip is one chunk).
