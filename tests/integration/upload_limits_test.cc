@@ -208,8 +208,14 @@ TEST(UploadLimits, IdleUploadStreamsAreClosedAndTheirMemoryReleased) {
     }
     streams.push_back(std::move(o));
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  const long open_kib = RssKib(d.pid());
+  // The chunks are in the daemon once its memory shows them (a loaded machine takes longer
+  // than the 300 ms that are usually enough).
+  long open_kib = RssKib(d.pid());
+  for (const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+       std::chrono::steady_clock::now() < until && open_kib - base_kib <= kStreams * kMb * 1024 / 2;
+       open_kib = RssKib(d.pid())) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
   // Never WritesDone: the client stays silent; the server must close each stream by itself.
   const auto t0 = std::chrono::steady_clock::now();
   for (auto& o : streams) {
