@@ -24,7 +24,8 @@ add_library(motiondb_engine STATIC
   rotation.cc
   rotation_simd.cc
   signature.cc
-  similarity.cc)
+  similarity.cc
+  smoothed_motion.cc)
 target_include_directories(motiondb_engine PUBLIC ${PROJECT_SOURCE_DIR})
 # Highway (Debian libhwy-dev): the SIMD lanes of the rotation math (rotation_simd.cc), compiled
 # per instruction set and dispatched at run time.

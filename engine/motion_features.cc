@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "engine/direction_features.h"
 #include "engine/kinematics.h"
@@ -11,6 +12,7 @@
 #include "engine/rhythm_features.h"
 #include "engine/rotation.h"
 #include "engine/signature.h"
+#include "engine/smoothed_motion.h"
 
 namespace motiondb {
 
@@ -239,69 +241,93 @@ void ContactGroups(const std::array<FootTrack, 2>& feet, double frame_time, Moti
 
 namespace {
 
-// SmoothForFeatures' unwrapping: adds to turns[k] 360 x the whole turns WrapDegrees takes off
-// step f (frame f - 1 to f) of each rotation channel k, times sign. Exact: whole multiples of
-// 360 far below 2^53.
-void AddTurns(const Motion& m, const std::vector<char>& rotation, int f, double sign,
-              double* turns) {
-  const double* row = m.frame(f).data();
-  const double* before = m.frame(f - 1).data();
-  // Most rows wrap nowhere: a check that runs in vector lanes first.
-  bool wraps = false;
-  for (std::size_t k = 0; k < rotation.size(); ++k) {
-    const double step = row[k] - before[k];
-    wraps |= (rotation[k] != 0) & ((step <= -180.0) | (step > 180.0));
-  }
-  if (!wraps) return;
-  for (std::size_t k = 0; k < rotation.size(); ++k) {
-    const double step = row[k] - before[k];
-    if (rotation[k] && !(step > -180.0 && step <= 180.0)) {
-      turns[k] += sign * 360.0 * std::round((WrapDegrees(step) - step) / 360.0);
+// MovingRootJoint (kinematics.h) of the smoothed motion: the topmost joint one of whose
+// position channels changes (exactly) over the smoothed frames, else the first root. A moving
+// average can move a constant channel by a rounding ((x + x + x) / 3 need not be x), so this
+// reads the smoothed values, not the input's.
+int MovingRootJointOf(const Skeleton& s, const SmoothedMotion& smoothed) {
+  const int frames = smoothed.input().frames;
+  int best = -1;
+  for (std::size_t i = 0; i < s.joints.size(); ++i) {
+    const Joint& j = s.joints[i];
+    if (best >= 0 && j.depth >= s.joints[best].depth) continue;
+    bool moves = false;
+    for (std::size_t k = 0; k < j.channels.size() && !moves; ++k) {
+      if (!IsPosition(j.channels[k])) continue;
+      const int column = j.first_channel + static_cast<int>(k);
+      const double first = smoothed.PositionValue(0, column);
+      for (int f = 1; f < frames && !moves; ++f) moves = smoothed.PositionValue(f, column) != first;
     }
+    if (moves) best = static_cast<int>(i);
   }
+  if (best >= 0) return best;
+  for (std::size_t i = 0; i < s.joints.size(); ++i) {
+    if (s.joints[i].parent < 0) return static_cast<int>(i);
+  }
+  return -1;
 }
 
-// Smoothed frames [begin, end) into out, in one pass over the rows they read; turns holds the
-// turns of the steps up to frame begin - 1 (none for begin 0).
-void SmoothFrames(const Motion& m, const std::vector<char>& rotation, int h, int begin, int end,
-                  std::vector<double> turns, Motion& out) {
-  const std::size_t channels = rotation.size();
-  const int window = 2 * h + 1;
-  std::vector<double> ring(static_cast<std::size_t>(window) * channels);
-  // Unwrapped row f into its ring slot, the turns moved on by its step first.
-  auto unwrap = [&](int f, bool step) {
-    if (step) AddTurns(m, rotation, f, 1.0, turns.data());
-    const double* row = m.frame(f).data();
-    double* dst = ring.data() + static_cast<std::size_t>(f % window) * channels;
-    for (std::size_t k = 0; k < channels; ++k) dst[k] = row[k] + turns[k];
-  };
-  // The first row read is begin - h: take the turns back to it.
-  const int first = std::max(0, begin - h);
-  for (int f = begin - 1; f > first; --f) AddTurns(m, rotation, f, -1.0, turns.data());
-  unwrap(first, false);
-  for (int f = first + 1; f <= std::min(begin + h, m.frames - 1); ++f) unwrap(f, true);
-  for (int f = begin; f < end; ++f) {
-    if (f > begin && f + h < m.frames) unwrap(f + h, true);
-    // The window shrinks symmetrically at the ends so the first and last frames stay put.
-    const int r = std::min({h, f, m.frames - 1 - f});
-    double* __restrict dst = out.frame(f).data();  // never one of the ring's rows
-    const double* lo = ring.data() + static_cast<std::size_t>((f - r) % window) * channels;
-    std::copy_n(lo, channels, dst);
-    for (int i = f - r + 1; i <= f + r; ++i) {
-      const double* __restrict u = ring.data() + static_cast<std::size_t>(i % window) * channels;
-      for (std::size_t k = 0; k < channels; ++k) dst[k] += u[k];
+// The amounts V_j^k of the euler and paper modes (energy.h), summed as the frames come by in
+// the same order as ComputeJointEnergies sums them over a whole motion: per rotation channel
+// over the steps in frame order, then the channels of a joint in CHANNELS order.
+class ChannelAmounts {
+ public:
+  ChannelAmounts(const Skeleton& sk, EnergyMode mode, int frames)
+      : sk_(sk), mode_(mode), frames_(frames) {
+    for (const Joint& j : sk.joints) {
+      for (std::size_t c = 0; c < j.channels.size(); ++c) {
+        if (IsRotation(j.channels[c])) columns_.push_back(j.first_channel + static_cast<int>(c));
+      }
     }
-    const double n = 2 * r + 1;
-    for (std::size_t k = 0; k < channels; ++k) dst[k] /= n;
+    sums_.assign(columns_.size(), 0.0);
   }
-}
+  // Row f of the motion, after row f - 1 (`previous`, unused for f = 0).
+  void Add(int f, std::span<const double> row, std::span<const double> previous) {
+    if (f == 0) {
+      first_.assign(row.begin(), row.end());
+    } else if (mode_ == EnergyMode::kEuler) {
+      for (std::size_t i = 0; i < columns_.size(); ++i) {
+        sums_[i] += std::abs(WrapDegrees(row[columns_[i]] - previous[columns_[i]]));
+      }
+    }
+    if (mode_ == EnergyMode::kPaper && f == frames_ - 1) last_.assign(row.begin(), row.end());
+  }
+  std::vector<Vec3> Amounts() const {
+    std::vector<Vec3> v(sk_.joints.size(), Vec3{0, 0, 0});
+    if (frames_ < 2) return v;
+    std::size_t i = 0;
+    for (std::size_t jn = 0; jn < sk_.joints.size(); ++jn) {
+      const Joint& j = sk_.joints[jn];
+      for (std::size_t c = 0; c < j.channels.size(); ++c) {
+        if (!IsRotation(j.channels[c])) continue;
+        const int axis = AxisOf(j.channels[c]);
+        if (mode_ == EnergyMode::kEuler) {
+          v[jn][axis] += sums_[i];
+        } else {
+          // The printed formula telescopes to the net displacement.
+          v[jn][axis] += std::abs(last_[columns_[i]] - first_[columns_[i]]);
+        }
+        ++i;
+      }
+    }
+    return v;
+  }
+
+ private:
+  const Skeleton& sk_;
+  EnergyMode mode_;
+  int frames_;
+  std::vector<int> columns_;          // every rotation channel, in joint and CHANNELS order
+  std::vector<double> sums_;          // kEuler, per entry of columns_
+  std::vector<double> first_, last_;  // kPaper: rows 0 and frames - 1
+};
 
 }  // namespace
 
 Clip SmoothForFeatures(const Clip& clip, double half_window_seconds, const Parallelism& parallel) {
   const Motion& m = clip.motion;
-  const int h = m.frame_time > 0 ? static_cast<int>(half_window_seconds / m.frame_time + 1e-3) : 0;
-  if (h < 1 || m.frames < 3) return clip.Copy();
+  const SmoothedMotion smoothed(clip.skeleton, m, half_window_seconds);
+  if (!smoothed.smooths()) return clip.Copy();
   Clip out;
   out.skeleton = clip.skeleton;
   out.motion.frames = m.frames;
@@ -310,39 +336,19 @@ Clip SmoothForFeatures(const Clip& clip, double half_window_seconds, const Paral
   out.motion.values.reserve(m.values.size());
   AdviseHugePages(out.motion.values.data(), m.values.size() * sizeof(double));
   out.motion.values.resize(m.values.size());
-  std::vector<char> rotation(m.channels, 0);
-  for (const Joint& j : clip.skeleton.joints) {
-    for (std::size_t k = 0; k < j.channels.size(); ++k) {
-      rotation[j.first_channel + k] = IsRotation(j.channels[k]);
-    }
-  }
-  // A rotation channel is unwrapped (averaging across a +-180 jump would be garbage) as its
-  // value plus 360 x the whole turns WrapDegrees took off the steps up to it: an exact count,
-  // so the unwrapped values do not drift over a long clip and a range of frames can start from
-  // the count at its start. Each output row is its window's sum, in frame order.
-  const std::size_t channels = static_cast<std::size_t>(m.channels);
   const int pieces = PieceCount(static_cast<std::size_t>(m.frames),
                                 static_cast<std::size_t>(std::max(1, parallel.min_chunk_frames)),
                                 parallel.threads);
-  std::vector<int> cut(pieces + 1);
-  for (int k = 0; k <= pieces; ++k) {
-    cut[k] = static_cast<int>(static_cast<long long>(m.frames) * k / pieces);
-  }
-  // The turns of each piece's steps, then the count at each piece's start.
-  std::vector<std::vector<double>> start(pieces, std::vector<double>(channels, 0.0));
-  if (pieces > 1) {
-    std::vector<std::vector<double>> own(pieces, std::vector<double>(channels, 0.0));
-    ParallelFor(pieces, [&](int k) {
-      for (int f = std::max(1, cut[k]); f < cut[k + 1]; ++f) {
-        AddTurns(m, rotation, f, 1.0, own[k].data());
-      }
-    });
-    for (int k = 1; k < pieces; ++k) {
-      for (std::size_t c = 0; c < channels; ++c) start[k][c] = start[k - 1][c] + own[k - 1][c];
-    }
-  }
+  // Rows are the same whatever range they are asked in: each piece a few rows at a time, so
+  // that the scratch stays small.
+  constexpr int kStep = 256;
   ParallelFor(pieces, [&](int k) {
-    SmoothFrames(m, rotation, h, cut[k], cut[k + 1], std::move(start[k]), out.motion);
+    const int begin = static_cast<int>(static_cast<long long>(m.frames) * k / pieces);
+    const int end = static_cast<int>(static_cast<long long>(m.frames) * (k + 1) / pieces);
+    SmoothedMotion::Cursor cursor = smoothed.Start(kStep);
+    for (int f = begin; f < end; f += kStep) {
+      smoothed.Rows(f, std::min(kStep, end - f), cursor, out.motion.frame(f).data());
+    }
   });
   return out;
 }
@@ -351,22 +357,24 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
                                      const JointMapping& mapping, const Parallelism& parallel) {
   MotionFeatures out;
   for (int g = 0; g < kFeatureGroupCount; ++g) out.groups[g].assign(kGroupSizes[g], 0.0);
-  const Clip clip = SmoothForFeatures(original, kFeatureSmoothingSeconds, parallel);
+  // The smoothed motion is read a block of frames at a time, as RotationBlocks computes it
+  // (rotations.row()): no smoothed copy of the whole clip.
+  const SmoothedMotion smoothed(original.skeleton, original.motion, kFeatureSmoothingSeconds);
 
-  const Skeleton& sk = clip.skeleton;
-  const Motion& m = clip.motion;
+  const Skeleton& sk = original.skeleton;
+  const Motion& m = original.motion;  // for its frame count and rate only: rows are smoothed
   const int frames = m.frames;
   // Each joint's local rotation and step are computed once per frame (RotationBlocks, a block
   // of frames at a time) and shared by forward kinematics, the time profile and, in the rotvec
   // mode, the energies.
   const std::size_t joint_count = sk.joints.size();
   std::vector<Quat> current(joint_count);
-  RotationBlocks rotations(sk, m, parallel);
+  RotationBlocks rotations(sk, smoothed, parallel);
   rotations.Compute(0);
   rotations.Rotations(0, current);
   WorldPose pose;
-  ComputeWorldPose(sk, m.frame(0), current, pose);
-  const double height = BodyHeight(clip, mapping, pose);
+  ComputeWorldPose(sk, rotations.row(0), current, pose);
+  const double height = BodyHeight(original, mapping, pose);
   out.body_height = height;
 
   const int hips = Find(mapping, "hips");
@@ -375,7 +383,7 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
                                         Find(mapping, "right_foot")};
   const bool pose_ok =
       hips >= 0 && std::all_of(effectors.begin(), effectors.end(), [](int j) { return j >= 0; });
-  const int root = MovingRootJoint(clip);
+  const int root = MovingRootJointOf(sk, smoothed);
 
   std::array<FootTrack, 2> feet;
   for (int side = 0; side < 2; ++side) {
@@ -434,6 +442,8 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
   }
   const bool rotvec = energy.mode == EnergyMode::kRotvec;
   std::vector<Vec3> amounts(rotvec ? joint_count : 0, Vec3{0, 0, 0});  // V_j^k, rotvec mode
+  std::optional<ChannelAmounts> channel_amounts;                       // the other modes
+  if (!rotvec) channel_amounts.emplace(sk, energy.mode, frames);
   Vec3 root_prev = root >= 0 ? pose.joint_positions[root] : Vec3{0, 0, 0};
   const Vec3 root_first = root_prev;
   for (int f = 0; f < frames; ++f) {
@@ -446,9 +456,11 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
         for (int k = 0; k < 3; ++k) amounts[j][k] += a[k];
       }
     }
+    const std::span<const double> row = rotations.row(in_block);
+    if (channel_amounts) channel_amounts->Add(f, row, rotations.row(in_block - 1));
     if (f > 0) {
       for (int j : placed) current[j] = rotations.rotation(j, in_block);
-      ComputeWorldPoseOf(sk, m.frame(f), current, placed, pose);
+      ComputeWorldPoseOf(sk, row, current, placed, pose);
     }
     if (contact_ok) {
       for (FootTrack& t : feet) t.Add(pose, m.frame_time, height);
@@ -498,9 +510,10 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
       }
     }
   }
-  EnergyGroups(
-      rotvec ? EnergiesFromAmounts(clip, energy, amounts) : ComputeJointEnergies(clip, energy),
-      mapping, out);
+  // EnergiesFromAmounts reads only the skeleton, frame count and rate, the same in the
+  // smoothed motion.
+  EnergyGroups(EnergiesFromAmounts(original, energy, rotvec ? amounts : channel_amounts->Amounts()),
+               mapping, out);
 
   std::vector<double>& tr = out.groups[static_cast<int>(FeatureGroup::kTravel)];
   if (root >= 0 && frames > 1) {

@@ -119,8 +119,10 @@ struct MotionFeatures {
 
 // Computes every group from the clip smoothed by SmoothForFeatures(clip,
 // kFeatureSmoothingSeconds); the energies are ComputeJointEnergies(smoothed, energy), in the
-// mode asked for. `mapping` is MapSkeleton(clip.skeleton). The clip must be valid (Analyze
-// checks it).
+// mode asked for. The smoothed motion is read a block of frames at a time (SmoothedMotion,
+// smoothed_motion.h), with the same bits as the whole smoothed copy, which is never made: the
+// memory beyond the clip's own is a few per-frame tracks (facing, paths, feet, speeds).
+// `mapping` is MapSkeleton(clip.skeleton). The clip must be valid (Analyze checks it).
 //
 // Body height: the path length (frame 0, joint to parent, summed) from the hips up to the head
 // plus the longer of the hips-to-foot paths: unlike a bounding box it does not change with the
@@ -144,7 +146,9 @@ MotionFeatures ComputeMotionFeatures(const Clip& clip, const EnergyOptions& ener
 // version 3 used +-0.05 s, which smoothed a 20 fps copy of a clip over 3 frames, 0.15 s, half
 // as long again as the 30 fps original: a fast wave lost 40 % of its strokes, kStrokes.)
 inline constexpr double kFeatureSmoothingSeconds = 1.0 / 30;
-// With parallel.threads > 1, ranges of frames are smoothed on several threads: the same values.
+// The rows of SmoothedMotion for the whole clip, as a copy (for tests and tools; the features
+// read the rows a block at a time). With parallel.threads > 1, ranges of frames are smoothed
+// on several threads: the same values.
 Clip SmoothForFeatures(const Clip& clip, double half_window_seconds,
                        const Parallelism& parallel = {});
 

@@ -63,7 +63,16 @@ void JointRotations(const Skeleton& skeleton, std::span<const double> frame_row,
 
 RotationBlocks::RotationBlocks(const Skeleton& skeleton, const Motion& motion,
                                const Parallelism& parallel)
-    : motion_(motion), frames_(motion.frames) {
+    : RotationBlocks(skeleton, motion, nullptr, parallel) {}
+
+RotationBlocks::RotationBlocks(const Skeleton& skeleton, const SmoothedMotion& smoothed,
+                               const Parallelism& parallel)
+    : RotationBlocks(skeleton, smoothed.input(), smoothed.smooths() ? &smoothed : nullptr,
+                     parallel) {}
+
+RotationBlocks::RotationBlocks(const Skeleton& skeleton, const Motion& motion,
+                               const SmoothedMotion* smoothed, const Parallelism& parallel)
+    : motion_(motion), smoothed_(smoothed), frames_(motion.frames), channels_(motion.channels) {
   const std::size_t joints = skeleton.joints.size();
   first_channel_.reserve(joints + 1);
   for (const Joint& j : skeleton.joints) {
@@ -78,6 +87,8 @@ RotationBlocks::RotationBlocks(const Skeleton& skeleton, const Motion& motion,
   constexpr std::size_t m = simd::kLaneMultiple;
   stride_ = (kFrames + m - 1) / m * m + m;
   Allocate(own_);
+  // Every cursor's scratch is sized here, so that no thread allocates later.
+  if (smoothed_) own_cursor_ = smoothed_->Start(kFrames + 1);
   const int pieces = PieceCount(static_cast<std::size_t>(frames_),
                                 static_cast<std::size_t>(std::max(1, parallel.min_chunk_frames)),
                                 parallel.threads);
@@ -89,7 +100,11 @@ RotationBlocks::RotationBlocks(const Skeleton& skeleton, const Motion& motion,
       Allocate(*b);
     }
     ready_.assign(ring_.size(), -1);
-    for (int i = 0; i < helpers; ++i) helpers_.emplace_back([this] { Help(); });
+    helper_cursors_.resize(static_cast<std::size_t>(helpers));
+    if (smoothed_) {
+      for (auto& c : helper_cursors_) c = smoothed_->Start(kFrames + 1);
+    }
+    for (auto& c : helper_cursors_) helpers_.emplace_back([this, &c] { Help(c); });
   }
 }
 
@@ -114,15 +129,22 @@ void RotationBlocks::Allocate(Block& b) const {
   b.quat.assign(joints * 4 * stride_, 0.0);
   b.step.assign(joints * 4 * stride_, 0.0);
   b.amount.assign(joints, Vec3{0, 0, 0});
+  // The block's frames and the one before.
+  if (smoothed_) b.rows.resize(static_cast<std::size_t>(kFrames + 1) * channels_);
   for (std::size_t j = 0; j < joints; ++j) {
     std::fill_n(b.quat.begin() + static_cast<std::ptrdiff_t>(Offset(static_cast<int>(j), 0)),
                 stride_, 1.0);
   }
 }
 
-void RotationBlocks::ComputeInto(int block, Block& out) const {
+void RotationBlocks::ComputeInto(int block, Block& out, SmoothedMotion::Cursor& cursor) const {
   out.first = block * kFrames;
   out.count = std::min(kFrames, frames_ - out.first);
+  if (smoothed_) {
+    out.rows_first = std::max(out.first - 1, 0);
+    smoothed_->Rows(out.rows_first, out.first + out.count - out.rows_first, cursor,
+                    out.rows.data());
+  }
   const std::size_t channels = column_.size();
   // Lane 0 holds the frame before the block (frame 0 itself for the first block, so its step is
   // 0), lanes 1.. the block's frames; lanes past the block repeat its last frame, whose steps
@@ -130,7 +152,7 @@ void RotationBlocks::ComputeInto(int block, Block& out) const {
   for (std::size_t t = 0; t < stride_; ++t) {
     const int f = t == 0 ? std::max(out.first - 1, 0)
                          : std::min(out.first + static_cast<int>(t) - 1, out.first + out.count - 1);
-    const double* row = motion_.frame(f).data();
+    const double* row = RowOf(out, f);
     for (std::size_t r = 0; r < channels; ++r) out.degrees[r * stride_ + t] = row[column_[r]];
   }
   simd::HalfAngleSinCos(out.degrees.data(), out.degrees.size(), out.sin.data(), out.cos.data());
@@ -152,7 +174,7 @@ void RotationBlocks::ComputeInto(int block, Block& out) const {
 
 void RotationBlocks::Compute(int block) {
   if (helpers_.empty() || block != reading_ + 1) {
-    ComputeInto(block, own_);
+    ComputeInto(block, own_, own_cursor_);
     cur_ = &own_;
     return;
   }
@@ -160,25 +182,32 @@ void RotationBlocks::Compute(int block) {
   std::unique_lock lock(mu_);
   reading_ = block;  // frees the slot of the block before for a helper
   cv_.notify_all();
-  cv_.wait(lock, [&] { return ready_[slot] == block; });
+  // While the block is not ready, the reader computes blocks no helper has taken yet (when the
+  // helpers are the slower side, they would otherwise leave its thread idle).
+  while (ready_[slot] != block) {
+    if (!TakeNext(lock, own_cursor_)) cv_.wait(lock);
+  }
   cur_ = ring_[slot].get();
 }
 
-void RotationBlocks::Help() {
-  const int blocks = block_count();
+bool RotationBlocks::TakeNext(std::unique_lock<std::mutex>& lock, SmoothedMotion::Cursor& cursor) {
+  // Block b goes into the slot of block b - ring, which the reader has left once it asked for a
+  // later block.
   const int ring = static_cast<int>(ring_.size());
+  if (next_ >= block_count() || next_ >= reading_ + ring) return false;
+  const int b = next_++;
+  lock.unlock();
+  ComputeInto(b, *ring_[static_cast<std::size_t>(b % ring)], cursor);
+  lock.lock();
+  ready_[static_cast<std::size_t>(b % ring)] = b;
+  cv_.notify_all();
+  return true;
+}
+
+void RotationBlocks::Help(SmoothedMotion::Cursor& cursor) {
   std::unique_lock lock(mu_);
-  for (;;) {
-    // Block b goes into the slot of block b - ring, which the reader has left once it asked
-    // for a later block.
-    cv_.wait(lock, [&] { return stop_ || (next_ < blocks && next_ < reading_ + ring); });
-    if (stop_) return;
-    const int b = next_++;
-    lock.unlock();
-    ComputeInto(b, *ring_[static_cast<std::size_t>(b % ring)]);
-    lock.lock();
-    ready_[static_cast<std::size_t>(b % ring)] = b;
-    cv_.notify_all();
+  while (!stop_) {
+    if (!TakeNext(lock, cursor)) cv_.wait(lock);
   }
 }
 

@@ -2,6 +2,7 @@
 // Angles in and out are degrees. Quaternions are unit, (w, x, y, z), and act on column vectors.
 #pragma once
 
+#include <algorithm>
 #include <condition_variable>
 #include <cstddef>
 #include <memory>
@@ -12,6 +13,7 @@
 
 #include "engine/clip.h"
 #include "engine/parallel.h"
+#include "engine/smoothed_motion.h"
 
 namespace motiondb {
 
@@ -44,17 +46,24 @@ void JointRotations(const Skeleton& skeleton, std::span<const double> frame_row,
 //
 // With parallel.threads > 1 and at least two parallel.min_chunk_frames of motion, threads - 1
 // helper threads compute the blocks after the one last asked for ahead of time, for a reader
-// that asks for them in order (0, 1, 2, ...); a block asked for out of order is computed on the
-// caller's thread. The numbers are the same either way.
+// that asks for them in order (0, 1, 2, ...), and the reader computes the next of them itself
+// rather than wait; a block asked for out of order is computed on the caller's thread. The
+// numbers are the same either way.
 //
-// Keeps references to `skeleton` and `motion`, which must outlive it; the motion must match the
-// skeleton's channel layout (Analyze checks it). One reader: Compute and the accessors are not
-// to be called from several threads at once.
+// From a SmoothedMotion, the rotations are those of its smoothed rows, which each block
+// computes for its own frames (a few rows per thread, never the whole smoothed motion) and
+// keeps for the reader (row()).
+//
+// Keeps references to `skeleton` and `motion` (or `smoothed`), which must outlive it; the
+// motion must match the skeleton's channel layout (Analyze checks it). One reader: Compute and
+// the accessors are not to be called from several threads at once.
 class RotationBlocks {
  public:
   static constexpr int kFrames = 64;
 
   RotationBlocks(const Skeleton& skeleton, const Motion& motion, const Parallelism& parallel = {});
+  RotationBlocks(const Skeleton& skeleton, const SmoothedMotion& smoothed,
+                 const Parallelism& parallel = {});
   ~RotationBlocks();  // stops and joins the helpers
   RotationBlocks(const RotationBlocks&) = delete;
   RotationBlocks& operator=(const RotationBlocks&) = delete;
@@ -78,6 +87,12 @@ class RotationBlocks {
   double step_angle(int joint, int i) const { return cur_->step[Offset(joint, 3) + i]; }
   // The sums over the block's frames of |step| per axis (in a fixed order).
   const Vec3& step_amount(int joint) const { return cur_->amount[joint]; }
+  // The motion row the rotations of frame first_frame() + i come from (the smoothed one from a
+  // SmoothedMotion), -1 <= i < frame_count(); i = -1 is the frame before the block (frame 0
+  // itself for block 0).
+  std::span<const double> row(int i) const {
+    return {RowOf(*cur_, std::max(cur_->first + i, 0)), static_cast<std::size_t>(channels_)};
+  }
 
  private:
   // One block's buffers; lanes along frames, stride_ values per channel or component.
@@ -88,22 +103,39 @@ class RotationBlocks {
     std::vector<double> quat;  // per joint: w, x, y, z (lane 0: the frame before the block)
     std::vector<double> step;  // per joint: x, y, z, angle
     std::vector<Vec3> amount;  // per joint
+    // When smoothing: the smoothed rows of frames [rows_first, first + count).
+    int rows_first = 0;
+    std::vector<double> rows;
   };
+  RotationBlocks(const Skeleton& skeleton, const Motion& motion, const SmoothedMotion* smoothed,
+                 const Parallelism& parallel);
   std::size_t Offset(int joint, int component) const {
     return (static_cast<std::size_t>(joint) * 4 + component) * stride_;
   }
+  const double* RowOf(const Block& b, int frame) const {
+    if (!smoothed_) return motion_.frame(frame).data();
+    return b.rows.data() + static_cast<std::size_t>(frame - b.rows_first) * channels_;
+  }
   void Allocate(Block& b) const;
-  void ComputeInto(int block, Block& out) const;  // reads only the layout and the motion
-  void Help();                                    // a helper thread's loop
+  // Reads only the layout and the motion, and moves `cursor` (when smoothing).
+  void ComputeInto(int block, Block& out, SmoothedMotion::Cursor& cursor) const;
+  // Computes the next block no helper has taken yet into its ring slot, if one is free
+  // (mu_ held by `lock`, released meanwhile); false when there is none.
+  bool TakeNext(std::unique_lock<std::mutex>& lock, SmoothedMotion::Cursor& cursor);
+  void Help(SmoothedMotion::Cursor& cursor);  // a helper thread's loop
 
   const Motion& motion_;
+  const SmoothedMotion* smoothed_ = nullptr;  // null: the rows are motion_'s own
   int frames_ = 0;
+  int channels_ = 0;
   std::size_t stride_ = 0;          // frames per block padded to the lane multiple, + one more
   std::vector<int> column_;         // per rotation channel, its column in a row
   std::vector<int> axis_;           // per rotation channel, 0 x 1 y 2 z
   std::vector<int> first_channel_;  // per joint + 1: its range in column_
   Block own_;                       // computed on the caller's thread
   const Block* cur_ = &own_;
+  SmoothedMotion::Cursor own_cursor_;  // the caller's place in the smoothed motion
+  std::vector<SmoothedMotion::Cursor> helper_cursors_;
   // Read ahead by the helpers: block b in ring_[b % ring_.size()] once ready_ says so.
   std::vector<std::unique_ptr<Block>> ring_;
   std::vector<int> ready_;  // per slot, the block it holds (-1: none yet)

@@ -3,7 +3,8 @@
 // against the plain computation: within the stated tolerances (rotation.h RotationBlocks) where
 // the SIMD math rounds differently, bit for bit where the same numbers are only shared, on real
 // corpus clips and on the edge cases (a -0.0 channel, constant channels, joints without
-// rotation channels, angles of many turns).
+// rotation channels, angles of many turns). The smoothed motion read a range of frames at a
+// time (smoothed_motion.h) gives the whole smoothed clip's bits, whatever the ranges.
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -16,6 +17,7 @@
 #include "engine/motion_features.h"
 #include "engine/rotation.h"
 #include "engine/signature.h"
+#include "engine/smoothed_motion.h"
 #include "tests/test_support.h"
 
 namespace motiondb {
@@ -324,13 +326,163 @@ TEST(AnalysisFastPathTest, OnePassSmoothingEqualsChannelByChannel) {
   }
 }
 
+// SmoothForFeatures' arithmetic written out plainly, one channel at a time: a rotation
+// channel's value plus 360 x the whole turns WrapDegrees took off its steps so far, then each
+// window summed in frame order and divided by its length. The bits every way of reading the
+// smoothed motion must give, whatever the range asked for.
+Motion ExactSmooth(const Clip& clip, double half_window_seconds) {
+  const Motion& m = clip.motion;
+  Motion out = m;
+  const int h = static_cast<int>(half_window_seconds / m.frame_time + 1e-3);
+  if (h < 1 || m.frames < 3) return out;
+  std::vector<double> unwrapped(m.frames);
+  for (const Joint& j : clip.skeleton.joints) {
+    for (std::size_t k = 0; k < j.channels.size(); ++k) {
+      const int c = j.first_channel + static_cast<int>(k);
+      double turns = 0;
+      for (int f = 0; f < m.frames; ++f) {
+        const double step = f > 0 ? m.at(f, c) - m.at(f - 1, c) : 0.0;
+        if (IsRotation(j.channels[k]) && !(step > -180.0 && step <= 180.0)) {
+          turns += 360.0 * std::round((WrapDegrees(step) - step) / 360.0);
+        }
+        unwrapped[f] = m.at(f, c) + turns;
+      }
+      for (int f = 0; f < m.frames; ++f) {
+        const int r = std::min({h, f, m.frames - 1 - f});
+        double sum = unwrapped[f - r];
+        for (int i = f - r + 1; i <= f + r; ++i) sum += unwrapped[i];
+        out.at(f, c) = sum / (2 * r + 1);
+      }
+    }
+  }
+  return out;
+}
+
+// Clips whose rotation channels wrap: the edge cases (1e9 degrees, many turns, +-180) and a
+// channel that spins at 7 turns a second, at 120 fps so that the window is +-4 frames.
+std::vector<Clip> TurningClips() {
+  std::vector<Clip> clips;
+  clips.push_back(EdgeCaseClip(300));
+  Clip spin = EdgeCaseClip(500);
+  spin.motion.frame_time = 1.0 / 120;
+  for (int f = 0; f < spin.motion.frames; ++f) spin.motion.at(f, 3) = std::fmod(21.0 * f, 360.0);
+  clips.push_back(std::move(spin));
+  return clips;
+}
+
+bool SameRows(const double* a, const double* b, std::size_t n) {
+  return std::memcmp(a, b, n * sizeof(double)) == 0;
+}
+
+// Every range of rows a reader may ask for, in any order, with one cursor: the exact rows.
+void ExpectWindowedRowsExact(const Clip& clip, double half_window, const std::string& what) {
+  const Motion want = ExactSmooth(clip, half_window);
+  const SmoothedMotion smoothed(clip.skeleton, clip.motion, half_window);
+  const Motion& m = clip.motion;
+  const std::size_t channels = static_cast<std::size_t>(m.channels);
+  for (const Parallelism& parallel : {Parallelism{}, Parallelism{3, 512, 16}}) {
+    const Clip whole = SmoothForFeatures(clip, half_window, parallel);
+    ASSERT_TRUE(SameRows(whole.motion.values.data(), want.values.data(), want.values.size()))
+        << what << " threads " << parallel.threads;
+  }
+  SmoothedMotion::Cursor cursor = smoothed.Start();
+  std::vector<double> rows;
+  for (int size : {1, 5, RotationBlocks::kFrames + 1}) {
+    std::vector<int> firsts;
+    for (int f = 0; f < m.frames; f += size) firsts.push_back(f);
+    // Forward, then backward (the cursor goes back over the turns), then scattered.
+    std::vector<int> order = firsts;
+    order.insert(order.end(), firsts.rbegin(), firsts.rend());
+    for (std::size_t i = 0; i < firsts.size(); ++i) {
+      order.push_back(firsts[(i * 7919 + firsts.size() / 2) % firsts.size()]);
+    }
+    for (int first : order) {
+      const int count = std::min(size, m.frames - first);
+      rows.assign(static_cast<std::size_t>(count) * channels, -1.0);
+      smoothed.Rows(first, count, cursor, rows.data());
+      ASSERT_TRUE(SameRows(rows.data(), want.frame(first).data(), rows.size()))
+          << what << ": rows " << first << " + " << count;
+    }
+  }
+  for (const Joint& j : clip.skeleton.joints) {
+    for (std::size_t k = 0; k < j.channels.size(); ++k) {
+      if (IsRotation(j.channels[k])) continue;
+      const int c = j.first_channel + static_cast<int>(k);
+      for (int f = 0; f < m.frames; ++f) {
+        ASSERT_TRUE(SameBits(smoothed.PositionValue(f, c), want.at(f, c)))
+            << what << ": frame " << f << " channel " << c;
+      }
+    }
+  }
+}
+
+TEST(AnalysisFastPathTest, WindowedSmoothingGivesTheExactRowsInAnyRange) {
+  for (const Clip& clip : TurningClips()) {
+    for (double half_window : {kFeatureSmoothingSeconds, 0.1, 0.35}) {
+      ExpectWindowedRowsExact(clip, half_window, "turning clip");
+    }
+  }
+  MOTIONDB_REQUIRE_CORPUS();
+  for (const Clip& clip : SampleClips()) {
+    for (double half_window : {kFeatureSmoothingSeconds, 0.05}) {
+      ExpectWindowedRowsExact(clip, half_window, "corpus clip");
+    }
+  }
+}
+
+// RotationBlocks of a SmoothedMotion (what ComputeMotionFeatures reads) against those of the
+// whole smoothed clip: the same rows, rotations, steps and amounts, bit for bit, with helper
+// threads or without and in any order of blocks.
+void ExpectBlocksOfSmoothedRowsExact(const Clip& clip) {
+  const Skeleton& sk = clip.skeleton;
+  const Clip whole = SmoothForFeatures(clip, kFeatureSmoothingSeconds);
+  const SmoothedMotion smoothed(sk, clip.motion, kFeatureSmoothingSeconds);
+  RotationBlocks want(sk, whole.motion);
+  RotationBlocks serial(sk, smoothed), threaded(sk, smoothed, Parallelism{3, 512, 16});
+  const int n = want.block_count();
+  std::vector<int> order;
+  for (int b = 0; b < n; ++b) order.push_back(b);
+  for (int b = n - 1; b >= 0; b -= 3) order.push_back(b);
+  for (int b : order) {
+    want.Compute(b);
+    for (RotationBlocks* got : {&serial, &threaded}) {
+      got->Compute(b);
+      ASSERT_EQ(got->frame_count(), want.frame_count());
+      for (int i = -1; i < got->frame_count(); ++i) {
+        ASSERT_TRUE(SameRows(got->row(i).data(), want.row(i).data(), want.row(i).size()))
+            << "block " << b << " row " << i;
+        ASSERT_TRUE(
+            SameRows(want.row(i).data(),
+                     whole.motion.frame(std::max(0, b * RotationBlocks::kFrames + i)).data(),
+                     want.row(i).size()));
+      }
+      for (std::size_t j = 0; j < sk.joints.size(); ++j) {
+        const int joint = static_cast<int>(j);
+        ASSERT_TRUE(SameBits(got->step_amount(joint), want.step_amount(joint)))
+            << "block " << b << " joint " << j;
+        for (int i = 0; i < got->frame_count(); ++i) {
+          ASSERT_TRUE(SameBits(got->rotation(joint, i), want.rotation(joint, i)));
+          ASSERT_TRUE(SameBits(got->step(joint, i), want.step(joint, i)));
+          ASSERT_TRUE(SameBits(got->step_angle(joint, i), want.step_angle(joint, i)));
+        }
+      }
+    }
+  }
+}
+
+TEST(AnalysisFastPathTest, RotationBlocksOfSmoothedRowsEqualThoseOfTheSmoothedClip) {
+  for (const Clip& clip : TurningClips()) ExpectBlocksOfSmoothedRowsExact(clip);
+  MOTIONDB_REQUIRE_CORPUS();
+  for (const Clip& clip : SampleClips()) ExpectBlocksOfSmoothedRowsExact(clip);
+}
+
 TEST(AnalysisFastPathTest, FeatureEnergiesEqualTheSmoothedClipsEnergies) {
   MOTIONDB_REQUIRE_CORPUS();
-  // ComputeMotionFeatures sums the rotvec energies inside its own frame loop; they must be
-  // ComputeJointEnergies of the smoothed clip, slot by slot (motion_features.h kEnergy). The
-  // other modes take ComputeJointEnergies itself.
+  // ComputeMotionFeatures sums the energies inside its own frame loop, over the smoothed rows a
+  // block at a time; they must be ComputeJointEnergies of the whole smoothed clip, slot by slot
+  // (motion_features.h kEnergy), in every mode.
   for (const Clip& clip : SampleClips()) {
-    for (EnergyMode mode : {EnergyMode::kRotvec, EnergyMode::kEuler}) {
+    for (EnergyMode mode : {EnergyMode::kRotvec, EnergyMode::kEuler, EnergyMode::kPaper}) {
       EnergyOptions options;
       options.mode = mode;
       const JointMapping mapping = MapSkeleton(clip.skeleton);

@@ -170,7 +170,7 @@ TEST(ParallelTest, AnalyzeOnThreadsEqualsSerial) {
         "variety/games105_mixamo_65joint_xyz.bvh", "variety/bvhtoolbox_walk01_24fps.bvh"}) {
     auto clip = ReadBvhFile(testing::CorpusDir() / name);
     ASSERT_TRUE(clip.ok()) << name;
-    for (EnergyMode mode : {EnergyMode::kRotvec, EnergyMode::kEuler}) {
+    for (EnergyMode mode : {EnergyMode::kRotvec, EnergyMode::kEuler, EnergyMode::kPaper}) {
       AnalysisOptions options;
       options.energy.mode = mode;
       auto serial = Analyze(*clip, options);
@@ -183,6 +183,22 @@ TEST(ParallelTest, AnalyzeOnThreadsEqualsSerial) {
       }
     }
   }
+}
+
+TEST(ParallelTest, AnalyzeOnThreadsEqualsSerialOnEveryCorpusFile) {
+  MOTIONDB_REQUIRE_CORPUS();
+  // Blocks of smoothed rows computed by helpers and by the reader, in pieces of 16 frames.
+  int files = 0;
+  for (const auto& path : testing::CorpusFiles()) {
+    auto clip = ReadBvhFile(path);
+    ASSERT_TRUE(clip.ok()) << path;
+    auto serial = Analyze(*clip);
+    auto threaded = Analyze(*clip, AnalysisOptions{}, Forced(4));
+    ASSERT_EQ(serial.ok(), threaded.ok()) << path;
+    if (serial.ok()) ExpectSameSignature(*serial, *threaded, path.string());
+    ++files;
+  }
+  EXPECT_GT(files, 10);
 }
 
 TEST(ParallelTest, SmoothingOnThreadsEqualsSerialAcrossTurns) {
