@@ -32,12 +32,12 @@
 #include "engine/bvh_writer.h"
 #include "engine/motion_features.h"
 #include "engine/signature.h"
-#include "storage/paper_query.h"
 #include "storage/byte_io.h"
 #include "storage/content_id.h"
 #include "storage/motion_codec.h"
-#include "storage/sqlite/schema.h"
+#include "storage/paper_query.h"
 #include "storage/signature_codec.h"
+#include "storage/sqlite/schema.h"
 #include "storage/sqlite/sqlite_handle.h"
 #include "storage/sqlite/sqlite_repository.h"
 
@@ -119,7 +119,6 @@ int Run(int argc, char** argv) {
       "NULL, ?11)");
   auto tag_st = prepare("INSERT INTO clip_tags(clip_id, key, value) VALUES(?1, ?2, ?3)");
   auto src_st = prepare("INSERT INTO clip_sources(clip_id, bytes) VALUES(?1, ?2)");
-  auto mot_st = prepare("INSERT INTO clip_motion(clip_id, data) VALUES(?1, ?2)");
   auto sig_st = prepare(
       "INSERT INTO signatures(clip_id, settings, engine_version, data) VALUES(?1, ?2, ?3, ?4)");
   auto feat_st =
@@ -127,7 +126,7 @@ int Run(int argc, char** argv) {
   auto major_st = prepare(
       "INSERT INTO clip_major(clip_id, settings, major_key, major_count, ec, sigma, "
       "canonical_key) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7)");
-  for (auto* st : {&skel, &clip_st, &tag_st, &src_st, &mot_st, &sig_st, &feat_st, &major_st}) {
+  for (auto* st : {&skel, &clip_st, &tag_st, &src_st, &sig_st, &feat_st, &major_st}) {
     FILL_CHECK(st->ok() ? Status::Ok() : st->status());
   }
   {
@@ -158,7 +157,7 @@ int Run(int argc, char** argv) {
     // Drawn first, then written in id order: every table is keyed by the (random) id, so
     // sorted inserts touch each B-tree page once per batch instead of once per row.
     struct Row {
-      std::string id, name, source, motion;
+      std::string id, name, source;
       const Template* a;
       Signature sig;
       Clip clip;
@@ -174,9 +173,6 @@ int Run(int argc, char** argv) {
       r.clip = SyntheticClip(a, i, seed);
       r.source = WriteBvh(r.clip);
       r.id = ContentId(r.source);
-      Result<std::string> motion = EncodeMotion(r.clip.motion);
-      FILL_CHECK(motion.ok() ? Status::Ok() : motion.status());
-      r.motion = std::move(*motion);
       r.name = "synthetic-" + std::to_string(i) + "-" + a.name;
       rows.push_back(std::move(r));
     }
@@ -187,7 +183,6 @@ int Run(int argc, char** argv) {
       const Clip& clip = row.clip;
       const std::string& source = row.source;
       const std::string& id = row.id;
-      const std::string* motion = &row.motion;
       const std::string& name = row.name;
       auto& c = *clip_st;
       c.BindText(1, id).BindText(2, name).BindText(3, a.skeleton_id);
@@ -210,9 +205,6 @@ int Run(int argc, char** argv) {
       (*src_st).BindText(1, id).BindBlob(2, source);
       FILL_CHECK((*src_st).Run());
       (*src_st).Reset();
-      (*mot_st).BindText(1, id).BindBlob(2, *motion);
-      FILL_CHECK((*mot_st).Run());
-      (*mot_st).Reset();
       (*sig_st).BindText(1, id).BindText(2, settings).BindText(3, "motiondb-fill");
       // Statements bind without copying: every bound value must outlive its Run.
       const std::string sig_blob = EncodeSignature(sig);

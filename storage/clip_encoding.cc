@@ -2,7 +2,7 @@
 
 #include "storage/clip_validation.h"
 #include "storage/content_id.h"
-#include "storage/motion_codec.h"
+#include "storage/motion_codec.h"  // EncodeHierarchy
 #include "storage/name_list.h"
 #include "storage/paper_query.h"
 #include "storage/signature_codec.h"
@@ -45,9 +45,13 @@ Result<PreparedClip> PrepareClip(const NewClip& in, SourceEncoder& sources,
       p.parent_ids += parent;
     }
   }
-  Result<std::string> motion_blob = EncodeMotion(motion);
-  if (!motion_blob.ok()) return motion_blob.status();
-  p.motion_blob = std::move(motion_blob).value();
+  // The motion itself is not stored: GetClipData parses it back from the source (the clip is
+  // what the source parses to, NewClip), which halves what a small clip writes.
+  if (motion.values.size() != static_cast<std::size_t>(motion.frames) * motion.channels) {
+    return InvalidArgument("motion has " + std::to_string(motion.values.size()) + " values, not " +
+                           std::to_string(motion.frames) + " frames x " +
+                           std::to_string(motion.channels) + " channels");
+  }
   p.id = in.id.empty() ? ContentId(in.source) : in.id;
   if (p.id.empty()) return Internal("SHA-256 failed");
   if (!IsWellFormedId(p.id)) return InvalidArgument("the clip's id is not 64 lowercase hex digits");

@@ -37,8 +37,7 @@ struct PreparedClip {
   std::string skeleton_id;
   std::string canonical;
   std::string parent_ids;  // comma-separated
-  std::string motion_blob;
-  EncodedSource source;  // compressed here (raw: store in->source)
+  EncodedSource source;    // compressed here (raw: store in->source)
   EncodedSignature sig;
   std::vector<EncodedSignature> extras;
 };

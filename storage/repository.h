@@ -81,9 +81,10 @@ struct SignatureSettings {
 };
 
 // Everything PutClip stores. `source` is the original file's bytes (the id is their hash and
-// DownloadClip returns them byte for byte); `clip` is the parsed clip (its motion is stored in
-// the compact binary codec, its hierarchy deduplicated in the skeletons table); `signature` is
-// the analysis of `clip` (normally with default settings).
+// DownloadClip returns them byte for byte); `clip` is what ReadBvh makes of `source` (its
+// hierarchy is stored, deduplicated, in the skeletons table; its motion is not stored:
+// GetClipData parses the source again); `signature` is the analysis of `clip` (normally with
+// default settings).
 struct NewClip {
   std::string name;
   Tags tags;
@@ -241,8 +242,9 @@ class Repository {
   // Metadata and the signature PutClip stored. kNotFound if absent.
   virtual Result<StoredClip> GetClip(std::string_view id) = 0;
 
-  // The clip decoded from the compact motion blob and the stored hierarchy (never re-parsed
-  // BVH): values are bit-identical to those PutClip was given.
+  // The clip: its stored source parsed again (ReadBvh, default limits), which gives the
+  // values PutClip was given bit for bit (NewClip: the clip is what its source parses to). A
+  // clip stored by a build before this layout is decoded from its stored motion blob.
   virtual Result<Clip> GetClipData(std::string_view id) = 0;
 
   // The original uploaded bytes, byte for byte.

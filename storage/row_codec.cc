@@ -2,6 +2,7 @@
 
 #include <chrono>
 
+#include "engine/bvh_reader.h"
 #include "storage/motion_codec.h"
 #include "storage/name_list.h"
 
@@ -44,6 +45,27 @@ Result<Clip> DecodeClipData(std::string_view clip_id, std::string_view motion,
   if (clip.skeleton.channel_count != clip.motion.channels) {
     return Internal("stored motion of clip " + std::string(clip_id) +
                     " does not match its skeleton's channel count");
+  }
+  return clip;
+}
+
+// Clips stored without a motion row are read again by this build's reader. A new reader version
+// may parse their sources differently from what was analysed and stored: it must come with a
+// migration that stores those clips' motion first (and then change this).
+static_assert(kBvhReaderVersion == 1,
+              "a new BVH reader must first store the motion of clips stored without a "
+              "clip_motion row (row_codec.h ParseStoredSource)");
+
+Result<Clip> ParseStoredSource(std::string_view clip_id, std::string_view source,
+                               std::string_view hierarchy) {
+  Result<Clip> clip = ReadBvh(source);
+  if (!clip.ok()) {
+    return Internal("the stored source of clip " + std::string(clip_id) +
+                    " no longer parses: " + clip.status().ToString());
+  }
+  if (EncodeHierarchy(clip->skeleton) != hierarchy) {
+    return Internal("the stored source of clip " + std::string(clip_id) +
+                    " does not give its stored skeleton");
   }
   return clip;
 }

@@ -69,6 +69,14 @@ ClipInfo InfoOfPrepared(const PreparedClip& p, std::int64_t created_unix_ms);
 Result<Clip> DecodeClipData(std::string_view clip_id, std::string_view motion,
                             std::string_view hierarchy);
 
+// A clip stored without a clip_motion row (schema v7 / PostgreSQL v6 on): its source parsed
+// again, by the reader that stored it (clips.reader_version; a reader change that reads a
+// stored source differently must store such clips' motion first), with the reader's default
+// limits (never the upload caps of the day: a stored clip stays readable when they are
+// lowered). kInternal when the source no longer parses or its hierarchy is not the stored one.
+Result<Clip> ParseStoredSource(std::string_view clip_id, std::string_view source,
+                               std::string_view hierarchy);
+
 // A skeleton from its row (hierarchy blob, rig name, canonical-name list).
 Result<StoredSkeleton> DecodeSkeleton(std::string_view skeleton_id, std::string_view hierarchy,
                                       std::string_view rig, std::string_view canonical);

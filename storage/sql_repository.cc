@@ -15,12 +15,20 @@ SqlRepository::SqlRepository(std::string page_token_secret)
 Result<Clip> SqlRepository::GetClipData(std::string_view id) {
   MOTIONDB_RETURN_IF_ERROR(ValidateClipId(id));
   Result<Clip> clip = Internal("clip data not read");
+  std::string hierarchy;  // kept when the motion is parsed from the source
   MOTIONDB_RETURN_IF_ERROR(
-      ReadClipData(id, [&](std::string_view motion, std::string_view hierarchy) {
-        clip = DecodeClipData(id, motion, hierarchy);
+      ReadClipData(id, [&](std::string_view motion, std::string_view stored_hierarchy) {
+        if (motion.empty()) {
+          hierarchy = stored_hierarchy;
+        } else {
+          clip = DecodeClipData(id, motion, stored_hierarchy);
+        }
         return Status::Ok();
       }));
-  return clip;
+  if (hierarchy.empty()) return clip;
+  Result<std::string> source = ReadSource(id, 0, 0, /*whole=*/true);
+  if (!source.ok()) return source.status();
+  return ParseStoredSource(id, *source, hierarchy);
 }
 
 Result<std::string> SqlRepository::GetClipSource(std::string_view id) {

@@ -55,7 +55,9 @@ class SqlRepository : public Repository, public CandidateStore {
 
   // The hooks: each runs its statements on one read snapshot. `id` is well-formed.
 
-  // Calls fn with the clip's clip_motion.data and skeletons.hierarchy; kNotFound if absent.
+  // Calls fn with the clip's clip_motion.data ("" when it has no such row: clips stored from
+  // schema v7 / PostgreSQL v6 on keep only their source) and skeletons.hierarchy; kNotFound if
+  // absent.
   virtual Status ReadClipData(
       std::string_view id,
       const std::function<Status(std::string_view motion, std::string_view hierarchy)>& fn) = 0;

@@ -176,13 +176,16 @@ DROP INDEX IF EXISTS clip_major_by_settings;
 DROP INDEX IF EXISTS signature_features_by_clip;
 )sql";
 
+// As SQLite's version 7: no DDL, the version marks which rows new clips write.
+constexpr const char* kSchemaV6 = "SELECT 1";
+
 struct Migration {
   int version;      // the version the database has after this migration
   const char* sql;  // constant DDL
 };
 
 constexpr Migration kMigrations[] = {
-    {1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}, {4, kSchemaV4}, {5, kSchemaV5},
+    {1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}, {4, kSchemaV4}, {5, kSchemaV5}, {6, kSchemaV6},
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kPgSchemaVersion);
 

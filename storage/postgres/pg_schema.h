@@ -6,7 +6,7 @@
 // leaves the previous version intact (PostgreSQL DDL is transactional). A database whose
 // version is newer than kPgSchemaVersion is refused (kFailedPrecondition).
 //
-// Semantics are those of the SQLite schema (storage/sqlite/schema.h) at its version 6, with two
+// Semantics are those of the SQLite schema (storage/sqlite/schema.h) at its version 7, with two
 // PostgreSQL-specific choices:
 // - Names, tag values, provenance parameters, rig names and major keys are bytea, because the
 //   repository accepts any bytes but NUL there and a UTF8 database rejects invalid UTF-8 in
@@ -32,13 +32,15 @@
 //      rebuilds its index.
 //   5  drops the indexes clip_major_by_settings and signature_features_by_clip, as SQLite's
 //      version 6: the primary keys answer the same lookups.
+//   6  no DDL, as SQLite's version 7: new clips have no clip_motion row (their source is
+//      parsed again), and the version makes an older build refuse the library.
 #pragma once
 
 #include "storage/postgres/pg_connection.h"
 
 namespace motiondb {
 
-inline constexpr int kPgSchemaVersion = 5;
+inline constexpr int kPgSchemaVersion = 6;
 
 // The schema version of the current search_path's library (0 = no motiondb tables yet).
 Result<int> PgSchemaVersion(PgConnection& conn);

@@ -340,9 +340,6 @@ Result<PutResult> InsertPgPut(PgConnection& db, const PgPreparedPut& p) {
                   .Bytea(raw ? std::string_view(in.source) : p.source.bytes)
                   .Int4(static_cast<std::int32_t>(p.source.codec)))
           .status());
-  MOTIONDB_RETURN_IF_ERROR(db.Exec("INSERT INTO clip_motion(clip_id, data) VALUES ($1, $2)",
-                                   PgParams().Text(p.id).Bytea(p.motion_blob))
-                               .status());
   MOTIONDB_RETURN_IF_ERROR(InsertSignature(db, p.id, p.sig));
   for (const EncodedSignature& e : p.extras) MOTIONDB_RETURN_IF_ERROR(InsertSignature(db, p.id, e));
   return PutResult{p.id, true, std::nullopt};
@@ -502,7 +499,7 @@ Status PostgresRepositoryImpl::ReadClipData(
   MOTIONDB_ASSIGN_OR_RETURN(Lease lease, Acquire());
   MOTIONDB_ASSIGN_OR_RETURN(
       const PgResult r,
-      lease.db().Exec("SELECT m.data, s.hierarchy FROM clips c JOIN clip_motion m ON "
+      lease.db().Exec("SELECT m.data, s.hierarchy FROM clips c LEFT JOIN clip_motion m ON "
                       "m.clip_id = c.id JOIN skeletons s ON s.id = c.skeleton_id "
                       "WHERE c.id = $1",
                       PgParams().Text(id)));

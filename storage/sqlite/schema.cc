@@ -174,14 +174,17 @@ Status MigrateToV6(Database& db) {
       "DROP INDEX IF EXISTS signature_features_by_clip;");
 }
 
+// No DDL (schema.h): what changes is which rows new clips write.
+Status MigrateToV7(Database&) { return Status::Ok(); }
+
 struct Migration {
   int version;  // the version the database has after this migration
   Status (*apply)(Database&);
 };
 
 constexpr Migration kMigrations[] = {
-    {1, MigrateToV1}, {2, MigrateToV2}, {3, MigrateToV3},
-    {4, MigrateToV4}, {5, MigrateToV5}, {6, MigrateToV6},
+    {1, MigrateToV1}, {2, MigrateToV2}, {3, MigrateToV3}, {4, MigrateToV4},
+    {5, MigrateToV5}, {6, MigrateToV6}, {7, MigrateToV7},
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion);
 

@@ -18,6 +18,9 @@
 //   5  clip_sources.codec (storage/source_codec.h: 0 raw, 1 zstd); existing rows stay raw.
 //   6  drops the indexes clip_major_by_settings and signature_features_by_clip: the primary
 //      keys answer the same lookups, and each new clip no longer writes their rows.
+//   7  no DDL: new clips have no clip_motion row (GetClipData parses their source again;
+//      rows written before are read as they are). The version makes an older build, which
+//      would find no motion for them, refuse the library.
 #pragma once
 
 #include <string>
@@ -28,7 +31,7 @@
 
 namespace motiondb {
 
-inline constexpr int kSchemaVersion = 6;
+inline constexpr int kSchemaVersion = 7;
 
 // Reads PRAGMA user_version.
 Result<int> SchemaVersion(Database& db);

@@ -560,13 +560,6 @@ Result<PutResult> SqliteRepositoryImpl::InsertPrepared(const PreparedClip& p) {
     st->BindText(1, id).BindInt(3, static_cast<std::int64_t>(p.source.codec));
     MOTIONDB_RETURN_IF_ERROR(InsertBlob(writer_, *st, 2, "clip_sources", "bytes", bytes));
   }
-  {
-    MOTIONDB_ASSIGN_OR_RETURN(
-        CachedStatement st,
-        writer_.Cached("INSERT INTO clip_motion(clip_id, data) VALUES(?1, ?2)"));
-    st->BindText(1, id);
-    MOTIONDB_RETURN_IF_ERROR(InsertBlob(writer_, *st, 2, "clip_motion", "data", p.motion_blob));
-  }
   MOTIONDB_RETURN_IF_ERROR(InsertSignature(writer_, id, p.sig));
   for (const EncodedSignature& e : p.extras) {
     MOTIONDB_RETURN_IF_ERROR(InsertSignature(writer_, id, e));
@@ -633,7 +626,7 @@ Status SqliteRepositoryImpl::ReadClipData(
   Lease lease = Acquire();
   MOTIONDB_ASSIGN_OR_RETURN(
       Statement st,
-      lease.db().Prepare("SELECT m.data, s.hierarchy FROM clips c JOIN clip_motion m ON "
+      lease.db().Prepare("SELECT m.data, s.hierarchy FROM clips c LEFT JOIN clip_motion m ON "
                          "m.clip_id = c.id JOIN skeletons s ON s.id = c.skeleton_id "
                          "WHERE c.id = ?1"));
   st.BindText(1, id);

@@ -22,7 +22,7 @@ struct Item {
 // The tables a clip has rows in; each count must move by exactly the stored clips.
 const char* kCountSql =
     "SELECT (SELECT count(*) FROM clips), (SELECT count(*) FROM clip_sources), "
-    "(SELECT count(*) FROM clip_motion), (SELECT count(*) FROM signatures), "
+    "(SELECT count(*) FROM signatures), "
     "(SELECT count(*) FROM clip_major), (SELECT count(*) FROM signature_features), "
     "(SELECT count(*) FROM clip_tags);";
 
@@ -30,11 +30,9 @@ const char* kCountSql =
 const char* kWholeSql =
     "SELECT count(*) FROM clips c WHERE NOT EXISTS (SELECT 1 FROM clip_sources s WHERE "
     "s.clip_id = c.id AND (s.codec = 1 OR length(s.bytes) = c.byte_size)) OR NOT EXISTS "
-    "(SELECT 1 FROM clip_motion m WHERE m.clip_id = c.id) OR NOT EXISTS (SELECT 1 FROM "
-    "signatures g WHERE "
+    "(SELECT 1 FROM signatures g WHERE "
     "g.clip_id = c.id) OR NOT EXISTS (SELECT 1 FROM skeletons k WHERE k.id = c.skeleton_id);\n"
     "SELECT (SELECT count(*) FROM clip_sources WHERE clip_id NOT IN (SELECT id FROM clips)) + "
-    "(SELECT count(*) FROM clip_motion WHERE clip_id NOT IN (SELECT id FROM clips)) + "
     "(SELECT count(*) FROM signatures WHERE clip_id NOT IN (SELECT id FROM clips));";
 
 class BatchUpload : public ::testing::Test {
@@ -177,7 +175,7 @@ TEST_F(BatchUpload, ABadFileInTheMiddleIsReportedAndNothingOfItIsStored) {
   EXPECT_EQ(rpc_->ClipCount(), 3);
   // Exactly three clips' rows in every table, and every clip whole.
   if (const std::string after = Query(kCountSql); !after.empty()) {
-    EXPECT_EQ(before, daemon_.on_postgres() ? before : "0|0|0|0|0|0|0\n");
+    EXPECT_EQ(before, daemon_.on_postgres() ? before : "0|0|0|0|0|0\n");
     EXPECT_EQ(after.substr(0, 6), "3|3|3|");
     EXPECT_EQ(Query(kWholeSql), "0\n0\n");
   }

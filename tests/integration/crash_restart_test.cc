@@ -37,7 +37,6 @@ std::vector<std::string> SmallCorpusTexts() {
 const char* kOrphanSql = R"sql(
 SELECT 'clip missing a part', count(*) FROM clips c WHERE
   NOT EXISTS (SELECT 1 FROM clip_sources s WHERE s.clip_id = c.id AND (s.codec = 1 OR length(s.bytes) = c.byte_size))
-  OR NOT EXISTS (SELECT 1 FROM clip_motion m WHERE m.clip_id = c.id)
   OR NOT EXISTS (SELECT 1 FROM signatures g WHERE g.clip_id = c.id AND g.settings = c.signature_settings)
   OR NOT EXISTS (SELECT 1 FROM clip_major j WHERE j.clip_id = c.id AND j.settings = c.signature_settings)
   OR NOT EXISTS (SELECT 1 FROM skeletons k WHERE k.id = c.skeleton_id);

@@ -42,7 +42,7 @@ class BlendCacheTest : public ::testing::Test {
     auto clip = ReadBvhFile(path);
     EXPECT_TRUE(clip.ok()) << clip.status().ToString();
     if (!clip.ok()) return "";
-    c.source = "bytes of " + name;
+    c.source = testing::ReadFile(path);
     c.clip = std::move(clip).value();
     auto sig = Analyze(c.clip);
     EXPECT_TRUE(sig.ok());

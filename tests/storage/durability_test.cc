@@ -19,8 +19,8 @@ namespace {
 NewClip Numbered(int i) {
   NewClip c;
   c.name = "kill_" + std::to_string(i);
-  c.source = "durability source " + std::to_string(i);
   c.clip = testing::MakeClip(4, 50, i);
+  c.source = testing::SourceOf(c.clip);
   c.signature = testing::MakeSignature(c.clip, {0}, 1.0 + i, 0.5, i);
   return c;
 }

@@ -117,8 +117,8 @@ TEST(LibraryCopyTest, ADifferenceIsReported) {
   ASSERT_TRUE(a && b);
   NewClip in;
   in.name = "one";
-  in.source = "source bytes";
   in.clip = testing::MakeClip(4, 10, 1);
+  in.source = testing::SourceOf(in.clip);
   in.signature = testing::MakeSignature(in.clip, {0}, 1.0, 0.5);
   ASSERT_TRUE(a->PutClip(in).ok());
   // The destination already holds the same bytes under another name: verification says so.

@@ -17,8 +17,8 @@ using testing::MakeSignature;
 NewClip MakeBatchClip(const std::string& name, unsigned seed, int joints = 5) {
   NewClip c;
   c.name = name;
-  c.source = "HIERARCHY batch bytes #" + std::to_string(seed);
   c.clip = MakeClip(joints, 20, seed);
+  c.source = testing::SourceOf(c.clip);
   c.signature = MakeSignature(c.clip, {0, 1}, 2.0 + seed % 7, 0.25, seed);
   return c;
 }
@@ -97,7 +97,7 @@ TEST_P(BatchPutTest, ABadClipIsUndoneAloneAndTheOthersAreKept) {
   // Exactly the two good clips' rows were added (same skeleton as "before": none new).
   EXPECT_EQ(after.at("clips"), before.at("clips") + 2);
   EXPECT_EQ(after.at("clip_sources"), before.at("clip_sources") + 2);
-  EXPECT_EQ(after.at("clip_motion"), before.at("clip_motion") + 2);
+  EXPECT_EQ(after.at("clip_motion"), 0) << "a clip's motion is its source, parsed again";
   EXPECT_EQ(after.at("signatures"), before.at("signatures") + 2);
   EXPECT_EQ(after.at("signature_features"), before.at("signature_features") + 2);
   EXPECT_EQ(after.at("clip_major"), before.at("clip_major") + 2);

@@ -9,6 +9,7 @@
 
 #include "storage/content_id.h"
 #include "storage/postgres/postgres_repository.h"
+#include "storage/source_codec.h"
 #include "storage/sqlite/sqlite_repository.h"
 #include "tests/storage/storage_fixtures.h"
 
@@ -22,8 +23,8 @@ using testing::TempDir;
 NewClip MakeNewClip(const std::string& name, unsigned seed, int joints = 5, int frames = 30) {
   NewClip c;
   c.name = name;
-  c.source = "HIERARCHY fake bytes for " + name + " #" + std::to_string(seed);
-  c.clip = MakeClip(joints, frames, seed);
+  c.clip = MakeClip(joints, frames, testing::NamedSeed(name, seed));
+  c.source = testing::SourceOf(c.clip);
   c.signature = MakeSignature(c.clip, {0, 1}, 2.0 + seed % 7, 0.25, seed);
   return c;
 }
@@ -88,6 +89,40 @@ TEST_P(RepositoryTest, PutThenGetReturnsEverything) {
   EXPECT_EQ(sk->mapping.rig, "generic");
   EXPECT_EQ(sk->mapping.canonical, in.signature.mapping.canonical);
   EXPECT_EQ(sk->skeleton.joints.size(), 5u);
+}
+
+// A clip's motion is stored once, as its source: GetClipData parses the source again and gives
+// the values PutClip was given bit for bit, for a small clip (compressed source) and for one
+// past kMaxCompressedSourceBytes (raw source).
+TEST_P(RepositoryTest, TheMotionIsItsSourceParsedAgainNotASecondCopy) {
+  for (int frames : {30, 6'000}) {
+    NewClip in = MakeNewClip("once_" + std::to_string(frames), 11, 12, frames);
+    Result<PutResult> put = repo_->PutClip(in);
+    ASSERT_TRUE(put.ok()) << put.status().ToString();
+    Result<Clip> data = repo_->GetClipData(put->id);
+    ASSERT_TRUE(data.ok()) << data.status().ToString();
+    testing::ExpectSameClip(in.clip, *data);
+  }
+  EXPECT_GT(MakeNewClip("once_6000", 11, 12, 6'000).source.size(), kMaxCompressedSourceBytes);
+  EXPECT_EQ(CountRows("clip_sources"), 2);
+  EXPECT_EQ(CountRows("clip_motion"), 0);
+}
+
+// A stored source the reader no longer accepts (a damaged row, or a reader change that forgot
+// to keep such clips' motion) is a server fault naming the clip and where the parse failed,
+// never an empty or made-up clip; the clip's metadata and source stay readable.
+TEST_P(RepositoryTest, AStoredSourceThatNoLongerParsesIsAnInternalErrorNamingTheClip) {
+  NewClip in = MakeNewClip("unparsable", 4);
+  in.source = "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n";  // cut short
+  Result<PutResult> put = repo_->PutClip(in);
+  ASSERT_TRUE(put.ok()) << put.status().ToString();
+  Result<Clip> data = repo_->GetClipData(put->id);
+  ASSERT_EQ(data.status().code(), StatusCode::kInternal) << data.status().ToString();
+  EXPECT_NE(data.status().message().find(put->id), std::string::npos) << data.status().ToString();
+  EXPECT_NE(data.status().message().find("no longer parses: 5:1:"), std::string::npos)
+      << data.status().ToString();
+  EXPECT_TRUE(repo_->GetClip(put->id).ok());
+  EXPECT_EQ(*repo_->GetClipSource(put->id), in.source);
 }
 
 TEST_P(RepositoryTest, SameBytesTwiceIsTheSameClipAndChangesNothing) {
@@ -177,7 +212,7 @@ TEST_P(RepositoryTest, ValidationMatrix) {
   edge.tags.erase("k.0");
   EXPECT_TRUE(repo_->PutClip(edge).ok());
   for (const char* t : kAllTables) {
-    if (std::string(t) == "clip_tags") continue;
+    if (std::string(t) == "clip_tags" || std::string(t) == "clip_motion") continue;
     EXPECT_EQ(CountRows(t), 1) << t;
   }
 }
@@ -262,7 +297,7 @@ TEST_P(RepositoryTest, ConcurrentPutsCancelledBeforeTheCommitAreLeftOutAlone) {
   EXPECT_EQ(stored.load(), kThreads * kEach / 2);
   EXPECT_EQ(cancelled.load(), kThreads * kEach / 2);
   EXPECT_EQ(CountRows("clips"), kThreads * kEach / 2);
-  EXPECT_EQ(CountRows("clip_motion"), kThreads * kEach / 2);
+  EXPECT_EQ(CountRows("clip_sources"), kThreads * kEach / 2);
   for (int t = 0; t < kThreads; ++t) {
     for (int i = 0; i < kEach; ++i) {
       const unsigned seed = 100 + t * kEach + i;

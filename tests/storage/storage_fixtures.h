@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/bvh_writer.h"
 #include "engine/clip.h"
 #include "engine/signature.h"
 #include "storage/postgres/pg_connection.h"
@@ -190,6 +191,21 @@ inline Clip MakeClip(int joints, int frames, unsigned seed, const std::string& p
   clip.motion.values.resize(static_cast<std::size_t>(frames) * column);
   for (double& v : clip.motion.values) v = d(rng);
   return clip;
+}
+
+// The source a NewClip of `clip` must have (repository.h: the clip is what its source parses
+// to, and GetClipData parses it again): `clip` written as BVH with the shortest text that reads
+// back to every double exactly.
+inline std::string SourceOf(const Clip& clip) {
+  BvhWriteOptions exact;
+  exact.significant_digits = 17;
+  return WriteBvh(clip, exact);
+}
+
+// A MakeClip seed that also depends on `name`, so clips made with one seed under two names
+// have different motion, hence different sources and ids.
+inline unsigned NamedSeed(const std::string& name, unsigned seed) {
+  return static_cast<unsigned>(std::hash<std::string>{}(name)) ^ (seed * 2654435761u);
 }
 
 // A consistent signature for `clip`: cluster 0 holds `major` (joint indices), the rest one

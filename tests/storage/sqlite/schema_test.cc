@@ -30,6 +30,17 @@ int VersionOf(const std::string& path) {
   return v.ok() ? *v : -1;
 }
 
+std::int64_t CountRows(const std::string& path, const std::string& table) {
+  Result<Database> db = Database::Open(path, SQLITE_OPEN_READONLY, 1000);
+  EXPECT_TRUE(db.ok());
+  if (!db.ok()) return -1;
+  Result<Statement> st = db->Prepare("SELECT count(*) FROM " + table);
+  EXPECT_TRUE(st.ok());
+  if (!st.ok()) return -1;
+  Result<bool> row = st->Step();
+  return row.ok() && *row ? st->Int(0) : -1;
+}
+
 TEST(SchemaTest, FreshDatabaseIsAtCurrentVersion) {
   TempDir dir;
   const std::string path = dir.File("fresh.sqlite");
@@ -107,8 +118,8 @@ TEST(SchemaTest, MigratesPinnedVersion1Database) {
   // New writes work on the migrated file.
   NewClip n;
   n.name = "after_migration";
-  n.source = "new";
   n.clip = testing::MakeClip(5, 3, 1);
+  n.source = testing::SourceOf(n.clip);
   n.signature = testing::MakeSignature(n.clip, {0, 1}, 2.05, 0.5);
   // Same settings as the fixture's rows (signature version 1), so the paper query below sees it.
   n.signature.version = q.version;
@@ -116,6 +127,12 @@ TEST(SchemaTest, MigratesPinnedVersion1Database) {
   ASSERT_TRUE(put.ok());
   EXPECT_EQ(repo.GetClip(put->id)->info.reader_version, kBvhReaderVersion);
   EXPECT_EQ(repo.FindPaperSimilar(q, MajorMatch::kCanonical)->size(), 3u);
+  // The old clips' motion rows are read as stored (above); the new clip has none, and its
+  // motion is its source parsed again.
+  Result<Clip> n_data = repo.GetClipData(put->id);
+  ASSERT_TRUE(n_data.ok()) << n_data.status().ToString();
+  testing::ExpectSameClip(n.clip, *n_data);
+  EXPECT_EQ(CountRows(path, "clip_motion"), 3);
 }
 
 // A version-4 database (before clip_sources.codec): its raw source row reads byte-exact after

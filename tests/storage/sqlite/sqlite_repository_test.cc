@@ -31,8 +31,8 @@ using testing::TempDir;
 NewClip Make(const std::string& name, unsigned seed) {
   NewClip c;
   c.name = name;
-  c.source = "group commit fake bytes #" + std::to_string(seed);
   c.clip = MakeClip(5, 30, seed);
+  c.source = testing::SourceOf(c.clip);
   c.signature = MakeSignature(c.clip, {0, 1}, 2.0 + seed % 7, 0.25, seed);
   return c;
 }
@@ -98,7 +98,7 @@ TEST_F(GroupCommitTest, ConcurrentCallersEachGetTheirOwnResult) {
   }
   for (const auto& [id, created] : created_per_id) EXPECT_EQ(created, 1) << id;
   EXPECT_EQ(CountRows(path_, "clips"), static_cast<std::int64_t>(created_per_id.size()));
-  EXPECT_EQ(CountRows(path_, "clip_motion"), static_cast<std::int64_t>(created_per_id.size()));
+  EXPECT_EQ(CountRows(path_, "clip_motion"), 0) << "a clip's motion is its source, parsed again";
 }
 
 // Bad clips (a signature that fails a schema constraint on the last insert, after the clip,
@@ -144,7 +144,7 @@ TEST_F(GroupCommitTest, FailedClipInAGroupFailsAloneAndLeavesNothing) {
     }
   }
   for (const char* table :
-       {"clips", "clip_sources", "clip_motion", "signatures", "signature_features", "clip_major"}) {
+       {"clips", "clip_sources", "signatures", "signature_features", "clip_major"}) {
     EXPECT_EQ(CountRows(path_, table), good) << table;
   }
   EXPECT_EQ(CountRows(path_, "clip_tags"), 0);  // only bad clips had tags
@@ -205,8 +205,8 @@ TEST(SqlitePutInfoTest, PutReturnsWhatGetClipReads) {
   NewClip a;
   a.name = "first name";
   a.tags = {{"style", "normal"}, {"take", "3"}};
-  a.source = "put info fake bytes";
   a.clip = MakeClip(4, 12, 7);
+  a.source = testing::SourceOf(a.clip);
   a.signature = MakeSignature(a.clip, {0, 1}, 3.0, 0.5, 7);
   a.provenance = Provenance{{std::string(64, 'a'), std::string(64, 'b')}, R"({"cut_a":3})"};
   Result<PutResult> put = (*repo)->PutClip(a);
@@ -232,9 +232,9 @@ TEST(SqlitePutInfoTest, PutReturnsWhatGetClipReads) {
   EXPECT_EQ(second->info->name, "first name");
 }
 
-// A large source and motion blob are written into their rows piece by piece: SQLite's own
-// memory stays far below either value's size (a bound blob is first copied whole into the
-// row's record: 40 MB more for this source), and both read back byte for byte.
+// A large source is written into its row piece by piece: SQLite's own memory stays far below
+// the value's size (a bound blob is first copied whole into the row's record: 60 MB more for
+// this source), and it reads back byte for byte, as does the clip parsed from it.
 TEST(SqliteLargeBlobTest, LargeValuesAreWrittenWithoutACopyOfEachInMemory) {
   TempDir dir;
   SqliteOptions o;
@@ -243,13 +243,9 @@ TEST(SqliteLargeBlobTest, LargeValuesAreWrittenWithoutACopyOfEachInMemory) {
   ASSERT_TRUE(repo.ok()) << repo.status().ToString();
   NewClip big;
   big.name = "big";
-  big.source.resize(40u << 20);
-  std::uint32_t x = 12345;
-  for (char& c : big.source) {
-    x = x * 1664525u + 1013904223u;
-    c = static_cast<char>(x >> 24);
-  }
   big.clip = MakeClip(5, 200'000, 3);
+  big.source = testing::SourceOf(big.clip);
+  ASSERT_GT(big.source.size(), 40u << 20);
   big.signature = MakeSignature(big.clip, {0, 1}, 3.0, 0.5, 3);
   const std::int64_t before = sqlite3_memory_used();
   ASSERT_GT(before, 0) << "SQLite's memory statistics are off: nothing to measure";
@@ -352,7 +348,7 @@ TEST(SqliteSettingsTest, LargeSavepointJournalStillUndoesItsClipAlone) {
   EXPECT_EQ((*repo)->GetClip(ContentId(group[0].source)).status().code(), StatusCode::kNotFound);
   EXPECT_TRUE((*repo)->GetClipData(put[1]->id).ok());
   repo->reset();
-  for (const char* table : {"clips", "clip_sources", "clip_motion", "signatures"}) {
+  for (const char* table : {"clips", "clip_sources", "signatures"}) {
     EXPECT_EQ(CountRows(o.path, table), 1) << table;
   }
   Result<Database> db = Database::Open(o.path, SQLITE_OPEN_READONLY, 1000);
