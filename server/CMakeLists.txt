@@ -14,6 +14,7 @@ add_library(motiondb_server STATIC
   batch_upload_handler.cc
   blend_cache.cc
   blend_handler.cc
+  clip_bytes.cc
   clip_handle.cc
   clip_handlers.cc
   config.cc

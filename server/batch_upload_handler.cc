@@ -55,6 +55,7 @@ grpc::Status MotionDbService::UploadClips(
       UploadMemory::Hold& hold = holds.emplace_back(upload_memory_);
       slot.header = std::move(*msg.mutable_header());
       more = false;
+      ClipBytes bytes;
       // The idle clock runs only while the server waits in Read (stream_watchdog.h).
       for (watch.Touch(); stream->Read(&msg); watch.Touch()) {
         if (msg.has_header()) {
@@ -66,24 +67,21 @@ grpc::Status MotionDbService::UploadClips(
                            "a message with neither header nor chunk");
         }
         if (!slot.error.ok()) continue;  // refused: the rest of its bytes are read and dropped
-        const std::string& chunk = msg.chunk();
+        const std::size_t chunk_bytes = msg.chunk().size();
         if (grpc::Status admitted =
-                AdmitChunk(clip.source.size(), chunk.size(), limits_.max_clip_bytes, hold);
+                AdmitChunk(bytes.size(), chunk_bytes, limits_.max_clip_bytes, hold);
             !admitted.ok()) {
           // This clip only is refused: the others of the group, and later ones, go on.
           slot.error = std::move(admitted);
-          group_bytes -= static_cast<std::int64_t>(clip.source.size());
-          std::string().swap(clip.source);
+          group_bytes -= static_cast<std::int64_t>(bytes.size());
+          bytes.Clear();
           hold.Release();
           continue;
         }
-        group_bytes += static_cast<std::int64_t>(chunk.size());
-        if (clip.source.empty()) {
-          clip.source.swap(*msg.mutable_chunk());  // a small clip is one chunk: no copy
-        } else {
-          clip.source.append(chunk);
-        }
+        group_bytes += static_cast<std::int64_t>(chunk_bytes);
+        bytes.Add(*msg.mutable_chunk());  // a small clip is one chunk: never copied
       }
+      clip.source = bytes.Take();
       // Read() also ends on cancellation: the group is a prefix, never stored.
       if (ctx->IsCancelled()) return StreamCut(ctx, watch, watchdog_);
       if (slot.error.ok() && clip.source.empty()) {

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "engine/signature.h"
+#include "server/clip_bytes.h"
 #include "server/proto_convert.h"
 #include "server/service_impl.h"
 #include "server/status_mapping.h"
@@ -83,7 +84,8 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
                                      : "the first message has neither a header nor a chunk");
   }
   *header = msg.header();
-  // The idle clock runs only while the server waits in Read: the time it spends appending a
+  ClipBytes chunks;
+  // The idle clock runs only while the server waits in Read: the time it spends keeping a
   // chunk is not the client's silence.
   for (watch.Touch(); reader->Read(&msg); watch.Touch()) {
     if (ctx->IsCancelled()) return StreamCut(ctx, watch, watchdog);
@@ -92,24 +94,19 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
                        msg.has_header() ? "only chunks may follow the header (got a second header)"
                                         : "a message with neither a header nor a chunk");
     }
-    const std::string& chunk = msg.chunk();
-    if (grpc::Status admitted = AdmitChunk(bytes->size(), chunk.size(), max_bytes, hold);
+    if (grpc::Status admitted = AdmitChunk(chunks.size(), msg.chunk().size(), max_bytes, hold);
         !admitted.ok()) {
       return admitted;
     }
-    if (bytes->empty()) {
-      // The first chunk's buffer becomes the clip's (no copy; a small clip is one chunk).
-      bytes->swap(*msg.mutable_chunk());
-    } else {
-      bytes->append(chunk);
-    }
+    chunks.Add(*msg.mutable_chunk());
   }
   // Read() also ends when the call is cancelled (client gone, deadline, shutdown past its
   // grace, the watchdog): the bytes so far are a prefix, never to be taken for the whole clip.
   if (ctx->IsCancelled()) return StreamCut(ctx, watch, watchdog);
-  if (bytes->empty()) {
+  if (chunks.empty()) {
     return GrpcError(grpc::StatusCode::INVALID_ARGUMENT, "no clip bytes after the header");
   }
+  *bytes = chunks.Take();
   return grpc::Status::OK;
 }
 

@@ -73,6 +73,7 @@ motiondb_test_suite(storage_tests storage SOURCES
 motiondb_test_suite(server_tests server SOURCES
   server/auth_test.cc
   server/blend_cache_test.cc
+  server/clip_bytes_test.cc
   server/clip_handle_test.cc
   server/config_test.cc
   server/service_test.cc

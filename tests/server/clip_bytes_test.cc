@@ -1,0 +1,52 @@
+// ClipBytes: an uploaded clip's chunks kept as delivered and assembled once.
+#include "server/clip_bytes.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace motiondb::server {
+namespace {
+
+TEST(ClipBytesTest, OneChunkIsReturnedAsItsOwnBuffer) {
+  ClipBytes bytes;
+  std::string chunk(100'000, 'a');
+  const char* buffer = chunk.data();
+  bytes.Add(chunk);
+  EXPECT_TRUE(chunk.empty());
+  EXPECT_EQ(bytes.size(), 100'000u);
+  std::string whole = bytes.Take();
+  EXPECT_EQ(whole.data(), buffer) << "a one-chunk clip must not be copied";
+  EXPECT_EQ(whole, std::string(100'000, 'a'));
+  EXPECT_TRUE(bytes.empty());
+}
+
+TEST(ClipBytesTest, ChunksAreJoinedInOrderIntoOneBufferOfExactlyTheirSize) {
+  ClipBytes bytes;
+  std::string expected;
+  for (int i = 0; i < 7; ++i) {
+    std::string chunk(1000 + i, static_cast<char>('a' + i));
+    expected += chunk;
+    bytes.Add(chunk);
+    std::string none;
+    bytes.Add(none);  // an empty chunk adds nothing
+  }
+  EXPECT_EQ(bytes.size(), expected.size());
+  const std::string whole = bytes.Take();
+  EXPECT_EQ(whole, expected);
+  EXPECT_LE(whole.capacity(), expected.size() + 16);  // one allocation, not a doubled one
+  EXPECT_TRUE(bytes.empty());
+  EXPECT_TRUE(bytes.Take().empty());
+}
+
+TEST(ClipBytesTest, ClearDropsEverything) {
+  ClipBytes bytes;
+  std::string chunk = "HIERARCHY";
+  bytes.Add(chunk);
+  bytes.Clear();
+  EXPECT_EQ(bytes.size(), 0u);
+  EXPECT_TRUE(bytes.Take().empty());
+}
+
+}  // namespace
+}  // namespace motiondb::server
