@@ -20,6 +20,7 @@ grpc::Status UploadClipsCall(v1::MotionDb::Stub& stub,
   v1::UploadClipsRequest msg;
   while (open && next(&clip)) {
     *msg.mutable_header() = std::move(clip.header);
+    msg.mutable_header()->set_size_bytes(static_cast<std::int64_t>(clip.bytes.size()));
     open = stream->Write(msg);
     for (std::size_t off = 0; open && off < clip.bytes.size(); off += kChunkBytes) {
       if (off == 0 && clip.bytes.size() <= kChunkBytes) {

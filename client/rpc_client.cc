@@ -249,6 +249,8 @@ grpc::Status UploadClip(v1::MotionDb::Stub& stub, const v1::UploadHeader& header
   auto writer = stub.UploadClip(ctx.get(), response);
   v1::UploadClipRequest msg;
   *msg.mutable_header() = header;
+  // Said, the size lets the server refuse an oversized clip before its first chunk.
+  msg.mutable_header()->set_size_bytes(static_cast<std::int64_t>(bytes.size()));
   bool open = writer->Write(msg);
   for (std::size_t off = 0; open && off < bytes.size(); off += kChunkBytes) {
     msg.set_chunk(std::string(bytes.substr(off, kChunkBytes)));

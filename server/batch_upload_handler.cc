@@ -33,7 +33,7 @@ grpc::Status MotionDbService::UploadClips(
     StreamWatchdog::Watch watch(watchdog_, ctx);  // an idle stream is closed (stream_watchdog.h)
     v1::UploadClipsRequest msg;
     if (!stream->Read(&msg)) {
-      if (ctx->IsCancelled()) return StreamCut(ctx, watch, watchdog_);
+      if (CallCut(ctx)) return StreamCut(ctx, watch, watchdog_);
       return grpc::Status::OK;  // no clips: nothing to answer
     }
     watch.Touch();
@@ -56,6 +56,7 @@ grpc::Status MotionDbService::UploadClips(
       slot.header = std::move(*msg.mutable_header());
       more = false;
       ClipBytes bytes;
+      slot.error = DeclareClipSize(slot.header.size_bytes(), limits_.max_clip_bytes, hold, bytes);
       // The idle clock runs only while the server waits in Read (stream_watchdog.h).
       for (watch.Touch(); stream->Read(&msg); watch.Touch()) {
         if (msg.has_header()) {
@@ -68,8 +69,7 @@ grpc::Status MotionDbService::UploadClips(
         }
         if (!slot.error.ok()) continue;  // refused: the rest of its bytes are read and dropped
         const std::size_t chunk_bytes = msg.chunk().size();
-        if (grpc::Status admitted =
-                AdmitChunk(bytes.size(), chunk_bytes, limits_.max_clip_bytes, hold);
+        if (grpc::Status admitted = AdmitChunk(bytes, chunk_bytes, limits_.max_clip_bytes, hold);
             !admitted.ok()) {
           // This clip only is refused: the others of the group, and later ones, go on.
           slot.error = std::move(admitted);
@@ -81,12 +81,17 @@ grpc::Status MotionDbService::UploadClips(
         group_bytes += static_cast<std::int64_t>(chunk_bytes);
         bytes.Add(*msg.mutable_chunk());  // a small clip is one chunk: never copied
       }
-      clip.source = bytes.Take();
       // Read() also ends on cancellation: the group is a prefix, never stored.
-      if (ctx->IsCancelled()) return StreamCut(ctx, watch, watchdog_);
-      if (slot.error.ok() && clip.source.empty()) {
-        slot.error =
-            GrpcError(grpc::StatusCode::INVALID_ARGUMENT, "no clip bytes after the header");
+      if (more ? CallCut(ctx) : StreamEndedCut(ctx, bytes)) {
+        return StreamCut(ctx, watch, watchdog_);
+      }
+      if (slot.error.ok()) slot.error = CheckClipBytes(bytes);
+      if (slot.error.ok()) {
+        clip.source = bytes.Take();
+      } else {
+        group_bytes -= static_cast<std::int64_t>(bytes.size());
+        bytes.Clear();
+        hold.Release();
       }
       if (more && slots.size() < max_clips && group_bytes < limits_.max_batch_bytes) continue;
 

@@ -4,13 +4,23 @@ namespace motiondb::server {
 
 void ClipBytes::Add(std::string& chunk) {
   if (chunk.empty()) return;
+  const bool whole = size_ == 0 && chunk.size() == declared_;
+  if (declared_ > 0 && !whole) {
+    if (declared_buffer_.capacity() < declared_) declared_buffer_.reserve(declared_);
+    declared_buffer_.append(chunk);
+    size_ += chunk.size();
+    chunk.clear();
+    return;
+  }
   size_ += chunk.size();
   chunks_.emplace_back().swap(chunk);
 }
 
 std::string ClipBytes::Take() {
   std::string out;
-  if (chunks_.size() == 1) {
+  if (!declared_buffer_.empty()) {
+    out.swap(declared_buffer_);
+  } else if (chunks_.size() == 1) {
     out.swap(chunks_.front());
   } else if (!chunks_.empty()) {
     out.reserve(size_);
@@ -25,6 +35,8 @@ std::string ClipBytes::Take() {
 
 void ClipBytes::Clear() {
   std::vector<std::string>().swap(chunks_);
+  std::string().swap(declared_buffer_);
+  declared_ = 0;
   size_ = 0;
 }
 

@@ -1,7 +1,10 @@
-// The bytes of one uploaded clip, gathered from its stream's chunks. A chunk is kept as gRPC
-// delivered it (its buffer moved out of the message, no copy) and the whole is assembled once,
-// into a buffer of exactly its size, when the stream ends: appending to one growing string
-// copied a large clip's bytes again at every doubling, each time into fresh pages.
+// The bytes of one uploaded clip, gathered from its stream's chunks. Without a declared size a
+// chunk is kept as gRPC delivered it (its buffer moved out of the message, no copy) and the
+// whole is joined once, into a buffer of exactly its size, when the stream ends: appending to
+// one growing string copied a large clip's bytes again at every doubling, each time into fresh
+// pages. With the size the client declared (UploadHeader.size_bytes), chunks are copied into
+// one buffer of that size as they arrive, while the client sends the next, and nothing is left
+// to join at the end.
 #pragma once
 
 #include <cstddef>
@@ -12,18 +15,25 @@ namespace motiondb::server {
 
 class ClipBytes {
  public:
-  // Keeps `chunk`'s buffer (left empty).
+  // The total the chunks will hold (> 0), before the first Add. A first chunk of exactly that
+  // size is kept without a copy, as without a declared size.
+  void Declare(std::size_t size) { declared_ = size; }
+  std::size_t declared() const { return declared_; }
+  // Keeps `chunk`'s bytes (its buffer, or a copy into the declared buffer); `chunk` is left
+  // empty. The caller keeps the total within a declared size (AdmitChunk).
   void Add(std::string& chunk);
   std::size_t size() const { return size_; }
   bool empty() const { return size_ == 0; }
   // Everything added, in order, and empties this. One chunk is returned as it is; more are
   // copied into one buffer, each freed once copied, so the peak is the clip plus one chunk.
   std::string Take();
-  // Drops everything added.
+  // Drops everything added (the declared size too).
   void Clear();
 
  private:
-  std::vector<std::string> chunks_;
+  std::vector<std::string> chunks_;  // without a declared buffer
+  std::string declared_buffer_;      // with one: every byte added so far
+  std::size_t declared_ = 0;
   std::size_t size_ = 0;
 };
 

@@ -1,6 +1,7 @@
 #include "server/service_support.h"
 
 #include <algorithm>
+#include <thread>
 
 namespace motiondb::server {
 
@@ -11,9 +12,23 @@ grpc::Status Cancelled(grpc::ServerContext* ctx) {
   return GrpcError(grpc::StatusCode::CANCELLED, "cancelled by the client");
 }
 
+bool CallCut(grpc::ServerContext* ctx) {
+  return ctx->IsCancelled() || ctx->deadline() <= std::chrono::system_clock::now();
+}
+
+bool StreamEndedCut(grpc::ServerContext* ctx, const ClipBytes& bytes) {
+  if (CallCut(ctx)) return true;
+  if (bytes.declared() == 0 || bytes.size() >= bytes.declared()) return false;
+  for (const auto until = std::chrono::steady_clock::now() + kCutNoticeWait;
+       std::chrono::steady_clock::now() < until;) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    if (CallCut(ctx)) return true;
+  }
+  return false;
+}
+
 CancelCheck CancelCheckOf(grpc::ServerContext* ctx) {
-  return
-      [ctx] { return ctx->IsCancelled() || ctx->deadline() <= std::chrono::system_clock::now(); };
+  return [ctx] { return CallCut(ctx); };
 }
 
 CancelCheck ReadCancelCheckOf(grpc::ServerContext* ctx) {
@@ -32,15 +47,59 @@ grpc::Status WriteStatus(grpc::ServerContext* ctx, const Status& status, std::st
   return ToGrpcStatus(status, context);
 }
 
-grpc::Status AdmitChunk(std::size_t held_bytes, std::size_t chunk_bytes, std::int64_t max_bytes,
+namespace {
+
+grpc::Status ClipTooLarge(std::int64_t max_bytes) {
+  return GrpcError(
+      grpc::StatusCode::RESOURCE_EXHAUSTED,
+      "clip larger than the server's max_clip_bytes (" + std::to_string(max_bytes) + " bytes)");
+}
+
+}  // namespace
+
+grpc::Status AdmitChunk(const ClipBytes& bytes, std::size_t chunk_bytes, std::int64_t max_bytes,
                         UploadMemory::Hold& hold) {
-  if (static_cast<std::int64_t>(held_bytes + chunk_bytes) > max_bytes) {
-    return GrpcError(
-        grpc::StatusCode::RESOURCE_EXHAUSTED,
-        "clip larger than the server's max_clip_bytes (" + std::to_string(max_bytes) + " bytes)");
+  if (bytes.declared() > 0) {
+    if (bytes.size() + chunk_bytes <= bytes.declared()) return grpc::Status::OK;
+    return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
+                     "the chunks hold more than the header's size_bytes (" +
+                         std::to_string(bytes.declared()) + " bytes)");
+  }
+  if (static_cast<std::int64_t>(bytes.size() + chunk_bytes) > max_bytes) {
+    return ClipTooLarge(max_bytes);
   }
   if (Status held = hold.Add(static_cast<std::int64_t>(chunk_bytes)); !held.ok()) {
     return GrpcError(grpc::StatusCode::RESOURCE_EXHAUSTED, held.message());
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status DeclareClipSize(std::int64_t size_bytes, std::int64_t max_bytes,
+                             UploadMemory::Hold& hold, ClipBytes& bytes) {
+  if (size_bytes < 0) {
+    return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
+                     "size_bytes must be >= 0 (0 = not said), got " + std::to_string(size_bytes));
+  }
+  if (size_bytes == 0) return grpc::Status::OK;
+  if (size_bytes > max_bytes) return ClipTooLarge(max_bytes);  // before any cast or sum
+  if (grpc::Status admitted =
+          AdmitChunk(bytes, static_cast<std::size_t>(size_bytes), max_bytes, hold);
+      !admitted.ok()) {
+    return admitted;
+  }
+  bytes.Declare(static_cast<std::size_t>(size_bytes));
+  return grpc::Status::OK;
+}
+
+grpc::Status CheckClipBytes(const ClipBytes& bytes) {
+  if (bytes.empty()) {
+    return GrpcError(grpc::StatusCode::INVALID_ARGUMENT, "no clip bytes after the header");
+  }
+  if (bytes.declared() > 0 && bytes.size() != bytes.declared()) {
+    return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
+                     "the chunks hold " + std::to_string(bytes.size()) +
+                         " bytes, not the header's size_bytes (" +
+                         std::to_string(bytes.declared()) + ")");
   }
   return grpc::Status::OK;
 }

@@ -32,6 +32,16 @@ constexpr std::int64_t kMessageOverheadBytes = 64 << 10;
 
 // CANCELLED, or DEADLINE_EXCEEDED when the client's deadline has passed.
 grpc::Status Cancelled(grpc::ServerContext* ctx);
+// True once the client has gone or the call's deadline has passed. After a stream's Read()
+// returned false, IsCancelled alone can still be false for a stream its deadline cut (the
+// cancellation is noticed a moment later), and the bytes read so far would be taken for the
+// whole clip.
+bool CallCut(grpc::ServerContext* ctx);
+// CallCut for a stream whose Read() returned false: also true when the clip's chunks stop short
+// of a declared size (UploadHeader.size_bytes) and the call is seen cut within
+// kCutNoticeWait: a client that cut its stream never meant those bytes to be the clip.
+constexpr std::chrono::milliseconds kCutNoticeWait{200};
+bool StreamEndedCut(grpc::ServerContext* ctx, const ClipBytes& bytes);
 // The storage write's CancelCheck for this call (storage/repository.h): true once the client
 // has gone or the call's deadline has passed.
 CancelCheck CancelCheckOf(grpc::ServerContext* ctx);
@@ -56,11 +66,20 @@ std::string RequestId(grpc::ServerContext* ctx, std::uint64_t fallback);
 grpc::Status StreamCut(grpc::ServerContext* ctx, const StreamWatchdog::Watch& watch,
                        const StreamWatchdog& watchdog);
 
-// Whether an upload holding `held_bytes` may keep a chunk of `chunk_bytes` more: within
-// max_bytes (max_clip_bytes) and charged to `hold` (the daemon's upload budget,
-// upload_memory.h); RESOURCE_EXHAUSTED, nothing charged, otherwise.
-grpc::Status AdmitChunk(std::size_t held_bytes, std::size_t chunk_bytes, std::int64_t max_bytes,
+// Whether an upload holding `bytes` may keep a chunk of `chunk_bytes` more: within max_bytes
+// (max_clip_bytes) and charged to `hold` (the daemon's upload budget, upload_memory.h);
+// RESOURCE_EXHAUSTED, nothing charged, otherwise. With a declared size (DeclareClipSize),
+// already charged: INVALID_ARGUMENT past it.
+grpc::Status AdmitChunk(const ClipBytes& bytes, std::size_t chunk_bytes, std::int64_t max_bytes,
                         UploadMemory::Hold& hold);
+// The header's size_bytes (0 = not said: nothing to do): admitted as one chunk of that size
+// (RESOURCE_EXHAUSTED before any chunk is read) and declared to `bytes`. INVALID_ARGUMENT when
+// negative.
+grpc::Status DeclareClipSize(std::int64_t size_bytes, std::int64_t max_bytes,
+                             UploadMemory::Hold& hold, ClipBytes& bytes);
+// At the end of a clip's chunks: INVALID_ARGUMENT when there were none, or when they hold fewer
+// bytes than a declared size.
+grpc::Status CheckClipBytes(const ClipBytes& bytes);
 
 // Reads a header-then-chunks stream (UploadClip, Analyze). The total is capped at max_bytes, and
 // every chunk is charged to `hold` before it is kept (RESOURCE_EXHAUSTED past the daemon's
@@ -74,7 +93,7 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
   StreamWatchdog::Watch watch(watchdog, ctx);
   Request msg;
   if (!reader->Read(&msg)) {
-    if (ctx->IsCancelled()) return StreamCut(ctx, watch, watchdog);
+    if (CallCut(ctx)) return StreamCut(ctx, watch, watchdog);
     return GrpcError(grpc::StatusCode::INVALID_ARGUMENT, "empty stream: expected a header first");
   }
   watch.Touch();
@@ -85,16 +104,20 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
   }
   *header = msg.header();
   ClipBytes chunks;
+  if (grpc::Status declared = DeclareClipSize(header->size_bytes(), max_bytes, hold, chunks);
+      !declared.ok()) {
+    return declared;
+  }
   // The idle clock runs only while the server waits in Read: the time it spends keeping a
   // chunk is not the client's silence.
   for (watch.Touch(); reader->Read(&msg); watch.Touch()) {
-    if (ctx->IsCancelled()) return StreamCut(ctx, watch, watchdog);
+    if (CallCut(ctx)) return StreamCut(ctx, watch, watchdog);
     if (!msg.has_chunk()) {
       return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
                        msg.has_header() ? "only chunks may follow the header (got a second header)"
                                         : "a message with neither a header nor a chunk");
     }
-    if (grpc::Status admitted = AdmitChunk(chunks.size(), msg.chunk().size(), max_bytes, hold);
+    if (grpc::Status admitted = AdmitChunk(chunks, msg.chunk().size(), max_bytes, hold);
         !admitted.ok()) {
       return admitted;
     }
@@ -102,10 +125,8 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
   }
   // Read() also ends when the call is cancelled (client gone, deadline, shutdown past its
   // grace, the watchdog): the bytes so far are a prefix, never to be taken for the whole clip.
-  if (ctx->IsCancelled()) return StreamCut(ctx, watch, watchdog);
-  if (chunks.empty()) {
-    return GrpcError(grpc::StatusCode::INVALID_ARGUMENT, "no clip bytes after the header");
-  }
+  if (StreamEndedCut(ctx, chunks)) return StreamCut(ctx, watch, watchdog);
+  if (grpc::Status complete = CheckClipBytes(chunks); !complete.ok()) return complete;
   *bytes = chunks.Take();
   return grpc::Status::OK;
 }

@@ -6,6 +6,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cstdint>
 #include <cstring>
@@ -252,6 +253,16 @@ void AddUploadClip(httplib::Server& http, std::shared_ptr<Stub> stub) {
                          "tag '" + kv + "': expected KEY=VALUE");
       }
       (*header.mutable_header()->mutable_tags())[kv.substr(0, eq)] = kv.substr(eq + 1);
+    }
+    // The body's length, when the request states it, lets the daemon refuse an oversized clip
+    // before its first chunk.
+    if (req.has_header("Content-Length") && !req.has_header("Content-Encoding")) {
+      std::int64_t length = 0;
+      const std::string value = req.get_header_value("Content-Length");
+      const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), length);
+      if (ec == std::errc() && end == value.data() + value.size() && length > 0) {
+        header.mutable_header()->set_size_bytes(length);
+      }
     }
     grpc::ClientContext ctx;
     PrepareContext(req, ctx);

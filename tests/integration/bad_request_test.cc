@@ -589,8 +589,11 @@ TEST_F(BadRequest, DeadlineCutStreamsAreLoggedAsSuchAndNeverCommit) {
   }
   const int cut_before = DeadlineLines(daemon_.LogText());
   for (int part : {4, 3}) {
-    const grpc::Status up = rpc_->Upload(
-        "late.bvh", WithFrameTime(big, "0.0333330" + std::to_string(part)), nullptr, took / part);
+    // With its size said, as the shipped clients do: a stream its deadline cuts short is then
+    // told from a whole one even before the server notices the cut.
+    const std::string text = WithFrameTime(big, "0.0333330" + std::to_string(part));
+    const grpc::Status up = rpc_->Upload("late.bvh", text, nullptr, took / part, 1 << 20,
+                                         static_cast<std::int64_t>(text.size()));
     EXPECT_EQ(up.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED)
         << "1/" << part << " of " << took.count() << " ms: " << Describe(up);
   }

@@ -42,13 +42,14 @@ class Rpc {
   grpc::Status Upload(const std::string& name, std::string_view bytes,
                       v1::UploadClipResponse* out = nullptr,
                       std::chrono::milliseconds timeout = std::chrono::seconds(60),
-                      std::size_t chunk_bytes = 1 << 20) {
+                      std::size_t chunk_bytes = 1 << 20, std::int64_t size_bytes = 0) {
     v1::UploadClipResponse ignored;
     grpc::ClientContext ctx;
     SetTimeout(ctx, timeout);
     auto writer = stub_->UploadClip(&ctx, out ? out : &ignored);
     v1::UploadClipRequest header;
     header.mutable_header()->set_name(name);
+    header.mutable_header()->set_size_bytes(size_bytes);
     bool open = writer->Write(header);
     for (std::size_t at = 0; open && at < bytes.size(); at += chunk_bytes) {
       v1::UploadClipRequest chunk;

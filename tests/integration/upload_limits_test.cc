@@ -3,6 +3,7 @@
 // not all be stored are refused at start, the uploads in progress hold at most their budget
 // together, and idle upload streams are closed with their memory handed back.
 #include <thread>
+#include <tuple>
 
 #include "tests/integration/rel_support.h"
 
@@ -163,6 +164,87 @@ TEST(UploadLimits, UploadsInProgressHoldAtMostTheirBudgetTogether) {
   }
   EXPECT_TRUE(later.ok()) << Describe(later);
   EXPECT_EQ(rpc.ClipCount(), 2);
+  EXPECT_EQ(d.Stop(), 0);
+}
+
+// UploadHeader.size_bytes: a clip said to be past max_clip_bytes is refused before its first
+// chunk; chunks holding more or fewer bytes than said are INVALID_ARGUMENT and store nothing;
+// said rightly, one chunk or many, the clip is stored byte for byte; in a batch a clip with a
+// wrong size is refused alone.
+TEST(UploadLimits, ADeclaredSizeIsCheckedBeforeTheFirstChunkAndAgainstTheChunks) {
+  TempDir dir("upload_limits_declared");
+  Daemon d(dir.path() / "db.sqlite", dir.path() / "daemon.log");
+  ASSERT_TRUE(d.Start({"--max-clip-bytes", "1000000"}));
+  Rpc rpc(d.address());
+  {
+    // Only the header is sent, and the stream is left open: the answer cannot wait for chunks.
+    grpc::ClientContext ctx;
+    Rpc::SetTimeout(ctx, std::chrono::seconds(30));
+    v1::UploadClipResponse resp;
+    auto writer = rpc.stub().UploadClip(&ctx, &resp);
+    v1::UploadClipRequest header;
+    header.mutable_header()->set_name("huge.bvh");
+    header.mutable_header()->set_size_bytes(1'000'001);
+    ASSERT_TRUE(writer->Write(header));
+    const grpc::Status s = writer->Finish();
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << Describe(s);
+    EXPECT_EQ(s.error_message(), "clip larger than the server's max_clip_bytes (1000000 bytes)");
+  }
+  const std::string a = Rows(2, 10), b = Rows(3, 10);
+  const auto n = static_cast<std::int64_t>(a.size());
+  const auto sec = std::chrono::seconds(30);
+  const grpc::Status fewer = rpc.Upload("a.bvh", a, nullptr, sec, 1 << 20, n + 1);
+  EXPECT_EQ(fewer.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << Describe(fewer);
+  EXPECT_EQ(fewer.error_message(), "the chunks hold " + std::to_string(n) +
+                                       " bytes, not the header's size_bytes (" +
+                                       std::to_string(n + 1) + ")");
+  const grpc::Status more = rpc.Upload("a.bvh", a, nullptr, sec, 100, n - 1);
+  EXPECT_EQ(more.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << Describe(more);
+  EXPECT_EQ(more.error_message(), "the chunks hold more than the header's size_bytes (" +
+                                      std::to_string(n - 1) + " bytes)");
+  const grpc::Status negative = rpc.Upload("a.bvh", a, nullptr, sec, 1 << 20, -1);
+  EXPECT_EQ(negative.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << Describe(negative);
+  EXPECT_EQ(negative.error_message(), "size_bytes must be >= 0 (0 = not said), got -1");
+  EXPECT_EQ(rpc.ClipCount(), 0);
+
+  v1::UploadClipResponse one, many;
+  ASSERT_TRUE(rpc.Upload("a.bvh", a, &one, sec, 1 << 20, n).ok());  // one chunk
+  ASSERT_TRUE(rpc.Upload("b.bvh", b, &many, sec, 7, static_cast<std::int64_t>(b.size())).ok());
+  std::string back;
+  ASSERT_TRUE(rpc.Download(one.id(), &back).ok());
+  EXPECT_EQ(back, a);
+  ASSERT_TRUE(rpc.Download(many.id(), &back).ok());
+  EXPECT_EQ(back, b);
+
+  grpc::ClientContext ctx;
+  Rpc::SetTimeout(ctx, sec);
+  auto stream = rpc.stub().UploadClips(&ctx);
+  const std::string c = Rows(4, 10), e = Rows(5, 10);
+  for (const auto& [name, text, said] : {std::tuple<std::string, std::string, std::int64_t>{
+                                             "c.bvh", c, static_cast<std::int64_t>(c.size())},
+                                         {"wrong.bvh", e, static_cast<std::int64_t>(e.size()) + 5},
+                                         {"e.bvh", e, static_cast<std::int64_t>(e.size())}}) {
+    v1::UploadClipsRequest h;
+    h.mutable_header()->set_name(name);
+    h.mutable_header()->set_size_bytes(said);
+    ASSERT_TRUE(stream->Write(h));
+    for (std::size_t at = 0; at < text.size(); at += 1000) {
+      v1::UploadClipsRequest chunk;
+      chunk.set_chunk(text.substr(at, 1000));
+      ASSERT_TRUE(stream->Write(chunk));
+    }
+  }
+  stream->WritesDone();
+  std::vector<v1::UploadClipsResponse> answers;
+  for (v1::UploadClipsResponse r; stream->Read(&r);) answers.push_back(r);
+  ASSERT_TRUE(stream->Finish().ok());
+  ASSERT_EQ(answers.size(), 3u);
+  EXPECT_FALSE(answers[0].has_error()) << answers[0].error().message();
+  EXPECT_EQ(answers[1].error().code(), static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
+  EXPECT_NE(answers[1].error().message().find("not the header's size_bytes"), std::string::npos)
+      << answers[1].error().message();
+  EXPECT_FALSE(answers[2].has_error()) << answers[2].error().message();
+  EXPECT_EQ(rpc.ClipCount(), 4);
   EXPECT_EQ(d.Stop(), 0);
 }
 

@@ -39,6 +39,33 @@ TEST(ClipBytesTest, ChunksAreJoinedInOrderIntoOneBufferOfExactlyTheirSize) {
   EXPECT_TRUE(bytes.Take().empty());
 }
 
+TEST(ClipBytesTest, WithADeclaredSizeChunksAreCopiedIntoOneBufferAsTheyArrive) {
+  ClipBytes bytes;
+  bytes.Declare(3000);
+  EXPECT_EQ(bytes.declared(), 3000u);
+  std::string expected;
+  for (char c : {'x', 'y', 'z'}) {
+    std::string chunk(1000, c);
+    expected += chunk;
+    bytes.Add(chunk);
+    EXPECT_TRUE(chunk.empty());
+  }
+  EXPECT_EQ(bytes.size(), 3000u);
+  const std::string whole = bytes.Take();
+  EXPECT_EQ(whole, expected);
+  EXPECT_LE(whole.capacity(), 3000u + 16);
+  EXPECT_EQ(bytes.declared(), 0u) << "Take starts over";
+}
+
+TEST(ClipBytesTest, AFirstChunkOfTheDeclaredSizeIsKeptWithoutACopy) {
+  ClipBytes bytes;
+  bytes.Declare(5000);
+  std::string chunk(5000, 'q');
+  const char* buffer = chunk.data();
+  bytes.Add(chunk);
+  EXPECT_EQ(bytes.Take().data(), buffer);
+}
+
 TEST(ClipBytesTest, ClearDropsEverything) {
   ClipBytes bytes;
   std::string chunk = "HIERARCHY";

@@ -287,10 +287,12 @@ class Client:
         def on_chunk(n):
             sent[0] += n
 
-        header = pb.UploadClipRequest(header=pb.UploadHeader(
-            name=name, tags=dict(tags or {}), settings=_settings_pb(settings)))
         try:
             with open(path, "rb") as f:
+                # The size said lets the server refuse an oversized clip before its first chunk.
+                header = pb.UploadClipRequest(header=pb.UploadHeader(
+                    name=name, tags=dict(tags or {}), settings=_settings_pb(settings),
+                    size_bytes=os.fstat(f.fileno()).st_size))
                 resp = self._call("UploadClip", self._chunks(
                     header, f, lambda c: pb.UploadClipRequest(chunk=c), on_chunk),
                     timeout, path=path)
@@ -307,7 +309,8 @@ class Client:
     def upload_bytes(self, data, name, tags=None, settings=None, timeout=None):
         """Uploads BVH bytes held in memory under `name`; returns an UploadResult."""
         header = pb.UploadClipRequest(header=pb.UploadHeader(
-            name=name, tags=dict(tags or {}), settings=_settings_pb(settings)))
+            name=name, tags=dict(tags or {}), settings=_settings_pb(settings),
+            size_bytes=len(data)))
         resp = self._call("UploadClip", self._chunks(
             header, data, lambda c: pb.UploadClipRequest(chunk=c)), timeout)
         return t.UploadResult(path="", id=resp.id, created=resp.created, clip=_clip(resp.clip))
@@ -325,7 +328,8 @@ class Client:
                 names.append(name)
                 yield from self._chunks(
                     pb.UploadClipsRequest(header=pb.UploadHeader(
-                        name=name, tags=dict(tags or {}), settings=_settings_pb(settings))),
+                        name=name, tags=dict(tags or {}), settings=_settings_pb(settings),
+                        size_bytes=len(data))),
                     data, lambda c: pb.UploadClipsRequest(chunk=c))
 
         results = []
@@ -421,14 +425,17 @@ class Client:
         else:
             path = os.fspath(path_or_bytes)
             name, data = os.path.basename(path), None
-        header = pb.AnalyzeRequest(header=pb.AnalyzeHeader(name=name,
-                                                           settings=_settings_pb(settings)))
+        def header(size):
+            return pb.AnalyzeRequest(header=pb.AnalyzeHeader(
+                name=name, settings=_settings_pb(settings), size_bytes=size))
+
         make = lambda c: pb.AnalyzeRequest(chunk=c)  # noqa: E731
         if data is not None:
-            resp = self._call("Analyze", self._chunks(header, data, make), timeout)
+            resp = self._call("Analyze", self._chunks(header(len(data)), data, make), timeout)
         else:
             with open(path, "rb") as f:
-                resp = self._call("Analyze", self._chunks(header, f, make), timeout, path=path)
+                resp = self._call("Analyze", self._chunks(
+                    header(os.fstat(f.fileno()).st_size), f, make), timeout, path=path)
         return t.Analysis(signature=_signature(resp.signature), joints=resp.joints,
                           channels=resp.channels)
 
