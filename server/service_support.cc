@@ -59,8 +59,7 @@ grpc::Status ClipTooLarge(std::int64_t max_bytes) {
 
 grpc::Status AdmitChunk(const ClipBytes& bytes, std::size_t chunk_bytes, std::int64_t max_bytes,
                         UploadMemory::Hold& hold) {
-  if (bytes.declared() > 0) {
-    if (bytes.size() + chunk_bytes <= bytes.declared()) return grpc::Status::OK;
+  if (bytes.declared() > 0 && bytes.size() + chunk_bytes > bytes.declared()) {
     return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
                      "the chunks hold more than the header's size_bytes (" +
                          std::to_string(bytes.declared()) + " bytes)");
@@ -81,11 +80,10 @@ grpc::Status DeclareClipSize(std::int64_t size_bytes, std::int64_t max_bytes,
                      "size_bytes must be >= 0 (0 = not said), got " + std::to_string(size_bytes));
   }
   if (size_bytes == 0) return grpc::Status::OK;
-  if (size_bytes > max_bytes) return ClipTooLarge(max_bytes);  // before any cast or sum
-  if (grpc::Status admitted =
-          AdmitChunk(bytes, static_cast<std::size_t>(size_bytes), max_bytes, hold);
-      !admitted.ok()) {
-    return admitted;
+  if (size_bytes > max_bytes) return ClipTooLarge(max_bytes);
+  // Checked, not charged: the chunks are charged as they arrive (UploadMemory::Hold::WouldFit).
+  if (Status room = hold.WouldFit(size_bytes); !room.ok()) {
+    return GrpcError(grpc::StatusCode::RESOURCE_EXHAUSTED, room.message());
   }
   bytes.Declare(static_cast<std::size_t>(size_bytes));
   return grpc::Status::OK;

@@ -68,12 +68,13 @@ grpc::Status StreamCut(grpc::ServerContext* ctx, const StreamWatchdog::Watch& wa
 
 // Whether an upload holding `bytes` may keep a chunk of `chunk_bytes` more: within max_bytes
 // (max_clip_bytes) and charged to `hold` (the daemon's upload budget, upload_memory.h);
-// RESOURCE_EXHAUSTED, nothing charged, otherwise. With a declared size (DeclareClipSize),
-// already charged: INVALID_ARGUMENT past it.
+// RESOURCE_EXHAUSTED, nothing charged, otherwise; INVALID_ARGUMENT past a declared size
+// (DeclareClipSize).
 grpc::Status AdmitChunk(const ClipBytes& bytes, std::size_t chunk_bytes, std::int64_t max_bytes,
                         UploadMemory::Hold& hold);
-// The header's size_bytes (0 = not said: nothing to do): admitted as one chunk of that size
-// (RESOURCE_EXHAUSTED before any chunk is read) and declared to `bytes`. INVALID_ARGUMENT when
+// The header's size_bytes (0 = not said: nothing to do): RESOURCE_EXHAUSTED before any chunk
+// is read when it is past max_bytes or the upload budget has no room for it now (nothing is
+// charged: the chunks are, as they arrive), else declared to `bytes`. INVALID_ARGUMENT when
 // negative.
 grpc::Status DeclareClipSize(std::int64_t size_bytes, std::int64_t max_bytes,
                              UploadMemory::Hold& hold, ClipBytes& bytes);

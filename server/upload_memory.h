@@ -21,9 +21,10 @@ namespace motiondb::server {
 class UploadMemory {
  public:
   // Bytes an upload holds per motion value while it is parsed, analyzed and stored: the parsed
-  // value (8 bytes), the analysis' working copies and the encoded motion blob. Measured peaks
-  // for one clip at the caps (BENCHMARKS.md) are source + 2.3 x 8 bytes a value on SQLite and
-  // source + 3.0 x 8 on PostgreSQL.
+  // value (8 bytes) and, on PostgreSQL, libpq's copy of the source while its row is sent (a BVH
+  // value takes ~7 bytes of text). Measured peaks for one clip at the caps (BENCHMARKS.md) are
+  // source + 8 bytes a value on SQLite and 2 x source + 8 on PostgreSQL: 24 leaves room for
+  // the analysis' per-frame tracks and the heap's slack.
   static constexpr std::int64_t kBytesPerValue = 24;
   // What one upload at the caps charges: the least limit that still stores every clip the
   // caps accept.
@@ -49,6 +50,10 @@ class UploadMemory {
     // Charges `bytes` more; kResourceExhausted (nothing charged) when the daemon's uploads would
     // then hold more than the limit.
     Status Add(std::int64_t bytes);
+    // Add's answer for `bytes` more now, charging nothing: an upload that says its size is
+    // refused at once when it could not fit, but holds only what has arrived (a stream that
+    // says 512 MiB and sends nothing must not keep others out).
+    Status WouldFit(std::int64_t bytes) const;
     // Add(kBytesPerValue * values): the motion a clip of `values` values will need.
     Status AddValues(long long values);
     // Gives back everything this hold charged.

@@ -122,6 +122,23 @@ TEST(UploadLimits, UploadsInProgressHoldAtMostTheirBudgetTogether) {
     EXPECT_EQ(bytes.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << Describe(bytes);
     EXPECT_NE(bytes.error_message().find("past max_upload_memory_bytes (8 MiB)"), std::string::npos)
         << Describe(bytes);
+    // The same bytes said in the header: refused before the first chunk (the stream is left
+    // open, so the answer cannot wait for chunks).
+    {
+      grpc::ClientContext ctx;
+      Rpc::SetTimeout(ctx, std::chrono::seconds(30));
+      v1::UploadClipResponse resp;
+      auto writer = rpc.stub().UploadClip(&ctx, &resp);
+      v1::UploadClipRequest header;
+      header.mutable_header()->set_name("said.bvh");
+      header.mutable_header()->set_size_bytes(3 << 20);
+      ASSERT_TRUE(writer->Write(header));
+      const grpc::Status said = writer->Finish();
+      EXPECT_EQ(said.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << Describe(said);
+      EXPECT_NE(said.error_message().find("past max_upload_memory_bytes (8 MiB)"),
+                std::string::npos)
+          << Describe(said);
+    }
     // A small text whose motion would not fit: refused at its Frames: line.
     const grpc::Status motion = rpc.Upload("still.bvh", still);
     EXPECT_EQ(motion.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << Describe(motion);

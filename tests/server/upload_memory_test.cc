@@ -30,6 +30,22 @@ TEST(UploadMemoryTest, ChargesUpToTheLimitAndGivesBackOnRelease) {
   EXPECT_EQ(memory.held(), 0);  // the holds gave everything back when they ended
 }
 
+// A declared size is checked against the room left, but nothing is held until bytes arrive.
+TEST(UploadMemoryTest, WouldFitAnswersAsAddWithoutCharging) {
+  UploadMemory memory(1000);
+  UploadMemory::Hold a(memory), said(memory);
+  ASSERT_TRUE(a.Add(700).ok());
+  EXPECT_TRUE(said.WouldFit(300).ok());
+  EXPECT_EQ(memory.held(), 700);
+  EXPECT_EQ(said.held(), 0);
+  const Status past = said.WouldFit(301);
+  EXPECT_EQ(past.code(), StatusCode::kResourceExhausted);
+  EXPECT_EQ(past.message(), said.Add(301).message());
+  EXPECT_EQ(memory.held(), 700);
+  UploadMemory unlimited(0);
+  EXPECT_TRUE(UploadMemory::Hold(unlimited).WouldFit(std::int64_t{1} << 40).ok());
+}
+
 TEST(UploadMemoryTest, NoLimitCountsButNeverRefuses) {
   UploadMemory memory(0);
   UploadMemory::Hold h(memory);
