@@ -15,13 +15,15 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
     v1::UploadHeader header;
     NewClip clip;
     UploadMemory::Hold hold(upload_memory_);  // given back when the call ends
-    grpc::Status read =
-        ReadClipStream(ctx, reader, watchdog_, limits_.max_clip_bytes, hold, &header, &clip.source);
+    ContentHasher id;  // hashed as the chunks arrive, once: PutClip uses it too
+    grpc::Status read = ReadClipStream(ctx, reader, watchdog_, limits_.max_clip_bytes, hold,
+                                       &header, &clip.source, &id);
     if (!read.ok()) return read;
     if (grpc::Status bad = PrepareUpload(header, clip, hold, clip_parallel_); !bad.ok()) {
       return bad;
     }
-    clip.id = ContentId(clip.source);  // hashed once: PutClip uses it too
+    clip.id = id.Finish();
+    if (clip.id.empty()) return GrpcError(grpc::StatusCode::INTERNAL, "SHA-256 failed");
     if (Status taken = CheckNameFree(repo_, clip.name, clip.id); !taken.ok()) {
       return ToGrpcStatus(taken, "name");
     }

@@ -16,6 +16,7 @@
 #include "server/status_mapping.h"
 #include "server/stream_watchdog.h"
 #include "server/upload_memory.h"
+#include "storage/content_id.h"
 
 namespace motiondb::server {
 
@@ -86,11 +87,13 @@ grpc::Status CheckClipBytes(const ClipBytes& bytes);
 // every chunk is charged to `hold` before it is kept (RESOURCE_EXHAUSTED past the daemon's
 // max_upload_memory_bytes, upload_memory.h). A stream idle for the watchdog's timeout is closed
 // (stream_watchdog.h); a stream cut by the client, its deadline or the watchdog is CANCELLED /
-// DEADLINE_EXCEEDED, never taken for a short or empty one.
+// DEADLINE_EXCEEDED, never taken for a short or empty one. With a `hasher`, every chunk is
+// hashed as it arrives (ContentId of the clip, while the client sends the next chunk).
 template <typename Request, typename Header>
 grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterface<Request>* reader,
                             StreamWatchdog& watchdog, std::int64_t max_bytes,
-                            UploadMemory::Hold& hold, Header* header, std::string* bytes) {
+                            UploadMemory::Hold& hold, Header* header, std::string* bytes,
+                            ContentHasher* hasher = nullptr) {
   StreamWatchdog::Watch watch(watchdog, ctx);
   Request msg;
   if (!reader->Read(&msg)) {
@@ -122,6 +125,7 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
         !admitted.ok()) {
       return admitted;
     }
+    if (hasher != nullptr) hasher->Update(msg.chunk());
     chunks.Add(*msg.mutable_chunk());
   }
   // Read() also ends when the call is cancelled (client gone, deadline, shutdown past its

@@ -53,6 +53,7 @@ motiondb_test_suite(engine_tests engine SOURCES
 motiondb_test_suite(storage_tests storage SOURCES
   storage/candidate_index_test.cc
   storage/connection_pool_test.cc
+  storage/content_id_test.cc
   storage/corpus_test.cc
   storage/durability_test.cc
   storage/library_copy_test.cc
