@@ -30,9 +30,9 @@ struct ServerConfig {
   std::int64_t max_clip_bytes = 512ll << 20;
   std::int64_t max_frames = 1'000'000;  // largest frame count of a clip
   // Largest frames x channels of a clip, refused with RESOURCE_EXHAUSTED at its Frames: line.
-  // At most 117,647,056 (storage/motion_codec.h: the motion blob must fit one stored value);
-  // the daemon's memory for one upload is about source bytes + 2.3 x 8 bytes a value on SQLite
-  // (docs/security.md "Limits").
+  // At most 117,647,056 (storage/motion_codec.h: the clip's motion blob, should it be stored
+  // again, must fit one stored value); the daemon's memory for one upload is about source bytes
+  // + 8 bytes a value on SQLite (docs/security.md "Limits").
   std::int64_t max_values = 64'000'000;
   // An upload stream (UploadClip, UploadClips, Analyze) that sends no message for this long is
   // closed and its buffered bytes freed; 0 = never.
