@@ -44,8 +44,10 @@ struct ServerConfig {
   // UploadClips: clips and bytes gathered into one group (parsed in parallel, stored in one
   // transaction; a call holds at most one group in memory), and the threads that parse and
   // analyze them beside the call's own thread (0 = cores - 1, at least 1).
+  // 16 MiB: groups of large clips of 64 MiB took a third more daemon CPU and ran at 131-134
+  // against 181-189 MB/s (BENCHMARKS.md, large-clip ingest); 64 small clips are 2.6 MB.
   int max_batch_clips = 64;
-  std::int64_t max_batch_bytes = 64ll << 20;
+  std::int64_t max_batch_bytes = 16ll << 20;
   int upload_threads = 0;
   // Threads that may parse and analyze one large clip of UploadClip or Analyze (0 = one per core).
   int clip_threads = 0;

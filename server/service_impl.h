@@ -31,7 +31,7 @@ struct ServiceLimits {
   std::int64_t max_frames = 1'000'000;
   // UploadClips (batch_upload_handler.cc): a group holds at most this many clips and bytes.
   int max_batch_clips = 64;
-  std::int64_t max_batch_bytes = 64ll << 20;
+  std::int64_t max_batch_bytes = 16ll << 20;  // as ServerConfig (config.h)
   int upload_threads = 0;  // workers beside the calling thread; 0 = cores - 1, at least 1
   // Threads that may parse and analyze one clip of UploadClip or Analyze (a large one; the
   // engine keeps a small one on its caller); 0 = one per core. UploadClips spreads its clips
