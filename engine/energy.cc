@@ -208,43 +208,61 @@ std::vector<Vec3> RotvecAmounts(const Clip& clip, const Parallelism& parallel) {
   return v;
 }
 
-// V_j^k for the three axes in the euler and paper modes, in degrees.
-Vec3 ChannelAmount(const Clip& clip, int joint, EnergyMode mode) {
-  const Motion& m = clip.motion;
-  const Joint& j = clip.skeleton.joints[joint];
-  Vec3 v{0, 0, 0};
-  if (m.frames < 2) return v;
-  for (std::size_t c = 0; c < j.channels.size(); ++c) {
-    if (!IsRotation(j.channels[c])) continue;
-    const int col = j.first_channel + static_cast<int>(c);
-    const int axis = AxisOf(j.channels[c]);
-    if (mode == EnergyMode::kEuler) {
-      double sum = 0;
-      for (int t = 0; t + 1 < m.frames; ++t)
-        sum += std::abs(WrapDegrees(m.at(t + 1, col) - m.at(t, col)));
-      v[axis] += sum;
-    } else {
-      // The printed formula telescopes to the net displacement.
-      v[axis] += std::abs(m.at(m.frames - 1, col) - m.at(0, col));
+}  // namespace
+
+ChannelAmounts::ChannelAmounts(const Skeleton& skeleton, EnergyMode mode, int frames)
+    : skeleton_(skeleton), mode_(mode), frames_(frames) {
+  for (const Joint& j : skeleton.joints) {
+    for (std::size_t c = 0; c < j.channels.size(); ++c) {
+      if (IsRotation(j.channels[c])) columns_.push_back(j.first_channel + static_cast<int>(c));
+    }
+  }
+  sums_.assign(columns_.size(), 0.0);
+}
+
+void ChannelAmounts::Add(int f, std::span<const double> row, std::span<const double> previous) {
+  if (f == 0) {
+    first_.assign(row.begin(), row.end());
+  } else if (mode_ == EnergyMode::kEuler) {
+    for (std::size_t i = 0; i < columns_.size(); ++i) {
+      sums_[i] += std::abs(WrapDegrees(row[columns_[i]] - previous[columns_[i]]));
+    }
+  }
+  if (mode_ == EnergyMode::kPaper && f == frames_ - 1) last_.assign(row.begin(), row.end());
+}
+
+std::vector<Vec3> ChannelAmounts::Amounts() const {
+  std::vector<Vec3> v(skeleton_.joints.size(), Vec3{0, 0, 0});
+  if (frames_ < 2) return v;
+  std::size_t i = 0;
+  for (std::size_t jn = 0; jn < skeleton_.joints.size(); ++jn) {
+    const Joint& j = skeleton_.joints[jn];
+    for (std::size_t c = 0; c < j.channels.size(); ++c) {
+      if (!IsRotation(j.channels[c])) continue;
+      const int axis = AxisOf(j.channels[c]);
+      if (mode_ == EnergyMode::kEuler) {
+        v[jn][axis] += sums_[i];
+      } else {
+        // The printed formula telescopes to the net displacement.
+        v[jn][axis] += std::abs(last_[columns_[i]] - first_[columns_[i]]);
+      }
+      ++i;
     }
   }
   return v;
 }
-
-}  // namespace
 
 std::vector<JointEnergy> ComputeJointEnergies(const Clip& clip, const EnergyOptions& options,
                                               const Parallelism& parallel) {
   if (options.mode == EnergyMode::kRotvec) {
     return EnergiesFromAmounts(clip, options, RotvecAmounts(clip, parallel));
   }
-  std::vector<Vec3> amounts(clip.skeleton.joints.size(), Vec3{0, 0, 0});
-  for (std::size_t i = 0; i < amounts.size(); ++i) {
-    if (HasRotation(clip.skeleton.joints[i])) {
-      amounts[i] = ChannelAmount(clip, static_cast<int>(i), options.mode);
-    }
+  const Motion& m = clip.motion;
+  ChannelAmounts amounts(clip.skeleton, options.mode, m.frames);
+  for (int f = 0; f < m.frames; ++f) {
+    amounts.Add(f, m.frame(f), f > 0 ? m.frame(f - 1) : std::span<const double>());
   }
-  return EnergiesFromAmounts(clip, options, amounts);
+  return EnergiesFromAmounts(clip, options, amounts.Amounts());
 }
 
 std::vector<JointEnergy> EnergiesFromAmounts(const Clip& clip, const EnergyOptions& options,

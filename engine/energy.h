@@ -72,6 +72,29 @@ struct JointEnergy {
 std::vector<JointEnergy> ComputeJointEnergies(const Clip& clip, const EnergyOptions& options,
                                               const Parallelism& parallel = {});
 
+// V_j^k of every joint in the euler and paper modes (degrees), from the frames given one at a
+// time in order: per rotation channel summed over the steps in frame order, then the channels
+// of a joint added in CHANNELS order (a joint without rotation channels, or fewer than 2
+// frames, gives 0). ComputeJointEnergies walks a whole motion with it; the features pass, which
+// reads its rows a block at a time, with its own rows.
+class ChannelAmounts {
+ public:
+  // mode kEuler or kPaper; `frames` of the motion the rows will come from.
+  ChannelAmounts(const Skeleton& skeleton, EnergyMode mode, int frames);
+  // Row f, after row f - 1 (`previous`, unused for f = 0).
+  void Add(int f, std::span<const double> row, std::span<const double> previous);
+  // Once every row has been added: one entry per joint.
+  std::vector<Vec3> Amounts() const;
+
+ private:
+  const Skeleton& skeleton_;
+  EnergyMode mode_;
+  int frames_;
+  std::vector<int> columns_;          // every rotation channel, in joint and CHANNELS order
+  std::vector<double> sums_;          // kEuler, per entry of columns_
+  std::vector<double> first_, last_;  // kPaper: rows 0 and frames - 1
+};
+
 // The energies from amounts of motion already summed (amounts[j] = V_j^k in degrees, one per
 // joint, options.mode's V), weighted and normalised exactly as ComputeJointEnergies does (a
 // joint without rotation channels, or a clip without duration, still gets 0). For a caller that

@@ -93,25 +93,8 @@ WorldPose ComputeWorldPose(const Clip& clip, int frame) {
 }
 
 int MovingRootJoint(const Clip& clip) {
-  const Skeleton& s = clip.skeleton;
   const Motion& m = clip.motion;
-  int best = -1;
-  for (std::size_t i = 0; i < s.joints.size(); ++i) {
-    const Joint& j = s.joints[i];
-    if (best >= 0 && j.depth >= s.joints[best].depth) continue;
-    bool moves = false;
-    for (std::size_t k = 0; k < j.channels.size() && !moves; ++k) {
-      if (!IsPosition(j.channels[k])) continue;
-      const int column = j.first_channel + static_cast<int>(k);
-      for (int f = 1; f < m.frames && !moves; ++f) moves = m.at(f, column) != m.at(0, column);
-    }
-    if (moves) best = static_cast<int>(i);
-  }
-  if (best >= 0) return best;
-  for (std::size_t i = 0; i < s.joints.size(); ++i) {
-    if (s.joints[i].parent < 0) return static_cast<int>(i);
-  }
-  return -1;
+  return MovingRootJointOf(clip.skeleton, m.frames, [&](int f, int c) { return m.at(f, c); });
 }
 
 double CharacterHeight(const Clip& clip, int frame, int up_axis) {

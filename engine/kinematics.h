@@ -41,6 +41,29 @@ std::vector<int> WithAncestors(const Skeleton& skeleton, std::span<const int> jo
 // depth, ties going to the first in file order; "change" is exact: some frame's value differs
 // from frame 0's. Bandai clips: Hips (joint_Root is constant zero).
 int MovingRootJoint(const Clip& clip);
+// The same over any `frames` frames whose channel values `value(frame, column)` gives (the
+// features' smoothed motion, which is never held whole).
+template <typename Value>
+int MovingRootJointOf(const Skeleton& s, int frames, const Value& value) {
+  int best = -1;
+  for (std::size_t i = 0; i < s.joints.size(); ++i) {
+    const Joint& j = s.joints[i];
+    if (best >= 0 && j.depth >= s.joints[best].depth) continue;
+    bool moves = false;
+    for (std::size_t k = 0; k < j.channels.size() && !moves; ++k) {
+      if (!IsPosition(j.channels[k])) continue;
+      const int column = j.first_channel + static_cast<int>(k);
+      const double first = value(0, column);
+      for (int f = 1; f < frames && !moves; ++f) moves = value(f, column) != first;
+    }
+    if (moves) best = static_cast<int>(i);
+  }
+  if (best >= 0) return best;
+  for (std::size_t i = 0; i < s.joints.size(); ++i) {
+    if (s.joints[i].parent < 0) return static_cast<int>(i);
+  }
+  return -1;
+}
 
 // The character's height: the extent (max - min) along `up_axis` (0 x, 1 y, 2 z) of the joint
 // and End Site positions of `frame`'s pose, in the file's length units. 0 for a frame outside

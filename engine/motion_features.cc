@@ -239,91 +239,6 @@ void ContactGroups(const std::array<FootTrack, 2>& feet, double frame_time, Moti
 
 }  // namespace
 
-namespace {
-
-// MovingRootJoint (kinematics.h) of the smoothed motion: the topmost joint one of whose
-// position channels changes (exactly) over the smoothed frames, else the first root. A moving
-// average can move a constant channel by a rounding ((x + x + x) / 3 need not be x), so this
-// reads the smoothed values, not the input's.
-int MovingRootJointOf(const Skeleton& s, const SmoothedMotion& smoothed) {
-  const int frames = smoothed.input().frames;
-  int best = -1;
-  for (std::size_t i = 0; i < s.joints.size(); ++i) {
-    const Joint& j = s.joints[i];
-    if (best >= 0 && j.depth >= s.joints[best].depth) continue;
-    bool moves = false;
-    for (std::size_t k = 0; k < j.channels.size() && !moves; ++k) {
-      if (!IsPosition(j.channels[k])) continue;
-      const int column = j.first_channel + static_cast<int>(k);
-      const double first = smoothed.PositionValue(0, column);
-      for (int f = 1; f < frames && !moves; ++f) moves = smoothed.PositionValue(f, column) != first;
-    }
-    if (moves) best = static_cast<int>(i);
-  }
-  if (best >= 0) return best;
-  for (std::size_t i = 0; i < s.joints.size(); ++i) {
-    if (s.joints[i].parent < 0) return static_cast<int>(i);
-  }
-  return -1;
-}
-
-// The amounts V_j^k of the euler and paper modes (energy.h), summed as the frames come by in
-// the same order as ComputeJointEnergies sums them over a whole motion: per rotation channel
-// over the steps in frame order, then the channels of a joint in CHANNELS order.
-class ChannelAmounts {
- public:
-  ChannelAmounts(const Skeleton& sk, EnergyMode mode, int frames)
-      : sk_(sk), mode_(mode), frames_(frames) {
-    for (const Joint& j : sk.joints) {
-      for (std::size_t c = 0; c < j.channels.size(); ++c) {
-        if (IsRotation(j.channels[c])) columns_.push_back(j.first_channel + static_cast<int>(c));
-      }
-    }
-    sums_.assign(columns_.size(), 0.0);
-  }
-  // Row f of the motion, after row f - 1 (`previous`, unused for f = 0).
-  void Add(int f, std::span<const double> row, std::span<const double> previous) {
-    if (f == 0) {
-      first_.assign(row.begin(), row.end());
-    } else if (mode_ == EnergyMode::kEuler) {
-      for (std::size_t i = 0; i < columns_.size(); ++i) {
-        sums_[i] += std::abs(WrapDegrees(row[columns_[i]] - previous[columns_[i]]));
-      }
-    }
-    if (mode_ == EnergyMode::kPaper && f == frames_ - 1) last_.assign(row.begin(), row.end());
-  }
-  std::vector<Vec3> Amounts() const {
-    std::vector<Vec3> v(sk_.joints.size(), Vec3{0, 0, 0});
-    if (frames_ < 2) return v;
-    std::size_t i = 0;
-    for (std::size_t jn = 0; jn < sk_.joints.size(); ++jn) {
-      const Joint& j = sk_.joints[jn];
-      for (std::size_t c = 0; c < j.channels.size(); ++c) {
-        if (!IsRotation(j.channels[c])) continue;
-        const int axis = AxisOf(j.channels[c]);
-        if (mode_ == EnergyMode::kEuler) {
-          v[jn][axis] += sums_[i];
-        } else {
-          // The printed formula telescopes to the net displacement.
-          v[jn][axis] += std::abs(last_[columns_[i]] - first_[columns_[i]]);
-        }
-        ++i;
-      }
-    }
-    return v;
-  }
-
- private:
-  const Skeleton& sk_;
-  EnergyMode mode_;
-  int frames_;
-  std::vector<int> columns_;          // every rotation channel, in joint and CHANNELS order
-  std::vector<double> sums_;          // kEuler, per entry of columns_
-  std::vector<double> first_, last_;  // kPaper: rows 0 and frames - 1
-};
-
-}  // namespace
-
 Clip SmoothForFeatures(const Clip& clip, double half_window_seconds, const Parallelism& parallel) {
   const Motion& m = clip.motion;
   const SmoothedMotion smoothed(clip.skeleton, m, half_window_seconds);
@@ -383,7 +298,10 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
                                         Find(mapping, "right_foot")};
   const bool pose_ok =
       hips >= 0 && std::all_of(effectors.begin(), effectors.end(), [](int j) { return j >= 0; });
-  const int root = MovingRootJointOf(sk, smoothed);
+  // Of the smoothed values, not the input's: a moving average can move a constant channel by a
+  // rounding ((x + x + x) / 3 need not be x).
+  const int root =
+      MovingRootJointOf(sk, frames, [&](int f, int c) { return smoothed.PositionValue(f, c); });
 
   std::array<FootTrack, 2> feet;
   for (int side = 0; side < 2; ++side) {
