@@ -34,7 +34,6 @@
 #include "engine/signature.h"
 #include "storage/byte_io.h"
 #include "storage/content_id.h"
-#include "storage/motion_codec.h"
 #include "storage/paper_query.h"
 #include "storage/signature_codec.h"
 #include "storage/sqlite/schema.h"

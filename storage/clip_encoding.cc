@@ -34,6 +34,13 @@ Result<PreparedClip> PrepareClip(const NewClip& in, SourceEncoder& sources,
     return InvalidArgument("motion has " + std::to_string(motion.channels) +
                            " channels, the skeleton " + std::to_string(skeleton.channel_count));
   }
+  // The motion itself is not stored (GetClipData parses the source again), but it must be
+  // whole: the signature was computed from it.
+  if (motion.values.size() != static_cast<std::size_t>(motion.frames) * motion.channels) {
+    return InvalidArgument("motion has " + std::to_string(motion.values.size()) + " values, not " +
+                           std::to_string(motion.frames) + " frames x " +
+                           std::to_string(motion.channels) + " channels");
+  }
   const int joints = static_cast<int>(skeleton.joints.size());
   MOTIONDB_RETURN_IF_ERROR(ValidateSignatureFor(in.signature, joints, motion.frames));
   PreparedClip p;
@@ -44,13 +51,6 @@ Result<PreparedClip> PrepareClip(const NewClip& in, SourceEncoder& sources,
       if (!p.parent_ids.empty()) p.parent_ids += ',';
       p.parent_ids += parent;
     }
-  }
-  // The motion itself is not stored: GetClipData parses it back from the source (the clip is
-  // what the source parses to, NewClip), which halves what a small clip writes.
-  if (motion.values.size() != static_cast<std::size_t>(motion.frames) * motion.channels) {
-    return InvalidArgument("motion has " + std::to_string(motion.values.size()) + " values, not " +
-                           std::to_string(motion.frames) + " frames x " +
-                           std::to_string(motion.channels) + " channels");
   }
   p.id = in.id.empty() ? ContentId(in.source) : in.id;
   if (p.id.empty()) return Internal("SHA-256 failed");
