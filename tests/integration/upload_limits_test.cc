@@ -3,7 +3,6 @@
 // not all be stored are refused at start, the uploads in progress hold at most their budget
 // together, and idle upload streams are closed with their memory handed back.
 #include <thread>
-#include <tuple>
 
 #include "tests/integration/rel_support.h"
 
@@ -101,6 +100,51 @@ struct HeldUpload {
   std::unique_ptr<grpc::ClientWriter<v1::UploadClipRequest>> writer;
 };
 
+// An UploadClip whose header says `size_bytes` and that sends nothing more, its stream left
+// open: what the daemon answers then cannot wait for chunks.
+grpc::Status HeaderOnly(Rpc& rpc, const std::string& name, std::int64_t size_bytes) {
+  grpc::ClientContext ctx;
+  Rpc::SetTimeout(ctx, std::chrono::seconds(30));
+  v1::UploadClipResponse resp;
+  auto writer = rpc.stub().UploadClip(&ctx, &resp);
+  v1::UploadClipRequest header;
+  header.mutable_header()->set_name(name);
+  header.mutable_header()->set_size_bytes(size_bytes);
+  EXPECT_TRUE(writer->Write(header));
+  return writer->Finish();
+}
+
+struct BatchItem {
+  std::string name;
+  std::string text;
+  std::int64_t size_bytes = 0;  // 0 = not said
+};
+
+// One UploadClips call of `items`, each in chunks of chunk_bytes; the answers, in order (the
+// call itself must end OK).
+std::vector<v1::UploadClipsResponse> UploadBatch(Rpc& rpc, const std::vector<BatchItem>& items,
+                                                 std::size_t chunk_bytes) {
+  grpc::ClientContext ctx;
+  Rpc::SetTimeout(ctx, std::chrono::seconds(30));
+  auto stream = rpc.stub().UploadClips(&ctx);
+  for (const BatchItem& item : items) {
+    v1::UploadClipsRequest h;
+    h.mutable_header()->set_name(item.name);
+    h.mutable_header()->set_size_bytes(item.size_bytes);
+    EXPECT_TRUE(stream->Write(h));
+    for (std::size_t at = 0; at < item.text.size(); at += chunk_bytes) {
+      v1::UploadClipsRequest c;
+      c.set_chunk(item.text.substr(at, chunk_bytes));
+      EXPECT_TRUE(stream->Write(c));
+    }
+  }
+  stream->WritesDone();
+  std::vector<v1::UploadClipsResponse> answers;
+  for (v1::UploadClipsResponse r; stream->Read(&r);) answers.push_back(r);
+  EXPECT_TRUE(stream->Finish().ok());
+  return answers;
+}
+
 // The uploads in progress hold at most max_upload_memory_bytes together: an upload that would
 // take them past it is refused with RESOURCE_EXHAUSTED, as its bytes arrive or at its Frames:
 // line (24 bytes a motion value), without being parsed, stored or changing the others; once the
@@ -122,23 +166,11 @@ TEST(UploadLimits, UploadsInProgressHoldAtMostTheirBudgetTogether) {
     EXPECT_EQ(bytes.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << Describe(bytes);
     EXPECT_NE(bytes.error_message().find("past max_upload_memory_bytes (8 MiB)"), std::string::npos)
         << Describe(bytes);
-    // The same bytes said in the header: refused before the first chunk (the stream is left
-    // open, so the answer cannot wait for chunks).
-    {
-      grpc::ClientContext ctx;
-      Rpc::SetTimeout(ctx, std::chrono::seconds(30));
-      v1::UploadClipResponse resp;
-      auto writer = rpc.stub().UploadClip(&ctx, &resp);
-      v1::UploadClipRequest header;
-      header.mutable_header()->set_name("said.bvh");
-      header.mutable_header()->set_size_bytes(3 << 20);
-      ASSERT_TRUE(writer->Write(header));
-      const grpc::Status said = writer->Finish();
-      EXPECT_EQ(said.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << Describe(said);
-      EXPECT_NE(said.error_message().find("past max_upload_memory_bytes (8 MiB)"),
-                std::string::npos)
-          << Describe(said);
-    }
+    // The same bytes said in the header: refused before the first chunk.
+    const grpc::Status said = HeaderOnly(rpc, "said.bvh", 3 << 20);
+    EXPECT_EQ(said.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << Describe(said);
+    EXPECT_NE(said.error_message().find("past max_upload_memory_bytes (8 MiB)"), std::string::npos)
+        << Describe(said);
     // A small text whose motion would not fit: refused at its Frames: line.
     const grpc::Status motion = rpc.Upload("still.bvh", still);
     EXPECT_EQ(motion.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << Describe(motion);
@@ -149,22 +181,8 @@ TEST(UploadLimits, UploadsInProgressHoldAtMostTheirBudgetTogether) {
               0u)
         << Describe(motion);
     // The same in a batch: the clip that does not fit is refused, the one that does is stored.
-    grpc::ClientContext ctx;
-    Rpc::SetTimeout(ctx, std::chrono::seconds(30));
-    auto stream = rpc.stub().UploadClips(&ctx);
-    for (const auto& [name, text] :
-         {std::pair<std::string, std::string>{"small", Rows(2, 10)}, {"still-in-batch", still}}) {
-      v1::UploadClipsRequest h;
-      h.mutable_header()->set_name(name);
-      ASSERT_TRUE(stream->Write(h));
-      v1::UploadClipsRequest c;
-      c.set_chunk(text);
-      ASSERT_TRUE(stream->Write(c));
-    }
-    stream->WritesDone();
-    std::vector<v1::UploadClipsResponse> answers;
-    for (v1::UploadClipsResponse r; stream->Read(&r);) answers.push_back(r);
-    ASSERT_TRUE(stream->Finish().ok());
+    const std::vector<v1::UploadClipsResponse> answers =
+        UploadBatch(rpc, {{"small", Rows(2, 10)}, {"still-in-batch", still}}, still.size());
     ASSERT_EQ(answers.size(), 2u);
     EXPECT_FALSE(answers[0].has_error()) << answers[0].error().message();
     EXPECT_EQ(answers[1].error().code(), static_cast<int>(grpc::StatusCode::RESOURCE_EXHAUSTED))
@@ -193,20 +211,9 @@ TEST(UploadLimits, ADeclaredSizeIsCheckedBeforeTheFirstChunkAndAgainstTheChunks)
   Daemon d(dir.path() / "db.sqlite", dir.path() / "daemon.log");
   ASSERT_TRUE(d.Start({"--max-clip-bytes", "1000000"}));
   Rpc rpc(d.address());
-  {
-    // Only the header is sent, and the stream is left open: the answer cannot wait for chunks.
-    grpc::ClientContext ctx;
-    Rpc::SetTimeout(ctx, std::chrono::seconds(30));
-    v1::UploadClipResponse resp;
-    auto writer = rpc.stub().UploadClip(&ctx, &resp);
-    v1::UploadClipRequest header;
-    header.mutable_header()->set_name("huge.bvh");
-    header.mutable_header()->set_size_bytes(1'000'001);
-    ASSERT_TRUE(writer->Write(header));
-    const grpc::Status s = writer->Finish();
-    EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << Describe(s);
-    EXPECT_EQ(s.error_message(), "clip larger than the server's max_clip_bytes (1000000 bytes)");
-  }
+  const grpc::Status huge = HeaderOnly(rpc, "huge.bvh", 1'000'001);
+  EXPECT_EQ(huge.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << Describe(huge);
+  EXPECT_EQ(huge.error_message(), "clip larger than the server's max_clip_bytes (1000000 bytes)");
   const std::string a = Rows(2, 10), b = Rows(3, 10);
   const auto n = static_cast<std::int64_t>(a.size());
   const auto sec = std::chrono::seconds(30);
@@ -233,28 +240,10 @@ TEST(UploadLimits, ADeclaredSizeIsCheckedBeforeTheFirstChunkAndAgainstTheChunks)
   ASSERT_TRUE(rpc.Download(many.id(), &back).ok());
   EXPECT_EQ(back, b);
 
-  grpc::ClientContext ctx;
-  Rpc::SetTimeout(ctx, sec);
-  auto stream = rpc.stub().UploadClips(&ctx);
   const std::string c = Rows(4, 10), e = Rows(5, 10);
-  for (const auto& [name, text, said] : {std::tuple<std::string, std::string, std::int64_t>{
-                                             "c.bvh", c, static_cast<std::int64_t>(c.size())},
-                                         {"wrong.bvh", e, static_cast<std::int64_t>(e.size()) + 5},
-                                         {"e.bvh", e, static_cast<std::int64_t>(e.size())}}) {
-    v1::UploadClipsRequest h;
-    h.mutable_header()->set_name(name);
-    h.mutable_header()->set_size_bytes(said);
-    ASSERT_TRUE(stream->Write(h));
-    for (std::size_t at = 0; at < text.size(); at += 1000) {
-      v1::UploadClipsRequest chunk;
-      chunk.set_chunk(text.substr(at, 1000));
-      ASSERT_TRUE(stream->Write(chunk));
-    }
-  }
-  stream->WritesDone();
-  std::vector<v1::UploadClipsResponse> answers;
-  for (v1::UploadClipsResponse r; stream->Read(&r);) answers.push_back(r);
-  ASSERT_TRUE(stream->Finish().ok());
+  const auto size = [](const std::string& t) { return static_cast<std::int64_t>(t.size()); };
+  const std::vector<v1::UploadClipsResponse> answers = UploadBatch(
+      rpc, {{"c.bvh", c, size(c)}, {"wrong.bvh", e, size(e) + 5}, {"e.bvh", e, size(e)}}, 1000);
   ASSERT_EQ(answers.size(), 3u);
   EXPECT_FALSE(answers[0].has_error()) << answers[0].error().message();
   EXPECT_EQ(answers[1].error().code(), static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
