@@ -117,8 +117,10 @@ int main(int argc, char** argv) {
   // back by malloc_trim (only the main arena's is) nor by free() below M_TRIM_THRESHOLD, so
   // every gRPC thread that buffered an upload kept its few MB resident after the upload ended:
   // 24 idle streams of 4 MB closed by the watchdog left 80-100 MB above the daemon's start with
-  // the default arenas, 15 MB with two (tests/integration/upload_limits_test.cc). Small
+  // the default arenas, 1-50 MB with two (tests/integration/upload_limits_test.cc). Small
   // allocations stay per thread (tcache); large ones are few per upload, so two are enough.
+  // One arena would hand back everything but costs 15 % more daemon CPU on small clips (0.58
+  // against 0.51 ms a clip over UploadClips, 4 streams): its lock is shared by every thread.
   mallopt(M_ARENA_MAX, 2);
   // Block the shutdown signals before any thread exists, so every thread (gRPC's included)
   // inherits the mask and only sigwait below receives them: no async handler runs at all.

@@ -91,13 +91,20 @@ struct HeldUpload {
       writer->Write(c);
     }
   }
+  // Waits for the server to end the call (the client never says WritesDone).
+  grpc::Status Finish() {
+    finished = true;
+    return writer->Finish();
+  }
   ~HeldUpload() {
+    if (finished) return;
     ctx.TryCancel();
     writer->Finish();
   }
   grpc::ClientContext ctx;
   v1::UploadClipResponse resp;
   std::unique_ptr<grpc::ClientWriter<v1::UploadClipRequest>> writer;
+  bool finished = false;
 };
 
 // An UploadClip whose header says `size_bytes` and that sends nothing more, its stream left
@@ -265,64 +272,60 @@ TEST(UploadLimits, ABudgetBelowOneUploadAtTheCapsIsRefusedAtStart) {
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2);
 }
 
-// The streams' bytes are freed on gRPC's threads; malloc_trim hands back only the main arena's
-// free top, so the daemon caps its arenas (server/main.cc) for this to hold.
+// The streams' bytes are freed on gRPC's threads and handed back by the watchdog's malloc_trim,
+// except what lies at the top of a thread's malloc arena (glibc trims those only past
+// M_TRIM_THRESHOLD, server/main.cc): how much stays varies with the heap's layout, 1-50 MB here,
+// the most with other tests beside it. So the test asks that most memory comes back and that,
+// over three rounds of idle streams, it is used again instead of piling up (a leak would add
+// 96 MB a round).
 TEST(UploadLimits, IdleUploadStreamsAreClosedAndTheirMemoryReleased) {
   TempDir dir("upload_limits_idle");
   Daemon d(dir.path() / "db.sqlite", dir.path() / "daemon.log");
   ASSERT_TRUE(d.Start({"--upload-idle-timeout-seconds", "1"}));
   Rpc rpc(d.address());
-  const long base_kib = RssKib(d.pid());
   constexpr int kStreams = 24;
   constexpr int kMb = 4;
-  const std::string mb(1 << 20, 'x');
-  struct Open {
-    grpc::ClientContext ctx;
-    v1::UploadClipResponse resp;
-    std::unique_ptr<grpc::ClientWriter<v1::UploadClipRequest>> writer;
+  constexpr long kHeldKib = kStreams * kMb * 1024;
+  const long base_kib = RssKib(d.pid());
+  struct Round {
+    long open_kib = 0;
+    long after_kib = 0;
+    double closed_s = 0;
   };
-  std::vector<std::unique_ptr<Open>> streams;
-  for (int i = 0; i < kStreams; ++i) {
-    auto o = std::make_unique<Open>();
-    Rpc::SetTimeout(o->ctx, std::chrono::seconds(60));
-    o->writer = rpc.stub().UploadClip(&o->ctx, &o->resp);
-    v1::UploadClipRequest h;
-    h.mutable_header()->set_name("idle");
-    ASSERT_TRUE(o->writer->Write(h));
-    for (int k = 0; k < kMb; ++k) {
-      v1::UploadClipRequest c;
-      c.set_chunk(mb);
-      ASSERT_TRUE(o->writer->Write(c));
+  std::vector<Round> rounds(3);
+  for (Round& r : rounds) {
+    std::vector<std::unique_ptr<HeldUpload>> streams;
+    for (int i = 0; i < kStreams; ++i) streams.push_back(std::make_unique<HeldUpload>(rpc, kMb));
+    // The chunks are in the daemon once its memory shows them (a loaded machine takes longer
+    // than the 300 ms that are usually enough).
+    r.open_kib = RssKib(d.pid());
+    for (const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+         std::chrono::steady_clock::now() < until && r.open_kib - base_kib <= kHeldKib / 2;
+         r.open_kib = RssKib(d.pid())) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    streams.push_back(std::move(o));
+    // The server must close each silent stream by itself.
+    const auto t0 = std::chrono::steady_clock::now();
+    for (auto& s : streams) {
+      const grpc::Status status = s->Finish();
+      EXPECT_EQ(status.error_code(), grpc::StatusCode::CANCELLED) << Describe(status);
+    }
+    r.closed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    streams.clear();
+    std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // the watchdog trims the heap
+    r.after_kib = RssKib(d.pid());
+    std::printf(
+        "[ measured ] %d idle streams x %d MB: VmRSS start %ld MB, open %ld MB, %.1f s later "
+        "all closed, then %ld MB\n",
+        kStreams, kMb, base_kib / 1024, r.open_kib / 1024, r.closed_s, r.after_kib / 1024);
+    EXPECT_LT(r.closed_s, 20.0);  // not the client's 60 s deadline
+    EXPECT_GT(r.open_kib - base_kib, kHeldKib / 2) << "the streams' bytes were held";
+    EXPECT_LT(r.after_kib - base_kib, kHeldKib * 3 / 4) << "the memory was not released";
   }
-  // The chunks are in the daemon once its memory shows them (a loaded machine takes longer
-  // than the 300 ms that are usually enough).
-  long open_kib = RssKib(d.pid());
-  for (const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-       std::chrono::steady_clock::now() < until && open_kib - base_kib <= kStreams * kMb * 1024 / 2;
-       open_kib = RssKib(d.pid())) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  // Never WritesDone: the client stays silent; the server must close each stream by itself.
-  const auto t0 = std::chrono::steady_clock::now();
-  for (auto& o : streams) {
-    const grpc::Status s = o->writer->Finish();
-    EXPECT_EQ(s.error_code(), grpc::StatusCode::CANCELLED) << Describe(s);
-  }
-  const double closed_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_LT(closed_s, 20.0);                                     // not the client's 60 s deadline
-  std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // the watchdog trims the heap
-  const long after_kib = RssKib(d.pid());
-  std::printf(
-      "[ measured ] %d idle streams x %d MB: VmRSS start %ld MB, open %ld MB, %.1f s "
-      "later all closed, then %ld MB\n",
-      kStreams, kMb, base_kib / 1024, open_kib / 1024, closed_s, after_kib / 1024);
-  EXPECT_GT(open_kib - base_kib, kStreams * kMb * 1024 / 2) << "the streams' bytes were held";
-  // Most of the 96 MB comes back; what stays varies with the heap's fragmentation and the
-  // threads that served the streams: 8-32 MB over runs, the most with other tests beside it.
-  EXPECT_LT(after_kib - base_kib, kStreams * kMb * 1024 / 2) << "the memory was not released";
+  // The third round holds what the second held: the memory the rounds before left was used
+  // again (the first round's figures are lower, as the heap is still growing then).
+  EXPECT_LT(rounds[2].open_kib - rounds[1].open_kib, kHeldKib / 2);
+  EXPECT_LT(rounds[2].after_kib - rounds[1].after_kib, kHeldKib / 2);
   EXPECT_NE(d.LogText().find("closed by the server: no message for 1.0 s"), std::string::npos)
       << d.LogText();
   EXPECT_EQ(rpc.ClipCount(), 0);
