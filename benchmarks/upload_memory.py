@@ -4,7 +4,8 @@
 Starts the real daemon on a scratch SQLite library (or on the PostgreSQL library --db names) and
 prints:
   1. the daemon's peak RSS (VmHWM) for one upload at the value cap: FRAMES x CHANNELS (default
-     1,000,000 x 60 = 60M values, 114 MB of BVH), and whether it stored;
+     1,000,000 x 60 = 60M values, 414 MB of BVH), and whether it stored; the upload says its
+     size (UploadHeader.size_bytes) as the CLI and the Python client do, unless --no-size;
   2. the same for 1,000,000 x 120 (past max_values: refused with RESOURCE_EXHAUSTED at its
      Frames: line), and how long the refusal took after the last byte;
   3. 200 upload streams that each send a header and 4 MB and then go idle: RSS while they are
@@ -82,9 +83,12 @@ class Daemon:
         self.proc.wait(timeout=60)
 
 
-def upload(stub, pb, data, chunk=1 << 20, timeout=600):
+def upload(stub, pb, data, declare_size, chunk=1 << 20, timeout=600):
     def requests():
-        yield pb.UploadClipRequest(header=pb.UploadHeader(name="big"))
+        header = pb.UploadHeader(name="big")
+        if declare_size:
+            header.size_bytes = len(data)  # as the CLI and the Python client send it
+        yield pb.UploadClipRequest(header=header)
         for off in range(0, len(data), chunk):
             yield pb.UploadClipRequest(chunk=data[off:off + chunk])
     return stub.UploadClip(requests(), timeout=timeout)
@@ -103,6 +107,8 @@ def main():
     ap.add_argument("--db", default="", help="a PostgreSQL URI (default: a scratch SQLite file)")
     ap.add_argument("--max-upload-memory-mib", type=int, default=0,
                     help="the daemon's max_upload_memory_bytes, in MiB (default: its default)")
+    ap.add_argument("--no-size", action="store_true",
+                    help="upload without UploadHeader.size_bytes (as clients that do not say it)")
     ap.add_argument("--streams-only", action="store_true",
                     help="only the streams step (not the two uploads at and past the caps)")
     args = ap.parse_args()
@@ -131,7 +137,7 @@ def main():
             before = rss_kib(pid)
             t0 = time.time()
             try:
-                r = upload(stub, pb, data)
+                r = upload(stub, pb, data, not args.no_size)
                 outcome = "stored, %d frames x %d channels" % (r.clip.frames, r.clip.channels)
             except grpc.RpcError as e:
                 outcome = "%s: %s" % (e.code().name, e.details()[:120])

@@ -1,5 +1,6 @@
 #include "storage/postgres/pg_connection.h"
 
+#include <algorithm>
 #include <cstring>
 #include <utility>
 
@@ -134,6 +135,14 @@ PgParams& PgParams::Bytea(std::string_view v) {
   return *this;
 }
 
+PgParams& PgParams::Int2(std::int16_t v) {
+  Param p;
+  p.oid = kInt2Oid;
+  p.owned = BigEndian(static_cast<std::uint16_t>(v), 2);
+  params_.push_back(std::move(p));
+  return *this;
+}
+
 PgParams& PgParams::Int4(std::int32_t v) {
   Param p;
   p.oid = kInt4Oid;
@@ -256,6 +265,61 @@ Result<PgResult> PgConnection::Exec(std::string_view sql, const PgParams& params
   Status s = PgStatus(raw, conn_, "PostgreSQL statement failed");
   if (raw) PQclear(raw);
   return s;
+}
+
+Status PgConnection::CopyRow(const char* copy_sql, const PgParams& row) {
+  last_sqlstate_.clear();
+  for (const PgParams::Param& p : row.params_) {
+    if (p.format != 1) return Internal("CopyRow takes binary-format values only");
+  }
+  {
+    PgResult start(PQexec(conn_, copy_sql));
+    if (PQresultStatus(start.get()) != PGRES_COPY_IN) {
+      const char* state = PQresultErrorField(start.get(), PG_DIAG_SQLSTATE);
+      last_sqlstate_ = state ? state : "";
+      return PgStatus(start.get(), conn_, "PostgreSQL COPY failed to start");
+    }
+  }
+  const auto put = [this](const char* data, std::size_t n) {
+    for (std::size_t at = 0; at < n; at += kCopyPieceBytes) {
+      const std::size_t piece = std::min(kCopyPieceBytes, n - at);
+      if (PQputCopyData(conn_, data + at, static_cast<int>(piece)) != 1) return false;
+    }
+    return true;
+  };
+  // The binary COPY file format: signature, flags, header extension length; per row the field
+  // count, then each field as its length (-1 for NULL) and bytes; a field count of -1 ends it.
+  std::string head("PGCOPY\n\377\r\n\0", 11);
+  head += BigEndian(0, 4) + BigEndian(0, 4);
+  head += BigEndian(static_cast<std::uint32_t>(row.params_.size()), 2);
+  bool ok = put(head.data(), head.size());
+  std::size_t sent = head.size();
+  for (const PgParams::Param& p : row.params_) {
+    if (!ok) break;
+    const char* data = p.view ? p.view : p.owned.data();
+    const std::size_t n = p.view ? static_cast<std::size_t>(p.length) : p.owned.size();
+    const std::string length =
+        p.null ? BigEndian(0xffffffffu, 4) : BigEndian(static_cast<std::uint32_t>(n), 4);
+    ok = put(length.data(), length.size()) && (p.null || put(data, n));
+    sent += n;
+  }
+  const std::string trailer = BigEndian(0xffffu, 2);
+  ok = ok && put(trailer.data(), trailer.size());
+  if (sent >= kLargeIoBytes) large_io_ = true;
+  // On a failed send the COPY is ended with an error, so the server rolls it back.
+  if (PQputCopyEnd(conn_, ok ? nullptr : "the client failed to send the row") != 1) ok = false;
+  Status status = Status::Ok();
+  // The COPY's result, then the end of the command (PQgetResult returns null).
+  while (PGresult* raw = PQgetResult(conn_)) {
+    PgResult r(raw);
+    if (PQresultStatus(raw) != PGRES_COMMAND_OK && status.ok()) {
+      const char* state = PQresultErrorField(raw, PG_DIAG_SQLSTATE);
+      last_sqlstate_ = state ? state : "";
+      status = PgStatus(raw, conn_, "PostgreSQL COPY failed");
+    }
+  }
+  if (status.ok() && !ok) return PgStatus(nullptr, conn_, "PostgreSQL COPY failed");
+  return status;
 }
 
 Status PgConnection::Run(const char* sql) {

@@ -50,6 +50,7 @@ class PgResult {
   PgResult& operator=(const PgResult&) = delete;
   ~PgResult();
 
+  const PGresult* get() const { return res_; }
   int rows() const { return res_ ? PQntuples(res_) : 0; }
   bool IsNull(int row, int col) const { return PQgetisnull(res_, row, col) != 0; }
   // Raw bytes of a text or bytea column (binary result format: no escaping).
@@ -91,6 +92,7 @@ class PgParams {
  public:
   PgParams& Text(std::string_view v);  // text: must be valid in the database encoding (ASCII)
   PgParams& Bytea(std::string_view v);
+  PgParams& Int2(std::int16_t v);
   PgParams& Int4(std::int32_t v);
   PgParams& Int8(std::int64_t v);
   PgParams& Float8(double v);
@@ -131,6 +133,13 @@ class PgConnection {
   // One statement with bound parameters; binary results. A failed statement is an error
   // Status; its SQLSTATE is in last_sqlstate().
   Result<PgResult> Exec(std::string_view sql, const PgParams& params = PgParams());
+  // One row through COPY ... FROM STDIN (FORMAT binary): `copy_sql` names the table and its
+  // columns, `row` their values in order, each of its column's exact type (COPY does not cast:
+  // a smallint column takes Int2) and in binary format (no TextArray). The
+  // values are sent in pieces of kCopyPieceBytes, so libpq buffers a piece instead of the whole
+  // row: an upload's 400 MB source is not copied into a 400 MB Bind message as with Exec.
+  Status CopyRow(const char* copy_sql, const PgParams& row);
+  static constexpr std::size_t kCopyPieceBytes = 1 << 20;
   // SQL without parameters, possibly several statements (DDL, BEGIN/COMMIT, SET). Never with
   // user input.
   Status Run(const char* sql);

@@ -333,13 +333,20 @@ Result<PutResult> InsertPgPut(PgConnection& db, const PgPreparedPut& p) {
             .status());
   }
   const bool raw = p.source.codec == SourceCodec::kRaw;
-  MOTIONDB_RETURN_IF_ERROR(
-      db.Exec("INSERT INTO clip_sources(clip_id, bytes, codec) VALUES ($1, $2, $3)",
-              PgParams()
-                  .Text(p.id)
-                  .Bytea(raw ? std::string_view(in.source) : p.source.bytes)
-                  .Int4(static_cast<std::int32_t>(p.source.codec)))
-          .status());
+  const std::string_view stored = raw ? std::string_view(in.source) : p.source.bytes;
+  PgParams source;
+  source.Text(p.id).Bytea(stored).Int2(static_cast<std::int16_t>(p.source.codec));
+  // A large source goes in pieces (COPY): as one INSERT parameter libpq would copy all of it
+  // into its send buffer first (a second 400 MB for a clip at the caps). COPY costs a round
+  // trip more, which small clips do not pay.
+  if (stored.size() >= kPgCopySourceBytes) {
+    MOTIONDB_RETURN_IF_ERROR(
+        db.CopyRow("COPY clip_sources(clip_id, bytes, codec) FROM STDIN (FORMAT binary)", source));
+  } else {
+    MOTIONDB_RETURN_IF_ERROR(
+        db.Exec("INSERT INTO clip_sources(clip_id, bytes, codec) VALUES ($1, $2, $3)", source)
+            .status());
+  }
   MOTIONDB_RETURN_IF_ERROR(InsertSignature(db, p.id, p.sig));
   for (const EncodedSignature& e : p.extras) MOTIONDB_RETURN_IF_ERROR(InsertSignature(db, p.id, e));
   return PutResult{p.id, true, std::nullopt};

@@ -26,14 +26,20 @@
 //
 // A lost connection (server restart) is reset when it is next borrowed; the call that found it
 // broken fails with kUnavailable.
+//
+// Memory: a stored source of kPgCopySourceBytes or more is sent with COPY in pieces
+// (PgConnection::CopyRow), so PutClip holds the source once, not again in libpq's buffer.
 #pragma once
 
+#include <cstddef>
 #include <memory>
 #include <string>
 
 #include "storage/repository.h"
 
 namespace motiondb {
+
+inline constexpr std::size_t kPgCopySourceBytes = std::size_t{4} << 20;
 
 struct PostgresOptions {
   // libpq connection URI ("postgresql://user@host:port/db?...", "postgres://...") or key=value

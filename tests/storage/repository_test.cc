@@ -95,7 +95,9 @@ TEST_P(RepositoryTest, PutThenGetReturnsEverything) {
 // the values PutClip was given bit for bit, for a small clip (compressed source) and for one
 // past kMaxCompressedSourceBytes (raw source).
 TEST_P(RepositoryTest, TheMotionIsItsSourceParsedAgainNotASecondCopy) {
-  for (int frames : {30, 6'000}) {
+  // 6,000 frames: a raw source (past kMaxCompressedSourceBytes); 30,000: one that PostgreSQL
+  // is sent in pieces (past kPgCopySourceBytes).
+  for (int frames : {30, 6'000, 30'000}) {
     NewClip in = MakeNewClip("once_" + std::to_string(frames), 11, 12, frames);
     Result<PutResult> put = repo_->PutClip(in);
     ASSERT_TRUE(put.ok()) << put.status().ToString();
@@ -104,7 +106,8 @@ TEST_P(RepositoryTest, TheMotionIsItsSourceParsedAgainNotASecondCopy) {
     testing::ExpectSameClip(in.clip, *data);
   }
   EXPECT_GT(MakeNewClip("once_6000", 11, 12, 6'000).source.size(), kMaxCompressedSourceBytes);
-  EXPECT_EQ(CountRows("clip_sources"), 2);
+  EXPECT_GT(MakeNewClip("once_30000", 11, 12, 30'000).source.size(), kPgCopySourceBytes);
+  EXPECT_EQ(CountRows("clip_sources"), 3);
   EXPECT_EQ(CountRows("clip_motion"), 0);
 }
 

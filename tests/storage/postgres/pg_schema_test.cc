@@ -349,5 +349,40 @@ TEST(PgConnectionTest, NotesALargeValueSentOrReceived) {
   EXPECT_TRUE(c->holds_large_buffers()) << "received";
 }
 
+// CopyRow stores a row as INSERT would, its large value sent in pieces; a failed COPY is the
+// statement's error (with its SQLSTATE) and leaves the connection usable.
+TEST(PgConnectionTest, CopyRowStoresARowInPiecesAndReportsErrors) {
+  TestLibrary lib(Backend::kPostgres);
+  MOTIONDB_REQUIRE_BACKEND(lib);
+  ASSERT_TRUE(lib.Open().ok());
+  Result<PgConnection> c = lib.Connect();
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  ASSERT_TRUE(c->Run("CREATE TEMP TABLE copied(id text PRIMARY KEY, bytes bytea, n int4, "
+                     "extra bytea)")
+                  .ok());
+  std::string large(3 * PgConnection::kCopyPieceBytes + 12345, '\0');
+  for (std::size_t i = 0; i < large.size(); ++i) large[i] = static_cast<char>(i * 31 % 256);
+  constexpr const char* kCopy = "COPY copied(id, bytes, n, extra) FROM STDIN (FORMAT binary)";
+  ASSERT_TRUE(c->CopyRow(kCopy, PgParams().Text("a").Bytea(large).Int4(-7).Null()).ok());
+  Result<PgResult> r = c->Exec("SELECT id, bytes, n, extra IS NULL FROM copied");
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_EQ(r->rows(), 1);
+  EXPECT_EQ(r->Bytes(0, 0), "a");
+  EXPECT_TRUE(r->Bytes(0, 1) == large);
+  EXPECT_EQ(r->Int(0, 2), -7);
+  EXPECT_EQ(r->String(0, 3), std::string(1, '\1'));  // a binary bool
+
+  const Status again = c->CopyRow(kCopy, PgParams().Text("a").Bytea("x").Int4(1).Null());
+  EXPECT_EQ(again.code(), StatusCode::kAlreadyExists) << again.ToString();
+  EXPECT_EQ(c->last_sqlstate(), "23505");
+  const Status missing =
+      c->CopyRow("COPY no_such_table(id) FROM STDIN (FORMAT binary)", PgParams().Text("b"));
+  EXPECT_EQ(missing.code(), StatusCode::kInternal) << missing.ToString();
+  EXPECT_EQ(c->last_sqlstate(), "42P01");
+  const Status text = c->CopyRow(kCopy, PgParams().TextArray({"x"}));
+  EXPECT_EQ(text.code(), StatusCode::kInternal) << text.ToString();
+  EXPECT_EQ(QueryInt(*c, "SELECT count(*) FROM copied"), 1);
+}
+
 }  // namespace
 }  // namespace motiondb
