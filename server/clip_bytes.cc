@@ -1,5 +1,7 @@
 #include "server/clip_bytes.h"
 
+#include <malloc.h>
+
 namespace motiondb::server {
 
 void ClipBytes::Add(std::string& chunk) {
@@ -24,9 +26,18 @@ std::string ClipBytes::Take() {
     out.swap(chunks_.front());
   } else if (!chunks_.empty()) {
     out.reserve(size_);
+    // The chunks come from the heap, where their freed memory stays resident (server/main.cc
+    // keeps up to 128 MB of free heap for speed): without handing it back every so often, a
+    // 400 MB clip peaked at twice its size here.
+    std::size_t freed = 0;
     for (std::string& chunk : chunks_) {
       out.append(chunk);
+      freed += chunk.size();
       std::string().swap(chunk);
+      if (freed >= kTrimEveryBytes) {
+        malloc_trim(0);
+        freed = 0;
+      }
     }
   }
   Clear();

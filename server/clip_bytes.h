@@ -25,8 +25,10 @@ class ClipBytes {
   std::size_t size() const { return size_; }
   bool empty() const { return size_ == 0; }
   // Everything added, in order, and empties this. One chunk is returned as it is; more are
-  // copied into one buffer, each freed once copied, so the peak is the clip plus one chunk.
+  // copied into one buffer, each freed once copied and the free heap handed back to the kernel
+  // every kTrimEveryBytes, so the peak is the clip plus that much.
   std::string Take();
+  static constexpr std::size_t kTrimEveryBytes = std::size_t{32} << 20;
   // Drops everything added (the declared size too).
   void Clear();
 

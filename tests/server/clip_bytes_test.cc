@@ -39,6 +39,23 @@ TEST(ClipBytesTest, ChunksAreJoinedInOrderIntoOneBufferOfExactlyTheirSize) {
   EXPECT_TRUE(bytes.Take().empty());
 }
 
+// Past kTrimEveryBytes the join hands free heap back as it goes; the bytes are the same.
+TEST(ClipBytesTest, ALargeJoinKeepsEveryByteInOrder) {
+  ClipBytes bytes;
+  std::string expected;
+  const std::size_t chunk_bytes = 1 << 20;
+  const int chunks = static_cast<int>(2 * ClipBytes::kTrimEveryBytes / chunk_bytes) + 3;
+  for (int i = 0; i < chunks; ++i) {
+    std::string chunk(chunk_bytes, static_cast<char>(i * 37 % 256));
+    chunk[i % chunk_bytes] = static_cast<char>(i);
+    expected += chunk;
+    bytes.Add(chunk);
+  }
+  const std::string whole = bytes.Take();
+  EXPECT_EQ(whole.size(), expected.size());
+  EXPECT_TRUE(whole == expected);
+}
+
 TEST(ClipBytesTest, WithADeclaredSizeChunksAreCopiedIntoOneBufferAsTheyArrive) {
   ClipBytes bytes;
   bytes.Declare(3000);
