@@ -28,26 +28,13 @@
 #include "engine/status.h"
 #include "search/batch_reader.h"
 #include "search/hnswlib_include.h"
+#include "storage/unique_fd.h"
 
 namespace motiondb::search {
 
 namespace hnsw_file_detail {
 
 using Graph = hnswlib::HierarchicalNSW<float>;
-
-class Fd {
- public:
-  explicit Fd(int fd) : fd_(fd) {}
-  ~Fd() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  Fd(const Fd&) = delete;
-  Fd& operator=(const Fd&) = delete;
-  int get() const { return fd_; }
-
- private:
-  int fd_;
-};
 
 // One field of saveIndex's header, in its member's own type (hnswlib writes each as raw bytes).
 template <typename T>
@@ -67,7 +54,7 @@ inline Result<std::unique_ptr<hnswlib::HierarchicalNSW<float>>> LoadHnswGraph(
     const std::string& path, hnswlib::SpaceInterface<float>* space, std::size_t min_capacity = 0) {
   using namespace hnsw_file_detail;
   auto bad = [&](const std::string& what) { return InvalidArgument(path + ": " + what); };
-  Fd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+  UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
   if (fd.get() < 0) return bad(std::string("cannot open: ") + std::strerror(errno));
   struct stat st {};
   if (::fstat(fd.get(), &st) != 0) return bad(std::string("cannot stat: ") + std::strerror(errno));

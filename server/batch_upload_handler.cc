@@ -106,6 +106,12 @@ grpc::Status MotionDbService::UploadClips(
           clips[i].id = ContentId(clips[i].source);  // hashed once: PutClips uses it too
           if (Status taken = CheckNameFree(repo_, clips[i].name, clips[i].id); !taken.ok()) {
             slots[i].error = ToGrpcStatus(taken, "name");
+            return;
+          }
+          // A large source is written here, beside the group's others, rather than one after
+          // another inside the group's transaction (Repository::StageSource).
+          if (clips[i].source.size() >= kStagedSourceMinBytes) {
+            clips[i].staged_source = repo_.StageSource(clips[i].id, clips[i].source);
           }
         } catch (const std::exception& e) {
           slots[i].error =

@@ -1,4 +1,6 @@
 // Clip storage RPCs: UploadClip, GetClip, ListClips, DeleteClip, DownloadClip.
+#include <future>
+
 #include "engine/kinematics.h"
 #include "server/clip_handle.h"
 #include "server/service_support.h"
@@ -19,11 +21,18 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
     grpc::Status read = ReadClipStream(ctx, reader, watchdog_, limits_.max_clip_bytes, hold,
                                        &header, &clip.source, &id);
     if (!read.ok()) return read;
-    if (grpc::Status bad = PrepareUpload(header, clip, hold, clip_parallel_); !bad.ok()) {
-      return bad;
-    }
     clip.id = id.Finish();
     if (clip.id.empty()) return GrpcError(grpc::StatusCode::INTERNAL, "SHA-256 failed");
+    // A large source is written to storage (and synced) while the clip is parsed and
+    // analyzed, instead of after (Repository::StageSource). Unused, it is removed.
+    std::future<std::unique_ptr<StagedSource>> staging;
+    if (clip.source.size() >= kStagedSourceMinBytes) {
+      staging = std::async(std::launch::async,
+                           [this, &clip] { return repo_.StageSource(clip.id, clip.source); });
+    }
+    grpc::Status prepared = PrepareUpload(header, clip, hold, clip_parallel_);
+    if (staging.valid()) clip.staged_source = staging.get();
+    if (!prepared.ok()) return prepared;
     if (Status taken = CheckNameFree(repo_, clip.name, clip.id); !taken.ok()) {
       return ToGrpcStatus(taken, "name");
     }

@@ -31,6 +31,7 @@ add_library(motiondb_storage STATIC
   sqlite/schema.cc
   sqlite/sqlite_checkpointer.cc
   sqlite/sqlite_handle.cc
+  sqlite/source_files.cc
   sqlite/sqlite_repository.cc)
 target_include_directories(motiondb_storage PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(motiondb_storage PUBLIC motiondb_engine SQLite::SQLite3 OpenSSL::Crypto

@@ -26,6 +26,7 @@ Result<std::unique_ptr<Repository>> OpenRepository(const std::string& db,
     sqlite.synchronous = *sync;
     sqlite.reader_connections = options.connections;
     sqlite.read_only = options.read_only;
+    sqlite.source_files = options.sqlite_source_files;
     repo = SqliteRepository::Open(sqlite);
   }
   if (!repo.ok()) {

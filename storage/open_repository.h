@@ -14,6 +14,8 @@ struct OpenOptions {
   std::string sqlite_synchronous = "normal";  // SQLite only: off | normal | full | extra
   int connections = 4;     // SQLite reader connections, or the PostgreSQL pool size
   bool read_only = false;  // every write is kUnavailable
+  // SQLite only: large sources as files beside the database (SqliteOptions::source_files).
+  bool sqlite_source_files = true;
 };
 
 // Opens (creating and migrating as needed) the library named by `db`. Errors name the

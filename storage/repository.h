@@ -19,9 +19,11 @@
 // - Each write is one transaction: it either happens completely or leaves nothing behind.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -85,6 +87,13 @@ struct SignatureSettings {
 // hierarchy is stored, deduplicated, in the skeletons table; its motion is not stored:
 // GetClipData parses the source again); `signature` is the analysis of `clip` (normally with
 // default settings).
+// A clip's source written ahead of its PutClip (Repository::StageSource); destroyed unused, it
+// removes what it wrote.
+class StagedSource {
+ public:
+  virtual ~StagedSource() = default;
+};
+
 struct NewClip {
   std::string name;
   Tags tags;
@@ -106,7 +115,13 @@ struct NewClip {
   // When the clip was first stored, milliseconds since 1970 UTC; 0 = now. Set by a copy
   // between repositories (client/admin) so the creation time survives a migration.
   std::int64_t created_unix_ms = 0;
+  // What StageSource(id, source) returned, if anything: the put keeps it instead of writing
+  // the source again.
+  std::unique_ptr<StagedSource> staged_source;
 };
+
+// Sources from this size on may be staged (Repository::StageSource); below it nothing is.
+inline constexpr std::size_t kStagedSourceMinBytes = std::size_t{1} << 20;
 
 // A clip's metadata, without its motion data or source bytes.
 struct ClipInfo {
@@ -211,7 +226,7 @@ struct RepositoryStats {
   std::int64_t clips = 0;
   std::int64_t total_frames = 0;
   std::int64_t skeletons = 0;
-  std::int64_t database_bytes = 0;  // main file: page_count * page_size
+  std::int64_t database_bytes = 0;  // on disk (SQLite: the main file and its source files)
 };
 
 class Repository {
@@ -226,6 +241,16 @@ class Repository {
   // {id, created=false} and changes nothing (not even name or tags). kCancelled, with nothing
   // stored, when `cancelled` says so right before the commit.
   virtual Result<PutResult> PutClip(const NewClip& clip, const CancelCheck& cancelled = {}) = 0;
+  // Writes `source`, the bytes of clip `id`, where a PutClip of that clip keeps them, so that
+  // the write (and its sync) overlaps the clip's analysis; the caller puts the result in
+  // NewClip::staged_source. nullptr when nothing is written ahead: sources under
+  // kStagedSourceMinBytes, PostgreSQL, or an error (the put then writes the source itself).
+  // Thread-safe; stores nothing a reader can see.
+  virtual std::unique_ptr<StagedSource> StageSource(std::string_view id, std::string_view source) {
+    (void)id;
+    (void)source;
+    return nullptr;
+  }
 
   // Stores many clips in one transaction (a batch upload), answering each as PutClip would,
   // in order: out[i] is clips[i]'s result. Each clip stays all or nothing: one that fails

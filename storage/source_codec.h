@@ -24,7 +24,9 @@
 
 namespace motiondb {
 
-enum class SourceCodec : std::int64_t { kRaw = 0, kZstd = 1 };
+// kFile: SQLite only, the bytes are in a file beside the library (sqlite/source_files.h) and
+// the row's are empty; CheckSourceCodec refuses it (the SQLite reader handles it before).
+enum class SourceCodec : std::int64_t { kRaw = 0, kZstd = 1, kFile = 2 };
 
 inline constexpr std::size_t kMinCompressedSourceBytes = 512;
 inline constexpr std::size_t kMaxCompressedSourceBytes = std::size_t{1} << 20;

@@ -69,6 +69,7 @@ motiondb_test_suite(storage_tests storage SOURCES
   storage/sqlite/schema_test.cc
   storage/sqlite/sqlite_checkpointer_test.cc
   storage/sqlite/sqlite_handle_test.cc
+  storage/sqlite/source_files_test.cc
   storage/sqlite/sqlite_repository_test.cc
   LIBS motiondb_storage)
 motiondb_test_suite(server_tests server SOURCES

@@ -2,7 +2,8 @@
 // motiondbd. Moves a library between backends without loss (storage/library_copy.h):
 //
 //   motiondb-admin copy   --from DB --to DB      any two of: SQLite file, postgresql:// URI
-//   motiondb-admin export --db DB --out FILE     DB -> a new SQLite file (a portable backup)
+//   motiondb-admin export --db DB --out FILE     DB -> a new SQLite file (a portable backup,
+//                                                  every source inside it)
 //   motiondb-admin import --in FILE --db DB      a SQLite file -> DB
 //
 // Every copied clip is read back and compared with the source unless --no-verify. Re-running
@@ -19,7 +20,9 @@
 
 namespace {
 
-int Copy(const std::string& from, const std::string& to, bool verify, bool quiet) {
+// `one_file`: a SQLite destination keeps every source in its rows (an export is one file).
+int Copy(const std::string& from, const std::string& to, bool verify, bool quiet,
+         bool one_file = false) {
   using motiondb::DisplayDatabase;
   if (from == to) {
     std::fprintf(stderr, "motiondb-admin: source and destination are the same database\n");
@@ -34,7 +37,9 @@ int Copy(const std::string& from, const std::string& to, bool verify, bool quiet
     std::fprintf(stderr, "motiondb-admin: %s\n", src.status().ToString().c_str());
     return 1;
   }
-  auto dst = motiondb::OpenRepository(to);
+  motiondb::OpenOptions to_options;
+  to_options.sqlite_source_files = !one_file;
+  auto dst = motiondb::OpenRepository(to, to_options);
   if (!dst.ok()) {
     std::fprintf(stderr, "motiondb-admin: %s\n", dst.status().ToString().c_str());
     return 1;
@@ -97,7 +102,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "motiondb-admin: %s exists; export writes a new file\n", file.c_str());
       return 2;
     }
-    return Copy(db, file, !no_verify, quiet);
+    return Copy(db, file, !no_verify, quiet, /*one_file=*/true);
   }
   if (!std::filesystem::exists(file)) {
     std::fprintf(stderr, "motiondb-admin: %s does not exist\n", file.c_str());

@@ -177,6 +177,10 @@ Status MigrateToV6(Database& db) {
 // No DDL (schema.h): what changes is which rows new clips write.
 Status MigrateToV7(Database&) { return Status::Ok(); }
 
+// No DDL either: from version 8 a clip_sources row may have codec 2 (SourceCodec::kFile), its
+// bytes in a file beside the library (source_files.h), which a build before would not find.
+Status MigrateToV8(Database&) { return Status::Ok(); }
+
 struct Migration {
   int version;  // the version the database has after this migration
   Status (*apply)(Database&);
@@ -184,7 +188,7 @@ struct Migration {
 
 constexpr Migration kMigrations[] = {
     {1, MigrateToV1}, {2, MigrateToV2}, {3, MigrateToV3}, {4, MigrateToV4},
-    {5, MigrateToV5}, {6, MigrateToV6}, {7, MigrateToV7},
+    {5, MigrateToV5}, {6, MigrateToV6}, {7, MigrateToV7}, {8, MigrateToV8},
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion);
 

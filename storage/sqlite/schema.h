@@ -31,7 +31,7 @@
 
 namespace motiondb {
 
-inline constexpr int kSchemaVersion = 7;
+inline constexpr int kSchemaVersion = 8;
 
 // Reads PRAGMA user_version.
 Result<int> SchemaVersion(Database& db);

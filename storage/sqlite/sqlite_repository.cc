@@ -13,12 +13,14 @@
 #include "storage/clip_encoding.h"
 #include "storage/clip_validation.h"
 #include "storage/connection_pool.h"
+#include "storage/content_id.h"
 #include "storage/row_codec.h"
 #include "storage/signature_codec.h"
 #include "storage/source_codec.h"
 #include "storage/spare_file.h"
 #include "storage/sql_repository.h"
 #include "storage/sqlite/schema.h"
+#include "storage/sqlite/source_files.h"
 #include "storage/sqlite/sqlite_checkpointer.h"
 #include "storage/sqlite/sqlite_handle.h"
 
@@ -112,11 +114,38 @@ Status InsertBlob(Database& db, Statement& st, int index, const char* table, con
   return Status::Ok();
 }
 
+// A large source staged as a file (SourceFiles::Stage): adopted by its put, else removed.
+class StagedSourceFile final : public StagedSource {
+ public:
+  StagedSourceFile(std::string path, std::size_t bytes) : path_(std::move(path)), bytes_(bytes) {}
+  ~StagedSourceFile() override { SourceFiles::Discard(path_); }
+  StagedSourceFile(const StagedSourceFile&) = delete;
+  StagedSourceFile& operator=(const StagedSourceFile&) = delete;
+  // The staged file's path, once, if it holds `bytes` bytes; "" otherwise. The taker renames
+  // it, so nothing is left to discard.
+  std::string Take(std::size_t bytes) { return bytes == bytes_ ? std::exchange(path_, "") : ""; }
+
+ private:
+  std::string path_;
+  std::size_t bytes_;
+};
+static_assert(kStagedSourceMinBytes == kSourceFileMinBytes);
+
 class SqliteRepositoryImpl final : public SqlRepository {
  public:
   static Result<std::unique_ptr<Repository>> Open(const SqliteOptions& options);
 
   Result<PutResult> PutClip(const NewClip& clip, const CancelCheck& cancelled = {}) override;
+  std::unique_ptr<StagedSource> StageSource(std::string_view id, std::string_view source) override {
+    // A clip stored already (a re-sent one) is written as nothing: no file either.
+    if (!write_files_ || source.size() < kSourceFileMinBytes || !IsWellFormedId(id) ||
+        StoredAlready(id)) {
+      return nullptr;
+    }
+    Result<std::string> staged = files_.Stage(id, source);
+    if (!staged.ok()) return nullptr;  // the put writes the file itself, and reports the error
+    return std::make_unique<StagedSourceFile>(std::move(staged).value(), source.size());
+  }
   std::vector<Result<PutResult>> PutClips(std::span<const NewClip> clips,
                                           const CancelCheck& cancelled = {}) override;
   Result<StoredClip> GetClip(std::string_view id) override;
@@ -161,7 +190,10 @@ class SqliteRepositoryImpl final : public SqlRepository {
   Status ReadClipPage(const ListClipsQuery& q, std::vector<ClipInfo>& clips, bool& more,
                       std::optional<std::int64_t>& total) override;
   Status ReadClipRefs(const ListClipsQuery& q, std::vector<ClipRef>& out) override;
-  std::string Placeholder(int n) const override { return "?" + std::to_string(n); }
+  std::string Placeholder(int n) const override {
+    std::string p = "?";  // not "?" + to_string: GCC 12 -O2 warns falsely (-Wrestrict) on that
+    return p.append(std::to_string(n));
+  }
   Status ReadPaperCandidates(const PaperQuery& q, const std::string& settings, MajorMatch match,
                              std::vector<PaperCandidate>& out) override;
 
@@ -169,9 +201,11 @@ class SqliteRepositoryImpl final : public SqlRepository {
   using Lease = ConnectionPool<Database>::Lease;
 
   SqliteRepositoryImpl(Database writer, std::vector<Database> readers, std::string secret,
-                       std::string path)
+                       std::string path, SourceFiles files, bool write_files)
       : SqlRepository(std::move(secret)),
         path_(std::move(path)),
+        files_(std::move(files)),
+        write_files_(write_files),
         writer_(std::move(writer)),
         readers_(std::move(readers)),
         pool_(Pointers(readers_)) {}
@@ -204,6 +238,13 @@ class SqliteRepositoryImpl final : public SqlRepository {
   void WriteGroup(const std::vector<PendingPut*>& group);
 
   const std::string path_;
+  const SourceFiles files_;  // large sources, beside the database
+  const bool write_files_;   // SqliteOptions::source_files
+  // The clips whose source file the group being written wrote (GUARDED_BY(write_mu_)); those
+  // not stored once the group is done lose their file (WriteGroup).
+  std::vector<std::string> files_written_;
+  // Removes the source files a crash left without a clip (Open, writable).
+  Status RemoveOrphanSourceFiles();
 
   std::mutex group_mu_;
   std::condition_variable group_cv_;
@@ -308,9 +349,13 @@ Result<std::unique_ptr<Repository>> SqliteRepositoryImpl::Open(const SqliteOptio
     MOTIONDB_RETURN_IF_ERROR(r.Exec("PRAGMA cache_size = -16384"));
     readers.push_back(std::move(r));
   }
+  SourceFiles files(SourceFiles::DirFor(options.path),
+                    options.synchronous != SqliteSynchronous::kOff);
   std::unique_ptr<SqliteRepositoryImpl> impl(
-      new SqliteRepositoryImpl(std::move(w), std::move(readers), std::move(secret), options.path));
+      new SqliteRepositoryImpl(std::move(w), std::move(readers), std::move(secret), options.path,
+                               std::move(files), options.source_files && !options.read_only));
   if (!options.read_only) {
+    MOTIONDB_RETURN_IF_ERROR(impl->RemoveOrphanSourceFiles());
     impl->spare_ = SpareFile(options.path + "-spare");
     impl->spare_.Ensure();  // best effort: a disk already full has none until space returns
     MOTIONDB_ASSIGN_OR_RETURN(const std::int64_t page_size,
@@ -402,6 +447,22 @@ std::vector<Result<PutResult>> SqliteRepositoryImpl::PutClips(std::span<const Ne
 
 void SqliteRepositoryImpl::WriteGroup(const std::vector<PendingPut*>& group) {
   std::lock_guard lock(write_mu_);
+  // However the group ends, a source file written for a clip that is not stored goes (the same
+  // clip twice in a group is written once and stored once: its file stays).
+  files_written_.clear();
+  struct RemoveUnstoredFiles {
+    SqliteRepositoryImpl& repo;
+    const std::vector<PendingPut*>& group;
+    ~RemoveUnstoredFiles() {
+      for (const std::string& id : repo.files_written_) {
+        const bool stored = std::any_of(group.begin(), group.end(), [&](const PendingPut* p) {
+          return p->put->id == id && p->result.ok() && p->result->created;
+        });
+        if (!stored) repo.files_.Remove(id);
+      }
+      repo.files_written_.clear();
+    }
+  } remove_unstored{*this, group};
   std::vector<PendingPut*> live = group;
   auto fail_all = [&](const Status& s) {
     for (PendingPut* p : live) p->result = s;
@@ -556,8 +617,22 @@ Result<PutResult> SqliteRepositoryImpl::InsertPrepared(const PreparedClip& p) {
         CachedStatement st,
         writer_.Cached("INSERT INTO clip_sources(clip_id, bytes, codec) VALUES(?1, ?2, ?3)"));
     const bool raw = p.source.codec == SourceCodec::kRaw;
-    const std::string_view bytes = raw ? std::string_view(in.source) : p.source.bytes;
-    st->BindText(1, id).BindInt(3, static_cast<std::int64_t>(p.source.codec));
+    std::string_view bytes = raw ? std::string_view(in.source) : p.source.bytes;
+    SourceCodec codec = p.source.codec;
+    if (raw && write_files_ && bytes.size() >= kSourceFileMinBytes) {
+      // Its row does not exist (checked above, under the writer's lock): the file is this
+      // clip's alone until the COMMIT, and complete on disk before it. A staged file is
+      // renamed into place (the staged_source is the caller's, handed over for this put).
+      files_written_.push_back(id);
+      auto* staged = dynamic_cast<StagedSourceFile*>(in.staged_source.get());
+      const std::string staged_path = staged ? staged->Take(bytes.size()) : std::string();
+      Status kept = staged_path.empty() ? files_.Write(id, bytes) : files_.Adopt(staged_path, id);
+      if (!kept.ok() && !staged_path.empty()) kept = files_.Write(id, bytes);
+      MOTIONDB_RETURN_IF_ERROR(kept);
+      codec = SourceCodec::kFile;
+      bytes = {};
+    }
+    st->BindText(1, id).BindInt(3, static_cast<std::int64_t>(codec));
     MOTIONDB_RETURN_IF_ERROR(InsertBlob(writer_, *st, 2, "clip_sources", "bytes", bytes));
   }
   MOTIONDB_RETURN_IF_ERROR(InsertSignature(writer_, id, p.sig));
@@ -649,6 +724,11 @@ Result<std::string> SqliteRepositoryImpl::ReadSource(std::string_view id, std::i
   if (!row) return NotFound("no clip with id " + std::string(id));
   const std::int64_t codec = st.Int(1);
   const std::int64_t byte_size = st.Int(2);
+  if (codec == static_cast<std::int64_t>(SourceCodec::kFile)) {
+    // An empty range (the blend cache's "still stored?" probe) reads nothing.
+    if (!whole && (max_bytes == 0 || offset >= byte_size)) return std::string();
+    return files_.Read(id, byte_size, offset, max_bytes, whole);
+  }
   MOTIONDB_RETURN_IF_ERROR(CheckSourceCodec(codec, id));
   MOTIONDB_ASSIGN_OR_RETURN(Blob blob, Blob::Open(lease.db(), "clip_sources", "bytes", st.Int(0)));
   if (codec == static_cast<std::int64_t>(SourceCodec::kZstd)) {
@@ -723,6 +803,9 @@ Status SqliteRepositoryImpl::DeleteClip(std::string_view id) {
   if (deleted.code() == StatusCode::kResourceExhausted && spare_.Release()) {
     deleted = DeleteClipLocked(id);
   }
+  // After the COMMIT (a crash before it leaves the file, which the next open removes); the
+  // writer's lock keeps a new upload of the same bytes from writing it meanwhile.
+  if (deleted.ok()) files_.Remove(id);
   if (deleted.ok()) spare_.Ensure();  // best effort: again when there is room
   return deleted;
 }
@@ -752,6 +835,25 @@ Status SqliteRepositoryImpl::DeleteClipLocked(std::string_view id) {
     st.BindText(1, skeleton_id);
     MOTIONDB_RETURN_IF_ERROR(st.Run());
   }
+  return tx.Commit();
+}
+
+Status SqliteRepositoryImpl::RemoveOrphanSourceFiles() {
+  std::lock_guard lock(write_mu_);
+  // Inside a write transaction: another process writing this library (a second daemon, or
+  // motiondb-admin) writes its files inside its own, so none is between its file and its
+  // COMMIT while this runs.
+  MOTIONDB_ASSIGN_OR_RETURN(Transaction tx,
+                            Transaction::Begin(writer_, Transaction::Mode::kImmediate));
+  MOTIONDB_ASSIGN_OR_RETURN(
+      Statement st,
+      writer_.Prepare("SELECT 1 FROM clip_sources WHERE clip_id = ?1 AND codec = ?2"));
+  Result<std::int64_t> removed = files_.RemoveOrphans([&](std::string_view id) -> Result<bool> {
+    st.Reset();
+    st.BindText(1, id).BindInt(2, static_cast<std::int64_t>(SourceCodec::kFile));
+    return st.Step();
+  });
+  if (!removed.ok()) return removed.status();
   return tx.Commit();
 }
 
@@ -887,7 +989,15 @@ Result<RepositoryStats> SqliteRepositoryImpl::GetStats() {
   MOTIONDB_ASSIGN_OR_RETURN(stats.skeletons, QueryInt(db, "SELECT count(*) FROM skeletons"));
   MOTIONDB_ASSIGN_OR_RETURN(const std::int64_t pages, QueryInt(db, "PRAGMA page_count"));
   MOTIONDB_ASSIGN_OR_RETURN(const std::int64_t page_size, QueryInt(db, "PRAGMA page_size"));
-  stats.database_bytes = pages * page_size;
+  // With the sources kept beside it (the files' sizes are their clips' byte_size).
+  MOTIONDB_ASSIGN_OR_RETURN(
+      const std::int64_t file_bytes,
+      QueryInt(db, ("SELECT coalesce(sum(c.byte_size), 0) FROM clips c JOIN clip_sources s ON "
+                    "s.clip_id = c.id WHERE c.byte_size >= " +
+                    std::to_string(kSourceFileMinBytes) +
+                    " AND s.codec = " + std::to_string(static_cast<int>(SourceCodec::kFile)))
+                       .c_str()));
+  stats.database_bytes = pages * page_size + file_bytes;
   return stats;
 }
 

@@ -39,6 +39,10 @@ struct SqliteOptions {
   int reader_connections = 4;  // >= 1
   int busy_timeout_ms = 5000;  // how long a connection waits for a lock before kUnavailable
   bool read_only = false;      // open existing file read-only; every write is kUnavailable
+  // Sources of kSourceFileMinBytes or more go to files beside the database, in
+  // `<path>.sources/` (sqlite/source_files.h); false keeps every source in its row, so the
+  // library is one file (motiondb-admin export). Either way both kinds are read.
+  bool source_files = true;
 };
 
 class SqliteRepository {

@@ -33,10 +33,11 @@ std::vector<std::string> SmallCorpusTexts() {
   return out;
 }
 
-// Every clips row has all its parts, and no part is left without its clip.
+// Every clips row has all its parts, and no part is left without its clip (a source file, codec
+// 2, is checked against the folder: SourceFileNames).
 const char* kOrphanSql = R"sql(
 SELECT 'clip missing a part', count(*) FROM clips c WHERE
-  NOT EXISTS (SELECT 1 FROM clip_sources s WHERE s.clip_id = c.id AND (s.codec = 1 OR length(s.bytes) = c.byte_size))
+  NOT EXISTS (SELECT 1 FROM clip_sources s WHERE s.clip_id = c.id AND (s.codec IN (1, 2) OR length(s.bytes) = c.byte_size))
   OR NOT EXISTS (SELECT 1 FROM signatures g WHERE g.clip_id = c.id AND g.settings = c.signature_settings)
   OR NOT EXISTS (SELECT 1 FROM clip_major j WHERE j.clip_id = c.id AND j.settings = c.signature_settings)
   OR NOT EXISTS (SELECT 1 FROM skeletons k WHERE k.id = c.skeleton_id);
@@ -64,6 +65,35 @@ std::vector<std::string> Lines(const std::string& text) {
   return out;
 }
 
+// A clip of about `bytes` bytes: a corpus clip's motion rows repeated.
+std::string LargeClip(const std::string& text, std::size_t bytes, int variant) {
+  const std::size_t rows_at = text.find('\n', text.find("Frame Time:")) + 1;
+  const std::string rows = text.substr(rows_at);
+  const int rows_per_copy = static_cast<int>(std::count(rows.begin(), rows.end(), '\n'));
+  std::string out = text;
+  int frames = rows_per_copy;
+  while (out.size() < bytes) {
+    out += rows;
+    frames += rows_per_copy;
+  }
+  const auto f = out.find("Frames:");
+  out.replace(f, out.find('\n', f) - f, "Frames: " + std::to_string(frames));
+  return BvhVariant(out, variant);
+}
+
+// The source files of a SQLite library (storage/sqlite/source_files.h): "ab/abcd..." names.
+std::set<std::string> SourceFileNames(const fs::path& db) {
+  std::set<std::string> out;
+  const fs::path dir = db.string() + ".sources";
+  if (!fs::exists(dir)) return out;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file()) out.insert(e.path().filename().string());
+  }
+  return out;
+}
+
+// With a few clips of 1.5 MB among them each round, whose sources are files beside a SQLite
+// library: after every kill each stored one has its file and no file is left without a clip.
 TEST(CrashRestart, SigkillDuringParallelUploadsLosesNothingAcknowledged) {
   MOTIONDB_REQUIRE_CORPUS();
   const std::vector<std::string> texts = SmallCorpusTexts();
@@ -95,8 +125,12 @@ TEST(CrashRestart, SigkillDuringParallelUploadsLosesNothingAcknowledged) {
     const std::size_t first = payloads.size();
     for (std::size_t i = 0; i < texts.size(); ++i) {
       payloads.push_back(round == 0 ? texts[i] : BvhVariant(texts[i], static_cast<int>(round)));
-      sent[std::hash<std::string>{}(payloads.back())].push_back(
-          static_cast<int>(payloads.size() - 1));
+      if (i % 16 == 5) {
+        payloads.push_back(LargeClip(texts[i], 3u << 19, 100 * static_cast<int>(round + 1)));
+      }
+    }
+    for (std::size_t k = first; k < payloads.size(); ++k) {
+      sent[std::hash<std::string>{}(payloads[k])].push_back(static_cast<int>(k));
     }
     std::atomic<std::size_t> next{first};
     std::atomic<int> round_acked{0};
@@ -159,6 +193,12 @@ TEST(CrashRestart, SigkillDuringParallelUploadsLosesNothingAcknowledged) {
       // every clip is whole (kOrphanSql) and every acknowledged one byte-identical (below).
       EXPECT_EQ(SqliteQuery(db, "PRAGMA integrity_check;", dir.path()), "ok\n");
       EXPECT_EQ(SqliteQuery(db, "PRAGMA foreign_key_check;", dir.path()), "");
+      const std::vector<std::string> with_files = Lines(SqliteQuery(
+          db, "SELECT clip_id FROM clip_sources WHERE codec = 2 ORDER BY 1;", dir.path()));
+      if (round + 1 == kill_after.size()) {
+        EXPECT_FALSE(with_files.empty());
+      }
+      EXPECT_EQ(SourceFileNames(db), std::set<std::string>(with_files.begin(), with_files.end()));
     }
     EXPECT_EQ(query(kOrphanSql), kOrphanExpected);
     const std::vector<std::string> stored = Lines(query("SELECT id FROM clips ORDER BY id;"));
@@ -193,22 +233,6 @@ TEST(CrashRestart, SigkillDuringParallelUploadsLosesNothingAcknowledged) {
   }
   EXPECT_GE(total_acked, 200);
   EXPECT_EQ(d.Stop(), 0);
-}
-
-// A clip of about `bytes` bytes: a corpus clip's motion rows repeated.
-std::string LargeClip(const std::string& text, std::size_t bytes, int variant) {
-  const std::size_t rows_at = text.find('\n', text.find("Frame Time:")) + 1;
-  const std::string rows = text.substr(rows_at);
-  const int rows_per_copy = static_cast<int>(std::count(rows.begin(), rows.end(), '\n'));
-  std::string out = text;
-  int frames = rows_per_copy;
-  while (out.size() < bytes) {
-    out += rows;
-    frames += rows_per_copy;
-  }
-  const auto f = out.find("Frames:");
-  out.replace(f, out.find('\n', f) - f, "Frames: " + std::to_string(frames));
-  return BvhVariant(out, variant);
 }
 
 // Uploads in chunks with a pause after each: a slow client.

@@ -1,5 +1,6 @@
 // Stored clip sources (storage/source_codec.h): zstd for small and medium clips, raw above
-// 1 MiB and for rows written before schema v5; every read is byte-exact, and a damaged
+// 1 MiB (on SQLite from 1 MiB a file beside the library, sqlite/source_files.h) and for rows
+// written before schema v5; every read is byte-exact, and a damaged
 // compressed row is an error naming the clip, never a crash.
 #include "storage/source_codec.h"
 
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "storage/content_id.h"
+#include "storage/sqlite/source_files.h"
 #include "storage/sqlite/sqlite_handle.h"
 #include "tests/storage/storage_fixtures.h"
 #include "tests/test_support.h"
@@ -188,8 +190,13 @@ TEST_P(SourceStorageTest, EveryCorpusFileRoundTripsByteExact) {
       EXPECT_EQ(id, ContentId(bytes)) << "the id stays the SHA-256 of the original bytes";
       const bool pays =
           bytes.size() >= kMinCompressedSourceBytes && bytes.size() <= kMaxCompressedSourceBytes;
+      // Past the compressed sizes: raw in its row, or on SQLite a file beside the library.
+      const std::int64_t large =
+          GetParam() == testing::Backend::kSqlite && bytes.size() >= kSourceFileMinBytes
+              ? static_cast<std::int64_t>(SourceCodec::kFile)
+              : 0;
       const std::int64_t codec = StoredCodec(library, id);
-      EXPECT_EQ(codec, pays ? 1 : 0) << path << " (" << bytes.size() << " bytes)";
+      EXPECT_EQ(codec, pays ? 1 : large) << path << " (" << bytes.size() << " bytes)";
       compressed += codec == 1;
       Result<std::string> whole = repo.GetClipSource(id);
       ASSERT_TRUE(whole.ok()) << path << ": " << whole.status().ToString();

@@ -239,6 +239,7 @@ TEST(SqliteLargeBlobTest, LargeValuesAreWrittenWithoutACopyOfEachInMemory) {
   TempDir dir;
   SqliteOptions o;
   o.path = dir.File("db.sqlite");
+  o.source_files = false;  // the source in its row too (source_files_test.cc: beside it)
   auto repo = SqliteRepository::Open(o);
   ASSERT_TRUE(repo.ok()) << repo.status().ToString();
   NewClip big;

@@ -1,0 +1,186 @@
+#include "storage/sqlite/source_files.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <utility>
+
+#include "storage/content_id.h"
+#include "storage/unique_fd.h"
+
+namespace motiondb {
+namespace {
+
+constexpr std::string_view kTempSuffix = ".tmp";
+
+Status IoError(const std::string& what, const std::string& path, int err) {
+  const std::string message = what + " " + path + ": " + std::strerror(err);
+  if (err == ENOSPC || err == EDQUOT) return ResourceExhausted(message + " (disk full)");
+  return Unavailable(message);
+}
+
+// fsync of a folder, so that a rename or a new entry in it survives a power loss.
+Status SyncDir(const std::string& dir) {
+  UniqueFd fd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (!fd.ok()) return IoError("cannot open folder", dir, errno);
+  if (::fsync(fd.get()) != 0) return IoError("cannot sync folder", dir, errno);
+  return Status::Ok();
+}
+
+Status WriteAll(int fd, std::string_view bytes, const std::string& path) {
+  while (!bytes.empty()) {
+    const ssize_t n = ::write(fd, bytes.data(), bytes.size());
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return IoError("cannot write", path, errno);
+    }
+    bytes.remove_prefix(static_cast<std::size_t>(n));
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+std::string SourceFiles::FolderOf(std::string_view id) const {
+  std::string folder = dir_;
+  folder.append("/").append(id.substr(0, 2));
+  return folder;
+}
+
+std::string SourceFiles::PathOf(std::string_view id) const {
+  std::string path = FolderOf(id);
+  path.append("/").append(id);
+  return path;
+}
+
+Result<std::string> SourceFiles::Stage(std::string_view id, std::string_view bytes) const {
+  if (dir_.empty() || !IsWellFormedId(id))
+    return Internal("no source file for id " + std::string(id));
+  const std::string sub = FolderOf(id);
+  const std::filesystem::path up = std::filesystem::path(dir_).parent_path();
+  const std::string parent = up.empty() ? std::filesystem::current_path().string() : up.string();
+  for (const auto& [d, in] : {std::pair{dir_, parent}, std::pair{sub, dir_}}) {
+    if (::mkdir(d.c_str(), 0755) == 0) {
+      // A new folder's entry in its parent must reach the disk too.
+      if (sync_) MOTIONDB_RETURN_IF_ERROR(SyncDir(in));
+    } else if (errno != EEXIST) {
+      return IoError("cannot create folder", d, errno);
+    }
+  }
+  // A name of its own (mkostemps): stages of the same clip by two calls, or two processes,
+  // never meet.
+  std::string temp = PathOf(id);
+  temp.append(".XXXXXX").append(kTempSuffix);
+  UniqueFd fd(::mkostemps(temp.data(), static_cast<int>(kTempSuffix.size()), O_CLOEXEC));
+  if (!fd.ok()) return IoError("cannot create", temp, errno);
+  ::fchmod(fd.get(), 0644);  // as the database file; mkostemps makes it 0600
+  Status s = WriteAll(fd.get(), bytes, temp);
+  if (s.ok() && sync_ && ::fdatasync(fd.get()) != 0) s = IoError("cannot sync", temp, errno);
+  if (s.ok() && !fd.Close()) s = IoError("cannot close", temp, errno);
+  if (!s.ok()) {
+    ::unlink(temp.c_str());
+    return s;
+  }
+  return temp;
+}
+
+Status SourceFiles::Adopt(const std::string& staged, std::string_view id) const {
+  const std::string path = PathOf(id);
+  if (::rename(staged.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    ::unlink(staged.c_str());
+    return IoError("cannot rename", staged, err);
+  }
+  if (sync_) {
+    if (Status s = SyncDir(FolderOf(id)); !s.ok()) {
+      ::unlink(path.c_str());
+      return s;
+    }
+  }
+  return Status::Ok();
+}
+
+void SourceFiles::Discard(const std::string& staged) {
+  if (!staged.empty()) ::unlink(staged.c_str());
+}
+
+Status SourceFiles::Write(std::string_view id, std::string_view bytes) const {
+  MOTIONDB_ASSIGN_OR_RETURN(const std::string staged, Stage(id, bytes));
+  return Adopt(staged, id);
+}
+
+Result<std::string> SourceFiles::Read(std::string_view id, std::int64_t expected_size,
+                                      std::int64_t offset, std::int64_t max_bytes,
+                                      bool whole) const {
+  const std::string path = PathOf(id);
+  auto damaged = [&](const std::string& what) {
+    return Internal("stored source of clip " + std::string(id) + ": " + what + " (" + path + ")");
+  };
+  if (dir_.empty() || !IsWellFormedId(id)) return damaged("no source folder");
+  UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+  if (!fd.ok()) return damaged(std::string("cannot open: ") + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd.get(), &st) != 0)
+    return damaged(std::string("cannot stat: ") + std::strerror(errno));
+  if (st.st_size != expected_size) {
+    return damaged("file holds " + std::to_string(st.st_size) + " bytes, the clip " +
+                   std::to_string(expected_size));
+  }
+  const std::int64_t size = st.st_size;
+  if (whole) {
+    offset = 0;
+    max_bytes = size;
+  }
+  const std::int64_t begin = std::min(offset, size);
+  const std::int64_t n = std::min(max_bytes, size - begin);
+  std::string out(static_cast<std::size_t>(n), '\0');
+  std::size_t done = 0;
+  while (done < out.size()) {
+    const ssize_t r = ::pread(fd.get(), out.data() + done, out.size() - done,
+                              static_cast<off_t>(begin + static_cast<std::int64_t>(done)));
+    if (r < 0 && errno == EINTR) continue;
+    if (r < 0) return damaged(std::string("cannot read: ") + std::strerror(errno));
+    if (r == 0) return damaged("file ended early");
+    done += static_cast<std::size_t>(r);
+  }
+  return out;
+}
+
+bool SourceFiles::Remove(std::string_view id) const {
+  if (dir_.empty() || !IsWellFormedId(id)) return true;
+  return ::unlink(PathOf(id).c_str()) == 0 || errno == ENOENT;
+}
+
+Result<std::int64_t> SourceFiles::RemoveOrphans(
+    const std::function<Result<bool>(std::string_view id)>& referenced) const {
+  namespace fs = std::filesystem;
+  std::int64_t removed = 0;
+  try {
+    if (dir_.empty() || !fs::is_directory(dir_)) return removed;
+    for (const fs::directory_entry& sub : fs::directory_iterator(dir_)) {
+      if (!sub.is_directory()) continue;
+      for (const fs::directory_entry& file : fs::directory_iterator(sub.path())) {
+        const std::string name = file.path().filename().string();
+        bool keep = false;
+        if (IsWellFormedId(name)) {
+          MOTIONDB_ASSIGN_OR_RETURN(keep, referenced(name));
+        } else if (!name.ends_with(kTempSuffix)) {
+          continue;  // not ours: left alone
+        }
+        // A temporary file is a write a crash cut short.
+        if (!keep && fs::remove(file.path())) ++removed;
+      }
+    }
+  } catch (const fs::filesystem_error& e) {
+    return Unavailable("cannot clean the source files in " + dir_ + ": " + e.what());
+  }
+  return removed;
+}
+
+}  // namespace motiondb
