@@ -60,11 +60,12 @@ std::string SourceFiles::PathOf(std::string_view id) const {
 }
 
 Result<std::string> SourceFiles::Stage(std::string_view id, std::string_view bytes) const {
-  if (dir_.empty() || !IsWellFormedId(id))
+  if (dir_.empty() || !IsWellFormedId(id)) {
     return Internal("no source file for id " + std::string(id));
+  }
   const std::string sub = FolderOf(id);
   const std::filesystem::path up = std::filesystem::path(dir_).parent_path();
-  const std::string parent = up.empty() ? std::filesystem::current_path().string() : up.string();
+  const std::string parent = up.empty() ? std::string(".") : up.string();
   for (const auto& [d, in] : {std::pair{dir_, parent}, std::pair{sub, dir_}}) {
     if (::mkdir(d.c_str(), 0755) == 0) {
       // A new folder's entry in its parent must reach the disk too.
@@ -126,8 +127,9 @@ Result<std::string> SourceFiles::Read(std::string_view id, std::int64_t expected
   UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
   if (!fd.ok()) return damaged(std::string("cannot open: ") + std::strerror(errno));
   struct stat st {};
-  if (::fstat(fd.get(), &st) != 0)
+  if (::fstat(fd.get(), &st) != 0) {
     return damaged(std::string("cannot stat: ") + std::strerror(errno));
+  }
   if (st.st_size != expected_size) {
     return damaged("file holds " + std::to_string(st.st_size) + " bytes, the clip " +
                    std::to_string(expected_size));
