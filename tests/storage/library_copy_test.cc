@@ -5,11 +5,13 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <iostream>
 
 #include "engine/bvh_reader.h"
 #include "engine/signature.h"
 #include "storage/content_id.h"
+#include "storage/open_repository.h"
 #include "tests/storage/storage_fixtures.h"
 #include "tests/test_support.h"
 
@@ -127,6 +129,33 @@ TEST(LibraryCopyTest, ADifferenceIsReported) {
   Result<CopyReport> r = CopyLibrary(*a, *b);
   EXPECT_EQ(r.status().code(), StatusCode::kInternal);
   EXPECT_NE(r.status().message().find("name differs"), std::string::npos) << r.status().ToString();
+}
+
+// An export (motiondb-admin export: a SQLite destination opened with sqlite_source_files off)
+// is one file, its large sources in their rows; a library the daemon serves keeps them beside
+// it. Both read back equal.
+TEST(LibraryCopyTest, AnExportKeepsEveryLargeSourceInsideItsOneFile) {
+  testing::TempDir dir;
+  const std::string from = dir.File("library.sqlite"), to = dir.File("export.sqlite");
+  Result<std::unique_ptr<Repository>> a = OpenRepository(from);
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  NewClip in;
+  in.name = "large";
+  in.clip = testing::MakeClip(12, 6'000, 2);
+  in.source = testing::SourceOf(in.clip);
+  in.signature = testing::MakeSignature(in.clip, {0}, 1.0, 0.5);
+  ASSERT_GE(in.source.size(), kStagedSourceMinBytes);
+  ASSERT_TRUE((*a)->PutClip(in).ok());
+  EXPECT_TRUE(std::filesystem::exists(from + ".sources"));
+  OpenOptions one_file;
+  one_file.sqlite_source_files = false;
+  Result<std::unique_ptr<Repository>> b = OpenRepository(to, one_file);
+  ASSERT_TRUE(b.ok()) << b.status().ToString();
+  Result<CopyReport> r = CopyLibrary(**a, **b);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->clips, 1);
+  EXPECT_FALSE(std::filesystem::exists(to + ".sources"));
+  ExpectSameLibrary(**a, **b);
 }
 
 }  // namespace
