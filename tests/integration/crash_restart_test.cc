@@ -65,33 +65,6 @@ std::vector<std::string> Lines(const std::string& text) {
   return out;
 }
 
-// A clip of about `bytes` bytes: a corpus clip's motion rows repeated.
-std::string LargeClip(const std::string& text, std::size_t bytes, int variant) {
-  const std::size_t rows_at = text.find('\n', text.find("Frame Time:")) + 1;
-  const std::string rows = text.substr(rows_at);
-  const int rows_per_copy = static_cast<int>(std::count(rows.begin(), rows.end(), '\n'));
-  std::string out = text;
-  int frames = rows_per_copy;
-  while (out.size() < bytes) {
-    out += rows;
-    frames += rows_per_copy;
-  }
-  const auto f = out.find("Frames:");
-  out.replace(f, out.find('\n', f) - f, "Frames: " + std::to_string(frames));
-  return BvhVariant(out, variant);
-}
-
-// The source files of a SQLite library (storage/sqlite/source_files.h): "ab/abcd..." names.
-std::set<std::string> SourceFileNames(const fs::path& db) {
-  std::set<std::string> out;
-  const fs::path dir = db.string() + ".sources";
-  if (!fs::exists(dir)) return out;
-  for (const auto& e : fs::recursive_directory_iterator(dir)) {
-    if (e.is_regular_file()) out.insert(e.path().filename().string());
-  }
-  return out;
-}
-
 // With a few clips of 1.5 MB among them each round, whose sources are files beside a SQLite
 // library: after every kill each stored one has its file and no file is left without a clip.
 TEST(CrashRestart, SigkillDuringParallelUploadsLosesNothingAcknowledged) {

@@ -144,6 +144,16 @@ TEST_F(FullDisk, FullDiskRefusesUploadsCleanlyReadsWorkAndFreeingSpaceRecovers) 
                     cycle, static_cast<long long>(filled), Describe(s).substr(0, 200).c_str());
       }
     }
+    // A source of 1 MiB or more is a file beside the library: refused the same way, and
+    // nothing of it is left in the folder.
+    const std::string large = LargeClip(big, 1'200'000, 50 + cycle);
+    const std::set<std::string> files_before = SourceFileNames(db);
+    {
+      const grpc::Status s = rpc.Upload("large_" + std::to_string(cycle) + ".bvh", large);
+      EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << Describe(s);
+      EXPECT_NE(s.error_message().find("disk full"), std::string::npos) << Describe(s);
+    }
+    EXPECT_EQ(SourceFileNames(db), files_before);
     expect_reads_work();
     EXPECT_TRUE(d.Serving());
     if (HaveSqliteShell()) {

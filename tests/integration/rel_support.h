@@ -10,7 +10,9 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -109,6 +111,33 @@ inline std::string BvhVariant(const std::string& text, int k) {
   std::snprintf(buf, sizeof buf, "%.10g", std::strtod(token.c_str(), nullptr) + k * 1e-4);
   std::string out = text;
   out.replace(at, token.size(), buf);
+  return out;
+}
+
+// A clip of about `bytes` bytes: a corpus clip's motion rows repeated.
+inline std::string LargeClip(const std::string& text, std::size_t bytes, int variant) {
+  const std::size_t rows_at = text.find('\n', text.find("Frame Time:")) + 1;
+  const std::string rows = text.substr(rows_at);
+  const int rows_per_copy = static_cast<int>(std::count(rows.begin(), rows.end(), '\n'));
+  std::string out = text;
+  int frames = rows_per_copy;
+  while (out.size() < bytes) {
+    out += rows;
+    frames += rows_per_copy;
+  }
+  const auto f = out.find("Frames:");
+  out.replace(f, out.find('\n', f) - f, "Frames: " + std::to_string(frames));
+  return BvhVariant(out, variant);
+}
+
+// The source files of a SQLite library (storage/sqlite/source_files.h): "ab/abcd..." names.
+inline std::set<std::string> SourceFileNames(const fs::path& db) {
+  std::set<std::string> out;
+  const fs::path dir = db.string() + ".sources";
+  if (!fs::exists(dir)) return out;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file()) out.insert(e.path().filename().string());
+  }
   return out;
 }
 
