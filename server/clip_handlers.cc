@@ -1,4 +1,5 @@
 // Clip storage RPCs: UploadClip, GetClip, ListClips, DeleteClip, DownloadClip.
+#include <atomic>
 #include <future>
 
 #include "engine/kinematics.h"
@@ -24,13 +25,17 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
     clip.id = id.Finish();
     if (clip.id.empty()) return GrpcError(grpc::StatusCode::INTERNAL, "SHA-256 failed");
     // A large source is written to storage (and synced) while the clip is parsed and
-    // analyzed, instead of after (Repository::StageSource). Unused, it is removed.
+    // analyzed, instead of after (Repository::StageSource). Unused, it is removed; a clip
+    // found bad stops it.
     std::future<std::unique_ptr<StagedSource>> staging;
+    std::atomic<bool> bad_clip{false};
     if (clip.source.size() >= kStagedSourceMinBytes) {
-      staging = std::async(std::launch::async,
-                           [this, &clip] { return repo_.StageSource(clip.id, clip.source); });
+      staging = std::async(std::launch::async, [this, &clip, &bad_clip] {
+        return repo_.StageSource(clip.id, clip.source, [&bad_clip] { return bad_clip.load(); });
+      });
     }
     grpc::Status prepared = PrepareUpload(header, clip, hold, clip_parallel_);
+    bad_clip = !prepared.ok();
     if (staging.valid()) clip.staged_source = staging.get();
     if (!prepared.ok()) return prepared;
     if (Status taken = CheckNameFree(repo_, clip.name, clip.id); !taken.ok()) {

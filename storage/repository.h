@@ -82,11 +82,6 @@ struct SignatureSettings {
   bool operator==(const SignatureSettings&) const = default;
 };
 
-// Everything PutClip stores. `source` is the original file's bytes (the id is their hash and
-// DownloadClip returns them byte for byte); `clip` is what ReadBvh makes of `source` (its
-// hierarchy is stored, deduplicated, in the skeletons table; its motion is not stored:
-// GetClipData parses the source again); `signature` is the analysis of `clip` (normally with
-// default settings).
 // A clip's source written ahead of its PutClip (Repository::StageSource); destroyed unused, it
 // removes what it wrote.
 class StagedSource {
@@ -94,6 +89,11 @@ class StagedSource {
   virtual ~StagedSource() = default;
 };
 
+// Everything PutClip stores. `source` is the original file's bytes (the id is their hash and
+// DownloadClip returns them byte for byte); `clip` is what ReadBvh makes of `source` (its
+// hierarchy is stored, deduplicated, in the skeletons table; its motion is not stored:
+// GetClipData parses the source again); `signature` is the analysis of `clip` (normally with
+// default settings).
 struct NewClip {
   std::string name;
   Tags tags;
@@ -245,10 +245,14 @@ class Repository {
   // the write (and its sync) overlaps the clip's analysis; the caller puts the result in
   // NewClip::staged_source. nullptr when nothing is written ahead: sources under
   // kStagedSourceMinBytes, PostgreSQL, or an error (the put then writes the source itself).
-  // Thread-safe; stores nothing a reader can see.
-  virtual std::unique_ptr<StagedSource> StageSource(std::string_view id, std::string_view source) {
+  // Thread-safe; stores nothing a reader can see. Once `abandon` says so (asked between
+  // pieces of the write), it stops and returns nullptr: a clip found bad while its source was
+  // being staged costs a piece of writing, not the whole clip's.
+  virtual std::unique_ptr<StagedSource> StageSource(std::string_view id, std::string_view source,
+                                                    const CancelCheck& abandon = {}) {
     (void)id;
     (void)source;
+    (void)abandon;
     return nullptr;
   }
 

@@ -59,7 +59,8 @@ std::string SourceFiles::PathOf(std::string_view id) const {
   return path;
 }
 
-Result<std::string> SourceFiles::Stage(std::string_view id, std::string_view bytes) const {
+Result<std::string> SourceFiles::Stage(std::string_view id, std::string_view bytes,
+                                       const std::function<bool()>& abandon) const {
   if (dir_.empty() || !IsWellFormedId(id)) {
     return Internal("no source file for id " + std::string(id));
   }
@@ -81,7 +82,14 @@ Result<std::string> SourceFiles::Stage(std::string_view id, std::string_view byt
   UniqueFd fd(::mkostemps(temp.data(), static_cast<int>(kTempSuffix.size()), O_CLOEXEC));
   if (!fd.ok()) return IoError("cannot create", temp, errno);
   ::fchmod(fd.get(), 0644);  // as the database file; mkostemps makes it 0600
-  Status s = WriteAll(fd.get(), bytes, temp);
+  Status s = Status::Ok();
+  for (std::size_t at = 0; s.ok() && at < bytes.size(); at += kStagePieceBytes) {
+    if (abandon && abandon()) {
+      s = Cancelled("staging the source of clip " + std::string(id) + " was abandoned");
+    } else {
+      s = WriteAll(fd.get(), bytes.substr(at, kStagePieceBytes), temp);
+    }
+  }
   if (s.ok() && sync_ && ::fdatasync(fd.get()) != 0) s = IoError("cannot sync", temp, errno);
   if (s.ok() && !fd.Close()) s = IoError("cannot close", temp, errno);
   if (!s.ok()) {

@@ -48,7 +48,10 @@ class SourceFiles {
   // Write in two steps: Stage writes (and syncs) a temporary file of its own beside where the
   // source goes, anytime; Adopt renames it into place (under the writer's lock, as Write). The
   // temporary file's path is returned; a Staged file not adopted must be removed (Discard).
-  Result<std::string> Stage(std::string_view id, std::string_view bytes) const;
+  // `abandon`, asked between kStagePieceBytes pieces, stops it (kCancelled, nothing left).
+  Result<std::string> Stage(std::string_view id, std::string_view bytes,
+                            const std::function<bool()>& abandon = {}) const;
+  static constexpr std::size_t kStagePieceBytes = std::size_t{8} << 20;
   Status Adopt(const std::string& staged, std::string_view id) const;
   static void Discard(const std::string& staged);
   // Up to `max_bytes` from `offset` (the whole file when `whole`). `expected_size` is the

@@ -136,13 +136,14 @@ class SqliteRepositoryImpl final : public SqlRepository {
   static Result<std::unique_ptr<Repository>> Open(const SqliteOptions& options);
 
   Result<PutResult> PutClip(const NewClip& clip, const CancelCheck& cancelled = {}) override;
-  std::unique_ptr<StagedSource> StageSource(std::string_view id, std::string_view source) override {
+  std::unique_ptr<StagedSource> StageSource(std::string_view id, std::string_view source,
+                                            const CancelCheck& abandon = {}) override {
     // A clip stored already (a re-sent one) is written as nothing: no file either.
     if (!write_files_ || source.size() < kSourceFileMinBytes || !IsWellFormedId(id) ||
         StoredAlready(id)) {
       return nullptr;
     }
-    Result<std::string> staged = files_.Stage(id, source);
+    Result<std::string> staged = files_.Stage(id, source, abandon);
     if (!staged.ok()) return nullptr;  // the put writes the file itself, and reports the error
     return std::make_unique<StagedSourceFile>(std::move(staged).value(), source.size());
   }

@@ -143,6 +143,21 @@ TEST_F(BadUpload, EveryCatalogueFileIsRejectedWithItsLineAndColumn) {
   ExpectServerUnharmed();
 }
 
+// A large clip (its source staged to a file beside the library while it is parsed) with a bad
+// value in its last row: rejected with the row's line and column, and no file is left.
+TEST_F(BadUpload, ALargeClipWithABadLastRowLeavesNoSourceFile) {
+  std::string text = LargeClip(BaseText(), 3u << 20, 7);
+  const long long line = std::count(text.begin(), text.end(), '\n');
+  text.replace(text.rfind("2 3 4\n"), 1, "x");
+  // The last row is "0 91 0 1 0 0 x 3 4": the bad value is at column 14.
+  ExpectRejected(rpc_->Upload("large_bad.bvh", text), grpc::StatusCode::INVALID_ARGUMENT,
+                 std::to_string(line) + ":14", "");
+  if (!daemon_.on_postgres()) {
+    EXPECT_EQ(SourceFileNames(daemon_.db()), std::set<std::string>{});
+  }
+  ExpectServerUnharmed();
+}
+
 TEST_F(BadUpload, GeneratedHostileInputsAreRejectedWithLineAndColumn) {
   const std::string base = BaseText();
   {

@@ -186,6 +186,11 @@ TEST_F(SourceFilesTest, AStagedSourceIsKeptByItsPutAndRemovedUnused) {
   EXPECT_EQ(temp_files(), 0);
   EXPECT_FALSE(fs::exists(FileOf(ContentId(unused.source))));
   EXPECT_EQ(repo_->StageSource(std::string(64, 'b'), "small"), nullptr);
+
+  // Abandoned (its clip was found bad while it was written): nothing staged, nothing left.
+  const NewClip bad = Large("bad", 10);
+  EXPECT_EQ(repo_->StageSource(ContentId(bad.source), bad.source, [] { return true; }), nullptr);
+  EXPECT_EQ(temp_files(), 0);
 }
 
 TEST_F(SourceFilesTest, FilesACrashLeftWithoutAClipAreRemovedAtTheNextOpen) {
