@@ -80,14 +80,20 @@ Result<StoredSkeleton> DecodeSkeleton(std::string_view skeleton_id, std::string_
   return out;
 }
 
+SourceSpan SourceSpanOf(std::int64_t size, std::int64_t offset, std::int64_t max_bytes,
+                        bool whole) {
+  if (whole) return {0, size};
+  const std::int64_t begin = std::min(offset, size);
+  return {begin, std::min(max_bytes, size - begin)};
+}
+
 std::string SourceRange(std::string whole_source, std::int64_t offset, std::int64_t max_bytes,
                         bool whole) {
-  if (whole) return whole_source;
   const std::int64_t size = static_cast<std::int64_t>(whole_source.size());
-  const std::int64_t begin = std::min(offset, size);
-  const std::int64_t n = std::min(max_bytes, size - begin);
-  if (begin == 0 && n == size) return whole_source;
-  return whole_source.substr(static_cast<std::size_t>(begin), static_cast<std::size_t>(n));
+  const SourceSpan span = SourceSpanOf(size, offset, max_bytes, whole);
+  if (span.begin == 0 && span.n == size) return whole_source;
+  return whole_source.substr(static_cast<std::size_t>(span.begin),
+                             static_cast<std::size_t>(span.n));
 }
 
 std::int64_t NowUnixMs() {

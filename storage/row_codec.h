@@ -81,8 +81,15 @@ Result<Clip> ParseStoredSource(std::string_view clip_id, std::string_view source
 Result<StoredSkeleton> DecodeSkeleton(std::string_view skeleton_id, std::string_view hierarchy,
                                       std::string_view rig, std::string_view canonical);
 
-// The range [offset, offset + max_bytes) of `whole_source`, clipped to its end; all of it when
-// `whole`.
+// The range [offset, offset + max_bytes) of a source of `size` bytes, clipped to its end; all
+// of it when `whole`: the `n` bytes from `begin`.
+struct SourceSpan {
+  std::int64_t begin = 0;
+  std::int64_t n = 0;
+};
+SourceSpan SourceSpanOf(std::int64_t size, std::int64_t offset, std::int64_t max_bytes, bool whole);
+
+// That range of `whole_source`.
 std::string SourceRange(std::string whole_source, std::int64_t offset, std::int64_t max_bytes,
                         bool whole);
 

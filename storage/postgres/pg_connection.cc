@@ -117,56 +117,38 @@ std::int64_t PgResult::Affected() const {
   return n && *n ? std::stoll(n) : 0;
 }
 
-PgParams& PgParams::Text(std::string_view v) {
+PgParams& PgParams::View(unsigned oid, std::string_view v) {
   Param p;
-  p.oid = kTextOid;
+  p.oid = oid;
   p.view = v.data();
   p.length = static_cast<int>(v.size());
   params_.push_back(std::move(p));
   return *this;
 }
 
-PgParams& PgParams::Bytea(std::string_view v) {
+PgParams& PgParams::Fixed(unsigned oid, std::uint64_t bits, int n) {
   Param p;
-  p.oid = kByteaOid;
-  p.view = v.data();
-  p.length = static_cast<int>(v.size());
+  p.oid = oid;
+  p.owned = BigEndian(bits, n);
   params_.push_back(std::move(p));
   return *this;
 }
 
+PgParams& PgParams::Text(std::string_view v) { return View(kTextOid, v); }
+PgParams& PgParams::Bytea(std::string_view v) { return View(kByteaOid, v); }
 PgParams& PgParams::Int2(std::int16_t v) {
-  Param p;
-  p.oid = kInt2Oid;
-  p.owned = BigEndian(static_cast<std::uint16_t>(v), 2);
-  params_.push_back(std::move(p));
-  return *this;
+  return Fixed(kInt2Oid, static_cast<std::uint16_t>(v), 2);
 }
-
 PgParams& PgParams::Int4(std::int32_t v) {
-  Param p;
-  p.oid = kInt4Oid;
-  p.owned = BigEndian(static_cast<std::uint32_t>(v), 4);
-  params_.push_back(std::move(p));
-  return *this;
+  return Fixed(kInt4Oid, static_cast<std::uint32_t>(v), 4);
 }
-
 PgParams& PgParams::Int8(std::int64_t v) {
-  Param p;
-  p.oid = kInt8Oid;
-  p.owned = BigEndian(static_cast<std::uint64_t>(v), 8);
-  params_.push_back(std::move(p));
-  return *this;
+  return Fixed(kInt8Oid, static_cast<std::uint64_t>(v), 8);
 }
-
 PgParams& PgParams::Float8(double v) {
   std::uint64_t bits;
   std::memcpy(&bits, &v, sizeof bits);
-  Param p;
-  p.oid = kFloat8Oid;
-  p.owned = BigEndian(bits, 8);
-  params_.push_back(std::move(p));
-  return *this;
+  return Fixed(kFloat8Oid, bits, 8);
 }
 
 PgParams& PgParams::Null() {
@@ -236,12 +218,9 @@ Result<PgResult> PgConnection::Exec(std::string_view sql, const PgParams& params
     formats[i] = p.format;
     if (p.null) {
       values[i] = nullptr;
-    } else if (p.view) {
-      values[i] = p.view;
-      lengths[i] = p.length;
     } else {
-      values[i] = p.owned.c_str();
-      lengths[i] = static_cast<int>(p.owned.size());
+      values[i] = p.bytes().data();
+      lengths[i] = static_cast<int>(p.bytes().size());
     }
     sent += static_cast<std::size_t>(lengths[i]);
   }
@@ -296,12 +275,11 @@ Status PgConnection::CopyRow(const char* copy_sql, const PgParams& row) {
   std::size_t sent = head.size();
   for (const PgParams::Param& p : row.params_) {
     if (!ok) break;
-    const char* data = p.view ? p.view : p.owned.data();
-    const std::size_t n = p.view ? static_cast<std::size_t>(p.length) : p.owned.size();
+    const std::string_view value = p.bytes();
     const std::string length =
-        p.null ? BigEndian(0xffffffffu, 4) : BigEndian(static_cast<std::uint32_t>(n), 4);
-    ok = put(length.data(), length.size()) && (p.null || put(data, n));
-    sent += n;
+        p.null ? BigEndian(0xffffffffu, 4) : BigEndian(static_cast<std::uint32_t>(value.size()), 4);
+    ok = put(length.data(), length.size()) && (p.null || put(value.data(), value.size()));
+    sent += value.size();
   }
   const std::string trailer = BigEndian(0xffffu, 2);
   ok = ok && put(trailer.data(), trailer.size());

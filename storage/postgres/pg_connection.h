@@ -109,7 +109,15 @@ class PgParams {
     int length = 0;
     int format = 1;  // 1 binary, 0 text
     bool null = false;
+    // The value's bytes as sent (never a null pointer for a value that is not NULL).
+    std::string_view bytes() const {
+      return view ? std::string_view(view, static_cast<std::size_t>(length))
+                  : std::string_view(owned);
+    }
   };
+  // A Text/Bytea viewing `v`, and a number of `n` big-endian bytes.
+  PgParams& View(unsigned oid, std::string_view v);
+  PgParams& Fixed(unsigned oid, std::uint64_t bits, int n);
   std::vector<Param> params_;
 };
 

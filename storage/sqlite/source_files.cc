@@ -4,7 +4,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -61,9 +60,7 @@ std::string SourceFiles::PathOf(std::string_view id) const {
 
 Result<std::string> SourceFiles::Stage(std::string_view id, std::string_view bytes,
                                        const std::function<bool()>& abandon) const {
-  if (dir_.empty() || !IsWellFormedId(id)) {
-    return Internal("no source file for id " + std::string(id));
-  }
+  if (!IsWellFormedId(id)) return Internal("no source file for id " + std::string(id));
   const std::string sub = FolderOf(id);
   const std::filesystem::path up = std::filesystem::path(dir_).parent_path();
   const std::string parent = up.empty() ? std::string(".") : up.string();
@@ -125,13 +122,12 @@ Status SourceFiles::Write(std::string_view id, std::string_view bytes) const {
 }
 
 Result<std::string> SourceFiles::Read(std::string_view id, std::int64_t expected_size,
-                                      std::int64_t offset, std::int64_t max_bytes,
-                                      bool whole) const {
+                                      std::int64_t begin, std::int64_t n) const {
   const std::string path = PathOf(id);
   auto damaged = [&](const std::string& what) {
     return Internal("stored source of clip " + std::string(id) + ": " + what + " (" + path + ")");
   };
-  if (dir_.empty() || !IsWellFormedId(id)) return damaged("no source folder");
+  if (!IsWellFormedId(id)) return damaged("not a clip id");
   UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
   if (!fd.ok()) return damaged(std::string("cannot open: ") + std::strerror(errno));
   struct stat st {};
@@ -142,13 +138,6 @@ Result<std::string> SourceFiles::Read(std::string_view id, std::int64_t expected
     return damaged("file holds " + std::to_string(st.st_size) + " bytes, the clip " +
                    std::to_string(expected_size));
   }
-  const std::int64_t size = st.st_size;
-  if (whole) {
-    offset = 0;
-    max_bytes = size;
-  }
-  const std::int64_t begin = std::min(offset, size);
-  const std::int64_t n = std::min(max_bytes, size - begin);
   std::string out(static_cast<std::size_t>(n), '\0');
   std::size_t done = 0;
   while (done < out.size()) {
@@ -162,9 +151,8 @@ Result<std::string> SourceFiles::Read(std::string_view id, std::int64_t expected
   return out;
 }
 
-bool SourceFiles::Remove(std::string_view id) const {
-  if (dir_.empty() || !IsWellFormedId(id)) return true;
-  return ::unlink(PathOf(id).c_str()) == 0 || errno == ENOENT;
+void SourceFiles::Remove(std::string_view id) const {
+  if (IsWellFormedId(id)) ::unlink(PathOf(id).c_str());
 }
 
 Result<std::int64_t> SourceFiles::RemoveOrphans(
@@ -172,7 +160,7 @@ Result<std::int64_t> SourceFiles::RemoveOrphans(
   namespace fs = std::filesystem;
   std::int64_t removed = 0;
   try {
-    if (dir_.empty() || !fs::is_directory(dir_)) return removed;
+    if (!fs::is_directory(dir_)) return removed;
     for (const fs::directory_entry& sub : fs::directory_iterator(dir_)) {
       if (!sub.is_directory()) continue;
       for (const fs::directory_entry& file : fs::directory_iterator(sub.path())) {

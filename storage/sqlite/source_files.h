@@ -33,7 +33,6 @@ inline constexpr std::size_t kSourceFileMinBytes = std::size_t{1} << 20;
 
 class SourceFiles {
  public:
-  SourceFiles() = default;  // none: every call is kInternal
   // `dir` is created (with its parent's permissions) on the first Write; `sync` asks for
   // fdatasync of every file and folder written (off for synchronous = off).
   SourceFiles(std::string dir, bool sync) : dir_(std::move(dir)), sync_(sync) {}
@@ -54,13 +53,14 @@ class SourceFiles {
   static constexpr std::size_t kStagePieceBytes = std::size_t{8} << 20;
   Status Adopt(const std::string& staged, std::string_view id) const;
   static void Discard(const std::string& staged);
-  // Up to `max_bytes` from `offset` (the whole file when `whole`). `expected_size` is the
-  // clip's byte_size: a missing file, or one of another size, is kInternal naming the clip and
-  // the file (a reader racing the clip's delete sees that too).
-  Result<std::string> Read(std::string_view id, std::int64_t expected_size, std::int64_t offset,
-                           std::int64_t max_bytes, bool whole) const;
-  // Removes clip `id`'s file if there is one; false only when it is there and stays.
-  bool Remove(std::string_view id) const;
+  // The `n` bytes from `begin` (within `expected_size`) of clip `id`'s file. `expected_size` is
+  // the clip's byte_size: a missing file, or one of another size, is kInternal naming the clip
+  // and the file (a reader racing the clip's delete sees that too).
+  Result<std::string> Read(std::string_view id, std::int64_t expected_size, std::int64_t begin,
+                           std::int64_t n) const;
+  // Removes clip `id`'s file if there is one (best effort: a file left is an orphan, which
+  // RemoveOrphans takes at the next open).
+  void Remove(std::string_view id) const;
   // Removes every file not `referenced` (and temporary files of writes a crash cut short);
   // returns how many went. Called with no write transaction able to run beside it.
   Result<std::int64_t> RemoveOrphans(

@@ -725,16 +725,16 @@ Result<std::string> SqliteRepositoryImpl::ReadSource(std::string_view id, std::i
   if (!row) return NotFound("no clip with id " + std::string(id));
   const std::int64_t codec = st.Int(1);
   const std::int64_t byte_size = st.Int(2);
-  if (codec == static_cast<std::int64_t>(SourceCodec::kFile)) {
-    // An empty range (the blend cache's "still stored?" probe) reads nothing.
-    if (!whole && (max_bytes == 0 || offset >= byte_size)) return std::string();
-    return files_.Read(id, byte_size, offset, max_bytes, whole);
+  const bool in_file = codec == static_cast<std::int64_t>(SourceCodec::kFile);
+  if (!in_file) MOTIONDB_RETURN_IF_ERROR(CheckSourceCodec(codec, id));
+  // An empty range (the blend cache's "still stored?" probe) reads nothing.
+  if (!whole && (max_bytes == 0 || offset >= byte_size)) return std::string();
+  if (in_file) {
+    const SourceSpan span = SourceSpanOf(byte_size, offset, max_bytes, whole);
+    return files_.Read(id, byte_size, span.begin, span.n);
   }
-  MOTIONDB_RETURN_IF_ERROR(CheckSourceCodec(codec, id));
   MOTIONDB_ASSIGN_OR_RETURN(Blob blob, Blob::Open(lease.db(), "clip_sources", "bytes", st.Int(0)));
   if (codec == static_cast<std::int64_t>(SourceCodec::kZstd)) {
-    // An empty range (the blend cache's "still stored?" probe) decodes nothing.
-    if (!whole && (max_bytes == 0 || offset >= byte_size)) return std::string();
     // At most kMaxCompressedSourceBytes once decoded: the whole clip, then the range.
     std::string stored(static_cast<std::size_t>(blob.size()), '\0');
     if (!stored.empty()) MOTIONDB_RETURN_IF_ERROR(blob.Read(0, stored));
@@ -742,12 +742,9 @@ Result<std::string> SqliteRepositoryImpl::ReadSource(std::string_view id, std::i
     return SourceRange(std::move(source), offset, max_bytes, whole);
   }
   // Raw: read only the range, straight from the blob.
-  const std::int64_t size = blob.size();
-  if (whole) max_bytes = size;
-  const std::int64_t begin = std::min(offset, size);
-  const std::int64_t n = std::min(max_bytes, size - begin);
-  std::string out(static_cast<std::size_t>(n), '\0');
-  if (n > 0) MOTIONDB_RETURN_IF_ERROR(blob.Read(begin, out));
+  const SourceSpan span = SourceSpanOf(blob.size(), offset, max_bytes, whole);
+  std::string out(static_cast<std::size_t>(span.n), '\0');
+  if (span.n > 0) MOTIONDB_RETURN_IF_ERROR(blob.Read(span.begin, out));
   return out;
 }
 
