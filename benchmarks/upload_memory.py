@@ -94,6 +94,21 @@ def upload(stub, pb, data, declare_size, chunk=1 << 20, timeout=600):
     return stub.UploadClip(requests(), timeout=timeout)
 
 
+def make_bvh_from(path, frames):
+    """A real clip's hierarchy, its motion rows played again and again to `frames` frames."""
+    with open(path, "rb") as f:
+        text = f.read().replace(b"\r\n", b"\n")
+    at = text.index(b"Frame Time:")
+    rows_at = text.index(b"\n", at) + 1
+    rows = [r for r in text[rows_at:].split(b"\n") if r.strip()]
+    head = re.sub(rb"Frames:\s*\d+", b"Frames: %d" % frames, text[:rows_at])
+    block = b"\n".join(rows) + b"\n"
+    body = block * (frames // len(rows))
+    if frames % len(rows):
+        body += b"\n".join(rows[: frames % len(rows)]) + b"\n"
+    return head + body
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--build", default="build")
@@ -101,6 +116,10 @@ def main():
                     "(default: BUILD/python)")
     ap.add_argument("--frames", type=int, default=1_000_000)
     ap.add_argument("--channels", type=int, default=60)
+    ap.add_argument("--from", dest="from_file", default="",
+                    help="upload this clip's motion repeated to --frames frames (a real rig, whose "
+                    "features keep per-frame tracks) instead of a generated chain; no upload "
+                    "past the cap")
     ap.add_argument("--streams", type=int, default=200)
     ap.add_argument("--stream-mb", type=int, default=4)
     ap.add_argument("--idle-timeout", type=int, default=10)
@@ -131,8 +150,15 @@ def main():
 
         caps = () if args.streams_only else ((args.channels, "at the cap"),
                                                (2 * args.channels, "past the cap"))
+        if args.from_file and caps:
+            caps = ((0, "at the cap"),)
         for channels, label in caps:
-            data = make_bvh(args.frames, channels)
+            if args.from_file:
+                data = make_bvh_from(args.from_file, args.frames)
+                head = data[: data.index(b"MOTION")]
+                channels = sum(int(n) for n in re.findall(rb"CHANNELS\s+(\d+)", head))
+            else:
+                data = make_bvh(args.frames, channels)
             reset_peak(pid)
             before = rss_kib(pid)
             t0 = time.time()

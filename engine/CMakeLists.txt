@@ -14,6 +14,8 @@ add_library(motiondb_engine STATIC
   kinematics.cc
   kmeans.cc
   large_buffer.cc
+  mapped_file.cc
+  motion_rows.cc
   mirror.cc
   motion_features.cc
   numeric_limits.cc

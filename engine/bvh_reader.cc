@@ -64,10 +64,33 @@ struct OpenBlock {
   bool seen_child = false;
 };
 
+// Gives the pages of a mapped input back as the rows are read (mapped_file.h), every
+// kReleaseBytes; does nothing for an input in memory.
+class Releaser {
+ public:
+  Releaser(const MappedFile* file, const char* from) : file_(file), from_(from) {}
+  void Passed(const char* at) {
+    if (file_ != nullptr && at - from_ >= kReleaseBytes) {
+      file_->Release(from_, at);
+      from_ = at;
+    }
+  }
+  // At the end of a stretch of rows: the rest up to `at` too.
+  void Done(const char* at) {
+    if (file_ != nullptr) file_->Release(from_, at);
+  }
+  static constexpr std::ptrdiff_t kReleaseBytes = std::ptrdiff_t{8} << 20;
+
+ private:
+  const MappedFile* file_;
+  const char* from_;
+};
+
 class Parser {
  public:
-  Parser(std::string_view text, const BvhLimits& limits, const Parallelism& parallel)
-      : lex_(text), limits_(limits), parallel_(parallel) {}
+  Parser(std::string_view text, const BvhLimits& limits, const Parallelism& parallel,
+         const MappedFile* mapped, MotionSpill* spill)
+      : lex_(text), limits_(limits), parallel_(parallel), mapped_(mapped), spill_(spill) {}
 
   Result<Clip> Run() {
     MOTIONDB_RETURN_IF_ERROR(ParseHierarchy());
@@ -393,6 +416,7 @@ class Parser {
     m.channels = static_cast<int>(channels);
     MOTIONDB_RETURN_IF_ERROR(ParseRows(frames));
     m.frames = static_cast<int>(frames);
+    if (spill_ != nullptr) return spill_->Finish(m.frames, m.channels, m.frame_time);
     return Status::Ok();
   }
 
@@ -423,10 +447,12 @@ class Parser {
   // Rows of one chunk [begin, end) that starts at a line start (or, for the first chunk, on the
   // line of 'Frame Time:'), exactly `rows` of them, into out. False on anything else: the serial
   // reading then says what is wrong.
-  static bool ParseChunk(const char* begin, const char* end, bool first, long long rows,
-                         int channels, double* out) {
+  bool ParseChunk(const char* begin, const char* end, bool first, long long rows, int channels,
+                  double* out) const {
     BvhLexer lex(std::string_view(begin, static_cast<std::size_t>(end - begin)));
+    Releaser releaser(mapped_, begin);
     for (long long r = 0; r < rows; ++r) {
+      releaser.Passed(lex.cursor());
       const bool newline = lex.SkipWhitespace();
       if (lex.AtEnd() || (!newline && (first || r > 0))) return false;
       for (int c = 0; c < channels; ++c) {
@@ -440,16 +466,19 @@ class Parser {
       }
     }
     lex.SkipWhitespace();
+    releaser.Done(lex.cursor());
     return lex.AtEnd();
   }
 
   // Lines of [begin, end) ('\n' ends a line) with something other than whitespace on them;
   // for the first chunk, -1 when the line of 'Frame Time:' goes on after it.
-  static long long CountRows(const char* begin, const char* end, bool first) {
+  long long CountRows(const char* begin, const char* end, bool first) const {
     long long rows = 0;
     const char* p = begin;
     bool line_of_frame_time = first;
+    Releaser releaser(mapped_, begin);
     while (p < end) {
+      releaser.Passed(p);
       const char* nl = static_cast<const char*>(std::memchr(p, '\n', end - p));
       const char* line_end = nl ? nl : end;
       const char* q = p;
@@ -461,6 +490,7 @@ class Parser {
       line_of_frame_time = false;
       p = nl ? nl + 1 : end;
     }
+    releaser.Done(end);
     return rows;
   }
 
@@ -520,7 +550,9 @@ class Parser {
 
   // The data rows: one line each, exactly channel_count numbers per line.
   Status ParseRows(long long frames) {
-    if (parallel_.threads > 1 && ParseRowsInParallel(frames)) return Status::Ok();
+    if (spill_ == nullptr && parallel_.threads > 1 && ParseRowsInParallel(frames)) {
+      return Status::Ok();
+    }
     const int channels = clip_.skeleton.channel_count;
     std::vector<double>& values = clip_.motion.values;
     // Reserve no more than the remaining bytes can hold (a value and a separator take at least
@@ -530,13 +562,19 @@ class Parser {
     const std::size_t declared = static_cast<std::size_t>(frames) * channels;
     const std::size_t fit = lex_.remaining() / 2 + channels;
     constexpr std::size_t kMaxUpFront = std::size_t{1} << 20;  // values
-    if (declared <= fit && declared > kMaxUpFront &&
-        CountRows(lex_.cursor(), lex_.end(), true) == frames) {
+    // Spilled, the values are written out every kSpillValues.
+    constexpr std::size_t kSpillValues = std::size_t{1} << 17;
+    if (spill_ != nullptr) {
+      values.reserve(kSpillValues + static_cast<std::size_t>(channels));
+    } else if (declared <= fit && declared > kMaxUpFront &&
+               CountRows(lex_.cursor(), lex_.end(), true) == frames) {
       ReserveExactly(declared);
     } else {
       values.reserve(std::min({declared, fit, kMaxUpFront}));
     }
+    Releaser releaser(mapped_, lex_.cursor());
     for (long long r = 0; r < frames; ++r) {
+      releaser.Passed(lex_.cursor());
       const bool newline = lex_.SkipWhitespace();
       if (lex_.AtEnd()) {
         return Invalid(lex_.Here(), "Frames: says " + std::to_string(frames) +
@@ -567,7 +605,12 @@ class Parser {
         }
         values.push_back(v);
       }
+      if (spill_ != nullptr && (values.size() >= kSpillValues || r + 1 == frames)) {
+        MOTIONDB_RETURN_IF_ERROR(spill_->Append(values));
+        values.clear();
+      }
     }
+    releaser.Done(lex_.cursor());
     const bool newline = lex_.SkipWhitespace();
     if (lex_.AtEnd()) return Status::Ok();
     if (!newline) return ExtraValuesOnLine(frames - 1);
@@ -589,6 +632,8 @@ class Parser {
   BvhLexer lex_;
   const BvhLimits& limits_;
   const Parallelism& parallel_;
+  const MappedFile* mapped_;  // the input's mapping, or null
+  MotionSpill* spill_;        // where the rows go, or null: into clip_.motion.values
   Clip clip_;
   std::vector<OpenBlock> stack_;
   std::unordered_map<std::string_view, SourceLocation> names_;
@@ -602,7 +647,10 @@ using FilePtr = std::unique_ptr<std::FILE, FileCloser>;
 
 }  // namespace
 
-Result<Clip> ReadBvh(std::string_view text, const BvhLimits& limits, const Parallelism& parallel) {
+namespace {
+
+Result<Clip> Read(std::string_view text, const BvhLimits& limits, const Parallelism& parallel,
+                  const MappedFile* mapped, MotionSpill* spill) {
   if (text.size() > limits.max_bytes) {
     return Status(StatusCode::kResourceExhausted, SourceLocation{1, 1},
                   "input is " + std::to_string(text.size()) + " bytes, the limit is " +
@@ -612,12 +660,23 @@ Result<Clip> ReadBvh(std::string_view text, const BvhLimits& limits, const Paral
   if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);
   // Memory is the one limit the caps cannot promise; running out is reported, not thrown.
   try {
-    Parser parser(text, limits, parallel);
+    Parser parser(text, limits, parallel, mapped, spill);
     return parser.Run();
   } catch (const std::bad_alloc&) {
     return ResourceExhausted("out of memory while reading BVH (" + std::to_string(text.size()) +
                              " bytes of input)");
   }
+}
+
+}  // namespace
+
+Result<Clip> ReadBvh(std::string_view text, const BvhLimits& limits, const Parallelism& parallel) {
+  return Read(text, limits, parallel, nullptr, nullptr);
+}
+
+Result<Clip> ReadBvh(const MappedFile& file, const BvhLimits& limits, const Parallelism& parallel,
+                     MotionSpill* spill) {
+  return Read(file.bytes(), limits, parallel, &file, spill);
 }
 
 Result<Clip> ReadBvhFile(const std::filesystem::path& path, const BvhLimits& limits,

@@ -39,6 +39,8 @@
 #include <string_view>
 
 #include "engine/clip.h"
+#include "engine/mapped_file.h"
+#include "engine/motion_rows.h"
 #include "engine/parallel.h"
 #include "engine/status.h"
 
@@ -70,6 +72,15 @@ struct BvhLimits {
 // values row-major.
 Result<Clip> ReadBvh(std::string_view text, const BvhLimits& limits = {},
                      const Parallelism& parallel = {});
+
+// The same, of a mapped file: the pages of the text are given back as the rows are read
+// (MappedFile::Release), so that a large clip's text is never resident whole. With a `spill`
+// the rows are written to it (and Finish()ed) as they are read, in one pass on the calling
+// thread, and clip.motion's values stay empty (its frames, channels and frame time are set):
+// nothing of the clip's size is held in memory. Errors as ReadBvh's, and the spill's own (a
+// full disk is kResourceExhausted).
+Result<Clip> ReadBvh(const MappedFile& file, const BvhLimits& limits = {},
+                     const Parallelism& parallel = {}, MotionSpill* spill = nullptr);
 
 // Reads the file and parses it. The size is checked against max_bytes before reading.
 // File-system errors are kNotFound / kInvalidArgument without a location (a file over

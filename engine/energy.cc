@@ -175,7 +175,8 @@ bool HasRotation(const Joint& j) {
 // V_j^k of every joint in the rotvec mode: the steps' |rotation vector| components summed
 // (RotationBlocks), block by block in frame order. With threads, ranges of blocks are computed
 // at once and their sums kept per block, then added in the same order.
-std::vector<Vec3> RotvecAmounts(const Clip& clip, const Parallelism& parallel) {
+std::vector<Vec3> RotvecAmounts(const Clip& clip, const MotionRows& rows,
+                                const Parallelism& parallel) {
   const std::size_t n = clip.skeleton.joints.size();
   std::vector<Vec3> v(n, Vec3{0, 0, 0});
   if (clip.motion.frames < 2) return v;
@@ -185,7 +186,7 @@ std::vector<Vec3> RotvecAmounts(const Clip& clip, const Parallelism& parallel) {
                                 parallel.threads);
   std::vector<Vec3> sums(pieces > 1 ? static_cast<std::size_t>(blocks) * n : 0);
   ParallelFor(pieces, [&](int k) {
-    RotationBlocks rotations(clip.skeleton, clip.motion);
+    RotationBlocks rotations(clip.skeleton, rows);
     for (int b = blocks * k / pieces; b < blocks * (k + 1) / pieces; ++b) {
       rotations.Compute(b);
       for (std::size_t j = 0; j < n; ++j) {
@@ -254,13 +255,30 @@ std::vector<Vec3> ChannelAmounts::Amounts() const {
 
 std::vector<JointEnergy> ComputeJointEnergies(const Clip& clip, const EnergyOptions& options,
                                               const Parallelism& parallel) {
+  return ComputeJointEnergies(clip, InMemoryRows(clip.motion), options, parallel);
+}
+
+std::vector<JointEnergy> ComputeJointEnergies(const Clip& clip, const MotionRows& rows,
+                                              const EnergyOptions& options,
+                                              const Parallelism& parallel) {
   if (options.mode == EnergyMode::kRotvec) {
-    return EnergiesFromAmounts(clip, options, RotvecAmounts(clip, parallel));
+    return EnergiesFromAmounts(clip, options, RotvecAmounts(clip, rows, parallel));
   }
-  const Motion& m = clip.motion;
-  ChannelAmounts amounts(clip.skeleton, options.mode, m.frames);
-  for (int f = 0; f < m.frames; ++f) {
-    amounts.Add(f, m.frame(f), f > 0 ? m.frame(f - 1) : std::span<const double>());
+  const int frames = rows.frames();
+  const auto channels = static_cast<std::size_t>(rows.channels());
+  ChannelAmounts amounts(clip.skeleton, options.mode, frames);
+  // kStep rows at a time, with the one before each stretch.
+  constexpr int kStep = 256;
+  std::vector<double> scratch;
+  for (int begin = 0; begin < frames; begin += kStep) {
+    const int from = std::max(begin - 1, 0);
+    const int end = std::min(frames, begin + kStep);
+    const double* block = rows.Read(from, end - from, scratch);
+    for (int f = begin; f < end; ++f) {
+      const std::span<const double> row(block + (f - from) * channels, channels);
+      amounts.Add(f, row, f > 0 ? std::span<const double>(row.data() - channels, channels)
+                                : std::span<const double>());
+    }
   }
   return EnergiesFromAmounts(clip, options, amounts.Amounts());
 }

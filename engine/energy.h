@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "engine/clip.h"
+#include "engine/motion_rows.h"
 #include "engine/parallel.h"
 #include "engine/status.h"
 
@@ -70,6 +71,10 @@ struct JointEnergy {
 // lanes (rotation.h RotationBlocks) and, with parallel.threads > 1, on several threads: the same
 // numbers for any thread count.
 std::vector<JointEnergy> ComputeJointEnergies(const Clip& clip, const EnergyOptions& options,
+                                              const Parallelism& parallel = {});
+// The same, of `rows` (clip.motion gives the frame count and rate; its values may be empty).
+std::vector<JointEnergy> ComputeJointEnergies(const Clip& clip, const MotionRows& rows,
+                                              const EnergyOptions& options,
                                               const Parallelism& parallel = {});
 
 // V_j^k of every joint in the euler and paper modes (degrees), from the frames given one at a

@@ -270,11 +270,17 @@ Clip SmoothForFeatures(const Clip& clip, double half_window_seconds, const Paral
 
 MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& energy,
                                      const JointMapping& mapping, const Parallelism& parallel) {
+  return ComputeMotionFeatures(original, InMemoryRows(original.motion), energy, mapping, parallel);
+}
+
+MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& input,
+                                     const EnergyOptions& energy, const JointMapping& mapping,
+                                     const Parallelism& parallel) {
   MotionFeatures out;
   for (int g = 0; g < kFeatureGroupCount; ++g) out.groups[g].assign(kGroupSizes[g], 0.0);
   // The smoothed motion is read a block of frames at a time, as RotationBlocks computes it
   // (rotations.row()): no smoothed copy of the whole clip.
-  const SmoothedMotion smoothed(original.skeleton, original.motion, kFeatureSmoothingSeconds);
+  const SmoothedMotion smoothed(original.skeleton, input, kFeatureSmoothingSeconds);
 
   const Skeleton& sk = original.skeleton;
   const Motion& m = original.motion;  // for its frame count and rate only: rows are smoothed
@@ -300,8 +306,9 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const EnergyOptions& 
       hips >= 0 && std::all_of(effectors.begin(), effectors.end(), [](int j) { return j >= 0; });
   // Of the smoothed values, not the input's: a moving average can move a constant channel by a
   // rounding ((x + x + x) / 3 need not be x).
-  const int root =
-      MovingRootJointOf(sk, frames, [&](int f, int c) { return smoothed.PositionValue(f, c); });
+  SmoothedMotion::Cursor position_cursor = smoothed.Start();
+  const int root = MovingRootJointOf(
+      sk, frames, [&](int f, int c) { return smoothed.PositionValue(f, c, position_cursor); });
 
   std::array<FootTrack, 2> feet;
   for (int side = 0; side < 2; ++side) {

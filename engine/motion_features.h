@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "engine/clip.h"
+#include "engine/motion_rows.h"
 #include "engine/energy.h"
 #include "engine/joint_mapping.h"
 #include "engine/parallel.h"
@@ -132,6 +133,10 @@ struct MotionFeatures {
 // numbers).
 MotionFeatures ComputeMotionFeatures(const Clip& clip, const EnergyOptions& energy,
                                      const JointMapping& mapping, const Parallelism& parallel = {});
+// The same, of `rows` (clip gives the skeleton, frame count and rate; its values may be empty).
+MotionFeatures ComputeMotionFeatures(const Clip& clip, const MotionRows& rows,
+                                     const EnergyOptions& energy, const JointMapping& mapping,
+                                     const Parallelism& parallel = {});
 
 // Frame-to-frame energies add up measurement jitter: 0.2 degrees of noise per channel and frame
 // adds ~8 degrees per second per axis at 30 fps, more at 120 fps, so the same motion captured

@@ -1,7 +1,9 @@
 #include "engine/numeric_limits.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cstdio>
+#include <vector>
 
 namespace motiondb {
 
@@ -24,6 +26,10 @@ std::string AcceptedValueRange() { return "|value| <= 1e9"; }
 std::string AcceptedFrameTimeRange() { return "1e-4 .. 1e3 seconds"; }
 
 Status ValidateClipNumbers(const Clip& clip, const std::string& what) {
+  return ValidateClipNumbers(clip, InMemoryRows(clip.motion), what);
+}
+
+Status ValidateClipNumbers(const Clip& clip, const MotionRows& rows, const std::string& what) {
   const Skeleton& sk = clip.skeleton;
   const Motion& m = clip.motion;
   if (!IsAcceptedFrameTime(m.frame_time)) {
@@ -48,27 +54,32 @@ Status ValidateClipNumbers(const Clip& clip, const std::string& what) {
       }
     }
   }
-  const std::size_t n = m.values.size();
-  const double* v = m.values.data();
-  // One branch-light pass; the offender is located only on failure.
-  bool all = true;
-  for (std::size_t i = 0; i < n; ++i) all &= IsAcceptedValue(v[i]);
-  if (all) return Status::Ok();
-  for (std::size_t i = 0; i < n; ++i) {
-    if (IsAcceptedValue(v[i])) continue;
-    const int channels = m.channels > 0 ? m.channels : 1;
-    const int frame = static_cast<int>(i / static_cast<std::size_t>(channels));
-    const int column = static_cast<int>(i % static_cast<std::size_t>(channels));
-    std::string where = "channel " + std::to_string(column);
-    for (const Joint& j : sk.joints) {
-      const int k = column - j.first_channel;
-      if (k >= 0 && k < static_cast<int>(j.channels.size())) {
-        where = "joint '" + j.name + "' channel " + ChannelName(j.channels[k]);
-        break;
+  // A block of rows at a time, one branch-light pass; the offender is located only on failure.
+  constexpr int kStep = 4096;
+  const int channels = rows.channels() > 0 ? rows.channels() : 1;
+  std::vector<double> scratch;
+  for (int begin = 0; begin < rows.frames(); begin += kStep) {
+    const int count = std::min(kStep, rows.frames() - begin);
+    const std::size_t n = static_cast<std::size_t>(count) * static_cast<std::size_t>(channels);
+    const double* v = rows.Read(begin, count, scratch);
+    bool all = true;
+    for (std::size_t i = 0; i < n; ++i) all &= IsAcceptedValue(v[i]);
+    if (all) continue;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (IsAcceptedValue(v[i])) continue;
+      const int frame = begin + static_cast<int>(i / static_cast<std::size_t>(channels));
+      const int column = static_cast<int>(i % static_cast<std::size_t>(channels));
+      std::string where = "channel " + std::to_string(column);
+      for (const Joint& j : sk.joints) {
+        const int k = column - j.first_channel;
+        if (k >= 0 && k < static_cast<int>(j.channels.size())) {
+          where = "joint '" + j.name + "' channel " + ChannelName(j.channels[k]);
+          break;
+        }
       }
+      return InvalidArgument(what + ": " + where + " frame " + std::to_string(frame) + ": " +
+                             Num(v[i]) + " is outside " + AcceptedValueRange());
     }
-    return InvalidArgument(what + ": " + where + " frame " + std::to_string(frame) + ": " +
-                           Num(v[i]) + " is outside " + AcceptedValueRange());
   }
   return Status::Ok();
 }

@@ -33,6 +33,7 @@
 #include <string>
 
 #include "engine/clip.h"
+#include "engine/motion_rows.h"
 #include "engine/status.h"
 
 namespace motiondb {
@@ -60,5 +61,8 @@ std::string AcceptedFrameTimeRange();
 // frame 12: 1e+160 is outside |value| <= 1e9"). `what` starts the message ("the clip",
 // "the blended clip").
 Status ValidateClipNumbers(const Clip& clip, const std::string& what = "the clip");
+// The same, with the channel values read from `rows` (clip.motion's values may be empty).
+Status ValidateClipNumbers(const Clip& clip, const MotionRows& rows,
+                           const std::string& what = "the clip");
 
 }  // namespace motiondb

@@ -61,18 +61,30 @@ void JointRotations(const Skeleton& skeleton, std::span<const double> frame_row,
   }
 }
 
+RotationBlocks::RotationBlocks(const Skeleton& skeleton, const MotionRows& rows,
+                               const Parallelism& parallel)
+    : RotationBlocks(skeleton, rows, nullptr, parallel) {}
+
 RotationBlocks::RotationBlocks(const Skeleton& skeleton, const Motion& motion,
                                const Parallelism& parallel)
-    : RotationBlocks(skeleton, motion, nullptr, parallel) {}
+    : own_rows_(std::in_place, motion), rows_(*own_rows_) {
+  Init(skeleton, parallel);
+}
 
 RotationBlocks::RotationBlocks(const Skeleton& skeleton, const SmoothedMotion& smoothed,
                                const Parallelism& parallel)
     : RotationBlocks(skeleton, smoothed.input(), smoothed.smooths() ? &smoothed : nullptr,
                      parallel) {}
 
-RotationBlocks::RotationBlocks(const Skeleton& skeleton, const Motion& motion,
+RotationBlocks::RotationBlocks(const Skeleton& skeleton, const MotionRows& rows,
                                const SmoothedMotion* smoothed, const Parallelism& parallel)
-    : motion_(motion), smoothed_(smoothed), frames_(motion.frames), channels_(motion.channels) {
+    : rows_(rows), smoothed_(smoothed) {
+  Init(skeleton, parallel);
+}
+
+void RotationBlocks::Init(const Skeleton& skeleton, const Parallelism& parallel) {
+  frames_ = rows_.frames();
+  channels_ = rows_.channels();
   const std::size_t joints = skeleton.joints.size();
   first_channel_.reserve(joints + 1);
   for (const Joint& j : skeleton.joints) {
@@ -130,7 +142,7 @@ void RotationBlocks::Allocate(Block& b) const {
   b.step.assign(joints * 4 * stride_, 0.0);
   b.amount.assign(joints, Vec3{0, 0, 0});
   // The block's frames and the one before.
-  if (smoothed_) b.rows.resize(static_cast<std::size_t>(kFrames + 1) * channels_);
+  b.rows.resize(static_cast<std::size_t>(kFrames + 1) * channels_);
   for (std::size_t j = 0; j < joints; ++j) {
     std::fill_n(b.quat.begin() + static_cast<std::ptrdiff_t>(Offset(static_cast<int>(j), 0)),
                 stride_, 1.0);
@@ -140,10 +152,13 @@ void RotationBlocks::Allocate(Block& b) const {
 void RotationBlocks::ComputeInto(int block, Block& out, SmoothedMotion::Cursor& cursor) const {
   out.first = block * kFrames;
   out.count = std::min(kFrames, frames_ - out.first);
+  out.rows_first = std::max(out.first - 1, 0);
+  const int rows = out.first + out.count - out.rows_first;
   if (smoothed_) {
-    out.rows_first = std::max(out.first - 1, 0);
-    smoothed_->Rows(out.rows_first, out.first + out.count - out.rows_first, cursor,
-                    out.rows.data());
+    smoothed_->Rows(out.rows_first, rows, cursor, out.rows.data());
+    out.row_data = out.rows.data();
+  } else {
+    out.row_data = rows_.Read(out.rows_first, rows, out.rows);
   }
   const std::size_t channels = column_.size();
   // Lane 0 holds the frame before the block (frame 0 itself for the first block, so its step is

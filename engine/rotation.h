@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <span>
 #include <thread>
 #include <vector>
@@ -54,13 +55,15 @@ void JointRotations(const Skeleton& skeleton, std::span<const double> frame_row,
 // computes for its own frames (a few rows per thread, never the whole smoothed motion) and
 // keeps for the reader (row()).
 //
-// Keeps references to `skeleton` and `motion` (or `smoothed`), which must outlive it; the
+// Keeps references to `skeleton` and `rows` (or `motion`, or `smoothed`), which must outlive it; the
 // motion must match the skeleton's channel layout (Analyze checks it). One reader: Compute and
 // the accessors are not to be called from several threads at once.
 class RotationBlocks {
  public:
   static constexpr int kFrames = 64;
 
+  RotationBlocks(const Skeleton& skeleton, const MotionRows& rows,
+                 const Parallelism& parallel = {});
   RotationBlocks(const Skeleton& skeleton, const Motion& motion, const Parallelism& parallel = {});
   RotationBlocks(const Skeleton& skeleton, const SmoothedMotion& smoothed,
                  const Parallelism& parallel = {});
@@ -103,19 +106,21 @@ class RotationBlocks {
     std::vector<double> quat;  // per joint: w, x, y, z (lane 0: the frame before the block)
     std::vector<double> step;  // per joint: x, y, z, angle
     std::vector<Vec3> amount;  // per joint
-    // When smoothing: the smoothed rows of frames [rows_first, first + count).
+    // The (smoothed) rows of frames [rows_first, first + count): at row_data, which is `rows`
+    // or the input's own memory.
     int rows_first = 0;
+    const double* row_data = nullptr;
     std::vector<double> rows;
   };
-  RotationBlocks(const Skeleton& skeleton, const Motion& motion, const SmoothedMotion* smoothed,
+  RotationBlocks(const Skeleton& skeleton, const MotionRows& rows, const SmoothedMotion* smoothed,
                  const Parallelism& parallel);
   std::size_t Offset(int joint, int component) const {
     return (static_cast<std::size_t>(joint) * 4 + component) * stride_;
   }
   const double* RowOf(const Block& b, int frame) const {
-    if (!smoothed_) return motion_.frame(frame).data();
-    return b.rows.data() + static_cast<std::size_t>(frame - b.rows_first) * channels_;
+    return b.row_data + static_cast<std::size_t>(frame - b.rows_first) * channels_;
   }
+  void Init(const Skeleton& skeleton, const Parallelism& parallel);
   void Allocate(Block& b) const;
   // Reads only the layout and the motion, and moves `cursor` (when smoothing).
   void ComputeInto(int block, Block& out, SmoothedMotion::Cursor& cursor) const;
@@ -124,8 +129,9 @@ class RotationBlocks {
   bool TakeNext(std::unique_lock<std::mutex>& lock, SmoothedMotion::Cursor& cursor);
   void Help(SmoothedMotion::Cursor& cursor);  // a helper thread's loop
 
-  const Motion& motion_;
-  const SmoothedMotion* smoothed_ = nullptr;  // null: the rows are motion_'s own
+  std::optional<InMemoryRows> own_rows_;  // for the Motion constructor
+  const MotionRows& rows_;
+  const SmoothedMotion* smoothed_ = nullptr;  // null: the rows are rows_' own
   int frames_ = 0;
   int channels_ = 0;
   std::size_t stride_ = 0;          // frames per block padded to the lane multiple, + one more

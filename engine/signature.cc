@@ -41,14 +41,23 @@ std::vector<std::string> Signature::MajorJointNames() const {
 
 Result<Signature> Analyze(const Clip& clip, const AnalysisOptions& options,
                           const Parallelism& parallel) {
+  const Motion& m = clip.motion;
+  if (m.values.size() != static_cast<std::size_t>(std::max(m.frames, 0)) * std::max(m.channels, 0)) {
+    return InvalidArgument("the clip's motion does not match its skeleton's channel layout");
+  }
+  return Analyze(clip, InMemoryRows(m), options, parallel);
+}
+
+Result<Signature> Analyze(const Clip& clip, const MotionRows& rows, const AnalysisOptions& options,
+                          const Parallelism& parallel) {
   const Skeleton& sk = clip.skeleton;
   const Motion& m = clip.motion;
   if (sk.joints.empty()) return InvalidArgument("the clip has no joints");
-  if (m.channels != sk.channel_count || m.frames < 1 ||
-      m.values.size() != static_cast<std::size_t>(m.frames) * m.channels) {
+  if (m.channels != sk.channel_count || m.frames < 1 || rows.frames() != m.frames ||
+      rows.channels() != m.channels) {
     return InvalidArgument("the clip's motion does not match its skeleton's channel layout");
   }
-  MOTIONDB_RETURN_IF_ERROR(ValidateClipNumbers(clip));
+  MOTIONDB_RETURN_IF_ERROR(ValidateClipNumbers(clip, rows));
 
   Signature s;
   s.mode = options.energy.mode;
@@ -60,7 +69,7 @@ Result<Signature> Analyze(const Clip& clip, const AnalysisOptions& options,
   s.joint_names.reserve(sk.joints.size());
   for (const Joint& j : sk.joints) s.joint_names.push_back(j.name);
   s.mapping = MapSkeleton(sk);
-  s.joints = ComputeJointEnergies(clip, options.energy, parallel);
+  s.joints = ComputeJointEnergies(clip, rows, options.energy, parallel);
 
   std::vector<double> energies;
   energies.reserve(s.joints.size());
@@ -75,7 +84,10 @@ Result<Signature> Analyze(const Clip& clip, const AnalysisOptions& options,
       s.missing_slots.push_back(slot);
     }
   }
-  s.features = FlattenFeatures(ComputeMotionFeatures(clip, options.energy, s.mapping, parallel));
+  s.features =
+      FlattenFeatures(ComputeMotionFeatures(clip, rows, options.energy, s.mapping, parallel));
+  // Rows that could not be read gave zeros: the signature is not the clip's.
+  MOTIONDB_RETURN_IF_ERROR(rows.status());
   // The rule for numbers (numeric_limits.h) keeps every value finite; this is the backstop that
   // keeps a mistake in that reasoning out of storage and out of every answer.
   for (std::size_t j = 0; j < s.joints.size(); ++j) {

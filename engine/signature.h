@@ -80,5 +80,10 @@ const std::vector<std::string>& FeatureSlots();
 // signature, bit for bit, for any thread count.
 Result<Signature> Analyze(const Clip& clip, const AnalysisOptions& options = {},
                           const Parallelism& parallel = {});
+// The same, of `rows`: clip gives the skeleton, frame count and rate (clip.motion's values
+// may be empty: a clip too large to hold, whose parse wrote its rows to a MotionSpill); a
+// failed read of the rows is its error.
+Result<Signature> Analyze(const Clip& clip, const MotionRows& rows,
+                          const AnalysisOptions& options = {}, const Parallelism& parallel = {});
 
 }  // namespace motiondb

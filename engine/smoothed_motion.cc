@@ -7,13 +7,32 @@
 #include "engine/rotation.h"
 
 namespace motiondb {
+namespace {
+
+// Input rows are read this many at a time when a cursor moves far or PositionValue scans.
+constexpr int kReadRows = 256;
+
+}  // namespace
+
+SmoothedMotion::SmoothedMotion(const Skeleton& skeleton, const MotionRows& rows,
+                               double half_window_seconds)
+    : rows_(&rows) {
+  Init(skeleton, half_window_seconds);
+}
 
 SmoothedMotion::SmoothedMotion(const Skeleton& skeleton, const Motion& motion,
                                double half_window_seconds)
-    : motion_(motion), rotation_(static_cast<std::size_t>(motion.channels), 0) {
-  const int h =
-      motion.frame_time > 0 ? static_cast<int>(half_window_seconds / motion.frame_time + 1e-3) : 0;
-  h_ = h >= 1 && motion.frames >= 3 ? h : 0;
+    : own_rows_(std::in_place, motion), rows_(&*own_rows_) {
+  Init(skeleton, half_window_seconds);
+}
+
+void SmoothedMotion::Init(const Skeleton& skeleton, double half_window_seconds) {
+  const MotionRows& rows = *rows_;
+  rotation_.assign(static_cast<std::size_t>(rows.channels()), 0);
+  const int h = rows.frame_time() > 0
+                    ? static_cast<int>(half_window_seconds / rows.frame_time() + 1e-3)
+                    : 0;
+  h_ = h >= 1 && rows.frames() >= 3 ? h : 0;
   for (const Joint& j : skeleton.joints) {
     for (std::size_t k = 0; k < j.channels.size(); ++k) {
       rotation_[j.first_channel + k] = IsRotation(j.channels[k]);
@@ -26,14 +45,14 @@ SmoothedMotion::Cursor SmoothedMotion::Start(int max_count) const {
   c.turns.assign(rotation_.size(), 0.0);
   if (smooths() && max_count > 0) {
     c.unwrapped.resize(static_cast<std::size_t>(max_count + 2 * h_) * rotation_.size());
+    c.input.resize(c.unwrapped.size());
   }
   return c;
 }
 
 // Exact: whole multiples of 360 far below 2^53.
-void SmoothedMotion::AddTurns(int f, double sign, double* turns) const {
-  const double* row = motion_.frame(f).data();
-  const double* before = motion_.frame(f - 1).data();
+void SmoothedMotion::AddTurns(const double* row, const double* before, double sign,
+                              double* turns) const {
   // Most rows wrap nowhere: a check that runs in vector lanes first.
   bool wraps = false;
   for (std::size_t k = 0; k < rotation_.size(); ++k) {
@@ -50,18 +69,37 @@ void SmoothedMotion::AddTurns(int f, double sign, double* turns) const {
 }
 
 void SmoothedMotion::MoveTo(Cursor& cursor, int frame) const {
-  while (cursor.frame < frame) AddTurns(++cursor.frame, 1.0, cursor.turns.data());
-  while (cursor.frame > frame) AddTurns(cursor.frame--, -1.0, cursor.turns.data());
+  const std::size_t channels = rotation_.size();
+  // The steps between the two frames, kReadRows rows (and the one before them) at a time.
+  while (cursor.frame != frame) {
+    const bool up = cursor.frame < frame;
+    const int lo = up ? cursor.frame : std::max(frame, cursor.frame - kReadRows);
+    const int hi = up ? std::min(frame, cursor.frame + kReadRows) : cursor.frame;
+    const double* rows = rows_->Read(lo, hi - lo + 1, cursor.input);
+    if (up) {
+      for (int f = lo + 1; f <= hi; ++f) {
+        AddTurns(rows + (f - lo) * channels, rows + (f - 1 - lo) * channels, 1.0,
+                 cursor.turns.data());
+      }
+    } else {
+      for (int f = hi; f > lo; --f) {
+        AddTurns(rows + (f - lo) * channels, rows + (f - 1 - lo) * channels, -1.0,
+                 cursor.turns.data());
+      }
+    }
+    cursor.frame = up ? hi : lo;
+  }
 }
 
 void SmoothedMotion::Rows(int first, int count, Cursor& cursor, double* out) const {
   if (count <= 0) return;
   const std::size_t channels = rotation_.size();
   if (!smooths()) {
-    std::copy_n(motion_.frame(first).data(), static_cast<std::size_t>(count) * channels, out);
+    const double* rows = rows_->Read(first, count, cursor.input);
+    if (rows != out) std::copy_n(rows, static_cast<std::size_t>(count) * channels, out);
     return;
   }
-  const int frames = motion_.frames;
+  const int frames = rows_->frames();
   const int lo = std::max(0, first - h_);
   const int hi = std::min(first + count - 1 + h_, frames - 1);
   const std::size_t needed = static_cast<std::size_t>(hi - lo + 1) * channels;
@@ -69,10 +107,14 @@ void SmoothedMotion::Rows(int first, int count, Cursor& cursor, double* out) con
   // A rotation channel is unwrapped (averaging across a +-180 jump would be garbage) as its
   // value plus its turns up to that frame.
   MoveTo(cursor, lo);
+  const double* input = rows_->Read(lo, hi - lo + 1, cursor.input);
   double* turns = cursor.turns.data();
   for (int f = lo; f <= hi; ++f) {
-    if (f > lo) AddTurns(++cursor.frame, 1.0, turns);
-    const double* row = motion_.frame(f).data();
+    const double* row = input + static_cast<std::size_t>(f - lo) * channels;
+    if (f > lo) {
+      AddTurns(row, row - channels, 1.0, turns);
+      ++cursor.frame;
+    }
     double* dst = cursor.unwrapped.data() + static_cast<std::size_t>(f - lo) * channels;
     for (std::size_t k = 0; k < channels; ++k) dst[k] = row[k] + turns[k];
   }
@@ -91,13 +133,26 @@ void SmoothedMotion::Rows(int first, int count, Cursor& cursor, double* out) con
   }
 }
 
-double SmoothedMotion::PositionValue(int frame, int channel) const {
-  if (!smooths()) return motion_.at(frame, channel);
-  const int r = std::min({h_, frame, motion_.frames - 1 - frame});
+double SmoothedMotion::PositionValue(int frame, int channel, Cursor& cursor) const {
+  const int frames = rows_->frames();
+  const int r = smooths() ? std::min({h_, frame, frames - 1 - frame}) : 0;
+  const int lo = frame - r, hi = frame + r;
+  if (cursor.block == nullptr || lo < cursor.block_first ||
+      hi >= cursor.block_first + cursor.block_count) {
+    // A window from lo on, so that a scan up the frames reads each row once.
+    cursor.block_first = lo;
+    cursor.block_count = std::min(frames - lo, std::max(hi - lo + 1, kReadRows));
+    cursor.block = rows_->Read(cursor.block_first, cursor.block_count, cursor.block_rows);
+  }
+  const std::size_t channels = rotation_.size();
+  auto at = [&](int f) {
+    return cursor.block[static_cast<std::size_t>(f - cursor.block_first) * channels + channel];
+  };
+  if (!smooths()) return at(frame);
   // As Rows: each value plus its turns, which are +0.0 for a channel that is no rotation (and
   // turn a -0.0 into +0.0).
-  double sum = motion_.at(frame - r, channel) + 0.0;
-  for (int i = frame - r + 1; i <= frame + r; ++i) sum += motion_.at(i, channel) + 0.0;
+  double sum = at(lo) + 0.0;
+  for (int i = lo + 1; i <= hi; ++i) sum += at(i) + 0.0;
   const double n = 2 * r + 1;
   return sum / n;
 }

@@ -10,20 +10,25 @@
 // rows for the whole clip.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "engine/clip.h"
+#include "engine/motion_rows.h"
 
 namespace motiondb {
 
 class SmoothedMotion {
  public:
   // h = floor(half_window_seconds / frame_time + 0.001); no smoothing when h < 1 or the clip
-  // has fewer than 3 frames. Keeps a reference to `motion`, which must outlive it and match the
-  // skeleton's channel layout.
+  // has fewer than 3 frames. Keeps a reference to `rows` (or `motion`), which must outlive it
+  // and match the skeleton's channel layout.
+  SmoothedMotion(const Skeleton& skeleton, const MotionRows& rows, double half_window_seconds);
   SmoothedMotion(const Skeleton& skeleton, const Motion& motion, double half_window_seconds);
+  SmoothedMotion(const SmoothedMotion&) = delete;
+  SmoothedMotion& operator=(const SmoothedMotion&) = delete;
 
-  const Motion& input() const { return motion_; }
+  const MotionRows& input() const { return *rows_; }
   // False when the smoothed rows are the input's own (h < 1 or fewer than 3 frames): a reader
   // may then read the input directly.
   bool smooths() const { return h_ >= 1; }
@@ -37,6 +42,11 @@ class SmoothedMotion {
     int frame = 0;
     std::vector<double> turns;
     std::vector<double> unwrapped;  // scratch of Rows: the unwrapped input rows it reads
+    std::vector<double> input;      // scratch of the input rows read (MotionRows::Read)
+    // PositionValue's window of input rows [block_first, block_first + block_count).
+    const double* block = nullptr;
+    int block_first = 0, block_count = 0;
+    std::vector<double> block_rows;
   };
   // A cursor at frame 0 whose scratch already fits Rows of up to max_count frames (so Rows on
   // another thread does not allocate).
@@ -48,15 +58,18 @@ class SmoothedMotion {
   void Rows(int first, int count, Cursor& cursor, double* out) const;
 
   // The smoothed value of a channel that is not a rotation (nothing to unwrap) in one frame:
-  // the bits Rows gives, without a cursor.
-  double PositionValue(int frame, int channel) const;
+  // the bits Rows gives. Reads the input a window of rows at a time into the cursor (a scan
+  // along the frames reads each row once), without moving its turns.
+  double PositionValue(int frame, int channel, Cursor& cursor) const;
 
  private:
+  void Init(const Skeleton& skeleton, double half_window_seconds);
   void MoveTo(Cursor& cursor, int frame) const;
-  // Adds sign x the turns of step f (frame f - 1 to f) to turns.
-  void AddTurns(int f, double sign, double* turns) const;
+  // Adds sign x the turns of the step from row `before` to row `row` to turns.
+  void AddTurns(const double* row, const double* before, double sign, double* turns) const;
 
-  const Motion& motion_;
+  std::optional<InMemoryRows> own_rows_;  // for the Motion constructor
+  const MotionRows* rows_ = nullptr;
   std::vector<char> rotation_;  // per channel
   int h_ = 0;
 };

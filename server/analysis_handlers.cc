@@ -9,21 +9,39 @@ grpc::Status MotionDbService::Analyze(Ctx* ctx, grpc::ServerReader<v1::AnalyzeRe
                                       v1::AnalyzeResponse* response) {
   return Call("Analyze", ctx, [&]() -> grpc::Status {
     v1::AnalyzeHeader header;
-    std::string bytes;
+    ReceivedClip bytes;
     UploadMemory::Hold hold(upload_memory_);  // given back when the call ends
     grpc::Status read =
-        ReadClipStream(ctx, reader, watchdog_, limits_.max_clip_bytes, hold, &header, &bytes);
+        ReadClipStream(ctx, reader, watchdog_, repo_, limits_, hold, &header, &bytes);
     if (!read.ok()) return read;
     auto options = FromProto(header.settings());
     if (!options.ok()) return ToGrpcStatus(options.status());
-    auto clip = ReadBvh(bytes, ReaderLimits(&hold), clip_parallel_);
-    if (!clip.ok()) return ToGrpcStatus(clip.status());
-    auto signature = motiondb::Analyze(*clip, *options, clip_parallel_);
+    Clip clip;
+    std::unique_ptr<MotionSpill> spill;  // a spooled clip's rows (ParseUpload)
+    if (grpc::Status parsed =
+            ParseUpload(bytes.bytes, bytes.mapped(), bytes.spool ? bytes.spool->dir() : "", hold,
+                        clip_parallel_, &clip, &spill);
+        !parsed.ok()) {
+      return parsed;
+    }
+    bytes = {};  // the text is no longer needed
+    const InMemoryRows held(clip.motion);
+    const MotionRows& rows = spill ? static_cast<const MotionRows&>(*spill) : held;
+    auto signature = motiondb::Analyze(clip, rows, *options, clip_parallel_);
     if (!signature.ok()) return ToGrpcStatus(signature.status());
     ToProto(*signature, response->mutable_signature());
-    response->mutable_signature()->set_character_height(CharacterHeight(*clip));
-    response->set_joints(static_cast<int>(clip->skeleton.joints.size()));
-    response->set_channels(clip->skeleton.channel_count);
+    // The character's height is measured on frame 0's pose.
+    Clip first;
+    first.skeleton = clip.skeleton;
+    first.motion.frames = 1;
+    first.motion.channels = clip.motion.channels;
+    first.motion.frame_time = clip.motion.frame_time;
+    std::vector<double> scratch;
+    const double* row0 = rows.Read(0, 1, scratch);
+    first.motion.values.assign(row0, row0 + clip.motion.channels);
+    response->mutable_signature()->set_character_height(CharacterHeight(first));
+    response->set_joints(static_cast<int>(clip.skeleton.joints.size()));
+    response->set_channels(clip.skeleton.channel_count);
     return grpc::Status::OK;
   });
 }

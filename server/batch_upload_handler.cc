@@ -17,7 +17,8 @@ namespace {
 // One clip of the group being read: its header and, until it is stored, its own error.
 struct Slot {
   v1::UploadHeader header;
-  grpc::Status error;  // OK while the clip is still good
+  grpc::Status error;     // OK while the clip is still good
+  std::string spill_dir;  // a spooled clip's: where its parse writes its rows
 };
 
 void SetError(const grpc::Status& s, v1::UploadClipsResponse* out) {
@@ -56,7 +57,8 @@ grpc::Status MotionDbService::UploadClips(
       slot.header = std::move(*msg.mutable_header());
       more = false;
       ClipBytes bytes;
-      slot.error = DeclareClipSize(slot.header.size_bytes(), limits_.max_clip_bytes, hold, bytes);
+      slot.error = DeclareClipSize(slot.header.size_bytes(), limits_.max_clip_bytes,
+                                   limits_.spool_min_bytes, hold, bytes);
       // The idle clock runs only while the server waits in Read (stream_watchdog.h).
       for (watch.Touch(); stream->Read(&msg); watch.Touch()) {
         if (msg.has_header()) {
@@ -73,23 +75,36 @@ grpc::Status MotionDbService::UploadClips(
             !admitted.ok()) {
           // This clip only is refused: the others of the group, and later ones, go on.
           slot.error = std::move(admitted);
-          group_bytes -= static_cast<std::int64_t>(bytes.size());
           bytes.Clear();
           hold.Release();
           continue;
         }
-        group_bytes += static_cast<std::int64_t>(chunk_bytes);
-        bytes.Add(*msg.mutable_chunk());  // a small clip is one chunk: never copied
+        // A small clip is one chunk: never copied.
+        if (grpc::Status kept = KeepChunk(bytes, *msg.mutable_chunk(), repo_, limits_, hold);
+            !kept.ok()) {
+          slot.error = std::move(kept);
+          bytes.Clear();
+          hold.Release();
+        }
       }
       // Read() also ends on cancellation: the group is a prefix, never stored.
       if (more ? CallCut(ctx) : StreamEndedCut(ctx, bytes)) {
         return StreamCut(ctx, watch, watchdog_);
       }
       if (slot.error.ok()) slot.error = CheckClipBytes(bytes);
+      ReceivedClip received;
+      const auto clip_bytes = static_cast<std::int64_t>(bytes.size());
+      if (slot.error.ok()) slot.error = TakeReceived(bytes, &received);
       if (slot.error.ok()) {
-        clip.source = bytes.Take();
+        clip.source = std::move(received.bytes);
+        // Spooled or not: a large clip ends its group (its motion is parsed in memory).
+        group_bytes += clip_bytes;
+        if (received.spool) {
+          slot.spill_dir = received.spool->dir();
+          clip.spooled_source = received.mapped();
+          clip.staged_source = std::move(received.spool);
+        }
       } else {
-        group_bytes -= static_cast<std::int64_t>(bytes.size());
         bytes.Clear();
         hold.Release();
       }
@@ -100,17 +115,22 @@ grpc::Status MotionDbService::UploadClips(
         if (!slots[i].error.ok()) return;
         try {
           // One thread a clip: the group's clips already fill upload_threads.
-          slots[i].error = PrepareUpload(slots[i].header, clips[i], holds[i], Parallelism{});
+          slots[i].error = PrepareUpload(slots[i].header, clips[i], holds[i], Parallelism{},
+                                         slots[i].spill_dir);
           if (!slots[i].error.ok()) return;
           // Names are unique (clip_handle.h): against the library here, within the group below.
-          clips[i].id = ContentId(clips[i].source);  // hashed once: PutClips uses it too
+          // Hashed once: PutClips uses it too.
+          clips[i].id = clips[i].spooled_source != nullptr
+                            ? ContentIdOfSpool(*clips[i].spooled_source)
+                            : ContentId(clips[i].source);
           if (Status taken = CheckNameFree(repo_, clips[i].name, clips[i].id); !taken.ok()) {
             slots[i].error = ToGrpcStatus(taken, "name");
             return;
           }
           // A large source is written here, beside the group's others, rather than one after
           // another inside the group's transaction (Repository::StageSource).
-          if (clips[i].source.size() >= kStagedSourceMinBytes) {
+          if (clips[i].spooled_source == nullptr &&
+              clips[i].source.size() >= kStagedSourceMinBytes) {
             clips[i].staged_source = repo_.StageSource(clips[i].id, clips[i].source);
           }
         } catch (const std::exception& e) {

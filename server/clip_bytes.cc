@@ -4,18 +4,43 @@
 
 namespace motiondb::server {
 
-void ClipBytes::Add(std::string& chunk) {
-  if (chunk.empty()) return;
+Status ClipBytes::Add(std::string& chunk) {
+  if (chunk.empty()) return Status::Ok();
+  if (spool_) {
+    MOTIONDB_RETURN_IF_ERROR(spool_->Append(chunk));
+    size_ += chunk.size();
+    std::string().swap(chunk);
+    return Status::Ok();
+  }
   const bool whole = size_ == 0 && chunk.size() == declared_;
   if (declared_ > 0 && !whole) {
     if (declared_buffer_.capacity() < declared_) declared_buffer_.reserve(declared_);
     declared_buffer_.append(chunk);
     size_ += chunk.size();
     chunk.clear();
-    return;
+    return Status::Ok();
   }
   size_ += chunk.size();
   chunks_.emplace_back().swap(chunk);
+  return Status::Ok();
+}
+
+Status ClipBytes::SpoolInto(std::unique_ptr<SourceSpool> spool) {
+  const std::size_t declared = declared_;
+  std::string so_far = Take();
+  declared_ = declared;
+  MOTIONDB_RETURN_IF_ERROR(spool->Append(so_far));
+  size_ = so_far.size();
+  spool_ = std::move(spool);
+  return Status::Ok();
+}
+
+Result<std::unique_ptr<SourceSpool>> ClipBytes::TakeSpool() {
+  std::unique_ptr<SourceSpool> spool = std::move(spool_);
+  Clear();
+  if (!spool) return Internal("the upload has no spool");
+  MOTIONDB_RETURN_IF_ERROR(spool->Finish());
+  return spool;
 }
 
 std::string ClipBytes::Take() {
@@ -45,6 +70,7 @@ std::string ClipBytes::Take() {
 }
 
 void ClipBytes::Clear() {
+  spool_.reset();  // removes its file
   std::vector<std::string>().swap(chunks_);
   std::string().swap(declared_buffer_);
   declared_ = 0;

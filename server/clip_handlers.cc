@@ -19,9 +19,18 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
     NewClip clip;
     UploadMemory::Hold hold(upload_memory_);  // given back when the call ends
     ContentHasher id;  // hashed as the chunks arrive, once: PutClip uses it too
-    grpc::Status read = ReadClipStream(ctx, reader, watchdog_, limits_.max_clip_bytes, hold,
-                                       &header, &clip.source, &id);
+    ReceivedClip received;
+    grpc::Status read =
+        ReadClipStream(ctx, reader, watchdog_, repo_, limits_, hold, &header, &received, &id);
     if (!read.ok()) return read;
+    clip.source = std::move(received.bytes);
+    std::string spill_dir;
+    if (received.spool) {
+      // Spooled (KeepChunk): its file is the staged source (on SQLite the put renames it).
+      spill_dir = received.spool->dir();
+      clip.spooled_source = received.mapped();
+      clip.staged_source = std::move(received.spool);
+    }
     clip.id = id.Finish();
     if (clip.id.empty()) return GrpcError(grpc::StatusCode::INTERNAL, "SHA-256 failed");
     // A large source is written to storage (and synced) while the clip is parsed and
@@ -29,12 +38,12 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
     // found bad stops it.
     std::future<std::unique_ptr<StagedSource>> staging;
     std::atomic<bool> bad_clip{false};
-    if (clip.source.size() >= kStagedSourceMinBytes) {
+    if (clip.spooled_source == nullptr && clip.source.size() >= kStagedSourceMinBytes) {
       staging = std::async(std::launch::async, [this, &clip, &bad_clip] {
         return repo_.StageSource(clip.id, clip.source, [&bad_clip] { return bad_clip.load(); });
       });
     }
-    grpc::Status prepared = PrepareUpload(header, clip, hold, clip_parallel_);
+    grpc::Status prepared = PrepareUpload(header, clip, hold, clip_parallel_, spill_dir);
     bad_clip = !prepared.ok();
     if (staging.valid()) clip.staged_source = staging.get();
     if (!prepared.ok()) return prepared;
@@ -62,26 +71,47 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
   });
 }
 
+grpc::Status MotionDbService::ParseUpload(std::string_view text, const MappedFile* spooled,
+                                          const std::string& spill_dir, UploadMemory::Hold& hold,
+                                          const Parallelism& parallel, Clip* clip,
+                                          std::unique_ptr<MotionSpill>* spill) const {
+  if (spooled != nullptr) {
+    auto made = MotionSpill::Create(spill_dir);
+    if (!made.ok()) return ToGrpcStatus(made.status(), "spooling the upload");
+    *spill = std::move(made).value();
+  }
+  auto parsed = spooled != nullptr ? ReadBvh(*spooled, ReaderLimits(&hold), parallel, spill->get())
+                                   : ReadBvh(text, ReaderLimits(&hold), parallel);
+  if (!parsed.ok()) return ToGrpcStatus(parsed.status());
+  *clip = std::move(parsed).value();
+  return grpc::Status::OK;
+}
+
 grpc::Status MotionDbService::PrepareUpload(const v1::UploadHeader& header, NewClip& clip,
-                                            UploadMemory::Hold& hold,
-                                            const Parallelism& parallel) const {
+                                            UploadMemory::Hold& hold, const Parallelism& parallel,
+                                            const std::string& spill_dir) const {
   if (auto bad = ValidateClipName("name", header.name()); !bad.ok()) return bad;
   if (auto bad = ValidateTagValues(header.tags()); !bad.ok()) return bad;
   auto options = FromProto(header.settings());
   if (!options.ok()) return ToGrpcStatus(options.status());
-  auto parsed = ReadBvh(clip.source, ReaderLimits(&hold), parallel);
-  if (!parsed.ok()) return ToGrpcStatus(parsed.status());
-  clip.clip = std::move(parsed).value();
+  std::unique_ptr<MotionSpill> spill;
+  if (grpc::Status parsed = ParseUpload(clip.source, clip.spooled_source, spill_dir, hold,
+                                        parallel, &clip.clip, &spill);
+      !parsed.ok()) {
+    return parsed;
+  }
+  const InMemoryRows held(clip.clip.motion);
+  const MotionRows& rows = spill ? static_cast<const MotionRows&>(*spill) : held;
   // The stored signature always uses the default settings (the one similarity search
   // compares by default); other settings are stored beside it.
-  auto signature = motiondb::Analyze(clip.clip, AnalysisOptions{}, parallel);
+  auto signature = motiondb::Analyze(clip.clip, rows, AnalysisOptions{}, parallel);
   if (!signature.ok()) return ToGrpcStatus(signature.status());
   clip.signature = std::move(signature).value();
   clip.name = header.name();
   for (const auto& [k, v] : header.tags()) clip.tags[k] = v;
   if (!IsDefault(*options)) {
     // Stored in the same transaction as the clip, so the upload stays all or nothing.
-    auto extra = motiondb::Analyze(clip.clip, *options, parallel);
+    auto extra = motiondb::Analyze(clip.clip, rows, *options, parallel);
     if (!extra.ok()) return ToGrpcStatus(extra.status());
     clip.extra_signatures.push_back(std::move(extra).value());
   }

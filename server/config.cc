@@ -93,6 +93,11 @@ Status Apply(ServerConfig& c, const std::string& key, const std::string& v) {
     return set_int(c.upload_idle_timeout_seconds, 0, 86400);
   } else if (key == "max_upload_memory_bytes") {
     return set_int(c.max_upload_memory_bytes, 0, std::int64_t{1} << 50);
+  } else if (key == "upload_spool_min_bytes") {
+    return set_int(c.upload_spool_min_bytes, 0, std::int64_t{1} << 50);
+  } else if (key == "upload_spool_dir") {
+    if (v.empty()) return InvalidArgument("expected a folder");
+    c.upload_spool_dir = v;
   } else if (key == "max_batch_clips") {
     return set_int(c.max_batch_clips, 1, 4096);
   } else if (key == "max_batch_bytes") {
@@ -165,6 +170,8 @@ const std::vector<std::string>& ConfigKeys() {
                                                 "max_values",
                                                 "upload_idle_timeout_seconds",
                                                 "max_upload_memory_bytes",
+                                                "upload_spool_min_bytes",
+                                                "upload_spool_dir",
                                                 "max_batch_clips",
                                                 "max_batch_bytes",
                                                 "upload_threads",

@@ -41,6 +41,11 @@ struct ServerConfig {
   // (server/upload_memory.h); past it an upload is refused with RESOURCE_EXHAUSTED. At least
   // max_clip_bytes + 24 x max_values (one upload at the caps), or 0 = no limit.
   std::int64_t max_upload_memory_bytes = 4ll << 30;
+  // An upload that says it is at least this large (or grows to it) is written to a spool file
+  // as its chunks arrive instead of being held in memory (storage/source_spool.h): in the
+  // library's `.sources` folder on SQLite, else in upload_spool_dir. 0 = never.
+  std::int64_t upload_spool_min_bytes = 16ll << 20;
+  std::string upload_spool_dir = "/var/tmp";
   // UploadClips: clips and bytes gathered into one group (parsed in parallel, stored in one
   // transaction; a call holds at most one group in memory), and the threads that parse and
   // analyze them beside the call's own thread (0 = cores - 1, at least 1).

@@ -52,6 +52,8 @@ Result<std::unique_ptr<Daemon>> Daemon::Start(const ServerConfig& config, Log& l
   limits.max_values = config.max_values;
   limits.upload_idle_timeout = std::chrono::seconds(config.upload_idle_timeout_seconds);
   limits.max_upload_memory_bytes = config.max_upload_memory_bytes;
+  limits.spool_min_bytes = config.upload_spool_min_bytes;
+  limits.spool_dir = config.upload_spool_dir;
   search::SearchOptions search;
   search.min_clips = config.ann_min_clips;
   search.ann.keep_answers = config.ann_clip_store;

@@ -43,6 +43,9 @@ struct ServiceLimits {
   std::chrono::milliseconds upload_idle_timeout{30'000};
   // What all uploads in progress may hold together (upload_memory.h); 0 = no limit.
   std::int64_t max_upload_memory_bytes = 4ll << 30;
+  // Uploads this large or larger go to a spool file as they arrive (config.h); 0 = never.
+  std::int64_t spool_min_bytes = 16ll << 20;
+  std::string spool_dir = "/var/tmp";
 };
 
 class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
@@ -97,8 +100,18 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   // UploadClip's steps after the bytes are read: validate the header, parse (its motion charged
   // to `hold`), analyze (stored signature and, for non-default settings, the extra one), both
   // on `parallel`'s threads. Fills clip; thread-safe.
+  // Parses an upload's bytes into *clip (its motion charged to `hold`): `text`, or a spooled
+  // upload's mapping, whose rows go to a MotionSpill in `spill_dir` (*spill) instead of
+  // clip->motion.values, so that nothing of the clip's size is held in memory.
+  grpc::Status ParseUpload(std::string_view text, const MappedFile* spooled,
+                           const std::string& spill_dir, UploadMemory::Hold& hold,
+                           const Parallelism& parallel, Clip* clip,
+                           std::unique_ptr<MotionSpill>* spill) const;
+  // A spooled clip (clip.spooled_source) is parsed from its mapping, and its rows are written
+  // to a MotionSpill in `spill_dir` and analyzed from there: clip.clip then has no values.
   grpc::Status PrepareUpload(const v1::UploadHeader& header, NewClip& clip,
-                             UploadMemory::Hold& hold, const Parallelism& parallel) const;
+                             UploadMemory::Hold& hold, const Parallelism& parallel,
+                             const std::string& spill_dir = {}) const;
 
   Repository& repo_;
   Log& log_;

@@ -74,7 +74,8 @@ grpc::Status AdmitChunk(const ClipBytes& bytes, std::size_t chunk_bytes, std::in
 }
 
 grpc::Status DeclareClipSize(std::int64_t size_bytes, std::int64_t max_bytes,
-                             UploadMemory::Hold& hold, ClipBytes& bytes) {
+                             std::int64_t spool_min_bytes, UploadMemory::Hold& hold,
+                             ClipBytes& bytes) {
   if (size_bytes < 0) {
     return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
                      "size_bytes must be >= 0 (0 = not said), got " + std::to_string(size_bytes));
@@ -82,7 +83,9 @@ grpc::Status DeclareClipSize(std::int64_t size_bytes, std::int64_t max_bytes,
   if (size_bytes == 0) return grpc::Status::OK;
   if (size_bytes > max_bytes) return ClipTooLarge(max_bytes);
   // Checked, not charged: the chunks are charged as they arrive (UploadMemory::Hold::WouldFit).
-  if (Status room = hold.WouldFit(size_bytes); !room.ok()) {
+  // A spooled upload does not hold its bytes.
+  const bool spooled = spool_min_bytes > 0 && size_bytes >= spool_min_bytes;
+  if (Status room = hold.WouldFit(spooled ? 0 : size_bytes); !room.ok()) {
     return GrpcError(grpc::StatusCode::RESOURCE_EXHAUSTED, room.message());
   }
   bytes.Declare(static_cast<std::size_t>(size_bytes));
@@ -100,6 +103,45 @@ grpc::Status CheckClipBytes(const ClipBytes& bytes) {
                          std::to_string(bytes.declared()) + ")");
   }
   return grpc::Status::OK;
+}
+
+grpc::Status KeepChunk(ClipBytes& bytes, std::string& chunk, Repository& repo,
+                       const ServiceLimits& limits, UploadMemory::Hold& hold) {
+  const auto min = static_cast<std::size_t>(std::max<std::int64_t>(limits.spool_min_bytes, 0));
+  if (!bytes.spooled() && min > 0 &&
+      (bytes.declared() >= min || bytes.size() + chunk.size() >= min)) {
+    auto spool = repo.SpoolSource(limits.spool_dir);
+    Status moved = spool.ok() ? bytes.SpoolInto(std::move(spool).value()) : spool.status();
+    if (!moved.ok()) return ToGrpcStatus(moved, "spooling the upload");
+    hold.GiveBack(static_cast<std::int64_t>(bytes.size()));
+  }
+  const std::size_t n = chunk.size();
+  if (Status kept = bytes.Add(chunk); !kept.ok()) return ToGrpcStatus(kept, "spooling the upload");
+  if (bytes.spooled()) hold.GiveBack(static_cast<std::int64_t>(n));
+  return grpc::Status::OK;
+}
+
+grpc::Status TakeReceived(ClipBytes& bytes, ReceivedClip* out) {
+  if (!bytes.spooled()) {
+    out->bytes = bytes.Take();
+    return grpc::Status::OK;
+  }
+  auto spool = bytes.TakeSpool();
+  if (!spool.ok()) return ToGrpcStatus(spool.status(), "spooling the upload");
+  out->spool = std::move(spool).value();
+  return grpc::Status::OK;
+}
+
+std::string ContentIdOfSpool(const MappedFile& file) {
+  constexpr std::size_t kPiece = std::size_t{8} << 20;
+  const std::string_view all = file.bytes();
+  ContentHasher hasher;
+  for (std::size_t at = 0; at < all.size(); at += kPiece) {
+    const std::string_view piece = all.substr(at, kPiece);
+    hasher.Update(piece);
+    file.Release(piece.data(), piece.data() + piece.size());
+  }
+  return hasher.Finish();
 }
 
 grpc::Status StreamCut(grpc::ServerContext* ctx, const StreamWatchdog::Watch& watch,

@@ -78,22 +78,44 @@ grpc::Status AdmitChunk(const ClipBytes& bytes, std::size_t chunk_bytes, std::in
 // charged: the chunks are, as they arrive), else declared to `bytes`. INVALID_ARGUMENT when
 // negative.
 grpc::Status DeclareClipSize(std::int64_t size_bytes, std::int64_t max_bytes,
-                             UploadMemory::Hold& hold, ClipBytes& bytes);
+                             std::int64_t spool_min_bytes, UploadMemory::Hold& hold,
+                             ClipBytes& bytes);
 // At the end of a clip's chunks: INVALID_ARGUMENT when there were none, or when they hold fewer
 // bytes than a declared size.
 grpc::Status CheckClipBytes(const ClipBytes& bytes);
 
-// Reads a header-then-chunks stream (UploadClip, Analyze). The total is capped at max_bytes, and
-// every chunk is charged to `hold` before it is kept (RESOURCE_EXHAUSTED past the daemon's
-// max_upload_memory_bytes, upload_memory.h). A stream idle for the watchdog's timeout is closed
+// Keeps one chunk of an upload (ClipBytes::Add). An upload that says it is, or grows to,
+// limits.spool_min_bytes or more is moved to a spool file first (Repository::SpoolSource), and
+// what it wrote there is given back to `hold`: it is no longer in memory. A full disk is
+// RESOURCE_EXHAUSTED, another I/O error UNAVAILABLE.
+grpc::Status KeepChunk(ClipBytes& bytes, std::string& chunk, Repository& repo,
+                       const ServiceLimits& limits, UploadMemory::Hold& hold);
+
+// An upload's bytes once its stream has ended: in memory, or in a finished spool (mapped).
+struct ReceivedClip {
+  std::string bytes;
+  std::unique_ptr<SourceSpool> spool;
+  std::string_view view() const { return spool ? spool->bytes() : std::string_view(bytes); }
+  const MappedFile* mapped() const { return spool ? &spool->mapped() : nullptr; }
+};
+// The bytes kept so far, taken out of `bytes` (ClipBytes::Take or TakeSpool).
+grpc::Status TakeReceived(ClipBytes& bytes, ReceivedClip* out);
+// ContentId of a spooled source, its pages given back as they are hashed.
+std::string ContentIdOfSpool(const MappedFile& file);
+
+// Reads a header-then-chunks stream (UploadClip, Analyze). The total is capped at
+// limits.max_clip_bytes, and every chunk is charged to `hold` before it is kept
+// (RESOURCE_EXHAUSTED past the daemon's max_upload_memory_bytes, upload_memory.h); a large
+// upload goes to a spool file (KeepChunk). A stream idle for the watchdog's timeout is closed
 // (stream_watchdog.h); a stream cut by the client, its deadline or the watchdog is CANCELLED /
 // DEADLINE_EXCEEDED, never taken for a short or empty one. With a `hasher`, every chunk is
 // hashed as it arrives (ContentId of the clip, while the client sends the next chunk).
 template <typename Request, typename Header>
 grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterface<Request>* reader,
-                            StreamWatchdog& watchdog, std::int64_t max_bytes,
-                            UploadMemory::Hold& hold, Header* header, std::string* bytes,
-                            ContentHasher* hasher = nullptr) {
+                            StreamWatchdog& watchdog, Repository& repo,
+                            const ServiceLimits& limits, UploadMemory::Hold& hold, Header* header,
+                            ReceivedClip* received, ContentHasher* hasher = nullptr) {
+  const std::int64_t max_bytes = limits.max_clip_bytes;
   StreamWatchdog::Watch watch(watchdog, ctx);
   Request msg;
   if (!reader->Read(&msg)) {
@@ -108,7 +130,8 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
   }
   *header = msg.header();
   ClipBytes chunks;
-  if (grpc::Status declared = DeclareClipSize(header->size_bytes(), max_bytes, hold, chunks);
+  if (grpc::Status declared =
+          DeclareClipSize(header->size_bytes(), max_bytes, limits.spool_min_bytes, hold, chunks);
       !declared.ok()) {
     return declared;
   }
@@ -126,14 +149,16 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
       return admitted;
     }
     if (hasher != nullptr) hasher->Update(msg.chunk());
-    chunks.Add(*msg.mutable_chunk());
+    if (grpc::Status kept = KeepChunk(chunks, *msg.mutable_chunk(), repo, limits, hold);
+        !kept.ok()) {
+      return kept;
+    }
   }
   // Read() also ends when the call is cancelled (client gone, deadline, shutdown past its
   // grace, the watchdog): the bytes so far are a prefix, never to be taken for the whole clip.
   if (StreamEndedCut(ctx, chunks)) return StreamCut(ctx, watch, watchdog);
   if (grpc::Status complete = CheckClipBytes(chunks); !complete.ok()) return complete;
-  *bytes = chunks.Take();
-  return grpc::Status::OK;
+  return TakeReceived(chunks, received);
 }
 
 // The authorizer's decision for this call from its "authorization" metadata (allowed when

@@ -1,5 +1,6 @@
 #include "server/upload_memory.h"
 
+#include <algorithm>
 #include <string>
 
 namespace motiondb::server {
@@ -36,6 +37,15 @@ Status UploadMemory::Hold::WouldFit(std::int64_t bytes) const {
 }
 
 Status UploadMemory::Hold::AddValues(long long values) { return Add(kBytesPerValue * values); }
+
+void UploadMemory::Hold::GiveBack(std::int64_t bytes) {
+  std::int64_t mine = held_.load(std::memory_order_relaxed);
+  std::int64_t given = 0;
+  do {
+    given = std::min(mine, std::max<std::int64_t>(bytes, 0));
+  } while (!held_.compare_exchange_weak(mine, mine - given, std::memory_order_relaxed));
+  if (given != 0) memory_.held_.fetch_sub(given, std::memory_order_relaxed);
+}
 
 void UploadMemory::Hold::Release() {
   const std::int64_t mine = held_.exchange(0, std::memory_order_relaxed);

@@ -56,6 +56,9 @@ class UploadMemory {
     Status WouldFit(std::int64_t bytes) const;
     // Add(kBytesPerValue * values): the motion a clip of `values` values will need.
     Status AddValues(long long values);
+    // Gives back `bytes` of what this hold charged (bytes an upload no longer holds in memory:
+    // a chunk written to its spool file), at most all of it.
+    void GiveBack(std::int64_t bytes);
     // Gives back everything this hold charged.
     void Release();
     std::int64_t held() const { return held_.load(std::memory_order_relaxed); }

@@ -23,6 +23,7 @@ add_library(motiondb_storage STATIC
   row_codec.cc
   signature_codec.cc
   source_codec.cc
+  source_spool.cc
   spare_file.cc
   sql_repository.cc
   postgres/pg_connection.cc

@@ -35,8 +35,11 @@ Result<PreparedClip> PrepareClip(const NewClip& in, SourceEncoder& sources,
                            " channels, the skeleton " + std::to_string(skeleton.channel_count));
   }
   // The motion itself is not stored (GetClipData parses the source again), but it must be
-  // whole: the signature was computed from it.
-  if (motion.values.size() != static_cast<std::size_t>(motion.frames) * motion.channels) {
+  // whole: the signature was computed from it. A spooled clip's rows were analyzed from a file
+  // (engine/motion_rows.h), so it has none in memory.
+  const bool spilled = in.spooled_source != nullptr && motion.values.empty();
+  if (!spilled &&
+      motion.values.size() != static_cast<std::size_t>(motion.frames) * motion.channels) {
     return InvalidArgument("motion has " + std::to_string(motion.values.size()) + " values, not " +
                            std::to_string(motion.frames) + " frames x " +
                            std::to_string(motion.channels) + " channels");
@@ -52,10 +55,10 @@ Result<PreparedClip> PrepareClip(const NewClip& in, SourceEncoder& sources,
       p.parent_ids += parent;
     }
   }
-  p.id = in.id.empty() ? ContentId(in.source) : in.id;
+  p.id = in.id.empty() ? ContentId(in.SourceBytes()) : in.id;
   if (p.id.empty()) return Internal("SHA-256 failed");
   if (!IsWellFormedId(p.id)) return InvalidArgument("the clip's id is not 64 lowercase hex digits");
-  if (encode_source(p.id)) p.source = sources.Encode(in.source);
+  if (encode_source(p.id)) p.source = sources.Encode(in.SourceBytes());
   p.hierarchy = EncodeHierarchy(skeleton);
   p.skeleton_id = ContentId(p.hierarchy);
   p.canonical = EncodeNameList(in.signature.mapping.canonical);

@@ -2,7 +2,13 @@
 
 #include <algorithm>
 
+#include "storage/source_spool.h"
+
 namespace motiondb {
+
+Result<std::unique_ptr<SourceSpool>> Repository::SpoolSource(const std::string& spool_dir) {
+  return SourceSpool::Create(spool_dir, /*sync=*/false);
+}
 
 namespace {
 // Spelled here rather than through EnergyModeName so that a persisted key never changes if the

@@ -89,6 +89,8 @@ class StagedSource {
   virtual ~StagedSource() = default;
 };
 
+class SourceSpool;  // source_spool.h
+
 // Everything PutClip stores. `source` is the original file's bytes (the id is their hash and
 // DownloadClip returns them byte for byte); `clip` is what ReadBvh makes of `source` (its
 // hierarchy is stored, deduplicated, in the skeletons table; its motion is not stored:
@@ -98,6 +100,13 @@ struct NewClip {
   std::string name;
   Tags tags;
   std::string source;
+  // The source when it is not in `source` (which is then empty): the mapping of a SourceSpool
+  // (source_spool.h) that lives as long as this NewClip, usually as its staged_source. A put
+  // that reads it gives its pages back as it goes (MappedFile::Release).
+  const MappedFile* spooled_source = nullptr;
+  std::string_view SourceBytes() const {
+    return spooled_source != nullptr ? spooled_source->bytes() : std::string_view(source);
+  }
   // ContentId(source) when the caller has it already (the upload handlers hash the bytes for
   // the name check), so the put does not hash them again; "" = the put computes it. A caller
   // that sets it must have computed it from exactly `source`.
@@ -255,6 +264,11 @@ class Repository {
     (void)abandon;
     return nullptr;
   }
+  // A spool for a source still arriving (source_spool.h), the alternative to StageSource for
+  // one too large to hold in memory: on a SQLite library with source files a temporary file its
+  // put renames into place, elsewhere a temporary file in `spool_dir`, removed after the put.
+  // Thread-safe.
+  virtual Result<std::unique_ptr<SourceSpool>> SpoolSource(const std::string& spool_dir);
 
   // Stores many clips in one transaction (a batch upload), answering each as PutClip would,
   // in order: out[i] is clips[i]'s result. Each clip stays all or nothing: one that fails

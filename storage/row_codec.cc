@@ -31,7 +31,7 @@ ClipInfo InfoOfPrepared(const PreparedClip& p, std::int64_t created_unix_ms) {
   info.channels = in.clip.motion.channels;
   info.skeleton_id = p.skeleton_id;
   info.created_unix_ms = created_unix_ms;
-  info.byte_size = static_cast<std::int64_t>(in.source.size());
+  info.byte_size = static_cast<std::int64_t>(in.SourceBytes().size());
   info.provenance = in.provenance;
   info.reader_version = in.reader_version;
   return info;

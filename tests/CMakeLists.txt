@@ -28,6 +28,7 @@ motiondb_test_suite(engine_tests engine SOURCES
   engine/blend_test.cc
   engine/bvh_corpus_test.cc
   engine/bvh_reader_test.cc
+  engine/motion_rows_test.cc
   engine/bvh_writer_test.cc
   engine/candidate_embedding_test.cc
   engine/compare_sides_test.cc

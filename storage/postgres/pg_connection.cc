@@ -246,7 +246,8 @@ Result<PgResult> PgConnection::Exec(std::string_view sql, const PgParams& params
   return s;
 }
 
-Status PgConnection::CopyRow(const char* copy_sql, const PgParams& row) {
+Status PgConnection::CopyRow(const char* copy_sql, const PgParams& row,
+                             const MappedFile* sent_from) {
   last_sqlstate_.clear();
   for (const PgParams::Param& p : row.params_) {
     if (p.format != 1) return Internal("CopyRow takes binary-format values only");
@@ -259,10 +260,12 @@ Status PgConnection::CopyRow(const char* copy_sql, const PgParams& row) {
       return PgStatus(start.get(), conn_, "PostgreSQL COPY failed to start");
     }
   }
-  const auto put = [this](const char* data, std::size_t n) {
+  const auto put = [this, sent_from](const char* data, std::size_t n) {
     for (std::size_t at = 0; at < n; at += kCopyPieceBytes) {
       const std::size_t piece = std::min(kCopyPieceBytes, n - at);
       if (PQputCopyData(conn_, data + at, static_cast<int>(piece)) != 1) return false;
+      // libpq has copied the piece: a mapped source's pages can go (MappedFile::Release).
+      if (sent_from != nullptr) sent_from->Release(data + at, data + at + piece);
     }
     return true;
   };

@@ -31,6 +31,7 @@
 #include <utility>
 #include <vector>
 
+#include "engine/mapped_file.h"
 #include "engine/status.h"
 
 namespace motiondb {
@@ -146,7 +147,8 @@ class PgConnection {
   // a smallint column takes Int2) and in binary format (no TextArray). The
   // values are sent in pieces of kCopyPieceBytes, so libpq buffers a piece instead of the whole
   // row: an upload's 400 MB source is not copied into a 400 MB Bind message as with Exec.
-  Status CopyRow(const char* copy_sql, const PgParams& row);
+  // Values inside `sent_from` (a spooled source) have their pages given back as they are sent.
+  Status CopyRow(const char* copy_sql, const PgParams& row, const MappedFile* sent_from = nullptr);
   static constexpr std::size_t kCopyPieceBytes = 1 << 20;
   // SQL without parameters, possibly several statements (DDL, BEGIN/COMMIT, SET). Never with
   // user input.

@@ -307,7 +307,7 @@ Result<PutResult> InsertPgPut(PgConnection& db, const PgPreparedPut& p) {
           .status());
   PgParams clip;
   clip.Text(p.id).Bytea(in.name).Text(p.skeleton_id).Int4(motion.frames).Float8(motion.frame_time);
-  clip.Int4(joints).Int4(motion.channels).Int8(static_cast<std::int64_t>(in.source.size()));
+  clip.Int4(joints).Int4(motion.channels).Int8(static_cast<std::int64_t>(in.SourceBytes().size()));
   clip.Int8(p.created_ms).Text(p.sig.settings);
   if (in.provenance) {
     clip.Text(p.parent_ids).Bytea(in.provenance->parameters_json);
@@ -333,7 +333,7 @@ Result<PutResult> InsertPgPut(PgConnection& db, const PgPreparedPut& p) {
             .status());
   }
   const bool raw = p.source.codec == SourceCodec::kRaw;
-  const std::string_view stored = raw ? std::string_view(in.source) : p.source.bytes;
+  const std::string_view stored = raw ? in.SourceBytes() : p.source.bytes;
   PgParams source;
   source.Text(p.id).Bytea(stored).Int2(static_cast<std::int16_t>(p.source.codec));
   // A large source goes in pieces (COPY): as one INSERT parameter libpq would copy all of it
@@ -341,7 +341,8 @@ Result<PutResult> InsertPgPut(PgConnection& db, const PgPreparedPut& p) {
   // trip more, which small clips do not pay.
   if (stored.size() >= kPgCopySourceBytes) {
     MOTIONDB_RETURN_IF_ERROR(
-        db.CopyRow("COPY clip_sources(clip_id, bytes, codec) FROM STDIN (FORMAT binary)", source));
+        db.CopyRow("COPY clip_sources(clip_id, bytes, codec) FROM STDIN (FORMAT binary)", source,
+                   in.spooled_source));
   } else {
     MOTIONDB_RETURN_IF_ERROR(
         db.Exec("INSERT INTO clip_sources(clip_id, bytes, codec) VALUES ($1, $2, $3)", source)

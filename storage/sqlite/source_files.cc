@@ -61,17 +61,7 @@ std::string SourceFiles::PathOf(std::string_view id) const {
 Result<std::string> SourceFiles::Stage(std::string_view id, std::string_view bytes,
                                        const std::function<bool()>& abandon) const {
   if (!IsWellFormedId(id)) return Internal("no source file for id " + std::string(id));
-  const std::string sub = FolderOf(id);
-  const std::filesystem::path up = std::filesystem::path(dir_).parent_path();
-  const std::string parent = up.empty() ? std::string(".") : up.string();
-  for (const auto& [d, in] : {std::pair{dir_, parent}, std::pair{sub, dir_}}) {
-    if (::mkdir(d.c_str(), 0755) == 0) {
-      // A new folder's entry in its parent must reach the disk too.
-      if (sync_) MOTIONDB_RETURN_IF_ERROR(SyncDir(in));
-    } else if (errno != EEXIST) {
-      return IoError("cannot create folder", d, errno);
-    }
-  }
+  MOTIONDB_RETURN_IF_ERROR(MakeFolders(id));
   // A name of its own (mkostemps): stages of the same clip by two calls, or two processes,
   // never meet.
   std::string temp = PathOf(id);
@@ -96,7 +86,23 @@ Result<std::string> SourceFiles::Stage(std::string_view id, std::string_view byt
   return temp;
 }
 
+Status SourceFiles::MakeFolder(const std::string& folder, const std::string& parent) const {
+  if (::mkdir(folder.c_str(), 0755) == 0) {
+    // A new folder's entry in its parent must reach the disk too.
+    return sync_ ? SyncDir(parent) : Status::Ok();
+  }
+  return errno == EEXIST ? Status::Ok() : IoError("cannot create folder", folder, errno);
+}
+
+Status SourceFiles::MakeFolders(std::string_view id) const {
+  const std::filesystem::path up = std::filesystem::path(dir_).parent_path();
+  MOTIONDB_RETURN_IF_ERROR(MakeFolder(dir_, up.empty() ? std::string(".") : up.string()));
+  return id.empty() ? Status::Ok() : MakeFolder(FolderOf(id), dir_);
+}
+
 Status SourceFiles::Adopt(const std::string& staged, std::string_view id) const {
+  // A spool (source_spool.h) is staged at the top of the folder, before its id was known.
+  MOTIONDB_RETURN_IF_ERROR(MakeFolders(id));
   const std::string path = PathOf(id);
   if (::rename(staged.c_str(), path.c_str()) != 0) {
     const int err = errno;
@@ -162,7 +168,14 @@ Result<std::int64_t> SourceFiles::RemoveOrphans(
   try {
     if (!fs::is_directory(dir_)) return removed;
     for (const fs::directory_entry& sub : fs::directory_iterator(dir_)) {
-      if (!sub.is_directory()) continue;
+      if (!sub.is_directory()) {
+        // An upload's spool (source_spool.h) a crash left.
+        const std::string name = sub.path().filename().string();
+        if (name.starts_with("spool-") && name.ends_with(kTempSuffix) && fs::remove(sub.path())) {
+          ++removed;
+        }
+        continue;
+      }
       for (const fs::directory_entry& file : fs::directory_iterator(sub.path())) {
         const std::string name = file.path().filename().string();
         bool keep = false;

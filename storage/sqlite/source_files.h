@@ -40,6 +40,7 @@ class SourceFiles {
   // The folder for the library at `db_path`.
   static std::string DirFor(const std::string& db_path) { return db_path + ".sources"; }
   const std::string& dir() const { return dir_; }
+  bool sync() const { return sync_; }
 
   // Writes `bytes` as clip `id`'s source, replacing a file left by a crash. kResourceExhausted
   // on a full disk, kUnavailable on any other I/O error; nothing is left behind on failure.
@@ -67,8 +68,12 @@ class SourceFiles {
       const std::function<Result<bool>(std::string_view id)>& referenced) const;
 
   std::string PathOf(std::string_view id) const;
+  // Creates the folder (and clip `id`'s folder in it, unless id is empty) if missing, synced
+  // into their parents.
+  Status MakeFolders(std::string_view id = {}) const;
 
  private:
+  Status MakeFolder(const std::string& folder, const std::string& parent) const;
   std::string FolderOf(std::string_view id) const;
 
   std::string dir_;

@@ -17,6 +17,7 @@
 #include "storage/row_codec.h"
 #include "storage/signature_codec.h"
 #include "storage/source_codec.h"
+#include "storage/source_spool.h"
 #include "storage/spare_file.h"
 #include "storage/sql_repository.h"
 #include "storage/sqlite/schema.h"
@@ -146,6 +147,14 @@ class SqliteRepositoryImpl final : public SqlRepository {
     Result<std::string> staged = files_.Stage(id, source, abandon);
     if (!staged.ok()) return nullptr;  // the put writes the file itself, and reports the error
     return std::make_unique<StagedSourceFile>(std::move(staged).value(), source.size());
+  }
+  Result<std::unique_ptr<SourceSpool>> SpoolSource(const std::string& spool_dir) override {
+    // In the sources' folder, so that the put renames it into place.
+    if (write_files_) {
+      MOTIONDB_RETURN_IF_ERROR(files_.MakeFolders());
+      return SourceSpool::Create(files_.dir(), files_.sync());
+    }
+    return SqlRepository::SpoolSource(spool_dir);
   }
   std::vector<Result<PutResult>> PutClips(std::span<const NewClip> clips,
                                           const CancelCheck& cancelled = {}) override;
@@ -593,7 +602,7 @@ Result<PutResult> SqliteRepositoryImpl::InsertPrepared(const PreparedClip& p) {
     st->BindText(1, id).BindText(2, in.name).BindText(3, p.skeleton_id);
     st->BindInt(4, motion.frames).BindDouble(5, motion.frame_time);
     st->BindInt(6, static_cast<std::int64_t>(skeleton.joints.size())).BindInt(7, motion.channels);
-    st->BindInt(8, static_cast<std::int64_t>(in.source.size())).BindInt(9, created_unix_ms);
+    st->BindInt(8, static_cast<std::int64_t>(in.SourceBytes().size())).BindInt(9, created_unix_ms);
     st->BindText(10, p.sig.settings);
     if (in.provenance) {
       st->BindText(11, p.parent_ids).BindText(12, in.provenance->parameters_json);
@@ -618,15 +627,24 @@ Result<PutResult> SqliteRepositoryImpl::InsertPrepared(const PreparedClip& p) {
         CachedStatement st,
         writer_.Cached("INSERT INTO clip_sources(clip_id, bytes, codec) VALUES(?1, ?2, ?3)"));
     const bool raw = p.source.codec == SourceCodec::kRaw;
-    std::string_view bytes = raw ? std::string_view(in.source) : p.source.bytes;
+    std::string_view bytes = raw ? in.SourceBytes() : p.source.bytes;
     SourceCodec codec = p.source.codec;
     if (raw && write_files_ && bytes.size() >= kSourceFileMinBytes) {
       // Its row does not exist (checked above, under the writer's lock): the file is this
       // clip's alone until the COMMIT, and complete on disk before it. A staged file is
       // renamed into place (the staged_source is the caller's, handed over for this put).
       files_written_.push_back(id);
-      auto* staged = dynamic_cast<StagedSourceFile*>(in.staged_source.get());
-      const std::string staged_path = staged ? staged->Take(bytes.size()) : std::string();
+      std::string staged_path;
+      if (auto* staged = dynamic_cast<StagedSourceFile*>(in.staged_source.get())) {
+        staged_path = staged->Take(bytes.size());
+      } else if (auto* spool = dynamic_cast<SourceSpool*>(in.staged_source.get());
+                 spool != nullptr && spool->size() == bytes.size() &&
+                 (spool->synced() || !files_.sync())) {
+        // A spool of this library's (SpoolSource): its file is renamed like a staged one, and
+        // its mapping (which `bytes` may be) stays readable.
+        staged_path = spool->path();
+        spool->Adopted();
+      }
       Status kept = staged_path.empty() ? files_.Write(id, bytes) : files_.Adopt(staged_path, id);
       if (!kept.ok() && !staged_path.empty()) kept = files_.Write(id, bytes);
       MOTIONDB_RETURN_IF_ERROR(kept);

@@ -404,12 +404,13 @@ void ExpectWindowedRowsExact(const Clip& clip, double half_window, const std::st
           << what << ": rows " << first << " + " << count;
     }
   }
+  SmoothedMotion::Cursor position_cursor = smoothed.Start();
   for (const Joint& j : clip.skeleton.joints) {
     for (std::size_t k = 0; k < j.channels.size(); ++k) {
       if (IsRotation(j.channels[k])) continue;
       const int c = j.first_channel + static_cast<int>(k);
       for (int f = 0; f < m.frames; ++f) {
-        ASSERT_TRUE(SameBits(smoothed.PositionValue(f, c), want.at(f, c)))
+        ASSERT_TRUE(SameBits(smoothed.PositionValue(f, c, position_cursor), want.at(f, c)))
             << what << ": frame " << f << " channel " << c;
       }
     }

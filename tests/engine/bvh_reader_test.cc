@@ -4,9 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <new>
 #include <random>
 #include <set>
@@ -93,6 +97,15 @@ void ExpectRejected(const Result<Clip>& r, StatusCode code, const std::string& l
       << "message: " << r.status().message() << "\nexpected to contain: " << message;
 }
 
+Result<MappedFile> MapForTest(const std::filesystem::path& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return NotFound(path.string());
+  Result<MappedFile> mapped =
+      MappedFile::Map(fd, std::filesystem::file_size(path), path.string());
+  ::close(fd);
+  return mapped;
+}
+
 TEST(BvhReaderTest, MalformedCatalogueMatchesExpectedTsvExactly) {
   const auto cases = ReadExpected();
   EXPECT_GE(cases.size(), 45u);
@@ -105,8 +118,11 @@ TEST(BvhReaderTest, MalformedCatalogueMatchesExpectedTsvExactly) {
         c.code == "invalid" ? StatusCode::kInvalidArgument : StatusCode::kResourceExhausted;
     const std::string text = testing::ReadFile(BadDir() / c.file);
     ExpectRejected(ReadBvh(text), code, c.location, c.message);
-    // The file path gives the same verdict.
+    // The file path gives the same verdict, and so does its mapping.
     ExpectRejected(ReadBvhFile(BadDir() / c.file), code, c.location, c.message);
+    const Result<MappedFile> mapped = MapForTest(BadDir() / c.file);
+    ASSERT_TRUE(mapped.ok()) << mapped.status().ToString();
+    ExpectRejected(ReadBvh(*mapped), code, c.location, c.message);
   }
   // Every fixture in the folder is in the table.
   for (const auto& e : std::filesystem::directory_iterator(BadDir())) {
@@ -123,6 +139,68 @@ std::string BaseText() {
          "\tJOINT Chest\n\t{\n\t\tOFFSET 0 5 0\n\t\tCHANNELS 3 Zrotation Xrotation Yrotation\n"
          "\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 0 5 0\n\t\t}\n\t}\n}\nMOTION\nFrames: 2\n"
          "Frame Time: 0.0333333\n0 90 0 0 0 0 1 2 3\n0 91 0 1 0 0 2 3 4\n";
+}
+
+// KiB of the process's memory resident in the mapping that starts at `start` (its Rss line in
+// /proc/self/smaps), -1 if not found.
+long MappingRssKib(const void* start) {
+  std::ifstream in("/proc/self/smaps");
+  char head[32];
+  std::snprintf(head, sizeof head, "%lx-", reinterpret_cast<unsigned long>(start));
+  std::string line;
+  bool inside = false;
+  while (std::getline(in, line)) {
+    if (line.rfind(head, 0) == 0) inside = true;
+    if (inside && line.rfind("Rss:", 0) == 0) return std::stol(line.substr(4));
+  }
+  return -1;
+}
+
+// A large clip read from its mapping: the same clip bit for bit as from memory, serially and in
+// parallel chunks, with the same error for a bad value at its end; and the text's pages are
+// given back as the rows are read, so that little of it is resident afterwards.
+TEST(BvhReaderTest, AMappedFileReadsAsTheSameTextAndGivesItsPagesBack) {
+  std::string text = BaseText();
+  long long frames = 2;
+  std::string rows;
+  while (rows.size() < (std::size_t{48} << 20)) {
+    rows += "0.125 90.5 -3 " + std::to_string(frames % 360) + " 0 0 1 2 3\n";
+    ++frames;
+  }
+  text += rows;
+  text.replace(text.find("Frames: 2"), 9, "Frames: " + std::to_string(frames));
+  const std::filesystem::path path =
+      std::filesystem::temp_directory_path() / ("motiondb-mapped-" + std::to_string(::getpid()));
+  std::ofstream(path, std::ios::binary) << text;
+  for (const Parallelism& parallel :
+       {Parallelism{}, Parallelism{.threads = 2, .min_chunk_bytes = 1 << 20}}) {
+    SCOPED_TRACE(parallel.threads);
+    const Result<Clip> in_memory = ReadBvh(text, {}, parallel);
+    ASSERT_TRUE(in_memory.ok()) << in_memory.status().ToString();
+    const Result<MappedFile> mapped = MapForTest(path);
+    ASSERT_TRUE(mapped.ok()) << mapped.status().ToString();
+    const Result<Clip> from_file = ReadBvh(*mapped, {}, parallel);
+    ASSERT_TRUE(from_file.ok()) << from_file.status().ToString();
+    EXPECT_EQ(from_file->motion.frames, in_memory->motion.frames);
+    EXPECT_TRUE(from_file->motion.values == in_memory->motion.values);
+    const long rss = MappingRssKib(mapped->bytes().data());
+    ASSERT_GE(rss, 0) << "the mapping is not in /proc/self/smaps";
+    EXPECT_LT(rss, static_cast<long>(text.size() / 1024 / 3))
+        << "KiB of the " << text.size() / 1024 << " KiB text still resident after the parse";
+  }
+  // A bad value in the last row: the same location either way.
+  std::string bad = text;
+  bad.replace(bad.rfind(" 1 2 3"), 2, " x");
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bad;
+  const Result<MappedFile> mapped = MapForTest(path);
+  ASSERT_TRUE(mapped.ok());
+  const Result<Clip> from_memory = ReadBvh(bad);
+  ASSERT_FALSE(from_memory.ok());
+  const Result<Clip> from_file =
+      ReadBvh(*mapped, {}, Parallelism{.threads = 2, .min_chunk_bytes = 1 << 20});
+  ASSERT_FALSE(from_file.ok());
+  EXPECT_EQ(from_file.status().ToString(), from_memory.status().ToString());
+  std::filesystem::remove(path);
 }
 
 TEST(BvhReaderTest, CatalogueBaseIsValid) {

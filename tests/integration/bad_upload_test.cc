@@ -88,10 +88,22 @@ std::string Replace(std::string text, const std::string& from, const std::string
   return text;
 }
 
-class BadUpload : public ::testing::Test {
+// Each test runs twice: with uploads held in memory, and with every upload written to a spool
+// file as it arrives (upload_spool_min_bytes 1, source_spool.h), which must refuse the same
+// input with the same code, line and column, and leave no spool file behind.
+class BadUpload : public ::testing::TestWithParam<bool> {
  protected:
+  bool spooled() const { return GetParam(); }
+  fs::path spool_dir() const { return dir_.path() / "spool"; }
+
   void SetUp() override {
-    ASSERT_TRUE(daemon_.Start());
+    if (spooled()) {
+      fs::create_directories(spool_dir());
+      ASSERT_TRUE(daemon_.Start(
+          {"--upload-spool-min-bytes", "1", "--upload-spool-dir", spool_dir().string()}));
+    } else {
+      ASSERT_TRUE(daemon_.Start());
+    }
     rpc_ = std::make_unique<Rpc>(daemon_.address());
     v1::UploadClipResponse good;
     ASSERT_TRUE(rpc_->Upload("base.bvh", BaseText(), &good).ok());
@@ -101,6 +113,12 @@ class BadUpload : public ::testing::Test {
   // After every bad upload: still one clip, health SERVING, and a new good clip is accepted.
   void ExpectServerUnharmed() {
     EXPECT_EQ(rpc_->ClipCount(), 1);
+    if (spooled()) {
+      EXPECT_TRUE(fs::is_empty(spool_dir())) << "a refused upload left its spool file";
+      for (const std::string& name : SourceFileNames(daemon_.db())) {
+        EXPECT_NE(name.rfind("spool-", 0), 0u) << "a refused upload left " << name;
+      }
+    }
     EXPECT_TRUE(daemon_.Serving());
     v1::UploadClipResponse r;
     const grpc::Status s = rpc_->Upload("after.bvh", BvhVariant(BaseText(), 1), &r);
@@ -115,7 +133,7 @@ class BadUpload : public ::testing::Test {
   std::unique_ptr<Rpc> rpc_;
 };
 
-TEST_F(BadUpload, EveryCatalogueFileIsRejectedWithItsLineAndColumn) {
+TEST_P(BadUpload, EveryCatalogueFileIsRejectedWithItsLineAndColumn) {
   const std::vector<Expected> cases = ReadExpected();
   EXPECT_GE(cases.size(), 83u);
   int checked = 0;
@@ -145,7 +163,7 @@ TEST_F(BadUpload, EveryCatalogueFileIsRejectedWithItsLineAndColumn) {
 
 // A large clip (its source staged to a file beside the library while it is parsed) with a bad
 // value in its last row: rejected with the row's line and column, and no file is left.
-TEST_F(BadUpload, ALargeClipWithABadLastRowLeavesNoSourceFile) {
+TEST_P(BadUpload, ALargeClipWithABadLastRowLeavesNoSourceFile) {
   std::string text = LargeClip(BaseText(), 3u << 20, 7);
   const long long line = std::count(text.begin(), text.end(), '\n');
   text.replace(text.rfind("2 3 4\n"), 1, "x");
@@ -158,7 +176,7 @@ TEST_F(BadUpload, ALargeClipWithABadLastRowLeavesNoSourceFile) {
   ExpectServerUnharmed();
 }
 
-TEST_F(BadUpload, GeneratedHostileInputsAreRejectedWithLineAndColumn) {
+TEST_P(BadUpload, GeneratedHostileInputsAreRejectedWithLineAndColumn) {
   const std::string base = BaseText();
   {
     SCOPED_TRACE("10 MB single line of numbers");
@@ -246,6 +264,11 @@ TEST(BadUploadCaps, FlagsCapFramesAndBytes) {
   EXPECT_EQ(rpc.ClipCount(), 0);
   EXPECT_EQ(d.Stop(), 0);
 }
+
+INSTANTIATE_TEST_SUITE_P(HeldOrSpooled, BadUpload, ::testing::Bool(),
+                         [](const ::testing::TestParamInfo<bool>& info) {
+                           return info.param ? "Spooled" : "InMemory";
+                         });
 
 }  // namespace
 }  // namespace motiondb::testing

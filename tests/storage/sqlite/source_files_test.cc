@@ -13,6 +13,7 @@
 
 #include "storage/content_id.h"
 #include "storage/source_codec.h"
+#include "storage/source_spool.h"
 #include "storage/sqlite/sqlite_handle.h"
 #include "storage/sqlite/sqlite_repository.h"
 #include "tests/storage/storage_fixtures.h"
@@ -204,9 +205,12 @@ TEST_F(SourceFilesTest, FilesACrashLeftWithoutAClipAreRemovedAtTheNextOpen) {
   std::ofstream(cut) << "half a write";
   const std::string foreign = fs::path(orphan).parent_path() / "README";
   std::ofstream(foreign) << "not ours";
+  const std::string spool = SourceFiles::DirFor(db_) + "/spool-Ab12Cd.tmp";
+  std::ofstream(spool) << "an upload's first chunks";
   Open();
   EXPECT_FALSE(fs::exists(orphan));
   EXPECT_FALSE(fs::exists(cut));
+  EXPECT_FALSE(fs::exists(spool));
   EXPECT_TRUE(fs::exists(foreign));
   EXPECT_TRUE(FileText(FileOf(put->id)) == in.source);
   EXPECT_TRUE(*repo_->GetClipSource(put->id) == in.source);
@@ -226,6 +230,69 @@ TEST_F(SourceFilesTest, AFileThatDoesNotMatchItsClipIsAServerFaultNamingBoth) {
   Result<Clip> gone = repo_->GetClipData(put->id);
   EXPECT_EQ(gone.status().code(), StatusCode::kInternal) << gone.status().ToString();
   EXPECT_TRUE(repo_->GetClip(put->id).ok());  // the metadata is still there
+}
+
+// An upload's spool (source_spool.h) on a library with source files: a temporary file in the
+// sources' folder, which the put renames into place (never written twice); the put reads it
+// through the mapping.
+TEST_F(SourceFilesTest, ASpooledSourceIsRenamedIntoPlaceByItsPut) {
+  const NewClip full = Large("spooled", 11);
+  Result<std::unique_ptr<SourceSpool>> spool = repo_->SpoolSource(dir_.File("elsewhere"));
+  ASSERT_TRUE(spool.ok()) << spool.status().ToString();
+  const std::string spool_path = (*spool)->path();
+  EXPECT_EQ(fs::path(spool_path).parent_path(), fs::path(SourceFiles::DirFor(db_)));
+  for (std::size_t at = 0; at < full.source.size(); at += 100'000) {
+    ASSERT_TRUE((*spool)->Append(std::string_view(full.source).substr(at, 100'000)).ok());
+  }
+  ASSERT_TRUE((*spool)->Finish().ok());
+  EXPECT_TRUE((*spool)->synced());
+  NewClip in = Large("spooled", 11);
+  in.source.clear();
+  in.spooled_source = &(*spool)->mapped();
+  in.staged_source = std::move(*spool);
+  EXPECT_TRUE(in.SourceBytes() == full.source);
+  Result<PutResult> put = repo_->PutClip(in);
+  ASSERT_TRUE(put.ok()) << put.status().ToString();
+  EXPECT_EQ(put->id, ContentId(full.source));
+  EXPECT_FALSE(fs::exists(spool_path)) << "renamed, not copied";
+  EXPECT_TRUE(FileText(FileOf(put->id)) == full.source);
+  EXPECT_EQ(repo_->GetClip(put->id)->info.byte_size,
+            static_cast<std::int64_t>(full.source.size()));
+  EXPECT_TRUE(*repo_->GetClipSource(put->id) == full.source);
+  in = NewClip();  // the spool object goes, the adopted file stays
+  EXPECT_TRUE(FileText(FileOf(put->id)) == full.source);
+}
+
+TEST_F(SourceFilesTest, ASpoolNotStoredRemovesItsFile) {
+  std::string path;
+  {
+    Result<std::unique_ptr<SourceSpool>> spool = repo_->SpoolSource(dir_.File("elsewhere"));
+    ASSERT_TRUE(spool.ok()) << spool.status().ToString();
+    path = (*spool)->path();
+    ASSERT_TRUE((*spool)->Append("HIERARCHY").ok());
+    EXPECT_TRUE(fs::exists(path));
+  }
+  EXPECT_FALSE(fs::exists(path));
+  // Without source files (one-file mode) a spool is a temporary file in the folder given.
+  Open(/*source_files=*/false);
+  fs::create_directories(dir_.File("elsewhere"));
+  Result<std::unique_ptr<SourceSpool>> spool = repo_->SpoolSource(dir_.File("elsewhere"));
+  ASSERT_TRUE(spool.ok()) << spool.status().ToString();
+  EXPECT_EQ(fs::path((*spool)->path()).parent_path(), fs::path(dir_.File("elsewhere")));
+  const NewClip full = Large("kept in its row", 12);
+  ASSERT_TRUE((*spool)->Append(full.source).ok());
+  ASSERT_TRUE((*spool)->Finish().ok());
+  EXPECT_FALSE((*spool)->synced()) << "a spool that is not adopted need not be durable";
+  NewClip in = Large("kept in its row", 12);
+  in.source.clear();
+  in.spooled_source = &(*spool)->mapped();
+  in.staged_source = std::move(*spool);
+  Result<PutResult> put = repo_->PutClip(in);
+  ASSERT_TRUE(put.ok()) << put.status().ToString();
+  EXPECT_EQ(SourceRow(db_, put->id).second, static_cast<std::int64_t>(full.source.size()));
+  EXPECT_TRUE(*repo_->GetClipSource(put->id) == full.source);
+  in = NewClip();
+  EXPECT_TRUE(fs::is_empty(dir_.File("elsewhere")));
 }
 
 }  // namespace

@@ -1,0 +1,62 @@
+// A clip's source written to a file as its upload's chunks arrive, so that the daemon never
+// holds a large source whole in memory; then mapped read-only for the parse
+// (engine/mapped_file.h), which gives its pages back as it reads them.
+//
+// On a SQLite library with source files the spool is a temporary file in `<db>.sources/`,
+// which the put renames into place (it is then the clip's StagedSource: nothing is written
+// twice); elsewhere it is a temporary file in the daemon's spool folder, removed when the
+// upload ends. A spool that is not adopted removes its file when destroyed; one a crash leaves
+// behind is a `.tmp` file, which SourceFiles::RemoveOrphans (SQLite) takes at the next open.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "engine/mapped_file.h"
+#include "storage/repository.h"
+#include "storage/unique_fd.h"
+
+namespace motiondb {
+
+class SourceSpool final : public StagedSource {
+ public:
+  // A new empty spool file in `dir` (created if missing). `sync`: Finish makes the bytes
+  // durable (fdatasync), as a source about to be adopted into a library must be.
+  // kResourceExhausted on a full disk, kUnavailable on any other I/O error.
+  static Result<std::unique_ptr<SourceSpool>> Create(const std::string& dir, bool sync);
+  ~SourceSpool() override;
+  SourceSpool(const SourceSpool&) = delete;
+  SourceSpool& operator=(const SourceSpool&) = delete;
+
+  // Appends `bytes` to the file (before Finish). Errors as Create's.
+  Status Append(std::string_view bytes);
+  std::size_t size() const { return size_; }
+  // Syncs if asked and maps the file: bytes() are then its contents.
+  Status Finish();
+  std::string_view bytes() const { return mapped_.bytes(); }
+  // Finished, and its bytes made durable.
+  bool synced() const { return synced_; }
+  const MappedFile& mapped() const { return mapped_; }
+
+  // The file, for a put that renames it into place; after Adopted() it is no longer removed.
+  const std::string& path() const { return path_; }
+  void Adopted() { path_.clear(); }
+  // The folder it is in (for other scratch files of the same upload: engine/motion_rows.h).
+  const std::string& dir() const { return dir_; }
+
+ private:
+  SourceSpool(std::string dir, std::string path, UniqueFd fd, bool sync)
+      : dir_(std::move(dir)), path_(std::move(path)), fd_(std::move(fd)), sync_(sync) {}
+
+  std::string dir_;
+  std::string path_;
+  UniqueFd fd_;
+  bool sync_ = false;
+  std::size_t size_ = 0;
+  bool synced_ = false;
+  MappedFile mapped_;
+};
+
+}  // namespace motiondb
