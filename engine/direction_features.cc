@@ -1,5 +1,6 @@
 #include "engine/direction_features.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -23,36 +24,53 @@ std::optional<Facing> FacingOf(const std::optional<std::pair<Vec3, Vec3>>& hips,
   return f;
 }
 
-double NetTurnRadians(std::span<const Facing> frames) {
-  double total = 0;
-  for (std::size_t i = 1; i < frames.size(); ++i) {
-    const Vec3& a = frames[i - 1].forward;
-    const Vec3& b = frames[i].forward;
+void TurnSum::Add(const Facing& f) {
+  if (any_) {
+    const Vec3& a = last_.forward;
+    const Vec3& b = f.forward;
     // Signed angle from a to b about +Y: atan2((a x b) . y, a . b), with (a x b) . y =
     // a_z b_x - a_x b_z. Counter-clockwise seen from above (+Y) is a left turn.
-    total += std::atan2(a[2] * b[0] - a[0] * b[2], a[0] * b[0] + a[2] * b[2]);
+    total_ += std::atan2(a[2] * b[0] - a[0] * b[2], a[0] * b[0] + a[2] * b[2]);
   }
-  return total;
+  any_ = true;
+  last_ = f;
+}
+
+double NetTurnRadians(std::span<const Facing> frames) {
+  TurnSum sum;
+  for (const Facing& f : frames) sum.Add(f);
+  return sum.radians();
+}
+
+void BodyFrameVelocitySum::Add(const Vec3& root, const Facing& facing) {
+  if (n_ > 0) {
+    const double dx = root[0] - last_root_[0];
+    const double dz = root[2] - last_root_[2];
+    const Vec3& f0 = last_facing_.forward;
+    const Vec3& f1 = facing.forward;
+    const Vec3& l0 = last_facing_.left;
+    const Vec3& l1 = facing.left;
+    fwd_ += dx * (f0[0] + f1[0]) / 2 + dz * (f0[2] + f1[2]) / 2;
+    left_ += dx * (l0[0] + l1[0]) / 2 + dz * (l0[2] + l1[2]) / 2;
+  }
+  ++n_;
+  last_root_ = root;
+  last_facing_ = facing;
+}
+
+std::array<double, 2> BodyFrameVelocitySum::Velocity(double frame_time, double body_height) const {
+  if (n_ < 2 || !(frame_time > 0) || !(body_height > 0)) return {0, 0};
+  const double steps = static_cast<double>(n_ - 1);
+  const double unit = steps * frame_time * body_height;
+  return {fwd_ / unit, left_ / unit};
 }
 
 std::array<double, 2> BodyFrameVelocity(std::span<const Vec3> root, std::span<const Facing> frames,
                                         double frame_time, double body_height) {
   const std::size_t n = std::min(root.size(), frames.size());
-  if (n < 2 || !(frame_time > 0) || !(body_height > 0)) return {0, 0};
-  double fwd = 0, left = 0;
-  for (std::size_t i = 1; i < n; ++i) {
-    const double dx = root[i][0] - root[i - 1][0];
-    const double dz = root[i][2] - root[i - 1][2];
-    const Vec3& f0 = frames[i - 1].forward;
-    const Vec3& f1 = frames[i].forward;
-    const Vec3& l0 = frames[i - 1].left;
-    const Vec3& l1 = frames[i].left;
-    fwd += dx * (f0[0] + f1[0]) / 2 + dz * (f0[2] + f1[2]) / 2;
-    left += dx * (l0[0] + l1[0]) / 2 + dz * (l0[2] + l1[2]) / 2;
-  }
-  const double steps = static_cast<double>(n - 1);
-  const double unit = steps * frame_time * body_height;
-  return {fwd / unit, left / unit};
+  BodyFrameVelocitySum sum;
+  for (std::size_t i = 0; i < n; ++i) sum.Add(root[i], frames[i]);
+  return sum.Velocity(frame_time, body_height);
 }
 
 std::array<double, 2> HeadingDirection(const std::array<double, 2>& v) {

@@ -43,6 +43,32 @@ double NetTurnRadians(std::span<const Facing> frames);
 std::array<double, 2> BodyFrameVelocity(std::span<const Vec3> root, std::span<const Facing> frames,
                                         double frame_time, double body_height);
 
+// NetTurnRadians and BodyFrameVelocity over frames given one at a time, in order (the functions
+// above are these over their spans: the same sums in the same order), for the feature pass,
+// which keeps no per-frame track of them.
+class TurnSum {
+ public:
+  void Add(const Facing& f);
+  double radians() const { return total_; }
+
+ private:
+  bool any_ = false;
+  Facing last_;
+  double total_ = 0;
+};
+
+class BodyFrameVelocitySum {
+ public:
+  void Add(const Vec3& root, const Facing& facing);
+  std::array<double, 2> Velocity(double frame_time, double body_height) const;
+
+ private:
+  std::size_t n_ = 0;
+  Vec3 last_root_{0, 0, 0};
+  Facing last_facing_;
+  double fwd_ = 0, left_ = 0;
+};
+
 // The direction of that velocity, saturating with speed: v / max(|v|, kHeadingSpeed). A unit
 // vector (forward: (1, 0); backward: (-1, 0); sideways left: (0, 1)) for a figure that travels
 // faster than kHeadingSpeed, shrinking towards 0 for one that stands (whose direction of

@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "engine/direction_features.h"
+#include "engine/frame_track.h"
 #include "engine/kinematics.h"
 #include "engine/large_buffer.h"
 #include "engine/numeric_limits.h"
@@ -165,74 +166,86 @@ void OrderPair(std::vector<double>& v, int row_a, int row_b, int width, double k
 }
 
 // Per frame, for one foot: the height of its lowest joint (Y up) and the horizontal speed of
-// its slowest joint, in body heights (per second), collected frame by frame.
+// its slowest joint, in body heights (per second), collected frame by frame (frame_track.h: on
+// disk beyond a block for a clip whose rows are).
 struct FootTrack {
+  explicit FootTrack(const std::string* spill_dir) : low(spill_dir), speed(spill_dir) {}
   std::vector<int> joints;  // the foot and toe joints the rig has
-  std::vector<double> low, speed;
+  FrameTrack low, speed;
   std::vector<Vec3> previous;
+  int frames = 0;
 
   void Add(const WorldPose& pose, double frame_time, double height) {
     double y = 1e300, v = 1e300;
     for (std::size_t k = 0; k < joints.size(); ++k) {
       const Vec3& p = pose.joint_positions[joints[k]];
       y = std::min(y, p[1] / height);
-      if (!low.empty() && frame_time > 0) {
+      if (frames > 0 && frame_time > 0) {
         const Vec3& q = previous[k];
         v = std::min(v, std::hypot(p[0] - q[0], p[2] - q[2]) / frame_time / height);
       }
       previous[k] = p;
     }
-    low.push_back(y);
-    // Frame 0 has no step before it: it gets frame 1's speed (0 for a one-frame clip).
-    if (low.size() == 2) speed[0] = v;
-    speed.push_back(low.size() == 1 ? 0.0 : v);
+    low.Add(y);
+    // Frame 0 has no step before it: it gets frame 1's speed (0 for a one-frame clip, Finish).
+    if (frames == 1) speed.Add(v);
+    if (frames >= 1) speed.Add(v);
+    ++frames;
+  }
+  void Finish() {
+    if (frames == 1) speed.Add(0.0);
   }
 };
 
 // kContact and kStance from the two feet's tracks.
 void ContactGroups(const std::array<FootTrack, 2>& feet, double frame_time, MotionFeatures& out) {
-  std::vector<double> all(feet[0].low);
-  all.insert(all.end(), feet[1].low.begin(), feet[1].low.end());
-  if (all.empty()) return;
-  const std::size_t at = static_cast<std::size_t>(0.05 * static_cast<double>(all.size() - 1));
-  std::nth_element(all.begin(), all.begin() + at, all.end());
-  const double floor = all[at];
+  const std::size_t values = feet[0].low.size() + feet[1].low.size();
+  if (values == 0) return;
+  const std::size_t at = static_cast<std::size_t>(0.05 * static_cast<double>(values - 1));
+  const double floor = NthSmallest(feet[0].low, feet[1].low, at);
   const std::size_t frames = feet[0].low.size();
-  std::array<std::vector<bool>, 2> on;
-  for (int side = 0; side < 2; ++side) {
-    on[side].resize(frames);
-    for (std::size_t f = 0; f < frames; ++f) {
-      on[side][f] =
-          feet[side].low[f] - floor < kContactHeight && feet[side].speed[f] < kContactSpeed;
+  struct OnGround {
+    FrameTrack::Reader low, speed;
+    double floor;
+    bool Next() {
+      const double l = low.Next(), s = speed.Next();
+      return l - floor < kContactHeight && s < kContactSpeed;
     }
-  }
+  };
+  // A foot's stance: a run of frames on the ground, counted when both its ends were seen.
+  double stance_sum = 0;
+  int stances = 0;
+  struct Stance {
+    std::size_t start = 0;
+    bool on = false;
+  };
+  auto step = [&](Stance& st, bool on, std::size_t f) {
+    if (on && !st.on) st.start = f;
+    if (!on && st.on && st.start > 0) {  // it ends at f, before the clip's end
+      stance_sum += static_cast<double>(f - st.start) * frame_time;
+      ++stances;
+    }
+    st.on = on;
+  };
+  // Both feet frame by frame for the counts, the left foot's stances with them; then the right
+  // foot's (the stances are summed foot after foot).
+  OnGround left{FrameTrack::Reader(feet[0].low), FrameTrack::Reader(feet[0].speed), floor};
+  OnGround right{FrameTrack::Reader(feet[1].low), FrameTrack::Reader(feet[1].speed), floor};
   double down = 0, flight = 0, both = 0;
+  Stance left_stance;
   for (std::size_t f = 0; f < frames; ++f) {
-    const int n = on[0][f] + on[1][f];
+    const bool l = left.Next(), r = right.Next();
+    const int n = l + r;
     down += n;
     flight += n == 0;
     both += n == 2;
+    step(left_stance, l, f);
   }
   const double n = static_cast<double>(frames);
   out.groups[static_cast<int>(FeatureGroup::kContact)] = {down / (2 * n), flight / n, both / n};
-
-  double stance_sum = 0;
-  int stances = 0;
-  for (const std::vector<bool>& c : on) {
-    for (std::size_t f = 0; f < frames;) {
-      if (!c[f]) {
-        ++f;
-        continue;
-      }
-      std::size_t end = f;
-      while (end < frames && c[end]) ++end;
-      if (f > 0 && end < frames) {  // both ends seen
-        stance_sum += static_cast<double>(end - f) * frame_time;
-        ++stances;
-      }
-      f = end;
-    }
-  }
+  OnGround right_again{FrameTrack::Reader(feet[1].low), FrameTrack::Reader(feet[1].speed), floor};
+  Stance right_stance;
+  for (std::size_t f = 0; f < frames; ++f) step(right_stance, right_again.Next(), f);
   out.groups[static_cast<int>(FeatureGroup::kStance)][0] =
       stances ? std::min(kStanceCapSeconds, stance_sum / stances) : kStanceCapSeconds;
 }
@@ -310,7 +323,9 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
   const int root = MovingRootJointOf(
       sk, frames, [&](int f, int c) { return smoothed.PositionValue(f, c, position_cursor); });
 
-  std::array<FootTrack, 2> feet;
+  // Rows read from a file keep their long tracks in files too (frame_track.h).
+  const std::string* spill_dir = input.spill_dir();
+  std::array<FootTrack, 2> feet{FootTrack(spill_dir), FootTrack(spill_dir)};
   for (int side = 0; side < 2; ++side) {
     for (const char* part : {"foot", "toe"}) {
       const int j = Find(mapping, std::string(side == 0 ? "left_" : "right_") + part);
@@ -329,10 +344,16 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
   const bool shoulder_pair = sides[2] >= 0 && sides[3] >= 0;
   const int chest = Find(mapping, "chest") >= 0 ? Find(mapping, "chest") : hips;
   const bool strokes_ok = chest >= 0 && effectors[1] >= 0 && effectors[2] >= 0;
-  std::vector<Facing> facing;  // per frame while every frame has one
+  // While every frame has a facing: the turn, the root's travel in the facing frame and the
+  // hands' strokes, summed frame by frame.
   bool facing_ok = hip_pair || shoulder_pair;
-  std::vector<Vec3> root_path;
-  std::array<std::vector<Vec3>, 2> hand_paths;
+  int facing_frames = 0;
+  TurnSum turn;
+  BodyFrameVelocitySum travel_in_facing;
+  std::array<StrokeSampler, 2> hand_strokes{StrokeSampler(static_cast<std::size_t>(frames),
+                                                          m.frame_time),
+                                            StrokeSampler(static_cast<std::size_t>(frames),
+                                                          m.frame_time)};
   std::vector<int> placed = {hips, root, chest};
   placed.insert(placed.end(), sides.begin(), sides.end());
   placed.insert(placed.end(), effectors.begin(), effectors.end());
@@ -355,16 +376,7 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
 
   std::array<Stats, 5> up_stats, radial_stats;
   Stats travel;
-  std::vector<double> speeds;  // per frame step, for the speed change
-  // Per-frame tracks grow once, not as the frames come.
-  speeds.reserve(frames);
-  facing.reserve(facing_ok ? frames : 0);
-  root_path.reserve(facing_ok && root >= 0 ? frames : 0);
-  for (auto& path : hand_paths) path.reserve(facing_ok && strokes_ok ? frames : 0);
-  for (FootTrack& t : feet) {
-    t.low.reserve(contact_ok ? frames : 0);
-    t.speed.reserve(contact_ok ? frames : 0);
-  }
+  FrameTrack speeds(spill_dir);  // per frame step, for the speed change
   const bool rotvec = energy.mode == EnergyMode::kRotvec;
   std::vector<Vec3> amounts(rotvec ? joint_count : 0, Vec3{0, 0, 0});  // V_j^k, rotvec mode
   std::optional<ChannelAmounts> channel_amounts;                       // the other modes
@@ -396,11 +408,12 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
       if (hip_pair) hip_vec = std::pair{p[sides[0]], p[sides[1]]};
       if (shoulder_pair) shoulder_vec = std::pair{p[sides[2]], p[sides[3]]};
       if (const std::optional<Facing> f = FacingOf(hip_vec, shoulder_vec)) {
-        facing.push_back(*f);
-        if (root >= 0) root_path.push_back(p[root]);
+        ++facing_frames;
+        turn.Add(*f);
+        if (root >= 0) travel_in_facing.Add(p[root], *f);
         if (strokes_ok) {
           for (int side = 0; side < 2; ++side) {
-            hand_paths[side].push_back(ToBodyFrame(p[effectors[1 + side]], p[chest], *f, height));
+            hand_strokes[side].Add(ToBodyFrame(p[effectors[1 + side]], p[chest], *f, height));
           }
         }
       } else {
@@ -425,7 +438,7 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
       const double speed =
           std::hypot(r[0] - root_prev[0], r[2] - root_prev[2]) / m.frame_time / height;
       travel.Add(speed);
-      speeds.push_back(speed);
+      speeds.Add(speed);
       root_prev = r;
     }
     // The time profile sums the steps' angles.
@@ -448,11 +461,16 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
     // A third of the steps, at least one (a two-frame clip compares its one step with itself).
     const std::size_t third = std::max<std::size_t>(1, speeds.size() / 3);
     double first = 0, last = 0;
-    for (std::size_t i = 0; i < third; ++i) {
-      first += speeds[i];
-      last += speeds[speeds.size() - 1 - i];
-    }
+    speeds.ForEachPiece(0, third, [&](const double* v, std::size_t, std::size_t n) {
+      for (std::size_t i = 0; i < n; ++i) first += v[i];
+    });
+    // The last third from the end backwards.
+    speeds.ForEachPieceBackward(speeds.size() - third, speeds.size(),
+                                [&](const double* v, std::size_t, std::size_t n) {
+                                  for (std::size_t i = n; i-- > 0;) last += v[i];
+                                });
     tr[2] = kSpeedChangeWeight * (last - first) / third;
+    if (out.status.ok()) out.status = speeds.status();
   } else {
     out.unavailable.push_back(FeatureGroup::kTravel);
   }
@@ -492,17 +510,23 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
   }
 
   if (contact_ok) {
+    for (FootTrack& t : feet) t.Finish();
     ContactGroups(feet, m.frame_time, out);
+    for (const FootTrack& t : feet) {
+      for (const FrameTrack* track : {&t.low, &t.speed}) {
+        if (out.status.ok()) out.status = track->status();
+      }
+    }
   } else {
     out.unavailable.push_back(FeatureGroup::kContact);
     out.unavailable.push_back(FeatureGroup::kStance);
   }
 
-  if (facing_ok && !facing.empty()) {
-    out.groups[static_cast<int>(FeatureGroup::kTurn)][0] = NetTurnRadians(facing);
+  if (facing_ok && facing_frames > 0) {
+    out.groups[static_cast<int>(FeatureGroup::kTurn)][0] = turn.radians();
     if (root >= 0) {
       const std::array<double, 2> heading =
-          HeadingDirection(BodyFrameVelocity(root_path, facing, m.frame_time, height));
+          HeadingDirection(travel_in_facing.Velocity(m.frame_time, height));
       out.groups[static_cast<int>(FeatureGroup::kHeading)] = {heading[0], heading[1]};
     } else {
       out.unavailable.push_back(FeatureGroup::kHeading);
@@ -511,10 +535,9 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
     out.unavailable.push_back(FeatureGroup::kTurn);
     out.unavailable.push_back(FeatureGroup::kHeading);
   }
-  if (facing_ok && strokes_ok && !facing.empty()) {
+  if (facing_ok && strokes_ok && facing_frames > 0) {
     for (int side = 0; side < 2; ++side) {
-      out.groups[static_cast<int>(FeatureGroup::kStrokes)][side] =
-          StrokeMeasure(hand_paths[side], m.frame_time);
+      out.groups[static_cast<int>(FeatureGroup::kStrokes)][side] = hand_strokes[side].Measure();
     }
   } else {
     out.unavailable.push_back(FeatureGroup::kStrokes);

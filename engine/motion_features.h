@@ -19,6 +19,7 @@
 #include "engine/joint_mapping.h"
 #include "engine/parallel.h"
 #include "engine/rotation.h"
+#include "engine/status.h"
 
 namespace motiondb {
 
@@ -114,6 +115,9 @@ struct MotionFeatures {
   double body_height = 0;  // the length unit of kTravel / kPose, in the file's units
   // The groups that could not be computed from this rig (e.g. kPose without hands), left 0.
   std::vector<FeatureGroup> unavailable;
+  // Not ok when a per-frame track kept in a file could not be read back (frame_track.h): the
+  // groups are then not the clip's.
+  Status status = Status::Ok();
 
   std::span<const double> group(FeatureGroup g) const { return groups[static_cast<int>(g)]; }
 };

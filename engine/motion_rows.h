@@ -30,6 +30,9 @@ class MotionRows {
   // Whether every Read so far got its rows: a failed read (an I/O error) gives zeros and is
   // reported here, so that a computation over the rows checks once, at its end.
   virtual Status status() const { return Status::Ok(); }
+  // Where a computation over the rows may keep its own scratch files (frame_track.h), so that
+  // its memory does not grow with the clip either; null: in memory.
+  virtual const std::string* spill_dir() const { return nullptr; }
 
  protected:
   void SetShape(int frames, int channels, double frame_time) {
@@ -44,18 +47,22 @@ class MotionRows {
   double frame_time_ = 0.0;
 };
 
-// The rows of a Motion in memory; keeps a reference to it.
+// The rows of a Motion in memory; keeps a reference to it (and to `spill_dir`, when given: a
+// folder for the per-frame tracks of a long clip, frame_track.h).
 class InMemoryRows final : public MotionRows {
  public:
-  explicit InMemoryRows(const Motion& motion) : motion_(motion) {
+  explicit InMemoryRows(const Motion& motion, const std::string* spill_dir = nullptr)
+      : motion_(motion), spill_dir_(spill_dir) {
     SetShape(motion.frames, motion.channels, motion.frame_time);
   }
   const double* Read(int first, int /*count*/, std::vector<double>& /*scratch*/) const override {
     return motion_.values.data() + static_cast<std::size_t>(first) * motion_.channels;
   }
+  const std::string* spill_dir() const override { return spill_dir_; }
 
  private:
   const Motion& motion_;
+  const std::string* spill_dir_;
 };
 
 // Rows written by the parse of a large clip (bvh_reader.h) to a file of their own, 8 bytes a
@@ -78,6 +85,7 @@ class MotionSpill final : public MotionRows {
 
   const double* Read(int first, int count, std::vector<double>& scratch) const override;
   Status status() const override;
+  const std::string* spill_dir() const override { return &dir_; }
 
  private:
   MotionSpill(int fd, std::string dir) : fd_(fd), dir_(std::move(dir)) {}

@@ -5,36 +5,62 @@
 
 namespace motiondb {
 
-double StrokeMeasure(std::span<const Vec3> path, double frame_time) {
-  if (path.size() < 2) return 0;
-  // The path at times 0, kStrokeSampleSeconds, 2 kStrokeSampleSeconds, ... (linear between
-  // frames; every frame when frame_time is not positive).
-  const double last = static_cast<double>(path.size() - 1);
-  const double step = frame_time > 0 ? kStrokeSampleSeconds / frame_time : 1.0;
-  auto at = [&](double f) {
-    const std::size_t i = std::min(static_cast<std::size_t>(f), path.size() - 2);
-    const double w = f - static_cast<double>(i);
-    Vec3 p;
-    for (int k = 0; k < 3; ++k) p[k] = path[i][k] + w * (path[i + 1][k] - path[i][k]);
-    return p;
-  };
-  Vec3 previous = path[0], lo = path[0], hi = path[0], length{0, 0, 0};
-  for (double f = step; f <= last + 1e-9; f += step) {
-    const Vec3 p = at(std::min(f, last));
-    for (int k = 0; k < 3; ++k) {
-      length[k] += std::abs(p[k] - previous[k]);
-      lo[k] = std::min(lo[k], p[k]);
-      hi[k] = std::max(hi[k], p[k]);
-    }
-    previous = p;
+StrokeSampler::StrokeSampler(std::size_t points, double frame_time)
+    : points_(points),
+      last_(points > 0 ? static_cast<double>(points - 1) : 0.0),
+      // The path at times 0, kStrokeSampleSeconds, 2 kStrokeSampleSeconds, ... (linear between
+      // frames; every frame when frame_time is not positive).
+      step_(frame_time > 0 ? kStrokeSampleSeconds / frame_time : 1.0),
+      next_(step_) {}
+
+void StrokeSampler::Sample(const Vec3& p) {
+  for (int k = 0; k < 3; ++k) {
+    length_[k] += std::abs(p[k] - previous_[k]);
+    lo_[k] = std::min(lo_[k], p[k]);
+    hi_[k] = std::max(hi_[k], p[k]);
   }
+  previous_ = p;
+}
+
+void StrokeSampler::Add(const Vec3& p) {
+  before_ = latest_;
+  latest_ = p;
+  ++added_;
+  if (added_ == 1) {
+    previous_ = lo_ = hi_ = p;
+    return;
+  }
+  if (points_ < 2) return;
+  // Samples between points added_ - 2 and added_ - 1: those whose segment i (clamped to the
+  // last one) is added_ - 2.
+  const std::size_t segment = added_ - 2;
+  while (next_ <= last_ + 1e-9) {
+    const double f = std::min(next_, last_);
+    const std::size_t i = std::min(static_cast<std::size_t>(f), points_ - 2);
+    if (i != segment) break;
+    const double w = f - static_cast<double>(i);
+    Vec3 q;
+    for (int k = 0; k < 3; ++k) q[k] = before_[k] + w * (latest_[k] - before_[k]);
+    Sample(q);
+    next_ += step_;
+  }
+}
+
+double StrokeSampler::Measure() const {
+  if (points_ < 2 || added_ < points_) return 0;
   double strokes = 0.5, largest = 0;
   for (int k = 0; k < 3; ++k) {
-    const double range = hi[k] - lo[k];
+    const double range = hi_[k] - lo_[k];
     largest = std::max(largest, range);
-    if (k < 2) strokes = std::max(strokes, length[k] / (2 * std::max(range, kStrokeRange)));
+    if (k < 2) strokes = std::max(strokes, length_[k] / (2 * std::max(range, kStrokeRange)));
   }
   return std::min(1.0, largest / kActiveRange) * std::log(strokes);
+}
+
+double StrokeMeasure(std::span<const Vec3> path, double frame_time) {
+  StrokeSampler sampler(path.size(), frame_time);
+  for (const Vec3& p : path) sampler.Add(p);
+  return sampler.Measure();
 }
 
 }  // namespace motiondb

@@ -29,4 +29,26 @@ inline constexpr double kActiveRange = 0.1;   // body heights (17 cm)
 inline constexpr double kStrokeSampleSeconds = 1.0 / 15;
 double StrokeMeasure(std::span<const Vec3> path, double frame_time);
 
+// StrokeMeasure of a path of `points` points given one at a time, in order (StrokeMeasure is
+// this over its span: the same samples, sums and bits), for the feature pass, which keeps no
+// per-frame path.
+class StrokeSampler {
+ public:
+  StrokeSampler(std::size_t points, double frame_time);
+  void Add(const Vec3& p);
+  // Once every point is added.
+  double Measure() const;
+
+ private:
+  void Sample(const Vec3& p);
+
+  std::size_t points_;
+  double last_;        // points - 1
+  double step_;        // frames between samples
+  double next_;        // the next sample's frame
+  std::size_t added_ = 0;
+  Vec3 before_{0, 0, 0}, latest_{0, 0, 0};  // points added_ - 2 and added_ - 1
+  Vec3 previous_{0, 0, 0}, lo_{0, 0, 0}, hi_{0, 0, 0}, length_{0, 0, 0};
+};
+
 }  // namespace motiondb

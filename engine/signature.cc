@@ -84,8 +84,10 @@ Result<Signature> Analyze(const Clip& clip, const MotionRows& rows, const Analys
       s.missing_slots.push_back(slot);
     }
   }
-  s.features =
-      FlattenFeatures(ComputeMotionFeatures(clip, rows, options.energy, s.mapping, parallel));
+  const MotionFeatures features =
+      ComputeMotionFeatures(clip, rows, options.energy, s.mapping, parallel);
+  MOTIONDB_RETURN_IF_ERROR(features.status);
+  s.features = FlattenFeatures(features);
   // Rows that could not be read gave zeros: the signature is not the clip's.
   MOTIONDB_RETURN_IF_ERROR(rows.status());
   // The rule for numbers (numeric_limits.h) keeps every value finite; this is the backstop that

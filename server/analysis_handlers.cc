@@ -25,7 +25,7 @@ grpc::Status MotionDbService::Analyze(Ctx* ctx, grpc::ServerReader<v1::AnalyzeRe
       return parsed;
     }
     bytes = {};  // the text is no longer needed
-    const InMemoryRows held(clip.motion);
+    const InMemoryRows held(clip.motion, &limits_.spool_dir);
     const MotionRows& rows = spill ? static_cast<const MotionRows&>(*spill) : held;
     auto signature = motiondb::Analyze(clip, rows, *options, clip_parallel_);
     if (!signature.ok()) return ToGrpcStatus(signature.status());

@@ -57,8 +57,7 @@ grpc::Status MotionDbService::UploadClips(
       slot.header = std::move(*msg.mutable_header());
       more = false;
       ClipBytes bytes;
-      slot.error = DeclareClipSize(slot.header.size_bytes(), limits_.max_clip_bytes,
-                                   limits_.spool_min_bytes, hold, bytes);
+      slot.error = DeclareClipSize(slot.header.size_bytes(), limits_.max_clip_bytes, hold, bytes);
       // The idle clock runs only while the server waits in Read (stream_watchdog.h).
       for (watch.Touch(); stream->Read(&msg); watch.Touch()) {
         if (msg.has_header()) {
@@ -80,7 +79,7 @@ grpc::Status MotionDbService::UploadClips(
           continue;
         }
         // A small clip is one chunk: never copied.
-        if (grpc::Status kept = KeepChunk(bytes, *msg.mutable_chunk(), repo_, limits_, hold);
+        if (grpc::Status kept = KeepChunk(bytes, *msg.mutable_chunk(), repo_, limits_);
             !kept.ok()) {
           slot.error = std::move(kept);
           bytes.Clear();

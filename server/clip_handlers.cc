@@ -80,8 +80,9 @@ grpc::Status MotionDbService::ParseUpload(std::string_view text, const MappedFil
     if (!made.ok()) return ToGrpcStatus(made.status(), "spooling the upload");
     *spill = std::move(made).value();
   }
-  auto parsed = spooled != nullptr ? ReadBvh(*spooled, ReaderLimits(&hold), parallel, spill->get())
-                                   : ReadBvh(text, ReaderLimits(&hold), parallel);
+  auto parsed = spooled != nullptr
+                    ? ReadBvh(*spooled, ReaderLimits(&hold, true), parallel, spill->get())
+                    : ReadBvh(text, ReaderLimits(&hold), parallel);
   if (!parsed.ok()) return ToGrpcStatus(parsed.status());
   *clip = std::move(parsed).value();
   return grpc::Status::OK;
@@ -100,7 +101,7 @@ grpc::Status MotionDbService::PrepareUpload(const v1::UploadHeader& header, NewC
       !parsed.ok()) {
     return parsed;
   }
-  const InMemoryRows held(clip.clip.motion);
+  const InMemoryRows held(clip.clip.motion, &limits_.spool_dir);
   const MotionRows& rows = spill ? static_cast<const MotionRows&>(*spill) : held;
   // The stored signature always uses the default settings (the one similarity search
   // compares by default); other settings are stored beside it.

@@ -50,13 +50,13 @@ MotionDbService::MotionDbService(Repository& repo, Log& log, ServiceLimits limit
   ranking_.Warm(repo_);
 }
 
-BvhLimits MotionDbService::ReaderLimits(UploadMemory::Hold* hold) const {
+BvhLimits MotionDbService::ReaderLimits(UploadMemory::Hold* hold, bool spooled) const {
   BvhLimits l;
   l.max_bytes = static_cast<std::size_t>(limits_.max_clip_bytes);
   l.max_frames = limits_.max_frames;
   l.max_values = limits_.max_values;
   if (hold != nullptr) {
-    l.admit_values = [hold](long long values) { return hold->AddValues(values); };
+    l.admit_values = [hold, spooled](long long values) { return hold->AddValues(values, spooled); };
   }
   return l;
 }

@@ -95,8 +95,9 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   grpc::Status Call(const char* method, Ctx* ctx, Body&& body);
   template <typename Body>
   grpc::Status Call(const char* method, Ctx* ctx, Role needed, Body&& body);
-  // The reader's caps; with `hold`, the clip's motion is charged to it at its Frames: line.
-  BvhLimits ReaderLimits(UploadMemory::Hold* hold = nullptr) const;
+  // The reader's caps; with `hold`, the clip's motion is charged to it at its Frames: line (a
+  // spooled one's fixed share, UploadMemory::kSpooledUploadBytes).
+  BvhLimits ReaderLimits(UploadMemory::Hold* hold = nullptr, bool spooled = false) const;
   // UploadClip's steps after the bytes are read: validate the header, parse (its motion charged
   // to `hold`), analyze (stored signature and, for non-default settings, the extra one), both
   // on `parallel`'s threads. Fills clip; thread-safe.

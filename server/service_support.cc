@@ -74,8 +74,7 @@ grpc::Status AdmitChunk(const ClipBytes& bytes, std::size_t chunk_bytes, std::in
 }
 
 grpc::Status DeclareClipSize(std::int64_t size_bytes, std::int64_t max_bytes,
-                             std::int64_t spool_min_bytes, UploadMemory::Hold& hold,
-                             ClipBytes& bytes) {
+                             UploadMemory::Hold& hold, ClipBytes& bytes) {
   if (size_bytes < 0) {
     return GrpcError(grpc::StatusCode::INVALID_ARGUMENT,
                      "size_bytes must be >= 0 (0 = not said), got " + std::to_string(size_bytes));
@@ -83,9 +82,7 @@ grpc::Status DeclareClipSize(std::int64_t size_bytes, std::int64_t max_bytes,
   if (size_bytes == 0) return grpc::Status::OK;
   if (size_bytes > max_bytes) return ClipTooLarge(max_bytes);
   // Checked, not charged: the chunks are charged as they arrive (UploadMemory::Hold::WouldFit).
-  // A spooled upload does not hold its bytes.
-  const bool spooled = spool_min_bytes > 0 && size_bytes >= spool_min_bytes;
-  if (Status room = hold.WouldFit(spooled ? 0 : size_bytes); !room.ok()) {
+  if (Status room = hold.WouldFit(size_bytes); !room.ok()) {
     return GrpcError(grpc::StatusCode::RESOURCE_EXHAUSTED, room.message());
   }
   bytes.Declare(static_cast<std::size_t>(size_bytes));
@@ -106,18 +103,15 @@ grpc::Status CheckClipBytes(const ClipBytes& bytes) {
 }
 
 grpc::Status KeepChunk(ClipBytes& bytes, std::string& chunk, Repository& repo,
-                       const ServiceLimits& limits, UploadMemory::Hold& hold) {
+                       const ServiceLimits& limits) {
   const auto min = static_cast<std::size_t>(std::max<std::int64_t>(limits.spool_min_bytes, 0));
   if (!bytes.spooled() && min > 0 &&
       (bytes.declared() >= min || bytes.size() + chunk.size() >= min)) {
     auto spool = repo.SpoolSource(limits.spool_dir);
     Status moved = spool.ok() ? bytes.SpoolInto(std::move(spool).value()) : spool.status();
     if (!moved.ok()) return ToGrpcStatus(moved, "spooling the upload");
-    hold.GiveBack(static_cast<std::int64_t>(bytes.size()));
   }
-  const std::size_t n = chunk.size();
   if (Status kept = bytes.Add(chunk); !kept.ok()) return ToGrpcStatus(kept, "spooling the upload");
-  if (bytes.spooled()) hold.GiveBack(static_cast<std::int64_t>(n));
   return grpc::Status::OK;
 }
 

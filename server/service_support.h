@@ -78,18 +78,18 @@ grpc::Status AdmitChunk(const ClipBytes& bytes, std::size_t chunk_bytes, std::in
 // charged: the chunks are, as they arrive), else declared to `bytes`. INVALID_ARGUMENT when
 // negative.
 grpc::Status DeclareClipSize(std::int64_t size_bytes, std::int64_t max_bytes,
-                             std::int64_t spool_min_bytes, UploadMemory::Hold& hold,
-                             ClipBytes& bytes);
+                             UploadMemory::Hold& hold, ClipBytes& bytes);
 // At the end of a clip's chunks: INVALID_ARGUMENT when there were none, or when they hold fewer
 // bytes than a declared size.
 grpc::Status CheckClipBytes(const ClipBytes& bytes);
 
 // Keeps one chunk of an upload (ClipBytes::Add). An upload that says it is, or grows to,
-// limits.spool_min_bytes or more is moved to a spool file first (Repository::SpoolSource), and
-// what it wrote there is given back to `hold`: it is no longer in memory. A full disk is
+// limits.spool_min_bytes or more is moved to a spool file first (Repository::SpoolSource). Its
+// bytes stay charged to its hold (AdmitChunk): the budget bounds what uploads in progress keep,
+// in memory or in a spool, so that streams cannot fill the disk either. A full disk is
 // RESOURCE_EXHAUSTED, another I/O error UNAVAILABLE.
 grpc::Status KeepChunk(ClipBytes& bytes, std::string& chunk, Repository& repo,
-                       const ServiceLimits& limits, UploadMemory::Hold& hold);
+                       const ServiceLimits& limits);
 
 // An upload's bytes once its stream has ended: in memory, or in a finished spool (mapped).
 struct ReceivedClip {
@@ -130,8 +130,7 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
   }
   *header = msg.header();
   ClipBytes chunks;
-  if (grpc::Status declared =
-          DeclareClipSize(header->size_bytes(), max_bytes, limits.spool_min_bytes, hold, chunks);
+  if (grpc::Status declared = DeclareClipSize(header->size_bytes(), max_bytes, hold, chunks);
       !declared.ok()) {
     return declared;
   }
@@ -149,7 +148,7 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
       return admitted;
     }
     if (hasher != nullptr) hasher->Update(msg.chunk());
-    if (grpc::Status kept = KeepChunk(chunks, *msg.mutable_chunk(), repo, limits, hold);
+    if (grpc::Status kept = KeepChunk(chunks, *msg.mutable_chunk(), repo, limits);
         !kept.ok()) {
       return kept;
     }

@@ -36,15 +36,9 @@ Status UploadMemory::Hold::WouldFit(std::int64_t bytes) const {
   return Refusal(total, bytes, memory_.limit_);
 }
 
-Status UploadMemory::Hold::AddValues(long long values) { return Add(kBytesPerValue * values); }
-
-void UploadMemory::Hold::GiveBack(std::int64_t bytes) {
-  std::int64_t mine = held_.load(std::memory_order_relaxed);
-  std::int64_t given = 0;
-  do {
-    given = std::min(mine, std::max<std::int64_t>(bytes, 0));
-  } while (!held_.compare_exchange_weak(mine, mine - given, std::memory_order_relaxed));
-  if (given != 0) memory_.held_.fetch_sub(given, std::memory_order_relaxed);
+Status UploadMemory::Hold::AddValues(long long values, bool spooled) {
+  const std::int64_t bytes = kBytesPerValue * values;
+  return Add(spooled ? std::min(bytes, kSpooledUploadBytes) : bytes);
 }
 
 void UploadMemory::Hold::Release() {

@@ -1,7 +1,8 @@
 // The memory that uploads in progress hold, bounded for the whole daemon
 // (max_upload_memory_bytes). Every upload stream (UploadClip, each clip of UploadClips, Analyze)
-// charges its bytes as they arrive and, at its Frames: line, kBytesPerValue for every motion
-// value it will parse, analyze and store. A charge that would take the daemon's total past the
+// charges its bytes as they arrive (held in memory, or in a spool file: the budget bounds the
+// disk a spool may take too) and, at its Frames: line, kBytesPerValue for every motion value it
+// will parse, analyze and store (a spooled one's fixed share, kSpooledUploadBytes). A charge that would take the daemon's total past the
 // limit is refused: that upload fails with RESOURCE_EXHAUSTED ("retry later") and gives back what
 // it held, the others go on. However many streams clients open, and however large their clips,
 // the uploads together hold about the limit at most (StreamWatchdog closes the idle ones; this
@@ -26,6 +27,11 @@ class UploadMemory {
   // source + 8 bytes a value on SQLite and 2 x source + 8 on PostgreSQL: 24 leaves room for
   // the analysis' per-frame tracks and the heap's slack.
   static constexpr std::int64_t kBytesPerValue = 24;
+  // What a spooled upload (storage/source_spool.h: its text in a file, its rows and long
+  // tracks in files) holds whatever its size, charged at its Frames: line instead of
+  // kBytesPerValue a value: its blocks of rows, its pieces of text and its buffers, 40-60 MB
+  // measured (BENCHMARKS.md), rounded up.
+  static constexpr std::int64_t kSpooledUploadBytes = std::int64_t{64} << 20;
   // What one upload at the caps charges: the least limit that still stores every clip the
   // caps accept.
   static constexpr std::int64_t ForOneUpload(std::int64_t max_clip_bytes, std::int64_t max_values) {
@@ -54,11 +60,9 @@ class UploadMemory {
     // refused at once when it could not fit, but holds only what has arrived (a stream that
     // says 512 MiB and sends nothing must not keep others out).
     Status WouldFit(std::int64_t bytes) const;
-    // Add(kBytesPerValue * values): the motion a clip of `values` values will need.
-    Status AddValues(long long values);
-    // Gives back `bytes` of what this hold charged (bytes an upload no longer holds in memory:
-    // a chunk written to its spool file), at most all of it.
-    void GiveBack(std::int64_t bytes);
+    // Add(kBytesPerValue * values): the motion a clip of `values` values will need; for a
+    // spooled one at most kSpooledUploadBytes.
+    Status AddValues(long long values, bool spooled = false);
     // Gives back everything this hold charged.
     void Release();
     std::int64_t held() const { return held_.load(std::memory_order_relaxed); }

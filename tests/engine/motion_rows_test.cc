@@ -1,7 +1,10 @@
 // The analysis of rows spilled to a file (engine/motion_rows.h, a clip too large to hold) is the
 // analysis of the clip in memory, bit for bit, for every corpus file of `variety/` and `large/`,
-// every energy mode and any thread count; the spill holds exactly the rows the parse read; and a
-// row that could not be read fails the analysis instead of giving a signature.
+// every energy mode and any thread count, and for a clip long enough that the feature pass keeps
+// its per-frame tracks in files (frame_track.h); the spill holds exactly the rows the parse read;
+// a track reads back what was added, in pieces either way, and selects the k-th smallest value
+// as std::nth_element does; and a row that could not be read fails the analysis instead of
+// giving a signature.
 #include "engine/motion_rows.h"
 
 #include <fcntl.h>
@@ -13,7 +16,12 @@
 #include <string>
 #include <vector>
 
+#include <algorithm>
+#include <fstream>
+#include <random>
+
 #include "engine/bvh_reader.h"
+#include "engine/frame_track.h"
 #include "engine/signature.h"
 #include "tests/test_support.h"
 
@@ -132,6 +140,93 @@ TEST(MotionRowsTest, ASpillIsNamelessAndChecksItsShape) {
   }
   EXPECT_EQ(MotionSpill::Create(dir + "/missing").status().code(), StatusCode::kUnavailable);
   fs::remove_all(dir);
+}
+
+// A walk played again and again past several blocks of frame_track.h: the feet and root tracks
+// go to files, and the signature is still the one computed in memory.
+TEST(MotionRowsTest, ALongClipsTracksInFilesGiveTheSameSignature) {
+  MOTIONDB_REQUIRE_CORPUS();
+  std::string text = testing::ReadFile(testing::CorpusDir() / "variety/bvhtoolbox_walk01_24fps.bvh");
+  std::erase(text, '\r');
+  const std::size_t rows_at = text.find('\n', text.find("Frame Time:")) + 1;
+  const std::string rows = text.substr(rows_at);
+  const long long per_copy = std::count(rows.begin(), rows.end(), '\n');
+  long long frames = 0;
+  std::string out = text.substr(0, rows_at);
+  while (frames < 3 * static_cast<long long>(FrameTrack::kBlock) + 1000) {
+    out += rows;
+    frames += per_copy;
+  }
+  const std::size_t f = out.find("Frames:");
+  out.replace(f, out.find('\n', f) - f, "Frames: " + std::to_string(frames));
+  const fs::path path = fs::temp_directory_path() / ("motiondb-long-" + std::to_string(::getpid()));
+  std::ofstream(path, std::ios::binary) << out;
+  const Result<Clip> held = ReadBvh(out);
+  ASSERT_TRUE(held.ok()) << held.status().ToString();
+  const MappedFile mapped = Map(path);
+  Result<std::unique_ptr<MotionSpill>> spill = MotionSpill::Create(TempFolder());
+  ASSERT_TRUE(spill.ok());
+  const Result<Clip> meta = ReadBvh(mapped, {}, {}, spill->get());
+  ASSERT_TRUE(meta.ok()) << meta.status().ToString();
+  const Result<Signature> want = Analyze(*held);
+  ASSERT_TRUE(want.ok()) << want.status().ToString();
+  const Result<Signature> got =
+      Analyze(*meta, **spill, {}, Parallelism{.threads = 2, .min_chunk_frames = 4096});
+  ASSERT_TRUE(got.ok()) << got.status().ToString();
+  ExpectSameSignature(*want, *got);
+  // Rows in memory with a folder for the tracks (a held upload on the daemon): the same.
+  const std::string dir = TempFolder();
+  const Result<Signature> held_tracks_in_files = Analyze(*held, InMemoryRows(held->motion, &dir));
+  ASSERT_TRUE(held_tracks_in_files.ok()) << held_tracks_in_files.status().ToString();
+  ExpectSameSignature(*want, *held_tracks_in_files);
+  fs::remove(path);
+}
+
+TEST(MotionRowsTest, AFrameTrackInAFileReadsBackAndSelectsAsInMemory) {
+  const std::string dir = TempFolder();
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-2, 2);
+  std::vector<double> a_values, b_values;
+  FrameTrack a(&dir), b(&dir), a_held, b_held;
+  const std::size_t n = 2 * FrameTrack::kBlock + 123;
+  for (std::size_t i = 0; i < n; ++i) {
+    // Negatives, both zeros and repeats among them.
+    const double x = i % 17 == 0 ? 0.0 : i % 19 == 0 ? -0.0 : i % 5 == 0 ? 1.25 : u(rng);
+    a_values.push_back(x);
+    a.Add(x);
+    a_held.Add(x);
+    if (i % 2 == 0) {
+      b_values.push_back(-x);
+      b.Add(-x);
+      b_held.Add(-x);
+    }
+  }
+  EXPECT_TRUE(a.all().empty()) << "past a block, a track with a folder is in a file";
+  EXPECT_EQ(a_held.all().size(), n);
+  std::vector<double> forward, backward, one_by_one;
+  a.ForEachPiece(0, n, [&](const double* v, std::size_t, std::size_t k) {
+    forward.insert(forward.end(), v, v + k);
+  });
+  a.ForEachPieceBackward(5, n, [&](const double* v, std::size_t first, std::size_t k) {
+    for (std::size_t i = k; i-- > 0;) backward.push_back(v[i]);
+    EXPECT_GE(first, 5u);
+  });
+  FrameTrack::Reader reader(a);
+  for (std::size_t i = 0; i < n; ++i) one_by_one.push_back(reader.Next());
+  EXPECT_EQ(forward, a_values);
+  EXPECT_EQ(one_by_one, a_values);
+  std::reverse(backward.begin(), backward.end());
+  EXPECT_EQ(backward, std::vector<double>(a_values.begin() + 5, a_values.end()));
+  std::vector<double> all = a_values;
+  all.insert(all.end(), b_values.begin(), b_values.end());
+  for (std::size_t k : {std::size_t{0}, std::size_t{1}, all.size() / 20, all.size() / 2,
+                        all.size() - 1}) {
+    std::vector<double> sorted = all;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(k), sorted.end());
+    EXPECT_EQ(NthSmallest(a, b, k), sorted[k]) << k;
+    EXPECT_EQ(NthSmallest(a_held, b_held, k), sorted[k]) << k;
+  }
+  EXPECT_TRUE(a.status().ok());
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 // for bit, as with one thread. A large upload written to a spool file as it arrives
 // (upload_spool_min_bytes, storage/source_spool.h) is stored and answered as one held in
 // memory, over every upload call, and leaves no spool file behind, also when its stream is cut.
+#include <cstdio>
 #include <set>
 #include <thread>
 
@@ -183,6 +184,30 @@ TEST(LargeClip, ASpooledUploadIsStoredAndAnsweredAsAHeldOne) {
     EXPECT_FALSE(answers[0][i].empty());
     EXPECT_EQ(answers[0][i], answers[1][i]) << "answer " << i << " differs when spooled";
   }
+}
+
+// The point of the spool: a clip the daemon does not hold. Its peak over the upload stays far
+// below the clip's own size (text 96 MB, binary motion ~110 MB; held, it took both at once).
+TEST(LargeClip, ASpooledUploadsMemoryDoesNotGrowWithTheClip) {
+  MOTIONDB_REQUIRE_CORPUS();
+  const std::string text = LargeClip(
+      ReadFile(CorpusDir() / "labelled/bandai-namco-1/dataset-1_walk_normal_001.bvh"), 96u << 20, 1);
+  TempDir dir("spooled_memory");
+  Daemon d(dir.path() / "db.sqlite", dir.path() / "daemon.log");
+  ASSERT_TRUE(d.Start());
+  Rpc rpc(d.address());
+  if (!ResetPeakRss(d.pid())) GTEST_SKIP() << "cannot reset the daemon's VmHWM here";
+  const long before = RssKib(d.pid());
+  v1::UploadClipResponse r;
+  const grpc::Status s = rpc.Upload("large.bvh", text, &r, std::chrono::seconds(120), 1 << 20,
+                                    static_cast<std::int64_t>(text.size()));
+  ASSERT_TRUE(s.ok()) << Describe(s);
+  const long peak = RssKib(d.pid(), "VmHWM");
+  std::printf("[ measured ] spooled upload of %zu MB: daemon VmRSS %ld MB before, peak %ld MB\n",
+              text.size() >> 20, before >> 10, peak >> 10);
+  EXPECT_LT(peak - before, static_cast<long>(text.size() >> 10) / 2)
+      << "KiB over the start, for a clip of " << (text.size() >> 10) << " KiB";
+  EXPECT_EQ(d.Stop(), 0);
 }
 
 TEST(LargeClip, ACutSpooledUploadLeavesNoSpoolFile) {

@@ -141,14 +141,25 @@ inline std::set<std::string> SourceFileNames(const fs::path& db) {
   return out;
 }
 
-// Resident set size of a process in KiB (VmRSS in /proc/PID/status), -1 when unreadable.
-inline long RssKib(pid_t pid) {
+// Resident set size of a process in KiB (`field` VmRSS, or VmHWM for its peak, in
+// /proc/PID/status), -1 when unreadable.
+inline long RssKib(pid_t pid, const std::string& field = "VmRSS") {
   std::ifstream in("/proc/" + std::to_string(pid) + "/status");
   std::string line;
   while (std::getline(in, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::strtol(line.c_str() + 6, nullptr, 10);
+    if (line.rfind(field + ":", 0) == 0) {
+      return std::strtol(line.c_str() + field.size() + 1, nullptr, 10);
+    }
   }
   return -1;
+}
+
+// Starts a process's VmHWM again from its VmRSS (/proc/PID/clear_refs); false when not allowed.
+inline bool ResetPeakRss(pid_t pid) {
+  std::ofstream out("/proc/" + std::to_string(pid) + "/clear_refs");
+  out << "5";
+  out.flush();
+  return static_cast<bool>(out);
 }
 
 // Runs SQL with the sqlite3 shell (Debian package sqlite3) on a database file; returns its

@@ -30,6 +30,20 @@ TEST(UploadMemoryTest, ChargesUpToTheLimitAndGivesBackOnRelease) {
   EXPECT_EQ(memory.held(), 0);  // the holds gave everything back when they ended
 }
 
+// A spooled upload's rows and tracks are in files: its motion is charged a fixed share,
+// whatever its size.
+TEST(UploadMemoryTest, ASpooledUploadsMotionIsChargedAFixedShare) {
+  UploadMemory memory(0);
+  UploadMemory::Hold held(memory), spooled(memory), small(memory);
+  ASSERT_TRUE(held.AddValues(60'000'000).ok());
+  EXPECT_EQ(held.held(), 24ll * 60'000'000);
+  ASSERT_TRUE(spooled.AddValues(60'000'000, /*spooled=*/true).ok());
+  EXPECT_EQ(spooled.held(), UploadMemory::kSpooledUploadBytes);
+  ASSERT_TRUE(small.AddValues(1000, /*spooled=*/true).ok());
+  EXPECT_EQ(small.held(), 24'000) << "never more than the motion itself";
+  EXPECT_EQ(memory.held(), held.held() + spooled.held() + small.held());
+}
+
 // A declared size is checked against the room left, but nothing is held until bytes arrive.
 TEST(UploadMemoryTest, WouldFitAnswersAsAddWithoutCharging) {
   UploadMemory memory(1000);
