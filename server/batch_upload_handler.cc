@@ -95,14 +95,9 @@ grpc::Status MotionDbService::UploadClips(
       const auto clip_bytes = static_cast<std::int64_t>(bytes.size());
       if (slot.error.ok()) slot.error = TakeReceived(bytes, &received);
       if (slot.error.ok()) {
-        clip.source = std::move(received.bytes);
-        // Spooled or not: a large clip ends its group (its motion is parsed in memory).
+        slot.spill_dir = KeepReceived(std::move(received), clip);
+        // Spooled or not, a large clip ends its group.
         group_bytes += clip_bytes;
-        if (received.spool) {
-          slot.spill_dir = received.spool->dir();
-          clip.spooled_source = received.mapped();
-          clip.staged_source = std::move(received.spool);
-        }
       } else {
         bytes.Clear();
         hold.Release();

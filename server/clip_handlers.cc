@@ -23,14 +23,7 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
     grpc::Status read =
         ReadClipStream(ctx, reader, watchdog_, repo_, limits_, hold, &header, &received, &id);
     if (!read.ok()) return read;
-    clip.source = std::move(received.bytes);
-    std::string spill_dir;
-    if (received.spool) {
-      // Spooled (KeepChunk): its file is the staged source (on SQLite the put renames it).
-      spill_dir = received.spool->dir();
-      clip.spooled_source = received.mapped();
-      clip.staged_source = std::move(received.spool);
-    }
+    const std::string spill_dir = KeepReceived(std::move(received), clip);
     clip.id = id.Finish();
     if (clip.id.empty()) return GrpcError(grpc::StatusCode::INTERNAL, "SHA-256 failed");
     // A large source is written to storage (and synced) while the clip is parsed and

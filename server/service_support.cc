@@ -126,6 +126,15 @@ grpc::Status TakeReceived(ClipBytes& bytes, ReceivedClip* out) {
   return grpc::Status::OK;
 }
 
+std::string KeepReceived(ReceivedClip received, NewClip& clip) {
+  clip.source = std::move(received.bytes);
+  if (!received.spool) return {};
+  std::string dir = received.spool->dir();
+  clip.spooled_source = &received.spool->mapped();
+  clip.staged_source = std::move(received.spool);
+  return dir;
+}
+
 std::string ContentIdOfSpool(const MappedFile& file) {
   constexpr std::size_t kPiece = std::size_t{8} << 20;
   const std::string_view all = file.bytes();

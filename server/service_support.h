@@ -100,6 +100,10 @@ struct ReceivedClip {
 };
 // The bytes kept so far, taken out of `bytes` (ClipBytes::Take or TakeSpool).
 grpc::Status TakeReceived(ClipBytes& bytes, ReceivedClip* out);
+// Moves an upload's bytes into the clip to store: a spooled one becomes its spooled_source and
+// staged_source (on SQLite its put renames the spool into place). Returns the folder its
+// parse may write its rows to (PrepareUpload), "" for bytes in memory.
+std::string KeepReceived(ReceivedClip received, NewClip& clip);
 // ContentId of a spooled source, its pages given back as they are hashed.
 std::string ContentIdOfSpool(const MappedFile& file);
 
