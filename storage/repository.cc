@@ -7,7 +7,7 @@
 namespace motiondb {
 
 Result<std::unique_ptr<SourceSpool>> Repository::SpoolSource(const std::string& spool_dir) {
-  return SourceSpool::Create(spool_dir, /*sync=*/false);
+  return SourceSpool::Create(spool_dir, /*adoptable=*/false, /*sync=*/false);
 }
 
 namespace {

@@ -266,7 +266,7 @@ class Repository {
   }
   // A spool for a source still arriving (source_spool.h), the alternative to StageSource for
   // one too large to hold in memory: on a SQLite library with source files a temporary file its
-  // put renames into place, elsewhere a temporary file in `spool_dir`, removed after the put.
+  // put renames into place, elsewhere a nameless file in `spool_dir`.
   // Thread-safe.
   virtual Result<std::unique_ptr<SourceSpool>> SpoolSource(const std::string& spool_dir);
 

@@ -22,7 +22,8 @@ Status IoError(const std::string& what, const std::string& path, int err) {
 
 }  // namespace
 
-Result<std::unique_ptr<SourceSpool>> SourceSpool::Create(const std::string& dir, bool sync) {
+Result<std::unique_ptr<SourceSpool>> SourceSpool::Create(const std::string& dir, bool adoptable,
+                                                         bool sync) {
   if (::mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST) {
     return IoError("cannot create folder", dir, errno);
   }
@@ -30,7 +31,13 @@ Result<std::unique_ptr<SourceSpool>> SourceSpool::Create(const std::string& dir,
   path.append(kSuffix);
   UniqueFd fd(::mkostemps(path.data(), static_cast<int>(kSuffix.size()), O_CLOEXEC));
   if (!fd.ok()) return IoError("cannot create", path, errno);
-  ::fchmod(fd.get(), 0644);  // as a source file of the library; mkostemps makes it 0600
+  if (!adoptable) {
+    ::unlink(path.c_str());  // nameless: nothing is left behind
+    path.clear();
+    sync = false;
+  } else {
+    ::fchmod(fd.get(), 0644);  // as a source file of the library; mkostemps makes it 0600
+  }
   return std::unique_ptr<SourceSpool>(new SourceSpool(dir, std::move(path), std::move(fd), sync));
 }
 

@@ -4,9 +4,10 @@
 //
 // On a SQLite library with source files the spool is a temporary file in `<db>.sources/`,
 // which the put renames into place (it is then the clip's StagedSource: nothing is written
-// twice); elsewhere it is a temporary file in the daemon's spool folder, removed when the
-// upload ends. A spool that is not adopted removes its file when destroyed; one a crash leaves
-// behind is a `.tmp` file, which SourceFiles::RemoveOrphans (SQLite) takes at the next open.
+// twice); a spool that is not adopted removes its file when destroyed, and one a crash leaves
+// behind is a `.tmp` file, which SourceFiles::RemoveOrphans takes at the next open. Elsewhere
+// it is a nameless file in the daemon's spool folder (unlinked as soon as it is made), which
+// goes with the upload whatever happens to the process.
 #pragma once
 
 #include <cstddef>
@@ -22,10 +23,12 @@ namespace motiondb {
 
 class SourceSpool final : public StagedSource {
  public:
-  // A new empty spool file in `dir` (created if missing). `sync`: Finish makes the bytes
-  // durable (fdatasync), as a source about to be adopted into a library must be.
-  // kResourceExhausted on a full disk, kUnavailable on any other I/O error.
-  static Result<std::unique_ptr<SourceSpool>> Create(const std::string& dir, bool sync);
+  // A new empty spool file in `dir` (created if missing). `adoptable`: it keeps a name, for a put
+  // to rename into place, and `sync` makes Finish make the bytes durable (fdatasync), as a
+  // source about to be adopted into a library must be; else it has no name. kResourceExhausted
+  // on a full disk, kUnavailable on any other I/O error.
+  static Result<std::unique_ptr<SourceSpool>> Create(const std::string& dir, bool adoptable,
+                                                     bool sync);
   ~SourceSpool() override;
   SourceSpool(const SourceSpool&) = delete;
   SourceSpool& operator=(const SourceSpool&) = delete;
@@ -40,7 +43,8 @@ class SourceSpool final : public StagedSource {
   bool synced() const { return synced_; }
   const MappedFile& mapped() const { return mapped_; }
 
-  // The file, for a put that renames it into place; after Adopted() it is no longer removed.
+  // The file, for a put that renames it into place ("" for one without a name); after Adopted()
+  // it is no longer removed.
   const std::string& path() const { return path_; }
   void Adopted() { path_.clear(); }
   // The folder it is in (for other scratch files of the same upload: engine/motion_rows.h).

@@ -152,7 +152,7 @@ class SqliteRepositoryImpl final : public SqlRepository {
     // In the sources' folder, so that the put renames it into place.
     if (write_files_) {
       MOTIONDB_RETURN_IF_ERROR(files_.MakeFolders());
-      return SourceSpool::Create(files_.dir(), files_.sync());
+      return SourceSpool::Create(files_.dir(), /*adoptable=*/true, files_.sync());
     }
     return SqlRepository::SpoolSource(spool_dir);
   }
@@ -642,7 +642,7 @@ Result<PutResult> SqliteRepositoryImpl::InsertPrepared(const PreparedClip& p) {
                  (spool->synced() || !files_.sync())) {
         // A spool of this library's (SpoolSource): its file is renamed like a staged one, and
         // its mapping (which `bytes` may be) stays readable.
-        staged_path = spool->path();
+        staged_path = spool->path();  // "" (then written) for a spool without a name
         spool->Adopted();
       }
       Status kept = staged_path.empty() ? files_.Write(id, bytes) : files_.Adopt(staged_path, id);

@@ -118,8 +118,9 @@ std::vector<std::string> UploadBatch(Rpc& rpc,
   return ids;
 }
 
-// Files an upload may leave: the spool folder's, and the spools in a SQLite library's
-// `.sources` folder.
+// What an upload in progress spools, and what it may leave: the spool folder's files, the spools
+// in a SQLite library's `.sources` folder, and the daemon's open spools (a nameless one shows as
+// "... (deleted)" among its file descriptors).
 std::vector<std::string> SpoolLeftovers(const Daemon& d, const fs::path& spool_dir) {
   std::vector<std::string> out;
   for (const auto& e : fs::directory_iterator(spool_dir)) out.push_back(e.path().string());
@@ -127,6 +128,11 @@ std::vector<std::string> SpoolLeftovers(const Daemon& d, const fs::path& spool_d
     for (const std::string& name : SourceFileNames(d.db())) {
       if (name.rfind("spool-", 0) == 0) out.push_back(name);
     }
+  }
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/proc/" + std::to_string(d.pid()) + "/fd", ec)) {
+    const std::string target = fs::read_symlink(e.path(), ec).string();
+    if (target.find("/spool-") != std::string::npos) out.push_back("open: " + target);
   }
   return out;
 }

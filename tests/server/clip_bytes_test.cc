@@ -109,7 +109,7 @@ TEST(ClipBytesTest, ASpoolTakesTheBytesSoFarAndEveryChunkAfterInOrder) {
       expected += chunk;
       ASSERT_TRUE(bytes.Add(chunk).ok());
     }
-    auto spool = SourceSpool::Create(dir.string(), /*sync=*/false);
+    auto spool = SourceSpool::Create(dir.string(), /*adoptable=*/true, /*sync=*/false);
     ASSERT_TRUE(spool.ok()) << spool.status().ToString();
     ASSERT_TRUE(bytes.SpoolInto(std::move(spool).value()).ok());
     EXPECT_TRUE(bytes.spooled());
@@ -130,7 +130,7 @@ TEST(ClipBytesTest, ASpoolTakesTheBytesSoFarAndEveryChunkAfterInOrder) {
   EXPECT_TRUE(std::filesystem::is_empty(dir)) << "a spool nobody adopted removes its file";
   {
     ClipBytes bytes;
-    auto spool = SourceSpool::Create(dir.string(), /*sync=*/false);
+    auto spool = SourceSpool::Create(dir.string(), /*adoptable=*/true, /*sync=*/false);
     ASSERT_TRUE(spool.ok());
     ASSERT_TRUE(bytes.SpoolInto(std::move(spool).value()).ok());
     std::string chunk = "HIERARCHY";

@@ -273,16 +273,18 @@ TEST_F(SourceFilesTest, ASpoolNotStoredRemovesItsFile) {
     EXPECT_TRUE(fs::exists(path));
   }
   EXPECT_FALSE(fs::exists(path));
-  // Without source files (one-file mode) a spool is a temporary file in the folder given.
+  // Without source files (one-file mode) a spool is a nameless file in the folder given.
   Open(/*source_files=*/false);
   fs::create_directories(dir_.File("elsewhere"));
   Result<std::unique_ptr<SourceSpool>> spool = repo_->SpoolSource(dir_.File("elsewhere"));
   ASSERT_TRUE(spool.ok()) << spool.status().ToString();
-  EXPECT_EQ(fs::path((*spool)->path()).parent_path(), fs::path(dir_.File("elsewhere")));
+  EXPECT_EQ((*spool)->path(), "");
+  EXPECT_TRUE(fs::is_empty(dir_.File("elsewhere")));
   const NewClip full = Large("kept in its row", 12);
   ASSERT_TRUE((*spool)->Append(full.source).ok());
   ASSERT_TRUE((*spool)->Finish().ok());
   EXPECT_FALSE((*spool)->synced()) << "a spool that is not adopted need not be durable";
+  EXPECT_EQ((*spool)->bytes(), full.source);
   NewClip in = Large("kept in its row", 12);
   in.source.clear();
   in.spooled_source = &(*spool)->mapped();
