@@ -542,6 +542,66 @@ class Parser {
     return true;
   }
 
+  // ParseRowsInParallel for a spill: the rows a window of kSpillWindowBytes of text at a time
+  // (cut at a line end), each window's rows counted and parsed in pieces on the threads into a
+  // buffer that is then written to the spill, so that only a window's values are in memory.
+  // False, with the spill emptied, when the pieces do not accept the input as plain rows (the
+  // serial reading then says what is wrong); an error when the spill cannot be written.
+  Result<bool> ParseRowsInParallelToSpill(long long frames) {
+    constexpr std::size_t kSpillWindowBytes = std::size_t{4} << 20;
+    const int channels = clip_.skeleton.channel_count;
+    const char* p = lex_.cursor();
+    const char* const end = lex_.end();
+    std::vector<double> buffer;
+    long long total = 0;
+    auto give_up = [&]() -> Result<bool> {
+      MOTIONDB_RETURN_IF_ERROR(spill_->Reset());
+      return false;
+    };
+    for (bool first = true; p < end; first = false) {
+      const char* stop = end;
+      if (static_cast<std::size_t>(end - p) > kSpillWindowBytes) {
+        const char* from = p + kSpillWindowBytes;
+        const char* nl = static_cast<const char*>(std::memchr(from, '\n', end - from));
+        if (nl != nullptr) stop = nl + 1;
+      }
+      const auto bytes = static_cast<std::size_t>(stop - p);
+      const int pieces = std::max(1, PieceCount(bytes, parallel_.min_chunk_bytes, parallel_.threads));
+      std::vector<const char*> cut = {p};
+      for (int k = 1; k < pieces; ++k) {
+        const char* at = p + bytes / pieces * k;
+        if (at <= cut.back()) continue;
+        const char* nl = static_cast<const char*>(std::memchr(at, '\n', stop - at));
+        if (nl == nullptr || nl + 1 >= stop) break;
+        cut.push_back(nl + 1);
+      }
+      cut.push_back(stop);
+      const int chunks = static_cast<int>(cut.size()) - 1;
+      std::vector<long long> rows(chunks);
+      ParallelFor(chunks, [&](int k) { rows[k] = CountRows(cut[k], cut[k + 1], first && k == 0); });
+      long long in_window = 0;
+      for (long long r : rows) {
+        if (r < 0) return give_up();
+        in_window += r;
+      }
+      total += in_window;
+      if (total > frames) return give_up();
+      buffer.resize(static_cast<std::size_t>(in_window) * channels);
+      std::vector<char> ok(chunks, 0);
+      ParallelFor(chunks, [&](int k) {
+        long long first_row = 0;
+        for (int i = 0; i < k; ++i) first_row += rows[i];
+        ok[k] = ParseChunk(cut[k], cut[k + 1], first && k == 0, rows[k], channels,
+                           buffer.data() + static_cast<std::size_t>(first_row) * channels);
+      });
+      if (std::find(ok.begin(), ok.end(), 0) != ok.end()) return give_up();
+      MOTIONDB_RETURN_IF_ERROR(spill_->Append(buffer));
+      p = stop;
+    }
+    if (total != frames) return give_up();
+    return true;
+  }
+
   // The values array at its final size, before it is touched (large_buffer.h).
   void ReserveExactly(std::size_t values) {
     clip_.motion.values.reserve(values);
@@ -552,6 +612,10 @@ class Parser {
   Status ParseRows(long long frames) {
     if (spill_ == nullptr && parallel_.threads > 1 && ParseRowsInParallel(frames)) {
       return Status::Ok();
+    }
+    if (spill_ != nullptr && parallel_.threads > 1) {
+      MOTIONDB_ASSIGN_OR_RETURN(const bool parsed, ParseRowsInParallelToSpill(frames));
+      if (parsed) return Status::Ok();
     }
     const int channels = clip_.skeleton.channel_count;
     std::vector<double>& values = clip_.motion.values;

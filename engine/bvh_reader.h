@@ -75,8 +75,9 @@ Result<Clip> ReadBvh(std::string_view text, const BvhLimits& limits = {},
 
 // The same, of a mapped file: the pages of the text are given back as the rows are read
 // (MappedFile::Release), so that a large clip's text is never resident whole. With a `spill`
-// the rows are written to it (and Finish()ed) as they are read, in one pass on the calling
-// thread, and clip.motion's values stay empty (its frames, channels and frame time are set):
+// the rows are written to it (and Finish()ed) as they are read, a window of text at a time
+// (cut in pieces for parallel.threads as above, else on the calling thread), and
+// clip.motion's values stay empty (its frames, channels and frame time are set):
 // nothing of the clip's size is held in memory. Errors as ReadBvh's, and the spill's own (a
 // full disk is kResourceExhausted).
 Result<Clip> ReadBvh(const MappedFile& file, const BvhLimits& limits = {},

@@ -47,6 +47,14 @@ Status MotionSpill::Append(std::span<const double> values) {
   return Status::Ok();
 }
 
+Status MotionSpill::Reset() {
+  if (::ftruncate(fd_, 0) != 0 || ::lseek(fd_, 0, SEEK_SET) != 0) {
+    return IoError("cannot empty the motion spill", dir_, errno);
+  }
+  written_ = 0;
+  return Status::Ok();
+}
+
 Status MotionSpill::Finish(int frames, int channels, double frame_time) {
   if (static_cast<std::size_t>(frames) * static_cast<std::size_t>(channels) != written_) {
     return Internal("the motion spill holds " + std::to_string(written_) + " values, not " +

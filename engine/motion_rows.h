@@ -80,6 +80,8 @@ class MotionSpill final : public MotionRows {
 
   // While writing: appends values (whole rows, in frame order).
   Status Append(std::span<const double> values);
+  // Drops every value appended (a parse that starts again).
+  Status Reset();
   // Done writing: the rows' shape (frames x channels must be the values appended).
   Status Finish(int frames, int channels, double frame_time);
 

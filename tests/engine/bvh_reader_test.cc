@@ -123,6 +123,14 @@ TEST(BvhReaderTest, MalformedCatalogueMatchesExpectedTsvExactly) {
     const Result<MappedFile> mapped = MapForTest(BadDir() / c.file);
     ASSERT_TRUE(mapped.ok()) << mapped.status().ToString();
     ExpectRejected(ReadBvh(*mapped), code, c.location, c.message);
+    // And with its rows written to a spill, serially and in windows of pieces.
+    for (const Parallelism& parallel :
+         {Parallelism{}, Parallelism{.threads = 2, .min_chunk_bytes = 64}}) {
+      Result<std::unique_ptr<MotionSpill>> spill =
+          MotionSpill::Create(std::filesystem::temp_directory_path().string());
+      ASSERT_TRUE(spill.ok()) << spill.status().ToString();
+      ExpectRejected(ReadBvh(*mapped, {}, parallel, spill->get()), code, c.location, c.message);
+    }
   }
   // Every fixture in the folder is in the table.
   for (const auto& e : std::filesystem::directory_iterator(BadDir())) {
@@ -200,6 +208,12 @@ TEST(BvhReaderTest, AMappedFileReadsAsTheSameTextAndGivesItsPagesBack) {
       ReadBvh(*mapped, {}, Parallelism{.threads = 2, .min_chunk_bytes = 1 << 20});
   ASSERT_FALSE(from_file.ok());
   EXPECT_EQ(from_file.status().ToString(), from_memory.status().ToString());
+  Result<std::unique_ptr<MotionSpill>> spill =
+      MotionSpill::Create(std::filesystem::temp_directory_path().string());
+  ASSERT_TRUE(spill.ok());
+  const Result<Clip> spilled = ReadBvh(*mapped, {}, Parallelism{.threads = 2}, spill->get());
+  ASSERT_FALSE(spilled.ok());
+  EXPECT_EQ(spilled.status().ToString(), from_memory.status().ToString());
   std::filesystem::remove(path);
 }
 

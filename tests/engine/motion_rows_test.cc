@@ -69,6 +69,19 @@ TEST(MotionRowsTest, TheAnalysisOfSpilledRowsIsTheAnalysisInMemory) {
       if (!held.ok()) continue;  // the corpus tests say which files are refused, and why
       ++files;
       const MappedFile mapped = Map(e.path());
+      // The rows written by a parse in windows and pieces (tiny, to cut every file) are the
+      // serial parse's.
+      Result<std::unique_ptr<MotionSpill>> pieces = MotionSpill::Create(TempFolder());
+      ASSERT_TRUE(pieces.ok()) << pieces.status().ToString();
+      const Result<Clip> in_pieces =
+          ReadBvh(mapped, {}, Parallelism{.threads = 3, .min_chunk_bytes = 512}, pieces->get());
+      ASSERT_TRUE(in_pieces.ok()) << in_pieces.status().ToString();
+      std::vector<double> scratch_pieces;
+      const double* rows_in_pieces =
+          (*pieces)->Read(0, held->motion.frames, scratch_pieces);
+      EXPECT_EQ(std::memcmp(rows_in_pieces, held->motion.values.data(),
+                            held->motion.values.size() * sizeof(double)),
+                0);
       Result<std::unique_ptr<MotionSpill>> spill = MotionSpill::Create(TempFolder());
       ASSERT_TRUE(spill.ok()) << spill.status().ToString();
       const Result<Clip> meta = ReadBvh(mapped, {}, {}, spill->get());
@@ -166,7 +179,8 @@ TEST(MotionRowsTest, ALongClipsTracksInFilesGiveTheSameSignature) {
   const MappedFile mapped = Map(path);
   Result<std::unique_ptr<MotionSpill>> spill = MotionSpill::Create(TempFolder());
   ASSERT_TRUE(spill.ok());
-  const Result<Clip> meta = ReadBvh(mapped, {}, {}, spill->get());
+  // In windows of text, in pieces on two threads.
+  const Result<Clip> meta = ReadBvh(mapped, {}, Parallelism{.threads = 2}, spill->get());
   ASSERT_TRUE(meta.ok()) << meta.status().ToString();
   const Result<Signature> want = Analyze(*held);
   ASSERT_TRUE(want.ok()) << want.status().ToString();
