@@ -566,7 +566,8 @@ class Parser {
         if (nl != nullptr) stop = nl + 1;
       }
       const auto bytes = static_cast<std::size_t>(stop - p);
-      const int pieces = std::max(1, PieceCount(bytes, parallel_.min_chunk_bytes, parallel_.threads));
+      const int pieces =
+          std::max(1, PieceCount(bytes, parallel_.min_chunk_bytes, parallel_.threads));
       std::vector<const char*> cut = {p};
       for (int k = 1; k < pieces; ++k) {
         const char* at = p + bytes / pieces * k;

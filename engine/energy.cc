@@ -276,8 +276,9 @@ std::vector<JointEnergy> ComputeJointEnergies(const Clip& clip, const MotionRows
     const double* block = rows.Read(from, end - from, scratch);
     for (int f = begin; f < end; ++f) {
       const std::span<const double> row(block + (f - from) * channels, channels);
-      amounts.Add(f, row, f > 0 ? std::span<const double>(row.data() - channels, channels)
-                                : std::span<const double>());
+      amounts.Add(f, row,
+                  f > 0 ? std::span<const double>(row.data() - channels, channels)
+                        : std::span<const double>());
     }
   }
   return EnergiesFromAmounts(clip, options, amounts.Amounts());

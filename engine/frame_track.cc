@@ -65,7 +65,9 @@ std::size_t FrameTrack::PieceAt(std::size_t at, std::size_t end,
     const ssize_t got = ::pread(fd_, p, left, offset);
     if (got < 0 && errno == EINTR) continue;
     if (got <= 0) {
-      if (error_.empty()) error_ = std::string("cannot read a frame track: ") + std::strerror(errno);
+      if (error_.empty()) {
+        error_ = std::string("cannot read a frame track: ") + std::strerror(errno);
+      }
       std::fill(scratch.begin(), scratch.end(), 0.0);
       break;
     }
@@ -76,9 +78,7 @@ std::size_t FrameTrack::PieceAt(std::size_t at, std::size_t end,
   return n;
 }
 
-Status FrameTrack::status() const {
-  return error_.empty() ? Status::Ok() : Unavailable(error_);
-}
+Status FrameTrack::status() const { return error_.empty() ? Status::Ok() : Unavailable(error_); }
 
 namespace {
 

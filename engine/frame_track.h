@@ -54,8 +54,8 @@ class FrameTrack {
     std::vector<double> scratch;
     for (std::size_t stop = end; stop > begin;) {
       // The piece that ends at `stop`: from the block (or the held part) it is in.
-      const std::size_t start =
-          stop > written_ ? std::max(begin, written_) : std::max(begin, (stop - 1) / kBlock * kBlock);
+      const std::size_t start = stop > written_ ? std::max(begin, written_)
+                                                : std::max(begin, (stop - 1) / kBlock * kBlock);
       PieceAt(start, stop, scratch);
       f(Piece(start, scratch), start, stop - start);
       stop = start;
@@ -65,8 +65,7 @@ class FrameTrack {
   // The values from `begin` on, one at a time, a piece read at a time.
   class Reader {
    public:
-    explicit Reader(const FrameTrack& track, std::size_t begin = 0)
-        : track_(track), at_(begin) {}
+    explicit Reader(const FrameTrack& track, std::size_t begin = 0) : track_(track), at_(begin) {}
     double Next() {
       if (left_ == 0) {
         left_ = track_.PieceAt(at_, track_.size(), scratch_);

@@ -350,10 +350,9 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
   int facing_frames = 0;
   TurnSum turn;
   BodyFrameVelocitySum travel_in_facing;
-  std::array<StrokeSampler, 2> hand_strokes{StrokeSampler(static_cast<std::size_t>(frames),
-                                                          m.frame_time),
-                                            StrokeSampler(static_cast<std::size_t>(frames),
-                                                          m.frame_time)};
+  std::array<StrokeSampler, 2> hand_strokes{
+      StrokeSampler(static_cast<std::size_t>(frames), m.frame_time),
+      StrokeSampler(static_cast<std::size_t>(frames), m.frame_time)};
   std::vector<int> placed = {hips, root, chest};
   placed.insert(placed.end(), sides.begin(), sides.end());
   placed.insert(placed.end(), effectors.begin(), effectors.end());

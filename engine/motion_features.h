@@ -14,9 +14,9 @@
 #include <vector>
 
 #include "engine/clip.h"
-#include "engine/motion_rows.h"
 #include "engine/energy.h"
 #include "engine/joint_mapping.h"
+#include "engine/motion_rows.h"
 #include "engine/parallel.h"
 #include "engine/rotation.h"
 #include "engine/status.h"

@@ -93,7 +93,7 @@ class MotionSpill final : public MotionRows {
   MotionSpill(int fd, std::string dir) : fd_(fd), dir_(std::move(dir)) {}
 
   int fd_ = -1;
-  std::string dir_;  // for messages
+  std::string dir_;          // for messages
   std::size_t written_ = 0;  // values
   mutable std::atomic<bool> failed_{false};
   mutable std::mutex error_mu_;

@@ -43,9 +43,9 @@ class StrokeSampler {
   void Sample(const Vec3& p);
 
   std::size_t points_;
-  double last_;        // points - 1
-  double step_;        // frames between samples
-  double next_;        // the next sample's frame
+  double last_;  // points - 1
+  double step_;  // frames between samples
+  double next_;  // the next sample's frame
   std::size_t added_ = 0;
   Vec3 before_{0, 0, 0}, latest_{0, 0, 0};  // points added_ - 2 and added_ - 1
   Vec3 previous_{0, 0, 0}, lo_{0, 0, 0}, hi_{0, 0, 0}, length_{0, 0, 0};

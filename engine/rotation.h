@@ -55,8 +55,8 @@ void JointRotations(const Skeleton& skeleton, std::span<const double> frame_row,
 // computes for its own frames (a few rows per thread, never the whole smoothed motion) and
 // keeps for the reader (row()).
 //
-// Keeps references to `skeleton` and `rows` (or `motion`, or `smoothed`), which must outlive it; the
-// motion must match the skeleton's channel layout (Analyze checks it). One reader: Compute and
+// Keeps references to `skeleton` and `rows` (or `motion`, or `smoothed`), which must outlive it;
+// the motion must match the skeleton's channel layout (Analyze checks it). One reader: Compute and
 // the accessors are not to be called from several threads at once.
 class RotationBlocks {
  public:

@@ -42,7 +42,8 @@ std::vector<std::string> Signature::MajorJointNames() const {
 Result<Signature> Analyze(const Clip& clip, const AnalysisOptions& options,
                           const Parallelism& parallel) {
   const Motion& m = clip.motion;
-  if (m.values.size() != static_cast<std::size_t>(std::max(m.frames, 0)) * std::max(m.channels, 0)) {
+  if (m.values.size() !=
+      static_cast<std::size_t>(std::max(m.frames, 0)) * std::max(m.channels, 0)) {
     return InvalidArgument("the clip's motion does not match its skeleton's channel layout");
   }
   return Analyze(clip, InMemoryRows(m), options, parallel);

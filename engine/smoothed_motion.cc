@@ -29,9 +29,8 @@ SmoothedMotion::SmoothedMotion(const Skeleton& skeleton, const Motion& motion,
 void SmoothedMotion::Init(const Skeleton& skeleton, double half_window_seconds) {
   const MotionRows& rows = *rows_;
   rotation_.assign(static_cast<std::size_t>(rows.channels()), 0);
-  const int h = rows.frame_time() > 0
-                    ? static_cast<int>(half_window_seconds / rows.frame_time() + 1e-3)
-                    : 0;
+  const int h =
+      rows.frame_time() > 0 ? static_cast<int>(half_window_seconds / rows.frame_time() + 1e-3) : 0;
   h_ = h >= 1 && rows.frames() >= 3 ? h : 0;
   for (const Joint& j : skeleton.joints) {
     for (std::size_t k = 0; k < j.channels.size(); ++k) {

@@ -109,8 +109,8 @@ grpc::Status MotionDbService::UploadClips(
         if (!slots[i].error.ok()) return;
         try {
           // One thread a clip: the group's clips already fill upload_threads.
-          slots[i].error = PrepareUpload(slots[i].header, clips[i], holds[i], Parallelism{},
-                                         slots[i].spill_dir);
+          slots[i].error =
+              PrepareUpload(slots[i].header, clips[i], holds[i], Parallelism{}, slots[i].spill_dir);
           if (!slots[i].error.ok()) return;
           // Names are unique (clip_handle.h): against the library here, within the group below.
           // Hashed once: PutClips uses it too.

@@ -89,8 +89,8 @@ grpc::Status MotionDbService::PrepareUpload(const v1::UploadHeader& header, NewC
   auto options = FromProto(header.settings());
   if (!options.ok()) return ToGrpcStatus(options.status());
   std::unique_ptr<MotionSpill> spill;
-  if (grpc::Status parsed = ParseUpload(clip.source, clip.spooled_source, spill_dir, hold,
-                                        parallel, &clip.clip, &spill);
+  if (grpc::Status parsed = ParseUpload(clip.source, clip.spooled_source, spill_dir, hold, parallel,
+                                        &clip.clip, &spill);
       !parsed.ok()) {
     return parsed;
   }

@@ -116,9 +116,9 @@ std::string ContentIdOfSpool(const MappedFile& file);
 // hashed as it arrives (ContentId of the clip, while the client sends the next chunk).
 template <typename Request, typename Header>
 grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterface<Request>* reader,
-                            StreamWatchdog& watchdog, Repository& repo,
-                            const ServiceLimits& limits, UploadMemory::Hold& hold, Header* header,
-                            ReceivedClip* received, ContentHasher* hasher = nullptr) {
+                            StreamWatchdog& watchdog, Repository& repo, const ServiceLimits& limits,
+                            UploadMemory::Hold& hold, Header* header, ReceivedClip* received,
+                            ContentHasher* hasher = nullptr) {
   const std::int64_t max_bytes = limits.max_clip_bytes;
   StreamWatchdog::Watch watch(watchdog, ctx);
   Request msg;
@@ -152,8 +152,7 @@ grpc::Status ReadClipStream(grpc::ServerContext* ctx, grpc::ServerReaderInterfac
       return admitted;
     }
     if (hasher != nullptr) hasher->Update(msg.chunk());
-    if (grpc::Status kept = KeepChunk(chunks, *msg.mutable_chunk(), repo, limits);
-        !kept.ok()) {
+    if (grpc::Status kept = KeepChunk(chunks, *msg.mutable_chunk(), repo, limits); !kept.ok()) {
       return kept;
     }
   }

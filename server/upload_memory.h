@@ -2,11 +2,11 @@
 // (max_upload_memory_bytes). Every upload stream (UploadClip, each clip of UploadClips, Analyze)
 // charges its bytes as they arrive (held in memory, or in a spool file: the budget bounds the
 // disk a spool may take too) and, at its Frames: line, kBytesPerValue for every motion value it
-// will parse, analyze and store (a spooled one's fixed share, kSpooledUploadBytes). A charge that would take the daemon's total past the
-// limit is refused: that upload fails with RESOURCE_EXHAUSTED ("retry later") and gives back what
-// it held, the others go on. However many streams clients open, and however large their clips,
-// the uploads together hold about the limit at most (StreamWatchdog closes the idle ones; this
-// bounds the busy ones).
+// will parse, analyze and store (a spooled one's fixed share, kSpooledUploadBytes). A charge that
+// would take the daemon's total past the limit is refused: that upload fails with
+// RESOURCE_EXHAUSTED ("retry later") and gives back what it held, the others go on. However many
+// streams clients open, and however large their clips, the uploads together hold about the limit at
+// most (StreamWatchdog closes the idle ones; this bounds the busy ones).
 //
 // Thread-safe. A Hold is RAII: what one upload holds, given back when it is destroyed or
 // Release()d. limit 0: no limit (charges are still counted, for the metrics).

@@ -2,9 +2,8 @@
 // caps, the positive fixtures in tests/data/bvh/, and no crash on truncations and byte flips.
 #include "engine/bvh_reader.h"
 
-#include <gtest/gtest.h>
-
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -100,8 +99,7 @@ void ExpectRejected(const Result<Clip>& r, StatusCode code, const std::string& l
 Result<MappedFile> MapForTest(const std::filesystem::path& path) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) return NotFound(path.string());
-  Result<MappedFile> mapped =
-      MappedFile::Map(fd, std::filesystem::file_size(path), path.string());
+  Result<MappedFile> mapped = MappedFile::Map(fd, std::filesystem::file_size(path), path.string());
   ::close(fd);
   return mapped;
 }

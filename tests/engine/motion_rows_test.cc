@@ -11,14 +11,13 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
-#include <string>
-#include <vector>
-
-#include <algorithm>
 #include <fstream>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "engine/bvh_reader.h"
 #include "engine/frame_track.h"
@@ -77,8 +76,7 @@ TEST(MotionRowsTest, TheAnalysisOfSpilledRowsIsTheAnalysisInMemory) {
           ReadBvh(mapped, {}, Parallelism{.threads = 3, .min_chunk_bytes = 512}, pieces->get());
       ASSERT_TRUE(in_pieces.ok()) << in_pieces.status().ToString();
       std::vector<double> scratch_pieces;
-      const double* rows_in_pieces =
-          (*pieces)->Read(0, held->motion.frames, scratch_pieces);
+      const double* rows_in_pieces = (*pieces)->Read(0, held->motion.frames, scratch_pieces);
       EXPECT_EQ(std::memcmp(rows_in_pieces, held->motion.values.data(),
                             held->motion.values.size() * sizeof(double)),
                 0);
@@ -91,9 +89,9 @@ TEST(MotionRowsTest, TheAnalysisOfSpilledRowsIsTheAnalysisInMemory) {
       ASSERT_EQ((*spill)->frames(), held->motion.frames);
       std::vector<double> scratch;
       const double* all = (*spill)->Read(0, held->motion.frames, scratch);
-      EXPECT_EQ(std::memcmp(all, held->motion.values.data(),
-                            held->motion.values.size() * sizeof(double)),
-                0);
+      EXPECT_EQ(
+          std::memcmp(all, held->motion.values.data(), held->motion.values.size() * sizeof(double)),
+          0);
       for (EnergyMode mode : {EnergyMode::kRotvec, EnergyMode::kEuler, EnergyMode::kPaper}) {
         AnalysisOptions options;
         options.energy.mode = mode;
@@ -159,7 +157,8 @@ TEST(MotionRowsTest, ASpillIsNamelessAndChecksItsShape) {
 // go to files, and the signature is still the one computed in memory.
 TEST(MotionRowsTest, ALongClipsTracksInFilesGiveTheSameSignature) {
   MOTIONDB_REQUIRE_CORPUS();
-  std::string text = testing::ReadFile(testing::CorpusDir() / "variety/bvhtoolbox_walk01_24fps.bvh");
+  std::string text =
+      testing::ReadFile(testing::CorpusDir() / "variety/bvhtoolbox_walk01_24fps.bvh");
   std::erase(text, '\r');
   const std::size_t rows_at = text.find('\n', text.find("Frame Time:")) + 1;
   const std::string rows = text.substr(rows_at);
@@ -233,8 +232,8 @@ TEST(MotionRowsTest, AFrameTrackInAFileReadsBackAndSelectsAsInMemory) {
   EXPECT_EQ(backward, std::vector<double>(a_values.begin() + 5, a_values.end()));
   std::vector<double> all = a_values;
   all.insert(all.end(), b_values.begin(), b_values.end());
-  for (std::size_t k : {std::size_t{0}, std::size_t{1}, all.size() / 20, all.size() / 2,
-                        all.size() - 1}) {
+  for (std::size_t k :
+       {std::size_t{0}, std::size_t{1}, all.size() / 20, all.size() / 2, all.size() - 1}) {
     std::vector<double> sorted = all;
     std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(k), sorted.end());
     EXPECT_EQ(NthSmallest(a, b, k), sorted[k]) << k;

@@ -86,8 +86,8 @@ TEST(LargeClip, ParallelParseAndAnalysisStoreWhatOneThreadStores) {
 
 // One UploadClips call of (name, bytes) clips, each in 1 MiB chunks; the answers' ids in order
 // ("" for a clip refused).
-std::vector<std::string> UploadBatch(Rpc& rpc,
-                                     const std::vector<std::pair<std::string, std::string>>& clips) {
+std::vector<std::string> UploadBatch(
+    Rpc& rpc, const std::vector<std::pair<std::string, std::string>>& clips) {
   grpc::ClientContext ctx;
   Rpc::SetTimeout(ctx, std::chrono::seconds(120));
   auto stream = rpc.stub().UploadClips(&ctx);
@@ -141,7 +141,7 @@ TEST(LargeClip, ASpooledUploadIsStoredAndAnsweredAsAHeldOne) {
   MOTIONDB_REQUIRE_CORPUS();
   const std::string base =
       ReadFile(CorpusDir() / "labelled/bandai-namco-1/dataset-1_walk_normal_001.bvh");
-  const std::string declared = LargeClip(base, 3u << 20, 1);  // UploadClip, size said
+  const std::string declared = LargeClip(base, 3u << 20, 1);    // UploadClip, size said
   const std::string undeclared = LargeClip(base, 3u << 20, 2);  // UploadClip, size not said
   const std::string batch_a = LargeClip(base, 2u << 20, 3), batch_b = LargeClip(base, 5u << 20, 4);
   const std::string small = BvhVariant(base, 5);
@@ -196,8 +196,9 @@ TEST(LargeClip, ASpooledUploadIsStoredAndAnsweredAsAHeldOne) {
 // below the clip's own size (text 96 MB, binary motion ~110 MB; held, it took both at once).
 TEST(LargeClip, ASpooledUploadsMemoryDoesNotGrowWithTheClip) {
   MOTIONDB_REQUIRE_CORPUS();
-  const std::string text = LargeClip(
-      ReadFile(CorpusDir() / "labelled/bandai-namco-1/dataset-1_walk_normal_001.bvh"), 96u << 20, 1);
+  const std::string text =
+      LargeClip(ReadFile(CorpusDir() / "labelled/bandai-namco-1/dataset-1_walk_normal_001.bvh"),
+                96u << 20, 1);
   TempDir dir("spooled_memory");
   Daemon d(dir.path() / "db.sqlite", dir.path() / "daemon.log");
   ASSERT_TRUE(d.Start());
@@ -224,8 +225,8 @@ TEST(LargeClip, ACutSpooledUploadLeavesNoSpoolFile) {
   const fs::path spool_dir = dir.path() / "spool";
   fs::create_directories(spool_dir);
   Daemon d(dir.path() / "db.sqlite", dir.path() / "daemon.log");
-  ASSERT_TRUE(d.Start({"--upload-spool-min-bytes", "1048576", "--upload-spool-dir",
-                       spool_dir.string()}));
+  ASSERT_TRUE(
+      d.Start({"--upload-spool-min-bytes", "1048576", "--upload-spool-dir", spool_dir.string()}));
   Rpc rpc(d.address());
   {
     grpc::ClientContext ctx;

@@ -2,7 +2,6 @@
 #include "server/clip_bytes.h"
 
 #include <gtest/gtest.h>
-
 #include <stdlib.h>
 
 #include <filesystem>

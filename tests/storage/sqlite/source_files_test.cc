@@ -256,8 +256,7 @@ TEST_F(SourceFilesTest, ASpooledSourceIsRenamedIntoPlaceByItsPut) {
   EXPECT_EQ(put->id, ContentId(full.source));
   EXPECT_FALSE(fs::exists(spool_path)) << "renamed, not copied";
   EXPECT_TRUE(FileText(FileOf(put->id)) == full.source);
-  EXPECT_EQ(repo_->GetClip(put->id)->info.byte_size,
-            static_cast<std::int64_t>(full.source.size()));
+  EXPECT_EQ(repo_->GetClip(put->id)->info.byte_size, static_cast<std::int64_t>(full.source.size()));
   EXPECT_TRUE(*repo_->GetClipSource(put->id) == full.source);
   in = NewClip();  // the spool object goes, the adopted file stays
   EXPECT_TRUE(FileText(FileOf(put->id)) == full.source);
