@@ -193,12 +193,13 @@ TEST(LargeClip, ASpooledUploadIsStoredAndAnsweredAsAHeldOne) {
 }
 
 // The point of the spool: a clip the daemon does not hold. Its peak over the upload stays far
-// below the clip's own size (text 96 MB, binary motion ~110 MB; held, it took both at once).
+// below the clip's own size (text 160 MB, binary motion ~185 MB; held, it took both at once;
+// spooled, 25-60 MB over the start whatever the size, docs/security.md).
 TEST(LargeClip, ASpooledUploadsMemoryDoesNotGrowWithTheClip) {
   MOTIONDB_REQUIRE_CORPUS();
   const std::string text =
       LargeClip(ReadFile(CorpusDir() / "labelled/bandai-namco-1/dataset-1_walk_normal_001.bvh"),
-                96u << 20, 1);
+                160u << 20, 1);
   TempDir dir("spooled_memory");
   Daemon d(dir.path() / "db.sqlite", dir.path() / "daemon.log");
   ASSERT_TRUE(d.Start());
