@@ -2,6 +2,10 @@
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include "server/tls.h"
 #include "storage/open_repository.h"
@@ -67,6 +71,15 @@ Result<std::unique_ptr<Daemon>> Daemon::Start(const ServerConfig& config, Log& l
     d->index_dir_.emplace(std::move(dir).value());
     search.index_dir = d->index_dir_->path();
     search.replica = d->index_dir_->replica();
+  }
+  // A spool folder the daemon cannot write shows at the first large upload (UNAVAILABLE) or
+  // as long clips' tracks kept in memory: said at start instead.
+  if (config.upload_spool_min_bytes > 0 && ::access(config.upload_spool_dir.c_str(), W_OK) != 0) {
+    log.Warn("upload_spool_dir_unwritable",
+             {{"path", config.upload_spool_dir},
+              {"warning", std::string("large uploads that do not spool into a SQLite library's "
+                                      ".sources folder will fail: ") +
+                              std::strerror(errno)}});
   }
   d->service_ = std::make_unique<MotionDbService>(*d->repo_, log, limits, search);
   d->authorizer_ = std::move(authorizer);

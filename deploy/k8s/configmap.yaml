@@ -18,5 +18,8 @@ data:
       // Plain gRPC inside the cluster: put TLS in front (ingress or mesh), or mount a
       // certificate and set tls_cert / tls_key and drop "insecure".
       "insecure": true,
-      "metrics_listen": "0.0.0.0:9464"
+      "metrics_listen": "0.0.0.0:9464",
+      // Large uploads that do not spool into the library's .sources folder, and long clips'
+      // feature tracks: the pod's root filesystem is read-only, its /tmp an emptyDir on disk.
+      "upload_spool_dir": "/tmp"
     }

@@ -120,6 +120,20 @@ TEST(DaemonLifecycle, BadUploadIsInvalidArgumentWithLineAndColumn) {
 // the key in upper case (MOTIONDB_TOKENS_FILE; MOTIONDB_tokens_file is not read, and following
 // such a help once turned authentication off). The variable named for log_format is then
 // shown to take effect.
+// A spool folder the daemon cannot write is said at start, not found at the first large
+// upload; a writable one is not mentioned.
+TEST(DaemonLifecycle, AnUnwritableSpoolFolderIsWarnedAboutAtStart) {
+  TempDir dir("spool_dir");
+  for (bool writable : {true, false}) {
+    Daemon d(dir.path() / "db.sqlite", dir.path() / (writable ? "ok.log" : "bad.log"));
+    const fs::path spool = writable ? dir.path() : dir.path() / "missing";
+    ASSERT_TRUE(d.Start({"--upload-spool-dir", spool.string()}));
+    EXPECT_EQ(d.LogText().find("upload_spool_dir_unwritable") != std::string::npos, !writable)
+        << d.LogText();
+    EXPECT_EQ(d.Stop(), 0);
+  }
+}
+
 TEST(DaemonLifecycle, HelpNamesTheEnvironmentVariablesThatAreRead) {
   TempDir dir("help");
   const std::string out_file = (dir.path() / "help.txt").string();
