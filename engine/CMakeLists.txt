@@ -7,6 +7,7 @@ add_library(motiondb_engine STATIC
   bvh_writer.cc
   candidate_embedding.cc
   direction_features.cc
+  file_io.cc
   frame_track.cc
   clip.cc
   energy.cc

@@ -10,6 +10,8 @@
 #include <cstring>
 #include <utility>
 
+#include "engine/file_io.h"
+
 namespace motiondb {
 
 FrameTrack::FrameTrack(const std::string* spill_dir)
@@ -28,25 +30,20 @@ FrameTrack::FrameTrack(FrameTrack&& other) noexcept
       error_(std::move(other.error_)) {}
 
 void FrameTrack::Spill() {
-  // The values stay in memory (and the rest of the track with them): the answer is the same,
-  // only the memory grows. Not an error of the track.
-  auto fail = [this](const std::string&) { spill_dir_ = nullptr; };
+  // On failure the values stay in memory (and the rest of the track with them): the answer is
+  // the same, only the memory grows. Not an error of the track.
   if (fd_ < 0) {
-    std::string path = *spill_dir_ + "/track-XXXXXX";
-    fd_ = ::mkostemp(path.data(), O_CLOEXEC);
-    if (fd_ < 0) return fail("create");
-    ::unlink(path.c_str());  // nameless: nothing is left behind
+    Result<NewFile> file = CreateFile(*spill_dir_, "track-", "", /*nameless=*/true);
+    if (!file.ok()) {
+      spill_dir_ = nullptr;
+      return;
+    }
+    fd_ = file->fd;
   }
-  const char* p = reinterpret_cast<const char*>(held_.data());
-  std::size_t left = held_.size() * sizeof(double);
-  auto at = static_cast<off_t>(written_ * sizeof(double));
-  while (left > 0) {
-    const ssize_t n = ::pwrite(fd_, p, left, at);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return fail("write");
-    p += n;
-    at += n;
-    left -= static_cast<std::size_t>(n);
+  // Blocks are appended in order: the file's position is written_.
+  if (!WriteAll(fd_, held_.data(), held_.size() * sizeof(double), "a frame track").ok()) {
+    spill_dir_ = nullptr;
+    return;
   }
   written_ += held_.size();
   held_.clear();

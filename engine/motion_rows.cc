@@ -7,24 +7,14 @@
 #include <cerrno>
 #include <cstring>
 
+#include "engine/file_io.h"
+
 namespace motiondb {
-namespace {
-
-Status IoError(const std::string& what, const std::string& where, int err) {
-  const std::string message = what + " in " + where + ": " + std::strerror(err);
-  if (err == ENOSPC || err == EDQUOT) return ResourceExhausted(message + " (disk full)");
-  return Unavailable(message);
-}
-
-}  // namespace
 
 Result<std::unique_ptr<MotionSpill>> MotionSpill::Create(const std::string& dir) {
-  std::string path = dir + "/motion-XXXXXX";
-  const int fd = ::mkostemp(path.data(), O_CLOEXEC);
-  if (fd < 0) return IoError("cannot create a motion spill", dir, errno);
-  // Nameless from now on: nothing is left behind, whatever happens to the process.
-  ::unlink(path.c_str());
-  return std::unique_ptr<MotionSpill>(new MotionSpill(fd, dir));
+  // Nameless: nothing is left behind, whatever happens to the process.
+  MOTIONDB_ASSIGN_OR_RETURN(const NewFile file, CreateFile(dir, "motion-", "", /*nameless=*/true));
+  return std::unique_ptr<MotionSpill>(new MotionSpill(file.fd, dir));
 }
 
 MotionSpill::~MotionSpill() {
@@ -32,24 +22,15 @@ MotionSpill::~MotionSpill() {
 }
 
 Status MotionSpill::Append(std::span<const double> values) {
-  const char* p = reinterpret_cast<const char*>(values.data());
-  std::size_t left = values.size_bytes();
-  while (left > 0) {
-    const ssize_t n = ::write(fd_, p, left);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      return IoError("cannot write the motion spill", dir_, errno);
-    }
-    p += n;
-    left -= static_cast<std::size_t>(n);
-  }
+  MOTIONDB_RETURN_IF_ERROR(
+      WriteAll(fd_, values.data(), values.size_bytes(), "the motion spill in " + dir_));
   written_ += values.size();
   return Status::Ok();
 }
 
 Status MotionSpill::Reset() {
   if (::ftruncate(fd_, 0) != 0 || ::lseek(fd_, 0, SEEK_SET) != 0) {
-    return IoError("cannot empty the motion spill", dir_, errno);
+    return IoError("cannot empty the motion spill in", dir_, errno);
   }
   written_ = 0;
   return Status::Ok();

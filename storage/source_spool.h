@@ -54,6 +54,9 @@ class SourceSpool final : public StagedSource {
   SourceSpool(std::string dir, std::string path, UniqueFd fd, bool sync)
       : dir_(std::move(dir)), path_(std::move(path)), fd_(std::move(fd)), sync_(sync) {}
 
+  // The file, or for one without a name the folder it is in (for messages).
+  std::string Name() const { return path_.empty() ? "a spool in " + dir_ : path_; }
+
   std::string dir_;
   std::string path_;
   UniqueFd fd_;

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <utility>
 
+#include "engine/file_io.h"
 #include "storage/content_id.h"
 #include "storage/unique_fd.h"
 
@@ -18,29 +19,11 @@ namespace {
 
 constexpr std::string_view kTempSuffix = ".tmp";
 
-Status IoError(const std::string& what, const std::string& path, int err) {
-  const std::string message = what + " " + path + ": " + std::strerror(err);
-  if (err == ENOSPC || err == EDQUOT) return ResourceExhausted(message + " (disk full)");
-  return Unavailable(message);
-}
-
 // fsync of a folder, so that a rename or a new entry in it survives a power loss.
 Status SyncDir(const std::string& dir) {
   UniqueFd fd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
   if (!fd.ok()) return IoError("cannot open folder", dir, errno);
   if (::fsync(fd.get()) != 0) return IoError("cannot sync folder", dir, errno);
-  return Status::Ok();
-}
-
-Status WriteAll(int fd, std::string_view bytes, const std::string& path) {
-  while (!bytes.empty()) {
-    const ssize_t n = ::write(fd, bytes.data(), bytes.size());
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      return IoError("cannot write", path, errno);
-    }
-    bytes.remove_prefix(static_cast<std::size_t>(n));
-  }
   return Status::Ok();
 }
 
@@ -74,7 +57,8 @@ Result<std::string> SourceFiles::Stage(std::string_view id, std::string_view byt
     if (abandon && abandon()) {
       s = Cancelled("staging the source of clip " + std::string(id) + " was abandoned");
     } else {
-      s = WriteAll(fd.get(), bytes.substr(at, kStagePieceBytes), temp);
+      const std::string_view piece = bytes.substr(at, kStagePieceBytes);
+      s = WriteAll(fd.get(), piece.data(), piece.size(), temp);
     }
   }
   if (s.ok() && sync_ && ::fdatasync(fd.get()) != 0) s = IoError("cannot sync", temp, errno);
