@@ -41,33 +41,21 @@ std::string SourceFiles::PathOf(std::string_view id) const {
   return path;
 }
 
-Result<std::string> SourceFiles::Stage(std::string_view id, std::string_view bytes,
-                                       const std::function<bool()>& abandon) const {
-  if (!IsWellFormedId(id)) return Internal("no source file for id " + std::string(id));
-  MOTIONDB_RETURN_IF_ERROR(MakeFolders(id));
-  // A name of its own (mkostemps): stages of the same clip by two calls, or two processes,
-  // never meet.
-  std::string temp = PathOf(id);
-  temp.append(".XXXXXX").append(kTempSuffix);
-  UniqueFd fd(::mkostemps(temp.data(), static_cast<int>(kTempSuffix.size()), O_CLOEXEC));
-  if (!fd.ok()) return IoError("cannot create", temp, errno);
-  ::fchmod(fd.get(), 0644);  // as the database file; mkostemps makes it 0600
-  Status s = Status::Ok();
-  for (std::size_t at = 0; s.ok() && at < bytes.size(); at += kStagePieceBytes) {
-    if (abandon && abandon()) {
-      s = Cancelled("staging the source of clip " + std::string(id) + " was abandoned");
-    } else {
-      const std::string_view piece = bytes.substr(at, kStagePieceBytes);
-      s = WriteAll(fd.get(), piece.data(), piece.size(), temp);
-    }
+Result<std::unique_ptr<SourceSpool>> SourceFiles::Spool() const {
+  MOTIONDB_RETURN_IF_ERROR(MakeFolders());
+  // A name of its own: spools of the same clip by two calls, or two processes, never meet.
+  return SourceSpool::Create(dir_, /*adoptable=*/true, sync_);
+}
+
+Result<std::unique_ptr<SourceSpool>> SourceFiles::Stage(
+    std::string_view bytes, const std::function<bool()>& abandon) const {
+  MOTIONDB_ASSIGN_OR_RETURN(std::unique_ptr<SourceSpool> spool, Spool());
+  for (std::size_t at = 0; at < bytes.size(); at += kStagePieceBytes) {
+    if (abandon && abandon()) return Cancelled("staging a source was abandoned");
+    MOTIONDB_RETURN_IF_ERROR(spool->Append(bytes.substr(at, kStagePieceBytes)));
   }
-  if (s.ok() && sync_ && ::fdatasync(fd.get()) != 0) s = IoError("cannot sync", temp, errno);
-  if (s.ok() && !fd.Close()) s = IoError("cannot close", temp, errno);
-  if (!s.ok()) {
-    ::unlink(temp.c_str());
-    return s;
-  }
-  return temp;
+  MOTIONDB_RETURN_IF_ERROR(spool->Finish());
+  return spool;
 }
 
 Status SourceFiles::MakeFolder(const std::string& folder, const std::string& parent) const {
@@ -84,15 +72,14 @@ Status SourceFiles::MakeFolders(std::string_view id) const {
   return id.empty() ? Status::Ok() : MakeFolder(FolderOf(id), dir_);
 }
 
-Status SourceFiles::Adopt(const std::string& staged, std::string_view id) const {
-  // A spool (source_spool.h) is staged at the top of the folder, before its id was known.
+Status SourceFiles::Adopt(SourceSpool& spool, std::string_view id) const {
+  // A spool is made at the top of the folder, before its id is known.
   MOTIONDB_RETURN_IF_ERROR(MakeFolders(id));
   const std::string path = PathOf(id);
-  if (::rename(staged.c_str(), path.c_str()) != 0) {
-    const int err = errno;
-    ::unlink(staged.c_str());
-    return IoError("cannot rename", staged, err);
+  if (::rename(spool.path().c_str(), path.c_str()) != 0) {
+    return IoError("cannot rename", spool.path(), errno);  // the spool still removes its file
   }
+  spool.Adopted();
   if (sync_) {
     if (Status s = SyncDir(FolderOf(id)); !s.ok()) {
       ::unlink(path.c_str());
@@ -102,13 +89,10 @@ Status SourceFiles::Adopt(const std::string& staged, std::string_view id) const 
   return Status::Ok();
 }
 
-void SourceFiles::Discard(const std::string& staged) {
-  if (!staged.empty()) ::unlink(staged.c_str());
-}
-
 Status SourceFiles::Write(std::string_view id, std::string_view bytes) const {
-  MOTIONDB_ASSIGN_OR_RETURN(const std::string staged, Stage(id, bytes));
-  return Adopt(staged, id);
+  if (!IsWellFormedId(id)) return Internal("no source file for id " + std::string(id));
+  MOTIONDB_ASSIGN_OR_RETURN(const std::unique_ptr<SourceSpool> spool, Stage(bytes));
+  return Adopt(*spool, id);
 }
 
 Result<std::string> SourceFiles::Read(std::string_view id, std::int64_t expected_size,

@@ -5,8 +5,9 @@
 // at the checkpoint, page by page. For a source of kSourceFileMinBytes or more that was a
 // quarter of the daemon's CPU on large clips; as a file it is written once.
 //
-// Consistency with the database (sqlite_repository.cc): a file is put in place (written, or
-// renamed from a temporary file Stage wrote and synced while the clip was analyzed) under the
+// Consistency with the database (sqlite_repository.cc): a file is put in place (renamed from
+// a spool, storage/source_spool.h, written and synced as the upload arrived or while the clip
+// was analyzed, or written by the put) under the
 // writer's lock and inside the transaction that inserts its row, only when that row does not
 // exist yet, and it is complete on disk (fdatasync unless synchronous = off) before the COMMIT;
 // a clip that is then not stored has its file removed. A delete removes the file after its
@@ -25,6 +26,7 @@
 #include <utility>
 
 #include "engine/status.h"
+#include "storage/source_spool.h"
 
 namespace motiondb {
 
@@ -45,15 +47,16 @@ class SourceFiles {
   // Writes `bytes` as clip `id`'s source, replacing a file left by a crash. kResourceExhausted
   // on a full disk, kUnavailable on any other I/O error; nothing is left behind on failure.
   Status Write(std::string_view id, std::string_view bytes) const;
-  // Write in two steps: Stage writes (and syncs) a temporary file of its own beside where the
-  // source goes, anytime; Adopt renames it into place (under the writer's lock, as Write). The
-  // temporary file's path is returned; a Staged file not adopted must be removed (Discard).
-  // `abandon`, asked between kStagePieceBytes pieces, stops it (kCancelled, nothing left).
-  Result<std::string> Stage(std::string_view id, std::string_view bytes,
-                            const std::function<bool()>& abandon = {}) const;
+  // Write in steps: Spool makes an empty spool in the folder (a temporary file, synced when
+  // finished if this syncs), which an upload fills as it arrives; Stage fills one from `bytes`
+  // and finishes it, anytime (`abandon`, asked between kStagePieceBytes pieces, stops it:
+  // kCancelled, nothing left); Adopt renames a finished spool into place as clip `id`'s source
+  // (under the writer's lock, as Write). A spool not adopted removes its file.
+  Result<std::unique_ptr<SourceSpool>> Spool() const;
+  Result<std::unique_ptr<SourceSpool>> Stage(std::string_view bytes,
+                                             const std::function<bool()>& abandon = {}) const;
   static constexpr std::size_t kStagePieceBytes = std::size_t{8} << 20;
-  Status Adopt(const std::string& staged, std::string_view id) const;
-  static void Discard(const std::string& staged);
+  Status Adopt(SourceSpool& spool, std::string_view id) const;
   // The `n` bytes from `begin` (within `expected_size`) of clip `id`'s file. `expected_size` is
   // the clip's byte_size: a missing file, or one of another size, is kInternal naming the clip
   // and the file (a reader racing the clip's delete sees that too).
@@ -68,11 +71,11 @@ class SourceFiles {
       const std::function<Result<bool>(std::string_view id)>& referenced) const;
 
   std::string PathOf(std::string_view id) const;
+
+ private:
   // Creates the folder (and clip `id`'s folder in it, unless id is empty) if missing, synced
   // into their parents.
   Status MakeFolders(std::string_view id = {}) const;
-
- private:
   Status MakeFolder(const std::string& folder, const std::string& parent) const;
   std::string FolderOf(std::string_view id) const;
 

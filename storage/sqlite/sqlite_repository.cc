@@ -115,21 +115,6 @@ Status InsertBlob(Database& db, Statement& st, int index, const char* table, con
   return Status::Ok();
 }
 
-// A large source staged as a file (SourceFiles::Stage): adopted by its put, else removed.
-class StagedSourceFile final : public StagedSource {
- public:
-  StagedSourceFile(std::string path, std::size_t bytes) : path_(std::move(path)), bytes_(bytes) {}
-  ~StagedSourceFile() override { SourceFiles::Discard(path_); }
-  StagedSourceFile(const StagedSourceFile&) = delete;
-  StagedSourceFile& operator=(const StagedSourceFile&) = delete;
-  // The staged file's path, once, if it holds `bytes` bytes; "" otherwise. The taker renames
-  // it, so nothing is left to discard.
-  std::string Take(std::size_t bytes) { return bytes == bytes_ ? std::exchange(path_, "") : ""; }
-
- private:
-  std::string path_;
-  std::size_t bytes_;
-};
 static_assert(kStagedSourceMinBytes == kSourceFileMinBytes);
 
 class SqliteRepositoryImpl final : public SqlRepository {
@@ -144,16 +129,13 @@ class SqliteRepositoryImpl final : public SqlRepository {
         StoredAlready(id)) {
       return nullptr;
     }
-    Result<std::string> staged = files_.Stage(id, source, abandon);
+    Result<std::unique_ptr<SourceSpool>> staged = files_.Stage(source, abandon);
     if (!staged.ok()) return nullptr;  // the put writes the file itself, and reports the error
-    return std::make_unique<StagedSourceFile>(std::move(staged).value(), source.size());
+    return std::move(staged).value();
   }
   Result<std::unique_ptr<SourceSpool>> SpoolSource(const std::string& spool_dir) override {
     // In the sources' folder, so that the put renames it into place.
-    if (write_files_) {
-      MOTIONDB_RETURN_IF_ERROR(files_.MakeFolders());
-      return SourceSpool::Create(files_.dir(), /*adoptable=*/true, files_.sync());
-    }
+    if (write_files_) return files_.Spool();
     return SqlRepository::SpoolSource(spool_dir);
   }
   std::vector<Result<PutResult>> PutClips(std::span<const NewClip> clips,
@@ -632,21 +614,15 @@ Result<PutResult> SqliteRepositoryImpl::InsertPrepared(const PreparedClip& p) {
     if (raw && write_files_ && bytes.size() >= kSourceFileMinBytes) {
       // Its row does not exist (checked above, under the writer's lock): the file is this
       // clip's alone until the COMMIT, and complete on disk before it. A staged file is
-      // renamed into place (the staged_source is the caller's, handed over for this put).
+      // renamed into place (the staged_source is the caller's, handed over for this put): a
+      // spool of this library's (StageSource, SpoolSource), whose mapping (which `bytes` may be)
+      // stays readable once renamed.
       files_written_.push_back(id);
-      std::string staged_path;
-      if (auto* staged = dynamic_cast<StagedSourceFile*>(in.staged_source.get())) {
-        staged_path = staged->Take(bytes.size());
-      } else if (auto* spool = dynamic_cast<SourceSpool*>(in.staged_source.get());
-                 spool != nullptr && spool->size() == bytes.size() &&
-                 (spool->synced() || !files_.sync())) {
-        // A spool of this library's (SpoolSource): its file is renamed like a staged one, and
-        // its mapping (which `bytes` may be) stays readable.
-        staged_path = spool->path();  // "" (then written) for a spool without a name
-        spool->Adopted();
-      }
-      Status kept = staged_path.empty() ? files_.Write(id, bytes) : files_.Adopt(staged_path, id);
-      if (!kept.ok() && !staged_path.empty()) kept = files_.Write(id, bytes);
+      auto* spool = dynamic_cast<SourceSpool*>(in.staged_source.get());
+      const bool adoptable = spool != nullptr && !spool->path().empty() &&
+                             spool->size() == bytes.size() && (spool->synced() || !files_.sync());
+      Status kept = adoptable ? files_.Adopt(*spool, id) : files_.Write(id, bytes);
+      if (!kept.ok() && adoptable) kept = files_.Write(id, bytes);
       MOTIONDB_RETURN_IF_ERROR(kept);
       codec = SourceCodec::kFile;
       bytes = {};
