@@ -30,16 +30,15 @@ grpc::Status MotionDbService::Analyze(Ctx* ctx, grpc::ServerReader<v1::AnalyzeRe
     auto signature = motiondb::Analyze(clip, rows, *options, clip_parallel_);
     if (!signature.ok()) return ToGrpcStatus(signature.status());
     ToProto(*signature, response->mutable_signature());
-    // The character's height is measured on frame 0's pose.
-    Clip first;
-    first.skeleton = clip.skeleton;
-    first.motion.frames = 1;
-    first.motion.channels = clip.motion.channels;
-    first.motion.frame_time = clip.motion.frame_time;
-    std::vector<double> scratch;
-    const double* row0 = rows.Read(0, 1, scratch);
-    first.motion.values.assign(row0, row0 + clip.motion.channels);
-    response->mutable_signature()->set_character_height(CharacterHeight(first));
+    // The character's height is measured on frame 0's pose: of a spilled clip, a one-frame
+    // copy with that row.
+    if (spill) {
+      std::vector<double> scratch;
+      const double* row0 = spill->Read(0, 1, scratch);
+      clip.motion.frames = 1;
+      clip.motion.values.assign(row0, row0 + clip.motion.channels);
+    }
+    response->mutable_signature()->set_character_height(CharacterHeight(clip));
     response->set_joints(static_cast<int>(clip.skeleton.joints.size()));
     response->set_channels(clip.skeleton.channel_count);
     return grpc::Status::OK;

@@ -26,11 +26,11 @@ Status ClipBytes::Add(std::string& chunk) {
 }
 
 Status ClipBytes::SpoolInto(std::unique_ptr<SourceSpool> spool) {
-  const std::size_t declared = declared_;
-  std::string so_far = Take();
-  declared_ = declared;
-  MOTIONDB_RETURN_IF_ERROR(spool->Append(so_far));
-  size_ = so_far.size();
+  // The bytes so far as they are kept, without joining them first.
+  MOTIONDB_RETURN_IF_ERROR(spool->Append(declared_buffer_));
+  for (const std::string& chunk : chunks_) MOTIONDB_RETURN_IF_ERROR(spool->Append(chunk));
+  std::vector<std::string>().swap(chunks_);
+  std::string().swap(declared_buffer_);
   spool_ = std::move(spool);
   return Status::Ok();
 }
