@@ -5,10 +5,12 @@ find_package(nlohmann_json CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)  # motiondb plot (client/plot/*.cc)
 
-# The connection to motiondbd (options, channel, credentials, errors) and batch uploads, shared
-# by motiondb and by the load tools in benchmarks/load (motiondb-bench).
+# The connection to motiondbd (options, channel, credentials, errors), batch uploads and the
+# reading of input files, shared by motiondb and by the load tools in benchmarks/load
+# (motiondb-bench).
 add_library(motiondb_client_rpc STATIC
   global_options.cc
+  input_file.cc
   rpc_batch_upload.cc
   rpc_client.cc)
 target_include_directories(motiondb_client_rpc PUBLIC ${PROJECT_SOURCE_DIR})
@@ -24,7 +26,6 @@ add_executable(motiondb
   download_command.cc
   eval_retrieval_command.cc
   health_command.cc
-  input_file.cc
   list_command.cc
   main.cc
   plot/plot_blend.cc

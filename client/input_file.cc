@@ -33,6 +33,13 @@ bool ReadInputFile(const std::string& path, std::string* bytes, std::string* err
   FilePtr f = Open(path, error);
   if (!f) return false;
   bytes->clear();
+  // A regular file in one read straight into a buffer of its size (growing the string 64 KB at
+  // a time copied a large clip twice over); then whatever more there is (a pipe, a growing file).
+  struct stat st {};
+  if (::fstat(::fileno(f.get()), &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+    bytes->resize(static_cast<std::size_t>(st.st_size));
+    bytes->resize(std::fread(bytes->data(), 1, bytes->size(), f.get()));
+  }
   char buffer[1 << 16];
   std::size_t n;
   while ((n = std::fread(buffer, 1, sizeof buffer, f.get())) > 0) bytes->append(buffer, n);

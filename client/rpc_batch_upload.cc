@@ -26,7 +26,7 @@ grpc::Status UploadClipsCall(v1::MotionDb::Stub& stub,
       if (off == 0 && clip.bytes.size() <= kChunkBytes) {
         msg.set_chunk(std::move(clip.bytes));  // a small clip: one chunk, no copy
       } else {
-        msg.set_chunk(clip.bytes.substr(off, kChunkBytes));
+        msg.mutable_chunk()->assign(clip.bytes, off, kChunkBytes);  // one buffer for every chunk
       }
       open = stream->Write(msg);
     }

@@ -253,7 +253,8 @@ grpc::Status UploadClip(v1::MotionDb::Stub& stub, const v1::UploadHeader& header
   msg.mutable_header()->set_size_bytes(static_cast<std::int64_t>(bytes.size()));
   bool open = writer->Write(msg);
   for (std::size_t off = 0; open && off < bytes.size(); off += kChunkBytes) {
-    msg.set_chunk(std::string(bytes.substr(off, kChunkBytes)));
+    const std::string_view chunk = bytes.substr(off, kChunkBytes);
+    msg.mutable_chunk()->assign(chunk.data(), chunk.size());  // one buffer for every chunk
     open = writer->Write(msg);
   }
   // When a write fails the server has already answered (e.g. RESOURCE_EXHAUSTED): Finish

@@ -15,16 +15,19 @@ Status IoError(const std::string& what, const std::string& path, int err) {
   return Unavailable(message);
 }
 
-Status WriteAll(int fd, const void* data, std::size_t n, const std::string& path) {
+Status WriteAll(int fd, const void* data, std::size_t n, const std::string& path,
+                long long offset) {
   const char* p = static_cast<const char*>(data);
   while (n > 0) {
-    const ssize_t wrote = ::write(fd, p, n);
+    const ssize_t wrote =
+        offset < 0 ? ::write(fd, p, n) : ::pwrite(fd, p, n, static_cast<off_t>(offset));
     if (wrote < 0) {
       if (errno == EINTR) continue;
       return IoError("cannot write", path, errno);
     }
     p += wrote;
     n -= static_cast<std::size_t>(wrote);
+    if (offset >= 0) offset += wrote;
   }
   return Status::Ok();
 }

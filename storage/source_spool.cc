@@ -4,7 +4,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cstring>
 #include <utility>
 
 #include "engine/file_io.h"
@@ -30,9 +32,67 @@ SourceSpool::~SourceSpool() {
 
 Status SourceSpool::Append(std::string_view bytes) {
   if (!fd_.ok()) return Internal("spool " + Name() + " is finished");
-  MOTIONDB_RETURN_IF_ERROR(WriteAll(fd_.get(), bytes.data(), bytes.size(), Name()));
+  MOTIONDB_RETURN_IF_ERROR(WriteAtEnd(bytes.data(), bytes.size()));
   size_ += bytes.size();
   return Status::Ok();
+}
+
+Status SourceSpool::AppendUncached(std::string_view bytes) {
+  if (!fd_.ok()) return Internal("spool " + Name() + " is finished");
+  if (size_ % kDirectAlign != 0 || !SetDirect(true)) return Append(bytes);
+  if (direct_buffer_ == nullptr) {
+    direct_buffer_.reset(static_cast<char*>(std::aligned_alloc(kDirectAlign, kDirectBufferBytes)));
+    if (direct_buffer_ == nullptr) {
+      SetDirect(false);
+      return Append(bytes);
+    }
+  }
+  char* const buffer = direct_buffer_.get();
+  for (std::size_t at = 0; at < bytes.size();) {
+    const std::size_t n = std::min(kDirectBufferBytes, bytes.size() - at);
+    const std::size_t padded = (n + kDirectAlign - 1) / kDirectAlign * kDirectAlign;
+    std::memcpy(buffer, bytes.data() + at, n);
+    std::memset(buffer + n, 0, padded - n);
+    if (!WriteAtEnd(buffer, padded).ok()) {
+      // A file system that takes the flag but not the write (or a full disk, which the
+      // buffered write reports): the rest buffered, from this block on, and any padding that
+      // reached the file cut off.
+      SetDirect(false);
+      direct_refused_ = true;
+      MOTIONDB_RETURN_IF_ERROR(Append(bytes.substr(at)));
+      return Truncate();
+    }
+    size_ += n;
+    at += n;
+    if (padded != n) {  // the last piece: its padding cut off, and appends buffered from here
+      SetDirect(false);
+      return Truncate();
+    }
+  }
+  SetDirect(false);
+  return Status::Ok();
+}
+
+Status SourceSpool::WriteAtEnd(const char* data, std::size_t n) {
+  return WriteAll(fd_.get(), data, n, Name(), static_cast<long long>(size_));
+}
+
+Status SourceSpool::Truncate() {
+  if (::ftruncate(fd_.get(), static_cast<off_t>(size_)) != 0) {
+    return IoError("cannot truncate", Name(), errno);
+  }
+  return Status::Ok();
+}
+
+bool SourceSpool::SetDirect(bool on) {
+  if (on && direct_refused_) return false;
+  const int flags = ::fcntl(fd_.get(), F_GETFL);
+  if (flags >= 0 &&
+      ::fcntl(fd_.get(), F_SETFL, on ? (flags | O_DIRECT) : (flags & ~O_DIRECT)) == 0) {
+    return true;
+  }
+  if (on) direct_refused_ = true;
+  return false;
 }
 
 Status SourceSpool::Finish() {

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdlib>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -35,6 +36,14 @@ class SourceSpool final : public StagedSource {
 
   // Appends `bytes` to the file (before Finish). Errors as Create's.
   Status Append(std::string_view bytes);
+  // As Append, but past the page cache (O_DIRECT, through an aligned buffer) where the file
+  // system allows it, for a source written whole that nothing reads back soon (a staged one):
+  // a buffered write copies every byte into newly allocated cache pages, which cost the daemon
+  // about as much CPU as parsing the source. Every piece but the last must be a multiple of
+  // kDirectAlign bytes; after one that is not, appends are buffered.
+  Status AppendUncached(std::string_view bytes);
+  static constexpr std::size_t kDirectAlign = 4096;  // 512-byte and 4 KiB logical blocks
+  static constexpr std::size_t kDirectBufferBytes = std::size_t{1} << 20;
   std::size_t size() const { return size_; }
   // Syncs if asked and maps the file: bytes() are then its contents.
   Status Finish();
@@ -56,6 +65,12 @@ class SourceSpool final : public StagedSource {
 
   // The file, or for one without a name the folder it is in (for messages).
   std::string Name() const { return path_.empty() ? "a spool in " + dir_ : path_; }
+  // Writes `n` bytes at offset size_ (the file's end); `n` and the buffer aligned when direct.
+  Status WriteAtEnd(const char* data, std::size_t n);
+  // The file cut back to size_ (after a direct write's padding).
+  Status Truncate();
+  // Turns O_DIRECT on or off; false if the file system refuses it.
+  bool SetDirect(bool on);
 
   std::string dir_;
   std::string path_;
@@ -63,6 +78,8 @@ class SourceSpool final : public StagedSource {
   bool sync_ = false;
   std::size_t size_ = 0;
   bool synced_ = false;
+  bool direct_refused_ = false;  // the file system has no O_DIRECT: every append buffered
+  std::unique_ptr<char, void (*)(void*)> direct_buffer_{nullptr, &std::free};
   MappedFile mapped_;
 };
 

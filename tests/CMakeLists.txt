@@ -65,6 +65,7 @@ motiondb_test_suite(storage_tests storage SOURCES
   storage/row_codec_test.cc
   storage/signature_codec_test.cc
   storage/source_codec_test.cc
+  storage/source_spool_test.cc
   storage/postgres/pg_schema_test.cc
   storage/repository_handles_test.cc
   storage/sqlite/schema_test.cc

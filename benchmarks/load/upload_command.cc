@@ -23,12 +23,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <mutex>
-#include <sstream>
 #include <thread>
 
 #include "benchmarks/load/load_commands.h"
+#include "client/input_file.h"
 #include "client/rpc_batch_upload.h"
 #include "client/rpc_client.h"
 
@@ -56,16 +55,8 @@ struct SplitClip {
   std::vector<double> first;  // each row's first value
   std::vector<std::string> rests;  // each row after its first value, with its line end
   std::size_t bytes = 0;           // size of the unshifted text
+  std::string text;                // the file as read (copy 0 of a folder file is sent as it is)
 };
-
-bool ReadFile(const fs::path& p, std::string* out) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) return false;
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  *out = ss.str();
-  return true;
-}
 
 // Splits at the MOTION section; keeps at most max_frames rows (0: all). False with *error.
 bool Split(const std::string& text, int max_frames, SplitClip* out, std::string* error) {
@@ -109,9 +100,11 @@ bool Split(const std::string& text, int max_frames, SplitClip* out, std::string*
   return true;
 }
 
-// The clip with every row's first value shifted by `shift`, printed at 10 significant digits.
-std::string Render(const SplitClip& c, double shift) {
-  std::string s;
+// The clip with every row's first value shifted by `shift`, printed at 10 significant digits,
+// into *out (its buffer reused: a new one per clip costs the client page faults).
+void Render(const SplitClip& c, double shift, std::string* out) {
+  std::string& s = *out;
+  s.clear();
   s.reserve(c.bytes + c.first.size() * 12);
   s += c.header;
   char buf[40];
@@ -120,7 +113,6 @@ std::string Render(const SplitClip& c, double shift) {
     s.append(buf, n);
     s += c.rests[i];
   }
-  return s;
 }
 
 double Percentile(std::vector<double> v, double p) {
@@ -163,12 +155,13 @@ int RunBenchUpload(const BenchUploadArgs& args, const GlobalOptions& global) {
   if (files.empty()) return ReportUsageError("no .bvh files found");
   for (const auto& f : files) {
     std::string text, error;
-    if (!ReadFile(f, &text)) return ReportUsageError(f.string() + ": cannot read");
+    if (!ReadInputFile(f.string(), &text, &error)) return ReportUsageError(error);
     SplitClip c;
     if (!Split(text, synthetic ? args.frames : 0, &c, &error)) {
       return ReportUsageError(f.string() + ": " + error);
     }
     c.name = f.filename().string();
+    if (!synthetic) c.text = std::move(text);
     sources.push_back(std::move(c));
   }
   // Upload k: source k % sources, copy k / sources (copy 0 of a folder file is sent as read).
@@ -188,9 +181,9 @@ int RunBenchUpload(const BenchUploadArgs& args, const GlobalOptions& global) {
     const long long copy =
         args.first_copy + (synthetic ? k + 1 : k / static_cast<long long>(sources.size()));
     if (!synthetic && copy == 0) {
-      ReadFile(files[static_cast<std::size_t>(k % sources.size())], text);
+      *text = src.text;
     } else {
-      *text = Render(src, 0.001 * static_cast<double>(copy));
+      Render(src, 0.001 * static_cast<double>(copy), text);
     }
     header->set_name(args.name_prefix + "-" + std::to_string(k) + "-" + src.name);
   };
@@ -202,11 +195,11 @@ int RunBenchUpload(const BenchUploadArgs& args, const GlobalOptions& global) {
   const long long batch = args.batch;
   auto worker = [&] {
     std::vector<double> mine;
+    std::string text;  // one clip's BVH text at a time, its buffer reused
     for (long long first = next.fetch_add(batch); first < total; first = next.fetch_add(batch)) {
       const long long count = std::min(batch, total - first);
       if (batch == 1) {
         v1::UploadHeader header;
-        std::string text;
         make(first, &header, &text);
         v1::UploadClipResponse response;
         const auto t0 = std::chrono::steady_clock::now();

@@ -49,10 +49,11 @@ Result<std::unique_ptr<SourceSpool>> SourceFiles::Spool() const {
 
 Result<std::unique_ptr<SourceSpool>> SourceFiles::Stage(
     std::string_view bytes, const std::function<bool()>& abandon) const {
+  static_assert(kStagePieceBytes % SourceSpool::kDirectAlign == 0, "whole pieces go direct");
   MOTIONDB_ASSIGN_OR_RETURN(std::unique_ptr<SourceSpool> spool, Spool());
   for (std::size_t at = 0; at < bytes.size(); at += kStagePieceBytes) {
     if (abandon && abandon()) return Cancelled("staging a source was abandoned");
-    MOTIONDB_RETURN_IF_ERROR(spool->Append(bytes.substr(at, kStagePieceBytes)));
+    MOTIONDB_RETURN_IF_ERROR(spool->AppendUncached(bytes.substr(at, kStagePieceBytes)));
   }
   MOTIONDB_RETURN_IF_ERROR(spool->Finish());
   return spool;
