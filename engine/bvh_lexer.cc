@@ -1,11 +1,12 @@
 #include "engine/bvh_lexer.h"
 
+#include <fast_float/fast_float.h>
+
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <system_error>
-
-#include <fast_float/fast_float.h>
 
 namespace motiondb {
 
@@ -13,8 +14,40 @@ namespace {
 
 bool IsDigit(char c) { return c >= '0' && c <= '9'; }
 
+// 10^0 .. 10^22: every one exact in a double.
+constexpr double kPowersOfTen[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                   1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                   1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
+// The common case of a BVH value, an optional '-' and at most 15 digits with an optional '.'
+// that has digits after it ("-12.345678", "0", ".5"), followed by whitespace or the end; returns
+// one past it, or nullptr for anything else (the general path then decides). The digits make an
+// integer m < 2^53 and d decimals, so m / 10^d is one division of two exact doubles, correctly
+// rounded, which is the double fast_float gives too (its own fast path for such numbers): the
+// bits are the same, without the general grammar's cost on every value of a clip.
+const char* ParseSimpleDecimal(const char* p, const char* end, double* out) {
+  const bool negative = p < end && *p == '-';
+  if (negative) ++p;
+  std::uint64_t m = 0;
+  int digits = 0;
+  for (; p < end && IsDigit(*p); ++p, ++digits) m = m * 10 + static_cast<unsigned>(*p - '0');
+  int decimals = 0;
+  if (p < end && *p == '.') {
+    ++p;
+    for (; p < end && IsDigit(*p); ++p, ++decimals) m = m * 10 + static_cast<unsigned>(*p - '0');
+    if (decimals == 0) return nullptr;  // "5." or "."
+  }
+  if (digits + decimals == 0 || digits + decimals > 15) return nullptr;
+  if (p < end && !bvh_detail::IsWhitespace(*p)) return nullptr;  // an exponent, or garbage
+  double value = static_cast<double>(m);
+  if (decimals > 0) value /= kPowersOfTen[decimals];
+  *out = negative ? -value : value;
+  return p;
+}
+
 // Parses [begin, end) from a number's first byte; returns one past the number or nullptr.
 const char* ParseNumber(const char* begin, const char* end, double* out) {
+  if (const char* next = ParseSimpleDecimal(begin, end, out)) return next;
   const char* q = begin;
   bool plus = false;
   if (q < end && *q == '+') {  // std::from_chars does not take a leading '+'

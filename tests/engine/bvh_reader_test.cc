@@ -2,12 +2,15 @@
 // caps, the positive fixtures in tests/data/bvh/, and no crash on truncations and byte flips.
 #include "engine/bvh_reader.h"
 
+#include <fast_float/fast_float.h>
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <new>
@@ -399,6 +402,53 @@ TEST(BvhReaderTest, NumberGrammar) {
                           "+-1", "-+1",   "++1",    "0x10",  "1e",  ".",    "-",    "+",
                           "1,5", "1e999", "-1e999", "1.5.2", "e5",  "1 ",   " 1"}) {
     EXPECT_FALSE(ParseBvhNumber(bad, &v)) << "'" << bad << "'";
+  }
+}
+
+// The short decimals of a clip's rows take a fast path (engine/bvh_lexer.cc): every one must
+// give exactly fast_float's double, bit for bit, on both sides of its 15-digit limit.
+TEST(BvhReaderTest, ShortDecimalsGiveTheGeneralParsersBitsExactly) {
+  auto general = [](const std::string& text) {
+    double v = 0;
+    const auto [ptr, ec] = fast_float::from_chars(text.data(), text.data() + text.size(), v);
+    EXPECT_TRUE(ec == std::errc() && ptr == text.data() + text.size()) << text;
+    return v;
+  };
+  auto same_bits = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  std::vector<std::string> cases = {"0",
+                                    "-0",
+                                    "0.0",
+                                    "-0.0",
+                                    ".5",
+                                    "-.5",
+                                    "0.000077",
+                                    "17.8693",
+                                    "-175.613831",
+                                    "999999999999999",
+                                    "99999999.9999999",
+                                    "9007199254740993",
+                                    "0.000000000000001",
+                                    "0.0000000000000001",
+                                    "123456.789012345",
+                                    "0.1",
+                                    "0.3",
+                                    "2.675",
+                                    "-1.0000000000000002"};
+  std::mt19937_64 rng(19);
+  for (int i = 0; i < 200'000; ++i) {
+    std::string t = rng() % 2 ? "-" : "";
+    const int whole = static_cast<int>(rng() % 9), fraction = static_cast<int>(rng() % 12);
+    for (int k = 0; k < whole; ++k) t += static_cast<char>('0' + rng() % 10);
+    if (fraction > 0 || whole == 0) {
+      t += '.';
+      for (int k = 0; k < std::max(fraction, 1); ++k) t += static_cast<char>('0' + rng() % 10);
+    }
+    cases.push_back(t);
+  }
+  for (const std::string& text : cases) {
+    double v = 0;
+    ASSERT_TRUE(ParseBvhNumber(text, &v)) << text;
+    ASSERT_TRUE(same_bits(v, general(text))) << text << ": " << v;
   }
 }
 
