@@ -19,12 +19,13 @@ constexpr double kPowersOfTen[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7
                                    1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
                                    1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
-// The common case of a BVH value, an optional '-' and at most 15 digits with an optional '.'
-// that has digits after it ("-12.345678", "0", ".5"), followed by whitespace or the end; returns
-// one past it, or nullptr for anything else (the general path then decides). The digits make an
-// integer m < 2^53 and d decimals, so m / 10^d is one division of two exact doubles, correctly
-// rounded, which is the double fast_float gives too (its own fast path for such numbers): the
-// bits are the same, without the general grammar's cost on every value of a clip.
+// The common case of a BVH value: an optional '-', at most 15 digits with an optional '.' that
+// has digits after it, and an optional exponent of at most 3 digits ("-12.345678", "0", ".5",
+// "5.1072e-06"), followed by whitespace or the end. Returns one past it, or nullptr for anything
+// else (the general path then decides). The digits make an integer m < 2^53 and the rest a power
+// of ten p; for |p| <= 22, 10^|p| is exact too, so m / 10^-p or m * 10^p is one correctly rounded
+// operation on two exact doubles (Clinger's fast path, which fast_float takes for these too): the
+// bits are those of the general parser, without its cost on every value of a clip.
 const char* ParseSimpleDecimal(const char* p, const char* end, double* out) {
   const bool negative = p < end && *p == '-';
   if (negative) ++p;
@@ -38,9 +39,27 @@ const char* ParseSimpleDecimal(const char* p, const char* end, double* out) {
     if (decimals == 0) return nullptr;  // "5." or "."
   }
   if (digits + decimals == 0 || digits + decimals > 15) return nullptr;
-  if (p < end && !bvh_detail::IsWhitespace(*p)) return nullptr;  // an exponent, or garbage
+  int power = -decimals;
+  if (p < end && !bvh_detail::IsWhitespace(*p)) {  // an exponent, or garbage after the number
+    if (*p != 'e' && *p != 'E') return nullptr;
+    ++p;
+    const bool negative_exponent = p < end && *p == '-';
+    if (p < end && (*p == '-' || *p == '+')) ++p;
+    int exponent = 0, exponent_digits = 0;
+    for (; p < end && IsDigit(*p) && exponent_digits < 4; ++p, ++exponent_digits) {
+      exponent = exponent * 10 + (*p - '0');
+    }
+    if (exponent_digits == 0 || exponent_digits > 3) return nullptr;
+    if (p < end && !bvh_detail::IsWhitespace(*p)) return nullptr;
+    power += negative_exponent ? -exponent : exponent;
+    if (power < -22 || power > 22) return nullptr;
+  }
   double value = static_cast<double>(m);
-  if (decimals > 0) value /= kPowersOfTen[decimals];
+  if (power < 0) {
+    value /= kPowersOfTen[-power];
+  } else if (power > 0) {
+    value *= kPowersOfTen[power];
+  }
   *out = negative ? -value : value;
   return p;
 }

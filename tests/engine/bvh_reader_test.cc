@@ -443,6 +443,10 @@ TEST(BvhReaderTest, ShortDecimalsGiveTheGeneralParsersBitsExactly) {
       t += '.';
       for (int k = 0; k < std::max(fraction, 1); ++k) t += static_cast<char>('0' + rng() % 10);
     }
+    if (rng() % 3 == 0) {  // an exponent, within the fast path's reach and past it
+      t += rng() % 2 ? "e" : "E";
+      t += std::string(rng() % 2 ? "-" : (rng() % 2 ? "+" : "")) + std::to_string(rng() % 40);
+    }
     cases.push_back(t);
   }
   for (const std::string& text : cases) {
