@@ -40,7 +40,7 @@ for name in sorted(os.listdir(src)):
             f.write(head + b" ".join([first] + values[1:]) + rows[end:])
 PY
 bytes=$(du -sb "$out/clips" | cut -f1)
-files=$(ls "$out/clips" | wc -l)
+files=$(find "$out/clips" -name "*.bvh" | wc -l)
 cat "$out/clips"/* > /dev/null  # in the page cache for every run alike
 echo "== $files files, $((bytes / 1000000)) MB; load $(cut -d' ' -f1-3 /proc/loadavg)"
 port=51180

@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -33,6 +34,67 @@ inline constexpr std::array<bool, 256> kWhitespace = [] {
   return t;
 }();
 inline bool IsWhitespace(char c) { return kWhitespace[static_cast<unsigned char>(c)]; }
+inline bool IsDigit(char c) { return c >= '0' && c <= '9'; }
+
+// 10^0 .. 10^22: every one exact in a double.
+inline constexpr double kPowersOfTen[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                          1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                          1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
+// The common case of a BVH value: an optional '-', at most 15 digits with an optional '.' that
+// has digits after it, and an optional exponent of at most 3 digits ("-12.345678", "0", ".5",
+// "5.1072e-06"), followed by whitespace or the end. Returns one past it, or nullptr for anything
+// else (the general path then decides). The digits make an integer m < 2^53 and the rest a power
+// of ten p; for |p| <= 22, 10^|p| is exact too, so m / 10^-p or m * 10^p is one correctly rounded
+// operation on two exact doubles (Clinger's fast path, which fast_float takes for these too): the
+// bits are those of the general parser, without its cost on every value of a clip.
+inline const char* ParseShortDecimal(const char* p, const char* end, double* out) {
+  const bool negative = p < end && *p == '-';
+  if (negative) ++p;
+  std::uint64_t m = 0;
+  int digits = 0;
+  for (; p < end && IsDigit(*p); ++p, ++digits) m = m * 10 + static_cast<unsigned>(*p - '0');
+  int decimals = 0;
+  if (p < end && *p == '.') {
+    ++p;
+    for (; p < end && IsDigit(*p); ++p, ++decimals) m = m * 10 + static_cast<unsigned>(*p - '0');
+    if (decimals == 0) return nullptr;  // "5." or "."
+  }
+  if (digits + decimals == 0 || digits + decimals > 15) return nullptr;
+  int power = -decimals;
+  if (p < end && !IsWhitespace(*p)) {  // an exponent, or garbage after the number
+    if (*p != 'e' && *p != 'E') return nullptr;
+    ++p;
+    const bool negative_exponent = p < end && *p == '-';
+    if (p < end && (*p == '-' || *p == '+')) ++p;
+    int exponent = 0, exponent_digits = 0;
+    for (; p < end && IsDigit(*p) && exponent_digits < 4; ++p, ++exponent_digits) {
+      exponent = exponent * 10 + (*p - '0');
+    }
+    if (exponent_digits == 0 || exponent_digits > 3) return nullptr;
+    if (p < end && !IsWhitespace(*p)) return nullptr;
+    power += negative_exponent ? -exponent : exponent;
+    if (power < -22 || power > 22) return nullptr;
+  }
+  double value = static_cast<double>(m);
+  if (power < 0) {
+    value /= kPowersOfTen[-power];
+  } else if (power > 0) {
+    value *= kPowersOfTen[power];
+  }
+  *out = negative ? -value : value;
+  return p;
+}
+
+// Any number ParseNumberAt takes (the grammar of std::from_chars, with a leading '+'), by
+// fast_float; returns one past it or nullptr.
+const char* ParseGeneralNumber(const char* begin, const char* end, double* out);
+
+// Parses [begin, end) from a number's first byte; returns one past the number or nullptr.
+inline const char* ParseNumber(const char* begin, const char* end, double* out) {
+  const char* next = ParseShortDecimal(begin, end, out);
+  return next != nullptr ? next : ParseGeneralNumber(begin, end, out);
+}
 
 }  // namespace bvh_detail
 
@@ -95,7 +157,12 @@ class BvhLexer {
   // input. Accepts an optional sign ('+' or '-'), decimals with or without leading digits
   // (".5"), exponents; rejects nan, inf, hex and anything out of double range. On failure the
   // cursor does not move.
-  bool ParseNumberAt(double* out);
+  bool ParseNumberAt(double* out) {
+    const char* next = bvh_detail::ParseNumber(p_, end_, out);
+    if (next == nullptr) return false;
+    p_ = next;
+    return true;
+  }
 
   // The token starting at the cursor, without consuming it (for error messages).
   std::string_view PeekTokenText() const {
