@@ -5,6 +5,7 @@
 #include <cstddef>
 
 #include "engine/rotation.h"
+#include "engine/smoothing_simd.h"
 
 namespace motiondb {
 namespace {
@@ -120,15 +121,9 @@ void SmoothedMotion::Rows(int first, int count, Cursor& cursor, double* out) con
   for (int f = first; f < first + count; ++f) {
     // The window shrinks symmetrically at the ends so the first and last frames stay put.
     const int r = std::min({h_, f, frames - 1 - f});
-    double* __restrict dst = out + static_cast<std::size_t>(f - first) * channels;
     const double* begin = cursor.unwrapped.data() + static_cast<std::size_t>(f - r - lo) * channels;
-    std::copy_n(begin, channels, dst);
-    for (int i = 1; i <= 2 * r; ++i) {
-      const double* __restrict u = begin + static_cast<std::size_t>(i) * channels;
-      for (std::size_t k = 0; k < channels; ++k) dst[k] += u[k];
-    }
-    const double n = 2 * r + 1;
-    for (std::size_t k = 0; k < channels; ++k) dst[k] /= n;
+    simd::WindowMean(begin, channels, 2 * r + 1,
+                     out + static_cast<std::size_t>(f - first) * channels);
   }
 }
 
