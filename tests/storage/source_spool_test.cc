@@ -11,6 +11,8 @@
 #include <sys/vfs.h>
 #include <unistd.h>
 
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -54,6 +56,21 @@ std::size_t CachedPages(const std::string& path) {
   std::size_t cached = 0;
   for (unsigned char c : in_core) cached += c & 1;
   return cached;
+}
+
+// Whether a file in `dir` takes an aligned O_DIRECT write.
+bool TakesDirectWrites(const std::string& dir) {
+  const std::string path = dir + "/direct-probe";
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_DIRECT | O_CLOEXEC, 0600);
+  if (fd < 0) return false;
+  void* block = std::aligned_alloc(SourceSpool::kDirectAlign, SourceSpool::kDirectAlign);
+  std::memset(block, 0, SourceSpool::kDirectAlign);
+  const bool wrote = ::write(fd, block, SourceSpool::kDirectAlign) ==
+                     static_cast<ssize_t>(SourceSpool::kDirectAlign);
+  std::free(block);
+  ::close(fd);
+  ::unlink(path.c_str());
+  return wrote;
 }
 
 class SourceSpoolTest : public ::testing::Test {
@@ -105,6 +122,10 @@ TEST_F(SourceSpoolTest, AnUncachedAppendLeavesTheBytesOutOfThePageCacheABuffered
   ASSERT_EQ(::statfs(dir_.path().c_str(), &fs), 0);
   if (fs.f_type == TMPFS_MAGIC) {
     GTEST_SKIP() << dir_.path() << " is on tmpfs, whose files are page-cache pages";
+  }
+  if (!TakesDirectWrites(dir_.path().string())) {
+    GTEST_SKIP() << dir_.path()
+                 << ": the file system refuses O_DIRECT (appends are buffered there)";
   }
   const std::string bytes = Bytes(8 * SourceSpool::kDirectBufferBytes + 100, 5);
   std::unique_ptr<SourceSpool> uncached = NewSpool();
