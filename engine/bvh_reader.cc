@@ -7,6 +7,7 @@
 #include <cstring>
 #include <memory>
 #include <new>
+#include <numeric>
 #include <string>
 #include <system_error>
 #include <unordered_map>
@@ -500,26 +501,12 @@ class Parser {
     const char* begin = lex_.cursor();
     const char* end = lex_.end();
     const auto bytes = static_cast<std::size_t>(end - begin);
-    const int pieces = PieceCount(bytes, parallel_.min_chunk_bytes, parallel_.threads);
-    if (pieces < 2) return false;
-    std::vector<const char*> cut = {begin};
-    for (int k = 1; k < pieces; ++k) {
-      const char* at = begin + bytes / pieces * k;
-      if (at <= cut.back()) continue;
-      const char* nl = static_cast<const char*>(std::memchr(at, '\n', end - at));
-      if (nl == nullptr) break;
-      cut.push_back(nl + 1);
-    }
-    cut.push_back(end);
-    const int chunks = static_cast<int>(cut.size()) - 1;
-    if (chunks < 2) return false;
-    std::vector<long long> rows(chunks);
-    ParallelFor(chunks, [&](int k) { rows[k] = CountRows(cut[k], cut[k + 1], k == 0); });
-    long long total = 0;
-    for (long long r : rows) {
-      if (r < 0) return false;
-      total += r;
-    }
+    const std::vector<const char*> cut =
+        CutAtLines(begin, end, PieceCount(bytes, parallel_.min_chunk_bytes, parallel_.threads));
+    if (cut.size() < 3) return false;  // fewer than two pieces
+    std::vector<long long> rows;
+    if (!CountPieceRows(cut, /*first=*/true, &rows)) return false;
+    const long long total = std::accumulate(rows.begin(), rows.end(), 0LL);
     const int channels = clip_.skeleton.channel_count;
     // As the serial reading: never more values than the bytes could hold (two bytes a value).
     if (total != frames || static_cast<std::size_t>(frames) * channels > bytes / 2 + channels) {
@@ -528,14 +515,7 @@ class Parser {
     std::vector<double>& values = clip_.motion.values;
     ReserveExactly(static_cast<std::size_t>(frames) * channels);
     values.resize(static_cast<std::size_t>(frames) * channels);
-    std::vector<char> ok(chunks, 0);
-    ParallelFor(chunks, [&](int k) {
-      long long first_row = 0;
-      for (int i = 0; i < k; ++i) first_row += rows[i];
-      ok[k] = ParseChunk(cut[k], cut[k + 1], k == 0, rows[k], channels,
-                         values.data() + static_cast<std::size_t>(first_row) * channels);
-    });
-    if (std::find(ok.begin(), ok.end(), 0) != ok.end()) {
+    if (!ParsePieces(cut, /*first=*/true, rows, channels, values.data())) {
       values.clear();
       return false;
     }
@@ -553,6 +533,7 @@ class Parser {
     const char* p = lex_.cursor();
     const char* const end = lex_.end();
     std::vector<double> buffer;
+    std::vector<long long> rows;
     long long total = 0;
     auto give_up = [&]() -> Result<bool> {
       MOTIONDB_RETURN_IF_ERROR(spill_->Reset());
@@ -566,41 +547,60 @@ class Parser {
         if (nl != nullptr) stop = nl + 1;
       }
       const auto bytes = static_cast<std::size_t>(stop - p);
-      const int pieces =
-          std::max(1, PieceCount(bytes, parallel_.min_chunk_bytes, parallel_.threads));
-      std::vector<const char*> cut = {p};
-      for (int k = 1; k < pieces; ++k) {
-        const char* at = p + bytes / pieces * k;
-        if (at <= cut.back()) continue;
-        const char* nl = static_cast<const char*>(std::memchr(at, '\n', stop - at));
-        if (nl == nullptr || nl + 1 >= stop) break;
-        cut.push_back(nl + 1);
-      }
-      cut.push_back(stop);
-      const int chunks = static_cast<int>(cut.size()) - 1;
-      std::vector<long long> rows(chunks);
-      ParallelFor(chunks, [&](int k) { rows[k] = CountRows(cut[k], cut[k + 1], first && k == 0); });
-      long long in_window = 0;
-      for (long long r : rows) {
-        if (r < 0) return give_up();
-        in_window += r;
-      }
+      const std::vector<const char*> cut =
+          CutAtLines(p, stop, PieceCount(bytes, parallel_.min_chunk_bytes, parallel_.threads));
+      if (!CountPieceRows(cut, first, &rows)) return give_up();
+      const long long in_window = std::accumulate(rows.begin(), rows.end(), 0LL);
       total += in_window;
       if (total > frames) return give_up();
       buffer.resize(static_cast<std::size_t>(in_window) * channels);
-      std::vector<char> ok(chunks, 0);
-      ParallelFor(chunks, [&](int k) {
-        long long first_row = 0;
-        for (int i = 0; i < k; ++i) first_row += rows[i];
-        ok[k] = ParseChunk(cut[k], cut[k + 1], first && k == 0, rows[k], channels,
-                           buffer.data() + static_cast<std::size_t>(first_row) * channels);
-      });
-      if (std::find(ok.begin(), ok.end(), 0) != ok.end()) return give_up();
+      if (!ParsePieces(cut, first, rows, channels, buffer.data())) return give_up();
       MOTIONDB_RETURN_IF_ERROR(spill_->Append(buffer));
       p = stop;
     }
     if (total != frames) return give_up();
     return true;
+  }
+
+  // [begin, end) cut into at most `pieces` pieces, each starting at a line start (the first at
+  // begin): the piece boundaries, begin and end included.
+  static std::vector<const char*> CutAtLines(const char* begin, const char* end, int pieces) {
+    const auto bytes = static_cast<std::size_t>(end - begin);
+    std::vector<const char*> cut = {begin};
+    for (int k = 1; k < pieces; ++k) {
+      const char* at = begin + bytes / pieces * k;
+      if (at <= cut.back()) continue;
+      const char* nl = static_cast<const char*>(std::memchr(at, '\n', end - at));
+      if (nl == nullptr || nl + 1 >= end) break;
+      cut.push_back(nl + 1);
+    }
+    cut.push_back(end);
+    return cut;
+  }
+
+  // Each piece's rows (CountRows, on the threads) into *rows; false when a piece is not plain
+  // rows. `first`: the first piece starts on the line of 'Frame Time:'.
+  bool CountPieceRows(const std::vector<const char*>& cut, bool first,
+                      std::vector<long long>* rows) const {
+    const int pieces = static_cast<int>(cut.size()) - 1;
+    rows->assign(pieces, 0);
+    ParallelFor(pieces,
+                [&](int k) { (*rows)[k] = CountRows(cut[k], cut[k + 1], first && k == 0); });
+    return std::none_of(rows->begin(), rows->end(), [](long long r) { return r < 0; });
+  }
+
+  // The pieces' rows (rows[k] in piece k) parsed on the threads into out, in order; false when
+  // a piece does not parse as exactly its rows.
+  bool ParsePieces(const std::vector<const char*>& cut, bool first,
+                   const std::vector<long long>& rows, int channels, double* out) const {
+    const int pieces = static_cast<int>(cut.size()) - 1;
+    std::vector<char> ok(pieces, 0);
+    ParallelFor(pieces, [&](int k) {
+      const long long first_row = std::accumulate(rows.begin(), rows.begin() + k, 0LL);
+      ok[k] = ParseChunk(cut[k], cut[k + 1], first && k == 0, rows[k], channels,
+                         out + static_cast<std::size_t>(first_row) * channels);
+    });
+    return std::find(ok.begin(), ok.end(), 0) == ok.end();
   }
 
   // The values array at its final size, before it is touched (large_buffer.h).
