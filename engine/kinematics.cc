@@ -66,14 +66,6 @@ void ComputeWorldPose(const Skeleton& skeleton, std::span<const double> frame_ro
       skeleton, frame_row, [&](std::size_t i) { return local_rotations[i]; }, out);
 }
 
-void ComputeWorldPoseOf(const Skeleton& skeleton, std::span<const double> frame_row,
-                        std::span<const Quat> local_rotations, std::span<const int> joints,
-                        WorldPose& out) {
-  for (int i : joints) {
-    PlaceJoint(skeleton, static_cast<std::size_t>(i), frame_row, local_rotations[i], out);
-  }
-}
-
 std::vector<int> WithAncestors(const Skeleton& skeleton, std::span<const int> joints) {
   std::vector<char> keep(skeleton.joints.size(), 0);
   for (int j : joints) {

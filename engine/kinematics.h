@@ -26,13 +26,6 @@ void ComputeWorldPose(const Skeleton& skeleton, std::span<const double> frame_ro
 void ComputeWorldPose(const Skeleton& skeleton, std::span<const double> frame_row,
                       std::span<const Quat> local_rotations, WorldPose& out);
 WorldPose ComputeWorldPose(const Clip& clip, int frame);
-// Only the world position and rotation of `joints` (ascending, each joint's ancestors included:
-// WithAncestors), no End Sites; the other entries of `out` are left as they are. `out` must
-// already be sized for the skeleton (a full ComputeWorldPose once). The same numbers as the
-// full pose for those joints, for a caller that reads a few joints in every frame.
-void ComputeWorldPoseOf(const Skeleton& skeleton, std::span<const double> frame_row,
-                        std::span<const Quat> local_rotations, std::span<const int> joints,
-                        WorldPose& out);
 // `joints` (any order, -1 entries ignored) and all their ancestors, ascending.
 std::vector<int> WithAncestors(const Skeleton& skeleton, std::span<const int> joints);
 

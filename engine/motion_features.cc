@@ -10,6 +10,7 @@
 #include "engine/large_buffer.h"
 #include "engine/numeric_limits.h"
 #include "engine/parallel.h"
+#include "engine/pose_blocks.h"
 #include "engine/rhythm_features.h"
 #include "engine/rotation.h"
 #include "engine/signature.h"
@@ -357,6 +358,8 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
   placed.insert(placed.end(), sides.begin(), sides.end());
   placed.insert(placed.end(), effectors.begin(), effectors.end());
   for (const FootTrack& t : feet) placed.insert(placed.end(), t.joints.begin(), t.joints.end());
+  // After frame 0 they are placed a block of frames at a time, with the block's rotations.
+  PoseBlocks poses(sk, placed);
   placed = WithAncestors(sk, placed);
 
   // Per-part weighted angular speed per frame step, for the time profile.
@@ -385,6 +388,7 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
   for (int f = 0; f < frames; ++f) {
     const int in_block = f % RotationBlocks::kFrames;
     if (f > 0 && in_block == 0) rotations.Compute(f / RotationBlocks::kFrames);
+    if (in_block == 0) poses.Compute(rotations);
     if (in_block == 0 && rotvec) {
       // The rotvec energy: the steps' |components| summed, a block at a time.
       for (std::size_t j = 0; j < joint_count; ++j) {
@@ -395,8 +399,7 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
     const std::span<const double> row = rotations.row(in_block);
     if (channel_amounts) channel_amounts->Add(f, row, rotations.row(in_block - 1));
     if (f > 0) {
-      for (int j : placed) current[j] = rotations.rotation(j, in_block);
-      ComputeWorldPoseOf(sk, row, current, placed, pose);
+      for (int j : placed) pose.joint_positions[j] = poses.position(j, in_block);
     }
     if (contact_ok) {
       for (FootTrack& t : feet) t.Add(pose, m.frame_time, height);

@@ -83,6 +83,11 @@ class RotationBlocks {
     return {q[0], q[stride_], q[2 * stride_], q[3 * stride_]};
   }
   void Rotations(int i, std::span<Quat> out) const;  // every joint's (out.size() == joints)
+  // Component c (0 w, 1 x, 2 y, 3 z) of `joint`'s rotation in frames first_frame() + i for i in
+  // [0, kFrames) at once (values past frame_count() are to be ignored), for SIMD lanes.
+  const double* rotation_lanes(int joint, int component) const {
+    return cur_->quat.data() + Offset(joint, component) + 1;
+  }
   Vec3 step(int joint, int i) const {
     const double* s = cur_->step.data() + Offset(joint, 0) + i;
     return {s[0], s[stride_], s[2 * stride_]};

@@ -15,6 +15,7 @@
 #include "engine/energy.h"
 #include "engine/kinematics.h"
 #include "engine/motion_features.h"
+#include "engine/pose_blocks.h"
 #include "engine/rotation.h"
 #include "engine/signature.h"
 #include "engine/smoothed_motion.h"
@@ -41,7 +42,9 @@ std::vector<Clip> SampleClips() {
   for (const char* name :
        {"large/cmu_iclone_001_01_playground.bvh", "large/cmu_01_01_fairmotion_120fps.bvh",
         "labelled/bandai-namco-1/dataset-1_walk_normal_001.bvh",
-        "variety/games105_mixamo_65joint_xyz.bvh"}) {
+        "variety/games105_mixamo_65joint_xyz.bvh",
+        // Position channels on every joint.
+        "variety/geno_bind_6ch_all_joints.bvh"}) {
     Result<Clip> c = ReadBvhFile(dir / name);
     EXPECT_TRUE(c.ok()) << name << ": " << c.status().ToString();
     if (c.ok()) clips.push_back(std::move(c).value());
@@ -217,30 +220,32 @@ TEST(AnalysisFastPathTest, RotationBlocksDoNotDependOnTheOrderOfBlocks) {
   }
 }
 
-TEST(AnalysisFastPathTest, PartialPoseEqualsFullPoseForItsJoints) {
+TEST(AnalysisFastPathTest, PoseBlocksPlaceTheirJointsAsTheFullPoseDoes) {
   MOTIONDB_REQUIRE_CORPUS();
   for (const Clip& clip : SampleClips()) {
     const Skeleton& sk = clip.skeleton;
-    // The last joint and one in the middle, with their ancestors.
-    const std::vector<int> wanted = {static_cast<int>(sk.joints.size()) - 1,
-                                     static_cast<int>(sk.joints.size()) / 2, -1};
-    const std::vector<int> joints = WithAncestors(sk, wanted);
-    ASSERT_FALSE(joints.empty());
-    for (std::size_t i = 1; i < joints.size(); ++i) ASSERT_LT(joints[i - 1], joints[i]);
-    for (int j : joints) {
-      const int parent = sk.joints[j].parent;
-      ASSERT_TRUE(parent < 0 || std::find(joints.begin(), joints.end(), parent) != joints.end());
-    }
-    WorldPose partial = ComputeWorldPose(clip, 0);
-    std::vector<Quat> local(sk.joints.size());
-    for (int f = 0; f < clip.motion.frames; f += 7) {
-      JointRotations(sk, clip.motion.frame(f), local);
-      ComputeWorldPoseOf(sk, clip.motion.frame(f), local, joints, partial);
-      const WorldPose full = ComputeWorldPose(clip, f);
-      for (int j : joints) {
-        ASSERT_TRUE(SameBits(partial.joint_positions[j], full.joint_positions[j]))
-            << "frame " << f << " joint " << sk.joints[j].name;
-        ASSERT_TRUE(SameBits(partial.joint_rotations[j], full.joint_rotations[j]));
+    const int n = static_cast<int>(sk.joints.size());
+    std::vector<int> every(static_cast<std::size_t>(n));
+    for (int j = 0; j < n; ++j) every[static_cast<std::size_t>(j)] = j;
+    // Every joint, and the last and a middle one (the constructor adds their ancestors).
+    for (const std::vector<int>& wanted : {every, std::vector<int>{n - 1, n / 2, -1}}) {
+      RotationBlocks rotations(sk, clip.motion);
+      PoseBlocks poses(sk, wanted);
+      const std::vector<int> joints = WithAncestors(sk, wanted);
+      std::vector<Quat> local(sk.joints.size());
+      WorldPose full;
+      for (int b = 0; b < rotations.block_count(); ++b) {
+        rotations.Compute(b);
+        poses.Compute(rotations);
+        for (int i = 0; i < rotations.frame_count(); ++i) {
+          // The reference is the scalar pose from the same (lane-computed) local rotations.
+          rotations.Rotations(i, local);
+          ComputeWorldPose(sk, rotations.row(i), local, full);
+          for (int j : joints) {
+            ASSERT_TRUE(SameBits(poses.position(j, i), full.joint_positions[j]))
+                << "frame " << rotations.first_frame() + i << " joint " << sk.joints[j].name;
+          }
+        }
       }
     }
   }
