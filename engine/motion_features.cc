@@ -299,18 +299,7 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
   const Skeleton& sk = original.skeleton;
   const Motion& m = original.motion;  // for its frame count and rate only: rows are smoothed
   const int frames = m.frames;
-  // Each joint's local rotation and step are computed once per frame (RotationBlocks, a block
-  // of frames at a time) and shared by forward kinematics, the time profile and, in the rotvec
-  // mode, the energies.
   const std::size_t joint_count = sk.joints.size();
-  std::vector<Quat> current(joint_count);
-  RotationBlocks rotations(sk, smoothed, parallel);
-  rotations.Compute(0);
-  rotations.Rotations(0, current);
-  WorldPose pose;
-  ComputeWorldPose(sk, rotations.row(0), current, pose);
-  const double height = BodyHeight(original, mapping, pose);
-  out.body_height = height;
 
   const int hips = Find(mapping, "hips");
   const std::array<int, 5> effectors = {Find(mapping, "head"), Find(mapping, "left_hand"),
@@ -358,8 +347,6 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
   placed.insert(placed.end(), sides.begin(), sides.end());
   placed.insert(placed.end(), effectors.begin(), effectors.end());
   for (const FootTrack& t : feet) placed.insert(placed.end(), t.joints.begin(), t.joints.end());
-  // After frame 0 they are placed a block of frames at a time, with the block's rotations.
-  PoseBlocks poses(sk, placed);
   placed = WithAncestors(sk, placed);
 
   // Per-part weighted angular speed per frame step, for the time profile.
@@ -376,10 +363,34 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
   std::array<std::array<double, kTimeProfileBins>, 5> profile{};
   std::array<int, kTimeProfileBins> bin_steps{};
 
+  // Each of these joints' local rotation and step is computed once per frame (RotationBlocks,
+  // a block of frames at a time) and shared by forward kinematics, the time profile and, in the
+  // rotvec mode, the energies of the feature slots; the other joints' are not needed.
+  const bool rotvec = energy.mode == EnergyMode::kRotvec;
+  std::vector<int> rotated = placed;
+  for (const std::vector<int>& part : part_joints)
+    rotated.insert(rotated.end(), part.begin(), part.end());
+  if (rotvec) {
+    for (const std::string& slot : FeatureSlots()) rotated.push_back(Find(mapping, slot));
+  }
+  rotated.push_back(-1);  // never empty (empty would mean every joint)
+  RotationBlocks rotations(sk, smoothed, parallel, rotated);
+  rotations.Compute(0);
+  // The placed joints' positions, a block of frames at a time.
+  PoseBlocks poses(sk, placed);
+  poses.Compute(rotations);
+  // The body height reads frame 0's whole pose (End Sites too, when it falls back to the
+  // figure's extent).
+  std::vector<Quat> first(joint_count);
+  LaneJointRotations(sk, rotations.row(0), first);
+  WorldPose pose;
+  ComputeWorldPose(sk, rotations.row(0), first, pose);
+  const double height = BodyHeight(original, mapping, pose);
+  out.body_height = height;
+
   std::array<Stats, 5> up_stats, radial_stats;
   Stats travel;
   FrameTrack speeds(spill_dir);  // per frame step, for the speed change
-  const bool rotvec = energy.mode == EnergyMode::kRotvec;
   std::vector<Vec3> amounts(rotvec ? joint_count : 0, Vec3{0, 0, 0});  // V_j^k, rotvec mode
   std::optional<ChannelAmounts> channel_amounts;                       // the other modes
   if (!rotvec) channel_amounts.emplace(sk, energy.mode, frames);
@@ -387,8 +398,10 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
   const Vec3 root_first = root_prev;
   for (int f = 0; f < frames; ++f) {
     const int in_block = f % RotationBlocks::kFrames;
-    if (f > 0 && in_block == 0) rotations.Compute(f / RotationBlocks::kFrames);
-    if (in_block == 0) poses.Compute(rotations);
+    if (f > 0 && in_block == 0) {
+      rotations.Compute(f / RotationBlocks::kFrames);
+      poses.Compute(rotations);
+    }
     if (in_block == 0 && rotvec) {
       // The rotvec energy: the steps' |components| summed, a block at a time.
       for (std::size_t j = 0; j < joint_count; ++j) {
@@ -398,9 +411,7 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
     }
     const std::span<const double> row = rotations.row(in_block);
     if (channel_amounts) channel_amounts->Add(f, row, rotations.row(in_block - 1));
-    if (f > 0) {
-      for (int j : placed) pose.joint_positions[j] = poses.position(j, in_block);
-    }
+    for (int j : placed) pose.joint_positions[j] = poses.position(j, in_block);
     if (contact_ok) {
       for (FootTrack& t : feet) t.Add(pose, m.frame_time, height);
     }

@@ -61,34 +61,78 @@ void JointRotations(const Skeleton& skeleton, std::span<const double> frame_row,
   }
 }
 
+void LaneJointRotations(const Skeleton& skeleton, std::span<const double> frame_row,
+                        std::span<Quat> out) {
+  // The row in lane 0 of each array; a lane's numbers depend on that lane alone.
+  constexpr std::size_t m = simd::kLaneMultiple;
+  std::vector<double> degrees, sin, cos, q(4 * m);
+  std::vector<int> axes;
+  std::vector<const double*> sin_of, cos_of;
+  for (std::size_t i = 0; i < skeleton.joints.size(); ++i) {
+    const Joint& j = skeleton.joints[i];
+    out[i] = Quat{};
+    axes.clear();
+    degrees.clear();
+    for (std::size_t k = 0; k < j.channels.size(); ++k) {
+      if (!IsRotation(j.channels[k])) continue;
+      axes.push_back(AxisOf(j.channels[k]));
+      degrees.resize(degrees.size() + m, 0.0);
+      degrees[degrees.size() - m] = frame_row[j.first_channel + k];
+    }
+    if (axes.empty()) continue;
+    sin.resize(degrees.size());
+    cos.resize(degrees.size());
+    simd::HalfAngleSinCos(degrees.data(), degrees.size(), sin.data(), cos.data());
+    sin_of.clear();
+    cos_of.clear();
+    for (std::size_t r = 0; r < axes.size(); ++r) {
+      sin_of.push_back(sin.data() + r * m);
+      cos_of.push_back(cos.data() + r * m);
+    }
+    simd::ComposeAxisRotations(sin_of.data(), cos_of.data(), axes.data(),
+                               static_cast<int>(axes.size()), m, q.data(), q.data() + m,
+                               q.data() + 2 * m, q.data() + 3 * m);
+    out[i] = {q[0], q[m], q[2 * m], q[3 * m]};
+  }
+}
+
 RotationBlocks::RotationBlocks(const Skeleton& skeleton, const MotionRows& rows,
                                const Parallelism& parallel)
-    : RotationBlocks(skeleton, rows, nullptr, parallel) {}
+    : RotationBlocks(skeleton, rows, nullptr, parallel, {}) {}
 
 RotationBlocks::RotationBlocks(const Skeleton& skeleton, const Motion& motion,
                                const Parallelism& parallel)
     : own_rows_(std::in_place, motion), rows_(*own_rows_) {
-  Init(skeleton, parallel);
+  Init(skeleton, parallel, {});
 }
 
 RotationBlocks::RotationBlocks(const Skeleton& skeleton, const SmoothedMotion& smoothed,
-                               const Parallelism& parallel)
-    : RotationBlocks(skeleton, smoothed.input(), smoothed.smooths() ? &smoothed : nullptr,
-                     parallel) {}
+                               const Parallelism& parallel, std::span<const int> joints)
+    : RotationBlocks(skeleton, smoothed.input(), smoothed.smooths() ? &smoothed : nullptr, parallel,
+                     joints) {}
 
 RotationBlocks::RotationBlocks(const Skeleton& skeleton, const MotionRows& rows,
-                               const SmoothedMotion* smoothed, const Parallelism& parallel)
+                               const SmoothedMotion* smoothed, const Parallelism& parallel,
+                               std::span<const int> joints)
     : rows_(rows), smoothed_(smoothed) {
-  Init(skeleton, parallel);
+  Init(skeleton, parallel, joints);
 }
 
-void RotationBlocks::Init(const Skeleton& skeleton, const Parallelism& parallel) {
+void RotationBlocks::Init(const Skeleton& skeleton, const Parallelism& parallel,
+                          std::span<const int> only) {
   frames_ = rows_.frames();
   channels_ = rows_.channels();
   const std::size_t joints = skeleton.joints.size();
+  std::vector<char> rotated(joints, only.empty() ? 1 : 0);
+  for (int j : only) {
+    if (j >= 0 && static_cast<std::size_t>(j) < joints) rotated[static_cast<std::size_t>(j)] = 1;
+  }
   first_channel_.reserve(joints + 1);
-  for (const Joint& j : skeleton.joints) {
+  for (std::size_t i = 0; i < joints; ++i) {
+    const Joint& j = skeleton.joints[i];
     first_channel_.push_back(static_cast<int>(column_.size()));
+    // A joint left out has no rotation channels here: the identity and zero steps.
+    if (!rotated[i]) continue;
     for (std::size_t k = 0; k < j.channels.size(); ++k) {
       if (!IsRotation(j.channels[k])) continue;
       column_.push_back(j.first_channel + static_cast<int>(k));

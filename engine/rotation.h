@@ -34,6 +34,11 @@ Quat JointRotation(const Skeleton& skeleton, int joint, std::span<const double> 
 void JointRotations(const Skeleton& skeleton, std::span<const double> frame_row,
                     std::span<Quat> out);
 
+// JointRotations of one frame row computed by the SIMD kernels of RotationBlocks: the numbers a
+// RotationBlocks gives for that row, bit for bit (out.size() == skeleton.joints.size()).
+void LaneJointRotations(const Skeleton& skeleton, std::span<const double> frame_row,
+                        std::span<Quat> out);
+
 // The local rotation of every joint in each frame of a motion, and each frame's step: the
 // rotation from the previous frame's to this one's, conj(q(f-1)) * q(f), as a rotation vector
 // (RotationVectorDegrees). Computed kFrames frames at a time with SIMD lanes over the frames
@@ -53,7 +58,8 @@ void JointRotations(const Skeleton& skeleton, std::span<const double> frame_row,
 //
 // From a SmoothedMotion, the rotations are those of its smoothed rows, which each block
 // computes for its own frames (a few rows per thread, never the whole smoothed motion) and
-// keeps for the reader (row()).
+// keeps for the reader (row()). Given `joints` (not empty), only their rotations and steps are
+// computed (the same numbers); every other joint reads as the identity with zero steps.
 //
 // Keeps references to `skeleton` and `rows` (or `motion`, or `smoothed`), which must outlive it;
 // the motion must match the skeleton's channel layout (Analyze checks it). One reader: Compute and
@@ -66,7 +72,7 @@ class RotationBlocks {
                  const Parallelism& parallel = {});
   RotationBlocks(const Skeleton& skeleton, const Motion& motion, const Parallelism& parallel = {});
   RotationBlocks(const Skeleton& skeleton, const SmoothedMotion& smoothed,
-                 const Parallelism& parallel = {});
+                 const Parallelism& parallel = {}, std::span<const int> joints = {});
   ~RotationBlocks();  // stops and joins the helpers
   RotationBlocks(const RotationBlocks&) = delete;
   RotationBlocks& operator=(const RotationBlocks&) = delete;
@@ -118,14 +124,14 @@ class RotationBlocks {
     std::vector<double> rows;
   };
   RotationBlocks(const Skeleton& skeleton, const MotionRows& rows, const SmoothedMotion* smoothed,
-                 const Parallelism& parallel);
+                 const Parallelism& parallel, std::span<const int> joints);
   std::size_t Offset(int joint, int component) const {
     return (static_cast<std::size_t>(joint) * 4 + component) * stride_;
   }
   const double* RowOf(const Block& b, int frame) const {
     return b.row_data + static_cast<std::size_t>(frame - b.rows_first) * channels_;
   }
-  void Init(const Skeleton& skeleton, const Parallelism& parallel);
+  void Init(const Skeleton& skeleton, const Parallelism& parallel, std::span<const int> joints);
   void Allocate(Block& b) const;
   // Reads only the layout and the motion, and moves `cursor` (when smoothing).
   void ComputeInto(int block, Block& out, SmoothedMotion::Cursor& cursor) const;

@@ -438,13 +438,18 @@ TEST(AnalysisFastPathTest, WindowedSmoothingGivesTheExactRowsInAnyRange) {
 
 // RotationBlocks of a SmoothedMotion (what ComputeMotionFeatures reads) against those of the
 // whole smoothed clip: the same rows, rotations, steps and amounts, bit for bit, with helper
-// threads or without and in any order of blocks.
+// threads or without and in any order of blocks. Blocks of only some joints give those joints'
+// numbers and the identity for the others; LaneJointRotations gives any row's rotations.
 void ExpectBlocksOfSmoothedRowsExact(const Clip& clip) {
   const Skeleton& sk = clip.skeleton;
   const Clip whole = SmoothForFeatures(clip, kFeatureSmoothingSeconds);
   const SmoothedMotion smoothed(sk, clip.motion, kFeatureSmoothingSeconds);
   RotationBlocks want(sk, whole.motion);
   RotationBlocks serial(sk, smoothed), threaded(sk, smoothed, Parallelism{3, 512, 16});
+  std::vector<int> some = {-1};
+  for (int j = 1; j < static_cast<int>(sk.joints.size()); j += 3) some.push_back(j);
+  RotationBlocks partial(sk, smoothed, Parallelism{3, 512, 16}, some);
+  std::vector<Quat> lanes(sk.joints.size());
   const int n = want.block_count();
   std::vector<int> order;
   for (int b = 0; b < n; ++b) order.push_back(b);
@@ -471,6 +476,26 @@ void ExpectBlocksOfSmoothedRowsExact(const Clip& clip) {
           ASSERT_TRUE(SameBits(got->step(joint, i), want.step(joint, i)));
           ASSERT_TRUE(SameBits(got->step_angle(joint, i), want.step_angle(joint, i)));
         }
+      }
+    }
+    partial.Compute(b);
+    for (std::size_t j = 0; j < sk.joints.size(); ++j) {
+      const int joint = static_cast<int>(j);
+      const bool in = std::find(some.begin(), some.end(), joint) != some.end();
+      const Vec3 zero{0, 0, 0};
+      ASSERT_TRUE(SameBits(partial.step_amount(joint), in ? want.step_amount(joint) : zero))
+          << "block " << b << " joint " << j;
+      for (int i = 0; i < partial.frame_count(); ++i) {
+        ASSERT_TRUE(SameBits(partial.rotation(joint, i), in ? want.rotation(joint, i) : Quat{}));
+        ASSERT_TRUE(SameBits(partial.step(joint, i), in ? want.step(joint, i) : zero));
+        ASSERT_TRUE(SameBits(partial.step_angle(joint, i), in ? want.step_angle(joint, i) : 0.0));
+      }
+    }
+    for (int i = 0; i < want.frame_count(); i += 5) {
+      LaneJointRotations(sk, want.row(i), lanes);
+      for (std::size_t j = 0; j < sk.joints.size(); ++j) {
+        ASSERT_TRUE(SameBits(lanes[j], want.rotation(static_cast<int>(j), i)))
+            << "block " << b << " frame " << i << " joint " << j;
       }
     }
   }
