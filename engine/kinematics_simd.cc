@@ -11,6 +11,8 @@
 
 #include "engine/kinematics_simd.h"
 
+#include "engine/rotation_simd.h"
+
 HWY_BEFORE_NAMESPACE();
 namespace motiondb::simd {
 namespace HWY_NAMESPACE {
@@ -19,7 +21,7 @@ namespace hn = hwy::HWY_NAMESPACE;
 void PlaceChildJointImpl(const double* const* parent_q, const double* const* parent_p,
                          const double* const* local_q, const double* const* local_p, std::size_t n,
                          double* const* q, double* const* p) {
-  const hn::ScalableTag<double> d;
+  const hn::CappedTag<double, kLaneMultiple> d;
   const auto two = hn::Set(d, 2.0);
   for (std::size_t i = 0; i < n; i += hn::Lanes(d)) {
     const auto aw = hn::LoadU(d, parent_q[0] + i), ax = hn::LoadU(d, parent_q[1] + i),

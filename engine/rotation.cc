@@ -141,7 +141,9 @@ void RotationBlocks::Init(const Skeleton& skeleton, const Parallelism& parallel,
   }
   first_channel_.push_back(static_cast<int>(column_.size()));
   constexpr std::size_t m = simd::kLaneMultiple;
-  stride_ = (kFrames + m - 1) / m * m + m;
+  // The steps of the block's frames rounded up to m read one quaternion more.
+  const std::size_t steps = (kFrames + m - 1) / m * m;
+  stride_ = (steps + 1 + m - 1) / m * m;
   Allocate(own_);
   // Every cursor's scratch is sized here, so that no thread allocates later.
   if (smoothed_) own_cursor_ = smoothed_->Start(kFrames + 1);

@@ -145,7 +145,7 @@ class RotationBlocks {
   const SmoothedMotion* smoothed_ = nullptr;  // null: the rows are rows_' own
   int frames_ = 0;
   int channels_ = 0;
-  std::size_t stride_ = 0;          // frames per block padded to the lane multiple, + one more
+  std::size_t stride_ = 0;          // lanes per array: the frame before, the block's, padding
   std::vector<int> column_;         // per rotation channel, its column in a row
   std::vector<int> axis_;           // per rotation channel, 0 x 1 y 2 z
   std::vector<int> first_channel_;  // per joint + 1: its range in column_

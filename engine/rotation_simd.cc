@@ -18,7 +18,7 @@ namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
 void HalfAngleSinCosImpl(const double* degrees, std::size_t n, double* out_sin, double* out_cos) {
-  const hn::ScalableTag<double> d;
+  const hn::CappedTag<double, kLaneMultiple> d;
   const auto turn = hn::Set(d, 720.0);
   const auto per_turn = hn::Set(d, 1.0 / 720.0);
   const auto to_half_radians = hn::Set(d, 3.14159265358979323846 / 360.0);
@@ -36,7 +36,7 @@ void HalfAngleSinCosImpl(const double* degrees, std::size_t n, double* out_sin, 
 void ComposeAxisRotationsImpl(const double* const* sin, const double* const* cos, const int* axes,
                               int count, std::size_t n, double* w_out, double* x_out, double* y_out,
                               double* z_out) {
-  const hn::ScalableTag<double> d;
+  const hn::CappedTag<double, kLaneMultiple> d;
   const auto zero = hn::Zero(d);
   for (std::size_t i = 0; i < n; i += hn::Lanes(d)) {
     // The first factor from the identity: (cos, sin on its axis).
@@ -82,7 +82,7 @@ void ComposeAxisRotationsImpl(const double* const* sin, const double* const* cos
 void RotationStepsImpl(const double* w, const double* x, const double* y, const double* z,
                        std::size_t n, double* sx, double* sy, double* sz, double* angle,
                        double* amount) {
-  const hn::ScalableTag<double> d;
+  const hn::CappedTag<double, kLaneMultiple> d;
   const auto tiny = hn::Set(d, 1e-300);
   const auto half_pi = hn::Set(d, 3.14159265358979323846 / 2);
   const auto to_degrees = hn::Set(d, 360.0 / 3.14159265358979323846);  // 2 * 180 / pi

@@ -12,9 +12,9 @@
 
 namespace motiondb::simd {
 
-// Every array length given to the kernels is a multiple of this (a multiple of every target's
-// lane count for doubles).
-inline constexpr std::size_t kLaneMultiple = 16;
+// Every array length given to the kernels is a multiple of this; the kernels use at most this
+// many lanes (the 8 doubles of AVX-512, the widest x86 target).
+inline constexpr std::size_t kLaneMultiple = 8;
 
 // out_sin[i], out_cos[i] = sin and cos of half of degrees[i], in radians. The angle is first
 // reduced by whole turns of the half angle (720 degrees), which is exact, so any |degrees| up to
