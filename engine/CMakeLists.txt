@@ -32,11 +32,12 @@ add_library(motiondb_engine STATIC
   signature.cc
   similarity.cc
   smoothed_motion.cc
-  smoothing_simd.cc)
+  smoothing_simd.cc
+  value_check_simd.cc)
 target_include_directories(motiondb_engine PUBLIC ${PROJECT_SOURCE_DIR})
 # Highway (Debian libhwy-dev): the SIMD lanes of the rotation math (rotation_simd.cc), of the
-# moving average (smoothing_simd.cc) and of forward kinematics (kinematics_simd.cc), compiled per
-# instruction set and dispatched at run time.
+# moving average (smoothing_simd.cc), of forward kinematics (kinematics_simd.cc) and of the
+# range check (value_check_simd.cc), compiled per instruction set and dispatched at run time.
 find_package(hwy 1.0 CONFIG REQUIRED)
 target_link_libraries(motiondb_engine PRIVATE hwy::hwy Threads::Threads)
 target_compile_definitions(motiondb_engine PUBLIC MOTIONDB_VERSION="${PROJECT_VERSION}")

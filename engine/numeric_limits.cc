@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <vector>
 
+#include "engine/value_check_simd.h"
+
 namespace motiondb {
 
 namespace {
@@ -62,9 +64,7 @@ Status ValidateClipNumbers(const Clip& clip, const MotionRows& rows, const std::
     const int count = std::min(kStep, rows.frames() - begin);
     const std::size_t n = static_cast<std::size_t>(count) * static_cast<std::size_t>(channels);
     const double* v = rows.Read(begin, count, scratch);
-    bool all = true;
-    for (std::size_t i = 0; i < n; ++i) all &= IsAcceptedValue(v[i]);
-    if (all) continue;
+    if (simd::AllWithin(v, n, kMaxAbsValue)) continue;
     for (std::size_t i = 0; i < n; ++i) {
       if (IsAcceptedValue(v[i])) continue;
       const int frame = begin + static_cast<int>(i / static_cast<std::size_t>(channels));

@@ -107,6 +107,34 @@ TEST(NumericLimitsTest, ValidateClipNumbersNamesJointChannelAndFrame) {
             "the clip: frame time 1e-300 is outside 1e-4 .. 1e3 seconds");
 }
 
+// The check runs in SIMD lanes with a scalar tail: an offender anywhere in a long motion, of
+// any kind, is found and named; the edges themselves pass.
+TEST(NumericLimitsTest, ValidateClipNumbersFindsAnOffenderAnywhere) {
+  Clip c = Base();
+  const int frames = 29;  // 29 x 9 values: not a multiple of any lane count
+  c.motion.values.resize(static_cast<std::size_t>(frames * c.motion.channels));
+  for (std::size_t i = 0; i < c.motion.values.size(); ++i) {
+    c.motion.values[i] = i % 2 ? kMaxAbsValue : -kMaxAbsValue;
+  }
+  c.motion.frames = frames;
+  ASSERT_TRUE(ValidateClipNumbers(c).ok());
+  const double bad[] = {std::nextafter(kMaxAbsValue, 2e9), -std::nextafter(kMaxAbsValue, 2e9),
+                        std::numeric_limits<double>::infinity(),
+                        -std::numeric_limits<double>::infinity(),
+                        std::numeric_limits<double>::quiet_NaN()};
+  for (std::size_t i = 0; i < c.motion.values.size(); ++i) {
+    for (double v : bad) {
+      const double was = c.motion.values[i];
+      c.motion.values[i] = v;
+      const Status s = ValidateClipNumbers(c);
+      c.motion.values[i] = was;
+      ASSERT_EQ(s.code(), StatusCode::kInvalidArgument) << "value " << i << " = " << v;
+      const std::string frame = " frame " + std::to_string(i / 9) + ":";
+      ASSERT_NE(s.message().find(frame), std::string::npos) << s.message();
+    }
+  }
+}
+
 TEST(NumericLimitsTest, AnalyzeRefusesAClipOutsideTheRule) {
   // A clip that did not come from the reader (a decoded row, a caller's own Clip).
   Clip c = Base();
