@@ -57,6 +57,7 @@ for ((r = 1; r <= rounds; ++r)); do
     t0=$(date +%s.%N)
     jobs=()
     [ -n "${JOBS:-}" ] && jobs=(--jobs "$JOBS")
+    [ -n "${BATCH:-}" ] && jobs+=(--batch "$BATCH")
     /usr/bin/time -o "$lib/client" -f "%U %S" "$cli" --server "$addr" upload "$out/clips" \
       "${jobs[@]}" > "$lib/upload.log" 2>&1
     t1=$(date +%s.%N)

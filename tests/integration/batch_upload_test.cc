@@ -9,6 +9,7 @@
 #include <sstream>
 #include <thread>
 
+#include "storage/repository.h"
 #include "tests/integration/rel_support.h"
 
 namespace motiondb::testing {
@@ -178,6 +179,45 @@ TEST_F(BatchUpload, ABadFileInTheMiddleIsReportedAndNothingOfItIsStored) {
     EXPECT_EQ(before, daemon_.on_postgres() ? before : "0|0|0|0|0|0\n");
     EXPECT_EQ(after.substr(0, 6), "3|3|3|");
     EXPECT_EQ(Query(kWholeSql), "0\n0\n");
+  }
+}
+
+// A large clip's source is written to a file while the clip is parsed and analyzed; a clip that
+// is then not stored (bad late in its motion, or named as another) leaves no file behind.
+TEST_F(BatchUpload, ALargeClipNotStoredLeavesNoSourceFile) {
+  MOTIONDB_REQUIRE_CORPUS();
+  ASSERT_TRUE(Start());
+  const fs::path large = CorpusDir() / "large";
+  const std::string a = ReadFile(large / "cmu_01_01_fairmotion_120fps.bvh");
+  const std::string b = ReadFile(large / "dataset-1_dance-short_normal_001.bvh");
+  ASSERT_GE(b.size(), kStagedSourceMinBytes);
+  // The last value of the last row is no number.
+  std::string bad = b;
+  const std::size_t last = bad.find_last_of("0123456789");
+  bad.replace(last, 1, "x");
+  std::vector<v1::UploadClipsResponse> first;
+  ASSERT_TRUE(Send({{"a", a}}, &first).ok());
+  ASSERT_EQ(first.size(), 1u);
+  ASSERT_FALSE(first[0].has_error()) << first[0].error().message();
+  std::vector<v1::UploadClipsResponse> answers;
+  const grpc::Status s = Send({{"bad", bad},
+                               {"a", BvhVariant(a, 1)},  // named as the stored clip
+                               {"c", BvhVariant(b, 1)},
+                               {"c", BvhVariant(b, 2)}},  // named as an earlier clip of the call
+                              &answers);
+  ASSERT_TRUE(s.ok()) << Describe(s);
+  ASSERT_EQ(answers.size(), 4u);
+  EXPECT_EQ(answers[0].error().code(), static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
+  EXPECT_EQ(answers[1].error().code(), static_cast<int>(grpc::StatusCode::ALREADY_EXISTS));
+  EXPECT_FALSE(answers[2].has_error()) << answers[2].error().message();
+  EXPECT_EQ(answers[3].error().code(), static_cast<int>(grpc::StatusCode::ALREADY_EXISTS));
+  EXPECT_EQ(rpc_->ClipCount(), 2);
+  ExpectDownloads(answers[2].id(), BvhVariant(b, 1));
+  if (!daemon_.on_postgres()) {
+    // One file each for the two stored clips, no spool.
+    const std::set<std::string> files = SourceFileNames(daemon_.db());
+    EXPECT_EQ(files.size(), 2u);
+    for (const std::string& f : files) EXPECT_EQ(f.rfind("spool-", 0), std::string::npos) << f;
   }
 }
 
