@@ -8,7 +8,7 @@
 #   benchmarks/upload_folder.sh MOTIONDBD [MOTIONDBD ...]
 # Environment: COPIES (default 300: 900 files, 2.57 GB), ROUNDS (default 3), CLI (the motiondb
 # binary, default build-bench/bin/motiondb), MOTIONDB_CORPUS (default ../shared/corpus), JOBS
-# (motiondb upload --jobs, default its own 4).
+# and BATCH (motiondb upload --jobs and --batch, default its own 4 and 64).
 # Prints per run: files, MB/s by wall clock, the daemon's CPU seconds (utime + stime from
 # /proc/PID/stat) and the client's.
 set -euo pipefail

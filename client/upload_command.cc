@@ -4,7 +4,8 @@
 // a name another clip holds is refused (ALREADY_EXISTS) for that file.
 // Uploads BVH files (a folder contributes its *.bvh files; with --recursive also those of its
 // subfolders) in parallel: --jobs calls at a time, each an UploadClips call carrying up to
-// --batch files (default 64; --batch 1, or a single file, uses UploadClip). A bad file is reported
+// --batch files (default 64; --batch 1, or a single file, uses UploadClip) and, past its first
+// file, up to kCallBytes of them. A bad file is reported
 // and the rest continue. Human output: one line per failure on stderr and a summary on stdout, with
 // a progress line on stderr only when it is a terminal. --json: one JSON object per file and line,
 // in input order: {path, id, name, status: created|exists|error, error}. Exit 1 if any file failed.
@@ -29,6 +30,12 @@ namespace motiondb::cli {
 namespace {
 
 namespace fs = std::filesystem;
+
+// The most bytes of files one UploadClips call carries past its first file. The daemon parses
+// and stores a call's clips in groups of 16 MiB (max_batch_bytes); 32 MiB calls kept 4 jobs
+// busy to the end of a folder of 2-4 MB clips, where 64-file calls (180 MB) left the last ones
+// alone for a second (BENCHMARKS.md, large-clip ingest).
+constexpr std::uintmax_t kCallBytes = std::uintmax_t{32} << 20;
 
 struct UploadArgs {
   std::vector<std::string> paths;
@@ -195,17 +202,35 @@ int RunUpload(const UploadArgs& args, const GlobalOptions& global) {
                             " files were given (folder uploads are named by file name)");
   }
 
+  // The calls: runs of consecutive files. Capped in bytes too, so that a folder of large clips
+  // is shared out among the jobs in pieces small enough that none is left alone at the end.
+  struct Call {
+    std::size_t first = 0, count = 0;
+  };
+  std::vector<Call> calls;
+  const std::size_t batch = files.size() == 1 ? 1 : static_cast<std::size_t>(args.batch);
+  std::uintmax_t call_bytes = 0;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    std::error_code ec;
+    const std::uintmax_t size = fs::file_size(files[i], ec);  // unreadable: reported when sent
+    const std::uintmax_t bytes = ec ? 0 : size;
+    if (calls.empty() || calls.back().count == batch || call_bytes + bytes > kCallBytes) {
+      calls.push_back({i, 0});
+      call_bytes = 0;
+    }
+    ++calls.back().count;
+    call_bytes += bytes;
+  }
+
   auto stub = MakeStub(global);
   std::vector<Outcome> outcomes(files.size());
   std::atomic<std::size_t> next{0};
   std::atomic<std::size_t> done{0};
   std::mutex print_mu;
   const bool progress = !global.json && isatty(STDERR_FILENO);
-  const std::size_t batch = files.size() == 1 ? 1 : static_cast<std::size_t>(args.batch);
   auto worker = [&] {
-    for (std::size_t first = next.fetch_add(batch); first < files.size();
-         first = next.fetch_add(batch)) {
-      const std::size_t count = std::min(batch, files.size() - first);
+    for (std::size_t c = next++; c < calls.size(); c = next++) {
+      const std::size_t first = calls[c].first, count = calls[c].count;
       if (batch == 1) {
         outcomes[first] = UploadOne(*stub, files[first], tags, args.name, global);
       } else {
@@ -229,8 +254,7 @@ int RunUpload(const UploadArgs& args, const GlobalOptions& global) {
       }
     }
   };
-  const int threads =
-      static_cast<int>(std::min<std::size_t>(args.jobs, (files.size() + batch - 1) / batch));
+  const int threads = static_cast<int>(std::min<std::size_t>(args.jobs, calls.size()));
   std::vector<std::thread> pool;
   for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
@@ -273,7 +297,8 @@ void RegisterUploadCommand(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--name", args->name,
                   "Name of the clip, for a single file (default: its file name); unique");
   cmd->add_option("--batch", args->batch,
-                  "Files per UploadClips call (default 64; 1: one UploadClip per file)");
+                  "Files per UploadClips call (default 64, and at most 32 MiB of files past the "
+                  "first; 1: one UploadClip per file)");
   cmd->callback([args, &global] { global.exit_code = RunUpload(*args, global); });
 }
 

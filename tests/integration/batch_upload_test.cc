@@ -420,6 +420,53 @@ TEST_F(BatchUpload, CliUploadsAFolderInBatches) {
 
 // The server dies in the middle of `motiondb upload --batch`: every file still gets a record
 // (path, status, and an error for each one not stored) and the text summary adds up.
+// A folder of large clips goes in calls of at most 32 MiB of files past each call's first (so
+// that the jobs share it out to its end), not in calls of --batch files alone.
+TEST_F(BatchUpload, CliCapsACallOfLargeFilesInBytes) {
+  MOTIONDB_REQUIRE_CORPUS();
+  ASSERT_TRUE(Start({"--log-format", "json"}));
+  const fs::path folder = dir_.path() / "large";
+  fs::create_directories(folder);
+  for (int k = 1; k <= 6; ++k) {
+    for (const fs::path& p : CorpusFiles("large")) {
+      const fs::path to = folder / ("f" + std::to_string(k) + "_" + p.filename().string());
+      WriteFile(to, BvhVariant(ReadFile(p), k));
+    }
+  }
+  // In file-name order, as the CLI sends them.
+  std::vector<fs::path> names;
+  for (const auto& e : fs::directory_iterator(folder)) names.push_back(e.path());
+  std::sort(names.begin(), names.end());
+  std::size_t want_calls = 0;
+  std::uintmax_t call = 0, total = 0;
+  for (const fs::path& p : names) {
+    const std::uintmax_t n = fs::file_size(p);
+    if (want_calls == 0 || call + n > (std::uintmax_t{32} << 20)) {
+      ++want_calls;
+      call = 0;
+    }
+    call += n;
+    total += n;
+  }
+  ASSERT_GT(total, std::uintmax_t{40} << 20);
+  ASSERT_GE(want_calls, 2u);
+  const CliResult r = RunCli(daemon_.address(), {"upload", folder.string()}, dir_.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find(std::to_string(names.size()) + " files: " + std::to_string(names.size()) +
+                       " created"),
+            std::string::npos)
+      << r.out;
+  std::size_t calls = 0;
+  std::istringstream log(daemon_.LogText());
+  for (std::string line; std::getline(log, line);) {
+    if (line.find("\"event\":\"call\"") != std::string::npos &&
+        line.find("\"method\":\"UploadClips\"") != std::string::npos) {
+      ++calls;
+    }
+  }
+  EXPECT_EQ(calls, want_calls);
+}
+
 TEST_F(BatchUpload, CliReportsEveryFileWhenTheServerDiesMidBatch) {
   MOTIONDB_REQUIRE_CORPUS();
   std::vector<Item> good = SmallCorpus(100 << 10, 1);
