@@ -368,8 +368,9 @@ MotionFeatures ComputeMotionFeatures(const Clip& original, const MotionRows& inp
   // rotvec mode, the energies of the feature slots; the other joints' are not needed.
   const bool rotvec = energy.mode == EnergyMode::kRotvec;
   std::vector<int> rotated = placed;
-  for (const std::vector<int>& part : part_joints)
+  for (const std::vector<int>& part : part_joints) {
     rotated.insert(rotated.end(), part.begin(), part.end());
+  }
   if (rotvec) {
     for (const std::string& slot : FeatureSlots()) rotated.push_back(Find(mapping, slot));
   }
