@@ -29,13 +29,13 @@ SmoothedMotion::SmoothedMotion(const Skeleton& skeleton, const Motion& motion,
 
 void SmoothedMotion::Init(const Skeleton& skeleton, double half_window_seconds) {
   const MotionRows& rows = *rows_;
-  rotation_.assign(static_cast<std::size_t>(rows.channels()), 0);
+  rotation_.assign(static_cast<std::size_t>(rows.channels()), 0.0);
   const int h =
       rows.frame_time() > 0 ? static_cast<int>(half_window_seconds / rows.frame_time() + 1e-3) : 0;
   h_ = h >= 1 && rows.frames() >= 3 ? h : 0;
   for (const Joint& j : skeleton.joints) {
     for (std::size_t k = 0; k < j.channels.size(); ++k) {
-      rotation_[j.first_channel + k] = IsRotation(j.channels[k]);
+      rotation_[j.first_channel + k] = IsRotation(j.channels[k]) ? 1.0 : 0.0;
     }
   }
 }
@@ -109,15 +109,18 @@ void SmoothedMotion::Rows(int first, int count, Cursor& cursor, double* out) con
   MoveTo(cursor, lo);
   const double* input = rows_->Read(lo, hi - lo + 1, cursor.input);
   double* turns = cursor.turns.data();
-  for (int f = lo; f <= hi; ++f) {
-    const double* row = input + static_cast<std::size_t>(f - lo) * channels;
-    if (f > lo) {
-      AddTurns(row, row - channels, 1.0, turns);
-      ++cursor.frame;
-    }
-    double* dst = cursor.unwrapped.data() + static_cast<std::size_t>(f - lo) * channels;
+  const std::size_t n = static_cast<std::size_t>(hi - lo + 1);
+  // In SIMD lanes up to each row where a channel wraps, whose turns change here first.
+  for (std::size_t r = 0;; ++r) {
+    r = simd::AddTurnsUntilWrap(input, n, channels, rotation_.data(), turns, r,
+                                cursor.unwrapped.data());
+    if (r == n) break;
+    const double* row = input + r * channels;
+    AddTurns(row, row - channels, 1.0, turns);
+    double* dst = cursor.unwrapped.data() + r * channels;
     for (std::size_t k = 0; k < channels; ++k) dst[k] = row[k] + turns[k];
   }
+  cursor.frame = hi;
   for (int f = first; f < first + count; ++f) {
     // The window shrinks symmetrically at the ends so the first and last frames stay put.
     const int r = std::min({h_, f, frames - 1 - f});

@@ -70,7 +70,7 @@ class SmoothedMotion {
 
   std::optional<InMemoryRows> own_rows_;  // for the Motion constructor
   const MotionRows* rows_ = nullptr;
-  std::vector<char> rotation_;  // per channel
+  std::vector<double> rotation_;  // per channel: 1 for a rotation channel, else 0
   int h_ = 0;
 };
 
