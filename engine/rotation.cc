@@ -1,6 +1,7 @@
 #include "engine/rotation.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 
@@ -210,14 +211,23 @@ void RotationBlocks::ComputeInto(int block, Block& out, SmoothedMotion::Cursor& 
   // Lane 0 holds the frame before the block (frame 0 itself for the first block, so its step is
   // 0), lanes 1.. the block's frames; lanes past the block repeat its last frame, whose steps
   // are then exactly 0 and add nothing to the amounts.
-  for (std::size_t t = 0; t < stride_; ++t) {
-    const int f = t == 0 ? std::max(out.first - 1, 0)
-                         : std::min(out.first + static_cast<int>(t) - 1, out.first + out.count - 1);
-    const double* row = RowOf(out, f);
-    for (std::size_t r = 0; r < channels; ++r) out.degrees[r * stride_ + t] = row[column_[r]];
+  // Transposed a lane multiple of frames at a time, so that each write fills whole lanes.
+  constexpr std::size_t m = simd::kLaneMultiple;
+  std::array<const double*, m> row_of;
+  for (std::size_t t0 = 0; t0 < stride_; t0 += m) {
+    for (std::size_t i = 0; i < m; ++i) {
+      const int t = static_cast<int>(t0 + i);
+      const int f = t == 0 ? std::max(out.first - 1, 0)
+                           : std::min(out.first + t - 1, out.first + out.count - 1);
+      row_of[i] = RowOf(out, f);
+    }
+    for (std::size_t r = 0; r < channels; ++r) {
+      double* lanes = out.degrees.data() + r * stride_ + t0;
+      const int column = column_[r];
+      for (std::size_t i = 0; i < m; ++i) lanes[i] = row_of[i][column];
+    }
   }
   simd::HalfAngleSinCos(out.degrees.data(), out.degrees.size(), out.sin.data(), out.cos.data());
-  constexpr std::size_t m = simd::kLaneMultiple;
   const std::size_t steps = (static_cast<std::size_t>(out.count) + m - 1) / m * m;
   for (std::size_t j = 0; j + 1 < first_channel_.size(); ++j) {
     const int begin = first_channel_[j], count = first_channel_[j + 1] - begin;
