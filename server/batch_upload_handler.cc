@@ -2,9 +2,7 @@
 // (max_batch_clips / max_batch_bytes), each group parsed and analyzed in parallel on the
 // service's WorkPool, stored by one Repository::PutClips (one transaction), and answered clip
 // by clip in request order after its commit.
-#include <atomic>
 #include <deque>
-#include <future>
 #include <map>
 #include <string>
 #include <vector>
@@ -114,29 +112,10 @@ grpc::Status MotionDbService::UploadClips(
           // Hashed once: PutClips uses it too.
           clip.id = clip.spooled_source != nullptr ? ContentIdOfSpool(*clip.spooled_source)
                                                    : ContentId(clip.source);
-          // A large source is written to storage while the clip is parsed and analyzed, as
-          // UploadClip does, rather than one after another inside the group's transaction
-          // (Repository::StageSource): the thread waiting on the disk is not this one. A clip
-          // found bad stops it.
-          std::future<std::unique_ptr<StagedSource>> staging;
-          std::atomic<bool> bad_clip{false};
-          if (clip.spooled_source == nullptr && clip.source.size() >= kStagedSourceMinBytes) {
-            staging = std::async(std::launch::async, [this, &clip, &bad_clip] {
-              return repo_.StageSource(clip.id, clip.source,
-                                       [&bad_clip] { return bad_clip.load(); });
-            });
-          }
-          // One thread a clip: the group's clips already fill upload_threads.
+          // One thread a clip: the group's clips already fill upload_threads. Names are unique
+          // against the library here, within the group below.
           slots[i].error =
-              PrepareUpload(slots[i].header, clip, holds[i], Parallelism{}, slots[i].spill_dir);
-          // Names are unique (clip_handle.h): against the library here, within the group below.
-          if (slots[i].error.ok()) {
-            if (Status taken = CheckNameFree(repo_, clip.name, clip.id); !taken.ok()) {
-              slots[i].error = ToGrpcStatus(taken, "name");
-            }
-          }
-          bad_clip = !slots[i].error.ok();
-          if (staging.valid()) clip.staged_source = staging.get();
+              PrepareAndStage(slots[i].header, clip, holds[i], Parallelism{}, slots[i].spill_dir);
         } catch (const std::exception& e) {
           slots[i].error =
               GrpcError(grpc::StatusCode::INTERNAL, std::string("internal error: ") + e.what());

@@ -26,23 +26,8 @@ grpc::Status MotionDbService::UploadClip(Ctx* ctx,
     const std::string spill_dir = KeepReceived(std::move(received), clip);
     clip.id = id.Finish();
     if (clip.id.empty()) return GrpcError(grpc::StatusCode::INTERNAL, "SHA-256 failed");
-    // A large source is written to storage (and synced) while the clip is parsed and
-    // analyzed, instead of after (Repository::StageSource). Unused, it is removed; a clip
-    // found bad stops it.
-    std::future<std::unique_ptr<StagedSource>> staging;
-    std::atomic<bool> bad_clip{false};
-    if (clip.spooled_source == nullptr && clip.source.size() >= kStagedSourceMinBytes) {
-      staging = std::async(std::launch::async, [this, &clip, &bad_clip] {
-        return repo_.StageSource(clip.id, clip.source, [&bad_clip] { return bad_clip.load(); });
-      });
-    }
-    grpc::Status prepared = PrepareUpload(header, clip, hold, clip_parallel_, spill_dir);
-    bad_clip = !prepared.ok();
-    if (staging.valid()) clip.staged_source = staging.get();
+    grpc::Status prepared = PrepareAndStage(header, clip, hold, clip_parallel_, spill_dir);
     if (!prepared.ok()) return prepared;
-    if (Status taken = CheckNameFree(repo_, clip.name, clip.id); !taken.ok()) {
-      return ToGrpcStatus(taken, "name");
-    }
     // A deadline that passed (or a client that left) while the clip was parsed and analyzed:
     // nothing is stored for a call its client has already seen fail.
     if (ctx->IsCancelled()) return Cancelled(ctx);
@@ -110,6 +95,28 @@ grpc::Status MotionDbService::PrepareUpload(const v1::UploadHeader& header, NewC
     clip.extra_signatures.push_back(std::move(extra).value());
   }
   return grpc::Status::OK;
+}
+
+grpc::Status MotionDbService::PrepareAndStage(const v1::UploadHeader& header, NewClip& clip,
+                                              UploadMemory::Hold& hold, const Parallelism& parallel,
+                                              const std::string& spill_dir) const {
+  // bad_clip outlives staging, whose destructor waits for the thread that reads it.
+  std::atomic<bool> bad_clip{false};
+  std::future<std::unique_ptr<StagedSource>> staging;
+  if (clip.spooled_source == nullptr && clip.source.size() >= kStagedSourceMinBytes) {
+    staging = std::async(std::launch::async, [this, &clip, &bad_clip] {
+      return repo_.StageSource(clip.id, clip.source, [&bad_clip] { return bad_clip.load(); });
+    });
+  }
+  grpc::Status status = PrepareUpload(header, clip, hold, parallel, spill_dir);
+  if (status.ok()) {
+    if (Status taken = CheckNameFree(repo_, clip.name, clip.id); !taken.ok()) {
+      status = ToGrpcStatus(taken, "name");
+    }
+  }
+  bad_clip = !status.ok();
+  if (staging.valid()) clip.staged_source = staging.get();
+  return status;
 }
 
 grpc::Status MotionDbService::GetClip(Ctx* ctx, const v1::GetClipRequest* request,

@@ -98,9 +98,6 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   // The reader's caps; with `hold`, the clip's motion is charged to it at its Frames: line (a
   // spooled one's fixed share, UploadMemory::kSpooledUploadBytes).
   BvhLimits ReaderLimits(UploadMemory::Hold* hold = nullptr, bool spooled = false) const;
-  // UploadClip's steps after the bytes are read: validate the header, parse (its motion charged
-  // to `hold`), analyze (stored signature and, for non-default settings, the extra one), both
-  // on `parallel`'s threads. Fills clip; thread-safe.
   // Parses an upload's bytes into *clip (its motion charged to `hold`): `text`, or a spooled
   // upload's mapping, whose rows go to a MotionSpill in `spill_dir` (*spill) instead of
   // clip->motion.values, so that nothing of the clip's size is held in memory.
@@ -108,11 +105,21 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
                            const std::string& spill_dir, UploadMemory::Hold& hold,
                            const Parallelism& parallel, Clip* clip,
                            std::unique_ptr<MotionSpill>* spill) const;
-  // A spooled clip (clip.spooled_source) is parsed from its mapping, and its rows are written
-  // to a MotionSpill in `spill_dir` and analyzed from there: clip.clip then has no values.
+  // An upload's steps after the bytes are read: validate the header, parse (its motion charged
+  // to `hold`), analyze (stored signature and, for non-default settings, the extra one), both
+  // on `parallel`'s threads. Fills clip; thread-safe. A spooled clip (clip.spooled_source) is
+  // parsed from its mapping, and its rows are written to a MotionSpill in `spill_dir` and
+  // analyzed from there: clip.clip then has no values.
   grpc::Status PrepareUpload(const v1::UploadHeader& header, NewClip& clip,
                              UploadMemory::Hold& hold, const Parallelism& parallel,
                              const std::string& spill_dir = {}) const;
+  // PrepareUpload and the name check (clip.id set; names are unique, clip_handle.h) while a
+  // large source held in memory is written to storage on its own thread, into
+  // clip.staged_source (Repository::StageSource), rather than after, inside the put. A clip
+  // found bad stops that write; its staged file goes when the clip does.
+  grpc::Status PrepareAndStage(const v1::UploadHeader& header, NewClip& clip,
+                               UploadMemory::Hold& hold, const Parallelism& parallel,
+                               const std::string& spill_dir) const;
 
   Repository& repo_;
   Log& log_;
