@@ -2,6 +2,7 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -30,24 +31,44 @@ FilePtr Open(const std::string& path, std::string* error) {
 }  // namespace
 
 bool ReadInputFile(const std::string& path, std::string* bytes, std::string* error) {
+  InputBuffer buffer;
+  std::string_view read;
+  if (!buffer.Read(path, &read, error)) return false;
+  bytes->assign(read);
+  return true;
+}
+
+bool InputBuffer::Read(const std::string& path, std::string_view* bytes, std::string* error) {
   FilePtr f = Open(path, error);
   if (!f) return false;
-  bytes->clear();
-  // A regular file in one read straight into a buffer of its size (growing the string 64 KB at
-  // a time copied a large clip twice over); then whatever more there is (a pipe, a growing file).
+  // A regular file is read in one go at its size; whatever more there is (a pipe, a growing
+  // file) after it, the buffer doubling as needed.
   struct stat st {};
   if (::fstat(::fileno(f.get()), &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
-    bytes->resize(static_cast<std::size_t>(st.st_size));
-    bytes->resize(std::fread(bytes->data(), 1, bytes->size(), f.get()));
+    Grow(static_cast<std::size_t>(st.st_size) + 1, 0);  // + 1: room to see the end at once
   }
-  char buffer[1 << 16];
-  std::size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, f.get())) > 0) bytes->append(buffer, n);
+  std::size_t size = 0;
+  for (;;) {
+    if (size == capacity_) Grow(capacity_ * 2 + 1, size);
+    const std::size_t n = std::fread(data_.get() + size, 1, capacity_ - size, f.get());
+    size += n;
+    if (n == 0) break;
+  }
   if (std::ferror(f.get())) {
     *error = path + ": " + std::strerror(errno);
     return false;
   }
+  *bytes = std::string_view(data_.get(), size);
   return true;
+}
+
+void InputBuffer::Grow(std::size_t at_least, std::size_t keep) {
+  if (capacity_ >= at_least) return;
+  const std::size_t capacity = std::max<std::size_t>(at_least, std::size_t{64} << 10);
+  auto data = std::make_unique_for_overwrite<char[]>(capacity);
+  if (keep > 0) std::memcpy(data.get(), data_.get(), keep);
+  data_ = std::move(data);
+  capacity_ = capacity;
 }
 
 bool CanReadInputFile(const std::string& path, std::string* error) {

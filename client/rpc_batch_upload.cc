@@ -1,5 +1,6 @@
 #include "client/rpc_batch_upload.h"
 
+#include <algorithm>
 #include <thread>
 
 namespace motiondb::cli {
@@ -19,14 +20,17 @@ grpc::Status UploadClipsCall(v1::MotionDb::Stub& stub,
   BatchClip clip;
   v1::UploadClipsRequest msg;
   while (open && next(&clip)) {
+    const std::string_view bytes = clip.bytes.empty() ? clip.view : clip.bytes;
+    const std::size_t size = bytes.size();
     *msg.mutable_header() = std::move(clip.header);
-    msg.mutable_header()->set_size_bytes(static_cast<std::int64_t>(clip.bytes.size()));
+    msg.mutable_header()->set_size_bytes(static_cast<std::int64_t>(size));
     open = stream->Write(msg);
-    for (std::size_t off = 0; open && off < clip.bytes.size(); off += kChunkBytes) {
-      if (off == 0 && clip.bytes.size() <= kChunkBytes) {
-        msg.set_chunk(std::move(clip.bytes));  // a small clip: one chunk, no copy
+    for (std::size_t off = 0; open && off < size; off += kChunkBytes) {
+      if (off == 0 && size <= kChunkBytes && !clip.bytes.empty()) {
+        msg.set_chunk(std::move(clip.bytes));  // a small clip of its own: one chunk, no copy
       } else {
-        msg.mutable_chunk()->assign(clip.bytes, off, kChunkBytes);  // one buffer for every chunk
+        // One buffer for every chunk.
+        msg.mutable_chunk()->assign(bytes.data() + off, std::min(kChunkBytes, size - off));
       }
       open = stream->Write(msg);
     }

@@ -4,15 +4,18 @@
 
 #include <functional>
 #include <string>
+#include <string_view>
 
 #include "client/rpc_client.h"
 
 namespace motiondb::cli {
 
-// One clip to send: its header and its BVH bytes.
+// One clip to send: its header and its BVH bytes, held in `bytes` or, when that is empty, in
+// `view`, which next() keeps valid until it is called again.
 struct BatchClip {
   v1::UploadHeader header;
   std::string bytes;
+  std::string_view view;
 };
 
 // Sends the clips next() produces (it fills *clip and returns true, or returns false at the

@@ -88,12 +88,12 @@ std::vector<fs::path> CollectFiles(const UploadArgs& args) {
 
 Outcome UploadOne(v1::MotionDb::Stub& stub, const fs::path& path,
                   const std::map<std::string, std::string>& tags, const std::string& name,
-                  const GlobalOptions& global) {
+                  const GlobalOptions& global, InputBuffer& buffer) {
   Outcome o;
   o.path = path.string();
   o.name = name.empty() ? path.filename().string() : name;
-  std::string bytes;
-  if (!ReadInputFile(path.string(), &bytes, &o.error)) {
+  std::string_view bytes;
+  if (!buffer.Read(path.string(), &bytes, &o.error)) {
     o.status = "error";
     return o;
   }
@@ -116,7 +116,7 @@ Outcome UploadOne(v1::MotionDb::Stub& stub, const fs::path& path,
 // files[first, first + n) through one UploadClips call, into outcomes[first, first + n).
 void UploadBatch(v1::MotionDb::Stub& stub, const std::vector<fs::path>& files, std::size_t first,
                  std::size_t n, const std::map<std::string, std::string>& tags,
-                 const GlobalOptions& global, std::vector<Outcome>& outcomes) {
+                 const GlobalOptions& global, InputBuffer& buffer, std::vector<Outcome>& outcomes) {
   // Unreadable files are answered here and not sent; sent[k] is the file of the call's clip k.
   // next() appends on this thread while on_answer reads on the call's reader thread.
   std::mutex sent_mu;
@@ -127,7 +127,7 @@ void UploadBatch(v1::MotionDb::Stub& stub, const std::vector<fs::path>& files, s
       Outcome& o = outcomes[at];
       o.path = files[at].string();
       o.name = files[at].filename().string();
-      if (!ReadInputFile(files[at].string(), &clip->bytes, &o.error)) {
+      if (!buffer.Read(files[at].string(), &clip->view, &o.error)) {
         o.status = "error";
         continue;
       }
@@ -229,12 +229,13 @@ int RunUpload(const UploadArgs& args, const GlobalOptions& global) {
   std::mutex print_mu;
   const bool progress = !global.json && isatty(STDERR_FILENO);
   auto worker = [&] {
+    InputBuffer buffer;  // this job's, for every file it sends
     for (std::size_t c = next++; c < calls.size(); c = next++) {
       const std::size_t first = calls[c].first, count = calls[c].count;
       if (batch == 1) {
-        outcomes[first] = UploadOne(*stub, files[first], tags, args.name, global);
+        outcomes[first] = UploadOne(*stub, files[first], tags, args.name, global, buffer);
       } else {
-        UploadBatch(*stub, files, first, count, tags, global, outcomes);
+        UploadBatch(*stub, files, first, count, tags, global, buffer, outcomes);
       }
       const std::size_t n = done += count;
       std::lock_guard<std::mutex> lock(print_mu);

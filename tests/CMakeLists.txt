@@ -95,6 +95,10 @@ find_package(PkgConfig REQUIRED)
 find_package(ZLIB REQUIRED)
 pkg_check_modules(SERVER_TEST_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 target_link_libraries(server_tests PRIVATE PkgConfig::SERVER_TEST_HTTPLIB ZLIB::ZLIB)
+# The client's own parts (the CLI's reading of input files).
+motiondb_test_suite(client_tests client SOURCES
+  client/input_file_test.cc
+  LIBS motiondb_client_rpc)
 # The search library's tests; some answer through an in-process daemon, hence the server.
 motiondb_test_suite(search_tests search SOURCES
   search/ann_index_test.cc
