@@ -16,7 +16,7 @@ bool ReadInputFile(const std::string& path, std::string* bytes, std::string* err
 // A buffer that files are read into one after another, as `motiondb upload` sends a folder:
 // it grows to the largest file so far and is never zeroed, so after the first files reading one
 // costs the read alone. A fresh buffer of a large clip's size cost a zeroing pass and a page
-// fault every 4 KB, a third of the client's CPU on a folder of large clips (BENCHMARKS.md).
+// fault every 4 KB: 5-10 % of the client's CPU on a folder of large clips (BENCHMARKS.md).
 class InputBuffer {
  public:
   // Reads `path` whole; *bytes views this buffer until the next Read. On failure returns false
