@@ -9,6 +9,8 @@
 # Environment: COPIES (default 300: 900 files, 2.57 GB), ROUNDS (default 3), CLI (the motiondb
 # binary, default build-bench/bin/motiondb), MOTIONDB_CORPUS (default ../shared/corpus), JOBS
 # and BATCH (motiondb upload --jobs and --batch, default its own 4 and 64).
+# The copies are synced to disk and read into the page cache before the first run, so no run
+# competes with their writeback.
 # Prints per run: files, MB/s by wall clock, the daemon's CPU seconds (utime + stime from
 # /proc/PID/stat) and the client's.
 set -euo pipefail
@@ -41,6 +43,7 @@ for name in sorted(os.listdir(src)):
 PY
 bytes=$(du -sb "$out/clips" | cut -f1)
 files=$(find "$out/clips" -name "*.bvh" | wc -l)
+sync  # the copies on disk, so that their writeback does not compete with the uploads
 cat "$out/clips"/* > /dev/null  # in the page cache for every run alike
 echo "== $files files, $((bytes / 1000000)) MB; load $(cut -d' ' -f1-3 /proc/loadavg)"
 port=51180
