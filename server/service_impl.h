@@ -112,7 +112,7 @@ class MotionDbService final : public ::motiondb::v1::MotionDb::Service {
   // analyzed from there: clip.clip then has no values.
   grpc::Status PrepareUpload(const v1::UploadHeader& header, NewClip& clip,
                              UploadMemory::Hold& hold, const Parallelism& parallel,
-                             const std::string& spill_dir = {}) const;
+                             const std::string& spill_dir) const;
   // PrepareUpload and the name check (clip.id set; names are unique, clip_handle.h) while a
   // large source held in memory is written to storage on its own thread, into
   // clip.staged_source (Repository::StageSource), rather than after, inside the put. A clip
